@@ -1,0 +1,46 @@
+# One set-up path for quadflight. Every target is idempotent: stamps in .venv record what was
+# done, and make redoes a step only when its inputs changed.
+#   make setup   create .venv, install the packages and dependencies, build quad_msgs
+#   make demo    set up if needed, then fly the default world and write the report
+#   make test    set up if needed, then run the whole test suite
+#   make bench   set up if needed, then run the benchmarks (figures go to benchmarks/results/)
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check --quiet
+DEPS_STAMP := $(VENV)/.stamp-deps
+MSGS_STAMP := $(VENV)/.stamp-quad-msgs
+MSG_SOURCES := $(wildcard src/quad_msgs/msg/*.msg) src/quad_msgs/CMakeLists.txt src/quad_msgs/package.xml
+DEMO_OUT ?= out/demo
+PYTEST_ARGS ?=
+
+.PHONY: setup demo test bench lint clean
+
+setup: $(MSGS_STAMP)
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(DEPS_STAMP): pyproject.toml | $(PY)
+	$(PIP) install -e '.[test,msgs-build]'
+	touch $@
+
+$(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SOURCES) tools/build_msgs.sh tools/patch_cmake_includes.py
+	tools/build_msgs.sh $(VENV)
+	touch $@
+
+demo: setup
+	$(VENV)/bin/quad-fly --out $(DEMO_OUT)
+
+test: setup
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+bench: setup
+	for script in benchmarks/*.py; do $(PY) $$script || exit 1; done
+
+lint: setup
+	$(PY) -m flake8
+
+clean:
+	rm -rf $(VENV) build out

@@ -1,0 +1,1 @@
+"""quad_bringup: orchestrator, recorder, bag and topic tools, flight report."""

@@ -1,0 +1,26 @@
+"""Topic, service and frame names of the node graph: the one home of DESIGN.md's table."""
+
+# Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU).
+MAP_FRAME = 'map'
+BASE_FRAME = 'base_link'
+
+GOAL_POSE = '/goal_pose'
+PLANNED_PATH = '/planned_path'
+WORLD_MARKERS = '/world_markers'
+TRAJECTORY = '/trajectory'
+TRAJECTORY_PATH = '/trajectory_path'
+ODOM = '/odom'
+CMD_ROTOR_SPEEDS = '/cmd_rotor_speeds'
+REFERENCE = '/reference'
+TRACKING_ERROR = '/tracking_error'
+CLOCK = '/clock'
+PLANNER_STATUS = '/planner/status'
+TRAJECTORY_STATUS = '/trajectory/status'
+SIM_STATUS = '/sim/status'
+CONTROL_STATUS = '/control/status'
+
+# Node names (also the keys of their parameter YAML files in config/).
+PLANNER_NODE = 'quad_planner'
+TRAJECTORY_NODE = 'quad_trajectory'
+CONTROLLER_NODE = 'quad_control'
+SIM_NODE = 'quad_sim'

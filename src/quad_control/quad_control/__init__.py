@@ -1,0 +1,1 @@
+"""quad_control: the geometric SE(3) controller and mixer (pure core); controller node."""

@@ -1,0 +1,1 @@
+"""quad_trajectory: minimum-snap piecewise polynomials (pure core) and the trajectory server."""
