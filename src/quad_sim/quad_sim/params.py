@@ -40,7 +40,9 @@ class CrazyflieParams:
     rotor_speed_min: float = documented(0.0, '[rad/s] lowest rotor speed')
     rotor_speed_max: float = documented(2500.0, '[rad/s] highest rotor speed')
     rotor_layout: str = documented(
-        PLUS_LAYOUT, "'plus' (seed eq. (10): rotors on +x, +y, -x, -y) or 'x' (rotors at 45 deg)")
+        PLUS_LAYOUT,
+        "'plus' (seed eq. (10): rotors on +x, +y, -x, -y) or 'x' (rotorpy: front-left, "
+        "front-right, back-right, back-left)")
     gravity: float = documented(9.81, '[m/s^2] gravitational acceleration, along -z of map')
     motor_time_constant: float = documented(
         0.0, '[s] first-order motor lag of the rotor speeds; 0 turns the lag off')
@@ -89,17 +91,28 @@ class CrazyflieParams:
     def rotor_positions(self) -> np.ndarray:
         """[m] 4x3 rotor hub positions in the body frame (FLU), row i is rotor i.
 
-        plus: rotors on +x, +y, -x, -y (seed eq. (10)); x: the plus layout turned by -45 deg about
-        z, so rotor 0 is front-right, then front-left, back-left, back-right.
+        plus: rotors on +x, +y, -x, -y (seed eq. (10)). x: rotorpy's Crazyflie numbering
+        (rotorpy/vehicles/crazyflie_params.py, rotor_pos r1..r4): front-left, front-right,
+        back-right, back-left. Entries are exact multiples of arm_length (no cos/sin round-off),
+        so equal rotor speeds give exactly zero roll and pitch moments.
         """
-        angle = 0.0 if self.rotor_layout == PLUS_LAYOUT else -math.pi / 4
-        azimuths = angle + np.arange(4) * math.pi / 2
-        return self.arm_length * np.column_stack(
-            [np.cos(azimuths), np.sin(azimuths), np.zeros(4)])
+        length = self.arm_length
+        if self.rotor_layout == PLUS_LAYOUT:
+            planar = ((length, 0.0), (0.0, length), (-length, 0.0), (0.0, -length))
+        else:
+            side = length / math.sqrt(2.0)
+            planar = ((side, side), (side, -side), (-side, -side), (-side, side))
+        return np.array([(x, y, 0.0) for x, y in planar])
 
     @functools.cached_property
     def rotor_directions(self) -> np.ndarray:
-        """Sign of each rotor's reaction moment about body +z (+1: the rotor spins clockwise)."""
+        """Sign of each rotor's reaction moment about body +z (+1: the rotor spins clockwise).
+
+        A rotor spinning clockwise seen from above (angular velocity along -z) drags the air
+        clockwise and so pushes the body counter-clockwise, i.e. +z. Both layouts alternate
+        +1, -1, +1, -1 around the vehicle, so diagonal rotors turn the same way (seed eq. (10)
+        for plus; rotorpy's rotor_directions for x).
+        """
         return np.array([1.0, -1.0, 1.0, -1.0])
 
     @functools.cached_property

@@ -1,0 +1,294 @@
+"""The quadrotor simulator core: rotor-speed commands in, rigid-body motion out (pure, no rclpy).
+
+`QuadrotorSimulator.step(command, duration)` holds the command (zero-order hold) for `duration`
+seconds, split into fixed RK4 sub-steps at `SimulatorConfig.physics_rate_hz`. Commands are
+clipped to the rotor speed limits; with motor lag the actual rotor speeds follow the command as a
+first-order system (solved exactly over each sub-step, so the lag is stable for any time
+constant). After every sub-step the vehicle is tested against the world: the floor (the world's
+z minimum) stops a descent and the vehicle rests there; entering a block, or leaving the bounds
+other than through the floor, is a crash, after which the vehicle stays frozen until `reset`.
+The same inputs give bit-identical outputs (no randomness, no adaptive steps).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from quad_common.config import documented, require, require_positive
+from quad_sim.contact import Contact, WorldGeometry
+from quad_sim.dynamics import RIGID_BODY_SIZE, RigidBodyDynamics
+from quad_sim.params import CrazyflieParams
+from quad_sim.state import VehicleState
+
+
+class SimulatorError(ValueError):
+    """An input the simulator cannot use: a bad command, duration or initial state."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulatorConfig:
+    """Integration and model options of the simulator (the vehicle constants are in the params)."""
+
+    physics_rate_hz: float = documented(
+        1000.0, '[Hz] rate of the fixed RK4 sub-steps (the seed: 1 kHz)')
+    motor_lag: bool = documented(
+        False, 'first-order lag of the rotor speeds with the vehicle motor_time_constant '
+               '(which must then be > 0); off: the rotors reach the command at once')
+    drag: bool = documented(
+        False, 'linear drag with the vehicle drag_coefficient_xy/z (one must be > 0); off as in '
+               'the seed')
+    ground: bool = documented(
+        True, 'the floor stops a descent (the world z minimum, z = 0 without a world); off: the '
+              'vehicle falls through, which is out of bounds when there is a world')
+
+    def __post_init__(self):
+        require_positive(self, 'physics_rate_hz')
+
+    def check_vehicle(self, params: CrazyflieParams) -> None:
+        """ConfigError if an option is on but the vehicle has no constant for it."""
+        require(not self.motor_lag or params.motor_time_constant > 0,
+                'motor_lag is on but the vehicle motor_time_constant is 0 (set it in the vehicle '
+                'file, e.g. config/vehicles/crazyflie_rotorpy.yaml)')
+        require(not self.drag or params.drag_coefficient_xy > 0 or params.drag_coefficient_z > 0,
+                'drag is on but the vehicle drag coefficients are 0 (set drag_coefficient_xy/z in '
+                'the vehicle file)')
+
+
+@dataclasses.dataclass(frozen=True)
+class StepResult:
+    """Outcome of one `QuadrotorSimulator.step`."""
+
+    time: float                    # [s] simulation time after the step
+    crashed: bool                  # the vehicle is (now or already) crashed and frozen
+    on_ground: bool                # resting on the floor after the step
+    clipped: bool                  # the command was outside the rotor speed limits
+    contact: Contact = Contact.FREE  # why it crashed (OBSTACLE, OUT_OF_BOUNDS) or FREE
+    block_index: int | None = None   # the block entered, for OBSTACLE
+    message: str = ''                # human-readable crash description ('' when not crashed)
+
+
+class QuadrotorSimulator:
+    """Fixed-step RK4 simulator of one quadrotor, optionally in a world with floor and blocks."""
+
+    def __init__(self, params: CrazyflieParams, config: SimulatorConfig = SimulatorConfig(),
+                 world=None, initial_state: VehicleState | None = None):
+        config.check_vehicle(params)
+        self.params = params
+        self.config = config
+        self.geometry = WorldGeometry.from_world(world) if world is not None else WorldGeometry()
+        self._dynamics = RigidBodyDynamics(params, drag=config.drag)
+        self._substep = 1.0 / config.physics_rate_hz
+        self._limits = (float(params.rotor_speed_min), float(params.rotor_speed_max))
+        # Preallocated flat state: the rigid body (dynamics layout) and the actual rotor speeds.
+        self._body = [0.0] * RIGID_BODY_SIZE
+        self._rotors = [0.0] * 4
+        self._time_ns = 0
+        self._on_ground = False
+        self._crash = None
+        self.reset(initial_state if initial_state is not None else VehicleState())
+
+    # -- state ------------------------------------------------------------------------------
+
+    @property
+    def state(self) -> VehicleState:
+        """A copy of the current state."""
+        body = self._body
+        return VehicleState(np.array(body[0:3]), np.array(body[3:6]), np.array(body[6:10]),
+                            np.array(body[10:13]), np.array(self._rotors))
+
+    @property
+    def rigid_body(self) -> tuple:
+        """The state as 13 floats: position, velocity (world), quaternion x y z w, body rates.
+
+        The allocation-light accessor for the node's per-step odometry.
+        """
+        return tuple(self._body)
+
+    @property
+    def rotor_speeds(self) -> tuple:
+        """[rad/s] the 4 actual rotor speeds."""
+        return tuple(self._rotors)
+
+    @property
+    def time(self) -> float:
+        """[s] simulation time."""
+        return self._time_ns * 1e-9
+
+    @property
+    def time_ns(self) -> int:
+        """[ns] simulation time, kept as an integer so that it never drifts."""
+        return self._time_ns
+
+    @property
+    def crashed(self) -> bool:
+        return self._crash is not None
+
+    @property
+    def crash(self) -> StepResult | None:
+        """The step that crashed (contact, block index, message), None while flying."""
+        return self._crash
+
+    @property
+    def on_ground(self) -> bool:
+        return self._on_ground
+
+    def reset(self, state: VehicleState, time: float = 0.0) -> None:
+        """Put the vehicle in `state` at `time` [s], clearing a crash.
+
+        SimulatorError if the state is inside a block, outside the bounds, below the floor, or
+        has rotor speeds outside the limits.
+        """
+        if not math.isfinite(time) or time < 0:
+            raise SimulatorError(f'reset time must be a finite number >= 0, got {time!r}')
+        low, high = self._limits
+        if np.any(state.rotor_speeds < low) or np.any(state.rotor_speeds > high):
+            raise SimulatorError(f'initial rotor speeds {state.rotor_speeds} are outside the '
+                                 f'limits [{low}, {high}] rad/s')
+        x, y, z = (float(v) for v in state.position)
+        floor = self.geometry.floor
+        if self.config.ground and z < floor:
+            raise SimulatorError(f'initial position ({x:.3f}, {y:.3f}, {z:.3f}) is below the '
+                                 f'floor z = {floor:.3f} m')
+        contact, block = self.geometry.classify(x, y, z)
+        if contact is not Contact.FREE:
+            raise SimulatorError(f'initial position ({x:.3f}, {y:.3f}, {z:.3f}) is '
+                                 f'{_contact_text(contact, block)}')
+        self._body[:] = [float(v) for v in np.concatenate(
+            [state.position, state.velocity, state.orientation, state.angular_velocity])]
+        self._rotors[:] = [float(v) for v in state.rotor_speeds]
+        self._time_ns = round(time * 1e9)
+        self._crash = None
+        self._on_ground = False
+        if self.config.ground and z <= floor:
+            self._rest_on_floor()
+
+    # -- stepping ---------------------------------------------------------------------------
+
+    def step(self, rotor_speed_command, duration: float) -> StepResult:
+        """Hold `rotor_speed_command` [rad/s] (4 values) for `duration` [s] and integrate.
+
+        The command is clipped to the rotor speed limits (StepResult.clipped says so); a command
+        that is not 4 finite numbers, or a negative/non-finite duration, raises SimulatorError
+        and leaves the state unchanged. A crashed vehicle stays frozen; time still advances.
+        """
+        command, clipped = self._clip_command(rotor_speed_command)
+        if not (math.isfinite(duration) and duration >= 0.0):
+            raise SimulatorError(f'step duration must be a finite number >= 0, got {duration!r}')
+        start = self.time
+        if self._crash is None and duration > 0.0:
+            count = max(1, math.ceil(duration / self._substep - 1e-9))
+            integrate = self._integrate_with_lag if self.config.motor_lag else self._integrate
+            crashed_after = integrate(command, count, duration / count)
+            if crashed_after:
+                self._crash = dataclasses.replace(
+                    self._crash, time=start + crashed_after * (duration / count))
+        self._time_ns += round(duration * 1e9)
+        if self._crash is not None:
+            return dataclasses.replace(self._crash, time=self.time, clipped=clipped)
+        return StepResult(self.time, False, self._on_ground, clipped)
+
+    def _clip_command(self, command):
+        try:
+            c0, c1, c2, c3 = command
+            values = (float(c0), float(c1), float(c2), float(c3))
+        except (TypeError, ValueError):
+            raise SimulatorError(
+                f'rotor speed command must be 4 numbers, got {command!r}') from None
+        low, high = self._limits
+        clipped = False
+        result = []
+        for value in values:
+            if not math.isfinite(value):
+                raise SimulatorError(f'rotor speed command must be finite, got {values}')
+            if value < low:
+                value, clipped = low, True
+            elif value > high:
+                value, clipped = high, True
+            result.append(value)
+        return result, clipped
+
+    def _integrate(self, command, count: int, h: float) -> int:
+        """Sub-steps with the rotors at the command at once: one wrench for the whole hold.
+
+        Returns 0, or the number of sub-steps done when the vehicle crashed (the rest skipped).
+        """
+        self._rotors[:] = command
+        wrench = self._dynamics.wrench(*command)
+        rk4_step, body = self._dynamics.rk4_step, self._body
+        for index in range(count):
+            rk4_step(body, h, wrench, wrench, wrench)
+            if self._after_substep():
+                return index + 1
+        return 0
+
+    def _integrate_with_lag(self, command, count: int, h: float) -> int:
+        """Sub-steps with first-order rotor lag, w(t) = c + (w0 - c) exp(-t / tau), exact.
+
+        The rigid body sees the exact rotor speeds at the RK4 stage times (start, middle, end).
+        Returns like `_integrate`.
+        """
+        tau = self.params.motor_time_constant
+        decay_half, decay_full = math.exp(-0.5 * h / tau), math.exp(-h / tau)
+        wrench_of, rk4_step, body = self._dynamics.wrench, self._dynamics.rk4_step, self._body
+        rotors = self._rotors
+        c0, c1, c2, c3 = command
+        start = wrench_of(*rotors)
+        for index in range(count):
+            r0, r1, r2, r3 = rotors
+            middle = wrench_of(c0 + (r0 - c0) * decay_half, c1 + (r1 - c1) * decay_half,
+                               c2 + (r2 - c2) * decay_half, c3 + (r3 - c3) * decay_half)
+            rotors[:] = (c0 + (r0 - c0) * decay_full, c1 + (r1 - c1) * decay_full,
+                         c2 + (r2 - c2) * decay_full, c3 + (r3 - c3) * decay_full)
+            end = wrench_of(*rotors)
+            rk4_step(body, h, start, middle, end)
+            start = end
+            if self._after_substep():
+                return index + 1
+        return 0
+
+    def _after_substep(self) -> bool:
+        """Floor contact and crash tests after a sub-step; True when the vehicle crashed."""
+        body = self._body
+        if self.config.ground and body[2] <= self.geometry.floor:
+            if body[5] <= 0.0:
+                self._rest_on_floor()
+            else:
+                body[2] = self.geometry.floor
+                self._on_ground = False
+        else:
+            self._on_ground = False
+        if self.geometry.bounds is None:
+            return False
+        contact, block = self.geometry.classify(body[0], body[1], body[2])
+        if contact is Contact.FREE:
+            return False
+        self._freeze(contact, block)
+        return True
+
+    def _rest_on_floor(self) -> None:
+        """Stop the vehicle on the floor: no penetration, no sliding, level, yaw kept."""
+        body = self._body
+        body[2] = self.geometry.floor
+        body[3:6] = (0.0, 0.0, 0.0)
+        body[10:13] = (0.0, 0.0, 0.0)
+        qx, qy, qz, qw = body[6:10]
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        body[6:10] = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+        self._on_ground = True
+
+    def _freeze(self, contact: Contact, block) -> None:
+        body = self._body
+        body[3:6] = (0.0, 0.0, 0.0)
+        body[10:13] = (0.0, 0.0, 0.0)
+        x, y, z = body[0:3]
+        message = f'crashed at ({x:.3f}, {y:.3f}, {z:.3f}) m: {_contact_text(contact, block)}'
+        self._crash = StepResult(self.time, True, self._on_ground, False, contact, block,
+                                 message)
+
+
+def _contact_text(contact: Contact, block) -> str:
+    if contact is Contact.OBSTACLE:
+        return f'inside obstacle block {block}'
+    return 'outside the world bounds'
