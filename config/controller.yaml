@@ -1,0 +1,21 @@
+# Parameters of the quad_control node (quad-controller-node), ROS 2 --params-file format:
+#   quad-controller-node --ros-args --params-file config/controller.yaml
+# Every key is a field of quad_control.config.ControllerGains or ControllerNodeConfig (units and
+# meaning there); per-axis lists are x, y, z (world frame for position, body frame for attitude).
+# Gains: translational poles ~4 rad/s (x, y) and ~5.5 rad/s (z), attitude ~25 rad/s (roll, pitch)
+# and 10 rad/s (yaw), damping ~0.9; see tests/quad_control/test_stability.py.
+quad_control:
+  ros__parameters:
+    law: geometric                   # 'geometric' (Lee 2010 + feed-forward) or 'seed' (eq. (15))
+    position_gain: [16.0, 16.0, 30.0]      # [1/s^2] K_p, mass-normalised
+    velocity_gain: [7.2, 7.2, 10.0]        # [1/s]   K_v, mass-normalised
+    attitude_gain: [625.0, 625.0, 100.0]   # [1/s^2] K_R, inertia-scaled (geometric law)
+    angular_rate_gain: [45.0, 45.0, 18.0]  # [1/s]   K_w, inertia-scaled (geometric law)
+    seed_attitude_gain: [8.9375e-3, 8.9375e-3, 2.89e-3]     # [N m] K_R of the seed law
+    seed_angular_rate_gain: [6.435e-4, 6.435e-4, 5.202e-4]  # [N m s/rad] K_w of the seed law
+    min_force_norm: 1.0e-3     # [m/s^2] below: keep the current thrust axis (free fall)
+    min_heading_norm: 1.0e-3   # [-] below |b3_d x c1|: heading from the current body x axis
+    vehicle_file: ''           # YAML of CrazyflieParams; '' = built-in MEAM 620 Crazyflie
+    map_frame: map
+    base_frame: base_link
+    status_period_s: 1.0       # [s] sim time between periodic /control/status messages

@@ -1,0 +1,105 @@
+"""Configuration of the controller: gains and law (`ControllerGains`) and the node's own options
+(`ControllerNodeConfig`). Both are read from the `quad_control` section of config/controller.yaml.
+
+Gain sources: the position gains place the translational error poles at about 4 rad/s (x, y)
+and 5.5 rad/s (z), damping ~0.9; the inertia-scaled attitude gains place the roll/pitch poles at
+about 25 rad/s and yaw at 10 rad/s, damping ~0.9 — a factor 6 of time-scale separation between
+the loops, well below the 500 Hz control rate, and inside the rotors' authority for a 30 deg tilt.
+The closed loop's eigenvalues are checked in tests/quad_control/test_stability.py.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from quad_common.config import (ConfigError, documented, from_mapping, read_ros_parameters,
+                                require, require_choice, require_non_negative, require_positive)
+
+GEOMETRIC_LAW = 'geometric'
+SEED_LAW = 'seed'
+LAWS = (GEOMETRIC_LAW, SEED_LAW)
+
+
+def _require_positive_triple(config, *names: str) -> None:
+    for name in names:
+        value = getattr(config, name)
+        require(len(value) == 3 and all(math.isfinite(v) and v > 0 for v in value),
+                f'{name} must be three finite numbers > 0 (x, y, z), got {value!r}')
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerGains:
+    """Gains and options of SE3Controller. Per-axis tuples are (x, y, z) of the world frame
+    for position and of the body frame for attitude."""
+
+    law: str = documented(
+        GEOMETRIC_LAW,
+        "'geometric': Lee et al. 2010 with inertia-scaled gains, w x Jw and the feed-forward "
+        "of body rates and angular acceleration from jerk, snap and yaw rate; 'seed': the "
+        "seed's plain eq. (15) moment law tau = -K_R e_R - K_w w (kept for comparison)")
+    position_gain: tuple[float, ...] = documented(
+        (16.0, 16.0, 30.0), '[1/s^2] K_p, mass-normalised: acceleration per metre of error')
+    velocity_gain: tuple[float, ...] = documented(
+        (7.2, 7.2, 10.0), '[1/s] K_v, mass-normalised: acceleration per m/s of error')
+    attitude_gain: tuple[float, ...] = documented(
+        (625.0, 625.0, 100.0),
+        '[1/s^2] K_R of the geometric law, scaled by the inertia: angular acceleration per '
+        'unit of attitude error e_R')
+    angular_rate_gain: tuple[float, ...] = documented(
+        (45.0, 45.0, 18.0),
+        '[1/s] K_w of the geometric law, scaled by the inertia: angular acceleration per '
+        'rad/s of body-rate error')
+    seed_attitude_gain: tuple[float, ...] = documented(
+        (8.9375e-3, 8.9375e-3, 2.89e-3),
+        '[N m] K_R of the seed law, a moment per unit of e_R (defaults: the geometric gains '
+        'times the MEAM 620 inertia, so that a comparison isolates the structure of the law)')
+    seed_angular_rate_gain: tuple[float, ...] = documented(
+        (6.435e-4, 6.435e-4, 5.202e-4),
+        '[N m s/rad] K_w of the seed law, a moment per rad/s of body rate (defaults as above)')
+    min_force_norm: float = documented(
+        1e-3, '[m/s^2] below this desired mass-normalised force (commanded free fall) the '
+        'desired thrust axis stays the current body z axis')
+    min_heading_norm: float = documented(
+        1e-3, '[-] below this |b3_d x c1| (thrust axis almost along the yaw heading) the heading '
+        'comes from the current body x axis')
+
+    def __post_init__(self):
+        require_choice(self, 'law', LAWS)
+        _require_positive_triple(self, 'position_gain', 'velocity_gain', 'attitude_gain',
+                                 'angular_rate_gain', 'seed_attitude_gain',
+                                 'seed_angular_rate_gain')
+        require_positive(self, 'min_force_norm', 'min_heading_norm')
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerNodeConfig:
+    """Options of the quad_control node beyond the gains."""
+
+    vehicle_file: str = documented(
+        '', 'YAML of quad_sim CrazyflieParams (e.g. config/vehicles/crazyflie_meam620.yaml); '
+        "'' uses the built-in MEAM 620 defaults. Must match the simulated vehicle")
+    map_frame: str = documented('map', 'world frame of /odom, /reference and /tracking_error')
+    base_frame: str = documented('base_link', 'body frame, child frame of /reference')
+    status_period_s: float = documented(
+        1.0, '[s] sim time between periodic /control/status messages (changes are immediate)')
+
+    def __post_init__(self):
+        require(bool(self.map_frame) and bool(self.base_frame),
+                'map_frame and base_frame must not be empty')
+        require_non_negative(self, 'status_period_s')
+
+
+def load_controller_config(path, node_name: str = 'quad_control'
+                           ) -> tuple[ControllerGains, ControllerNodeConfig]:
+    """Gains and node options from a ROS --params-file YAML section (unknown keys rejected)."""
+    mapping = {k: v for k, v in read_ros_parameters(path, node_name).items()
+               if k != 'use_sim_time'}
+    node_keys = {f.name for f in dataclasses.fields(ControllerNodeConfig)}
+    node_part = {k: v for k, v in mapping.items() if k in node_keys}
+    gains_part = {k: v for k, v in mapping.items() if k not in node_keys}
+    gains = from_mapping(ControllerGains, gains_part, str(path))
+    return gains, from_mapping(ControllerNodeConfig, node_part, str(path))
+
+
+__all__ = ['ConfigError', 'ControllerGains', 'ControllerNodeConfig', 'GEOMETRIC_LAW', 'LAWS',
+           'SEED_LAW', 'load_controller_config']
