@@ -1,0 +1,21 @@
+# Parameters of the quad_sim node (quad-sim-node), ROS 2 --params-file format:
+#   quad-sim-node --ros-args --params-file config/sim.yaml
+# Every key is a field of quad_sim.config.SimNodeConfig (units and meaning there); the values
+# below are its defaults. The vehicle constants are not here but in config/vehicles/*.yaml.
+quad_sim:
+  ros__parameters:
+    control_rate_hz: 500.0     # [Hz] /odom rate; one lock-step round trip per period
+    physics_rate_hz: 1000.0    # [Hz] RK4 sub-steps (the seed: 1 kHz)
+    mode: lock_step            # lock_step (deterministic, as fast as the graph allows) | real_time
+    real_time_factor: 1.0      # [-] real_time mode: sim seconds per wall second
+    command_timeout_s: 0.5     # [s] wall time to wait for the command before holding the last
+    wait_for_controller: true  # no step before someone subscribes /odom and publishes commands
+    initial_position: []       # [m] x, y, z; [] = the world file's start (else origin, floor)
+    initial_yaw: 0.0           # [rad]
+    start_hovering: true       # rotors start at the hover speed when airborne (motor lag)
+    world_file: ''             # world JSON, e.g. config/worlds/default.json; '' = floor z = 0 only
+    vehicle_file: ''           # '' = built-in MEAM 620 values (= vehicles/crazyflie_meam620.yaml)
+    motor_lag: false           # first-order motor lag (vehicle motor_time_constant > 0)
+    drag: false                # linear body drag (vehicle drag_coefficient_xy/z)
+    ground: true               # the floor stops a descent
+    status_period_s: 1.0       # [s] /sim/status period besides every change

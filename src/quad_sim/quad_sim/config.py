@@ -1,0 +1,113 @@
+"""Parameters of the quad_sim node (one ROS parameter per field) and what they build (no rclpy).
+
+config/sim.yaml documents the same fields in ROS --params-file format under the key `quad_sim`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from quad_common.config import (ConfigError, documented, require, require_choice,
+                                require_positive)
+from quad_common.rotations import quaternion_from_yaw
+from quad_sim.loop import SimLoop, SimMode
+from quad_sim.params import CrazyflieParams
+from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
+from quad_sim.state import VehicleState
+
+
+@dataclasses.dataclass(frozen=True)
+class SimNodeConfig:
+    """Rates, mode, start pose, model options and files of the simulator node."""
+
+    control_rate_hz: float = documented(
+        500.0, '[Hz] rate of /odom and of the commands (one control period per lock-step)')
+    physics_rate_hz: float = documented(1000.0, '[Hz] RK4 sub-step rate of the dynamics')
+    mode: str = documented(
+        SimMode.LOCK_STEP.value, "'lock_step': step when the command for the published state "
+        "arrived (deterministic, as fast as the graph allows); 'real_time': paced by the wall "
+        "clock")
+    real_time_factor: float = documented(
+        1.0, '[-] real_time mode: sim seconds per wall second')
+    command_timeout_s: float = documented(
+        0.5, '[s] wall time to wait for a command before holding the last one (lock_step)')
+    wait_for_controller: bool = documented(
+        True, 'take no step until a node subscribes to /odom and publishes /cmd_rotor_speeds')
+    initial_position: tuple[float, ...] = documented(
+        (), '[m] x, y, z of the start in map; empty: the world file\'s start, else the origin '
+            'on the floor')
+    initial_yaw: float = documented(0.0, '[rad] heading of the start about map z')
+    start_hovering: bool = documented(
+        True, 'rotors start at the hover speed when the start is above the floor (matters with '
+              'motor_lag), else at rest')
+    world_file: str = documented(
+        '', 'world JSON (MEAM 620 format) for the floor and crash detection; empty: no world, '
+            'floor at z = 0, no obstacles')
+    vehicle_file: str = documented(
+        '', 'vehicle YAML of CrazyflieParams fields (config/vehicles/); empty: the built-in '
+            'MEAM 620 values, as in config/vehicles/crazyflie_meam620.yaml')
+    motor_lag: bool = documented(False, 'first-order motor lag (needs motor_time_constant > 0)')
+    drag: bool = documented(False, 'linear body drag (needs a vehicle drag coefficient > 0)')
+    ground: bool = documented(True, 'the floor stops a descent')
+    status_period_s: float = documented(
+        1.0, '[s] wall period of /sim/status besides publishing on every change')
+
+    def __post_init__(self):
+        require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'real_time_factor',
+                         'command_timeout_s', 'status_period_s')
+        require_choice(self, 'mode', tuple(m.value for m in SimMode))
+        require(len(self.initial_position) in (0, 3),
+                f'initial_position must be empty or x, y, z, got {self.initial_position}')
+        require(all(math.isfinite(v) for v in self.initial_position) and
+                math.isfinite(self.initial_yaw), 'initial_position and initial_yaw must be finite')
+
+    @property
+    def control_period_ns(self) -> int:
+        return round(1e9 / self.control_rate_hz)
+
+    @property
+    def simulator_config(self) -> SimulatorConfig:
+        return SimulatorConfig(physics_rate_hz=self.physics_rate_hz, motor_lag=self.motor_lag,
+                               drag=self.drag, ground=self.ground)
+
+
+def load_vehicle(path: str) -> CrazyflieParams:
+    return CrazyflieParams.from_yaml(path) if path else CrazyflieParams()
+
+
+def load_world_file(path: str):
+    """The quad_planner World of `path`, None for ''; ConfigError naming the file otherwise."""
+    if not path:
+        return None
+    from quad_planner.world import WorldFileError, load_world
+    try:
+        return load_world(path)
+    except WorldFileError as error:
+        raise ConfigError(str(error)) from None
+
+
+def initial_state(config: SimNodeConfig, params: CrazyflieParams, world) -> VehicleState:
+    """The start: initial_position, else the world's start, else the origin on the floor."""
+    floor = float(world.bounds[4]) if world is not None else 0.0
+    if config.initial_position:
+        position = config.initial_position
+    elif world is not None and world.start is not None:
+        position = tuple(float(v) for v in world.start)
+    else:
+        position = (0.0, 0.0, floor)
+    airborne = position[2] > floor
+    speed = params.hover_rotor_speed if config.start_hovering and airborne else 0.0
+    return VehicleState(position=position, orientation=quaternion_from_yaw(config.initial_yaw),
+                        rotor_speeds=[max(speed, params.rotor_speed_min)] * 4)
+
+
+def build_loop(config: SimNodeConfig) -> SimLoop:
+    """Vehicle, world, simulator and loop of a node configuration; ConfigError if unusable."""
+    params = load_vehicle(config.vehicle_file)
+    world = load_world_file(config.world_file)
+    start = initial_state(config, params, world)
+    try:
+        simulator = QuadrotorSimulator(params, config.simulator_config, world, start)
+    except SimulatorError as error:
+        raise ConfigError(f'initial state: {error}') from None
+    return SimLoop(simulator, config.control_period_ns, SimMode(config.mode), start)

@@ -1,0 +1,150 @@
+"""The simulator node's control-period loop without ROS: held command, counters, status text.
+
+The node (quad_sim.node) decides *when* a period ends (a command arrived, a wall-clock timeout,
+a real-time tick) and publishes; this class decides *what* happens: which command is applied,
+what is counted, when a reset takes effect, and what the status says. Pure, so the lock-step
+rules are unit-tested without a ROS graph.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+from quad_sim.simulator import QuadrotorSimulator, StepResult
+from quad_sim.state import VehicleState
+
+
+class SimPhase(str, enum.Enum):
+    IDLE = 'idle'        # no period simulated yet
+    RUNNING = 'running'
+    CRASHED = 'crashed'  # frozen until a reset
+
+
+class SimMode(str, enum.Enum):
+    LOCK_STEP = 'lock_step'
+    REAL_TIME = 'real_time'
+
+
+@dataclasses.dataclass(frozen=True)
+class SimReport:
+    """What /sim/status says (quad_sim.conversions.sim_status_msg builds the message)."""
+
+    phase: SimPhase
+    mode: SimMode
+    on_ground: bool
+    message: str
+    time_ns: int               # [ns] sim time
+    steps: int                 # control periods simulated
+    command_timeouts: int      # periods that ran on a held command because none came in time
+    real_time_factor: float    # sim time / wall time since the first period
+
+
+class SimLoop:
+    """Advances a QuadrotorSimulator one control period at a time.
+
+    `initial_state` is where `reset` puts the vehicle. A reset requested while running takes
+    effect at the end of the current period, so that lock-step stays deterministic: the command
+    for the published state is still applied to that state. The sim clock never goes back.
+    """
+
+    def __init__(self, simulator: QuadrotorSimulator, control_period_ns: int, mode: SimMode,
+                 initial_state: VehicleState):
+        if control_period_ns <= 0:
+            raise ValueError(f'control period must be > 0 ns, got {control_period_ns}')
+        self.simulator = simulator
+        self.period_ns = int(control_period_ns)
+        self._period_s = self.period_ns * 1e-9
+        self.mode = SimMode(mode)
+        self.initial_state = initial_state.copy()
+        self.held_command = tuple(float(v) for v in initial_state.rotor_speeds)
+        self.steps = 0
+        self.command_timeouts = 0
+        self.ignored_commands = 0
+        self._reset_pending = False
+        self._message = 'waiting to start'
+        self._changed = True
+        self._last_on_ground = simulator.on_ground
+        self._last_crashed = simulator.crashed
+
+    @property
+    def time_ns(self) -> int:
+        return self.simulator.time_ns
+
+    @property
+    def phase(self) -> SimPhase:
+        if self.simulator.crashed:
+            return SimPhase.CRASHED
+        return SimPhase.RUNNING if self.steps else SimPhase.IDLE
+
+    def advance(self, command=None) -> StepResult:
+        """Simulate one control period: with `command` [rad/s] (4), or holding the last one.
+
+        `command` None means none came in time: the held command is applied and the period is
+        counted in command_timeouts.
+        """
+        if command is None:
+            self.command_timeouts += 1
+            # A fixed text: the count is in the report, and a status per timeout would flood.
+            self._note('a command did not come in time: held the last one (see '
+                       'command_timeouts)')
+        else:
+            self.held_command = command
+        result = self.simulator.step(self.held_command, self._period_s)
+        self.steps += 1
+        if self._reset_pending:
+            self._apply_reset()
+        self._track(result)
+        return result
+
+    def reject(self, reason: str) -> None:
+        """Record a command that was not used (wrong stamp, not finite)."""
+        self.ignored_commands += 1
+        # Kept for the next status but not published by itself: a stray publisher could flood.
+        self._message = f'ignored a command: {reason} ({self.ignored_commands} so far)'
+
+    def request_reset(self) -> str:
+        """Reset the vehicle to the initial state; returns what will happen, for the service."""
+        if self.steps == 0:
+            self._apply_reset()
+            return 'vehicle reset to the initial state'
+        self._reset_pending = True
+        return f'vehicle reset to the initial state at the end of the period after ' \
+               f't = {self.time_ns * 1e-9:.3f} s'
+
+    def take_changed(self) -> bool:
+        """True once after the phase, ground contact or message changed (publish a status)."""
+        changed, self._changed = self._changed, False
+        return changed
+
+    def report(self, wall_elapsed_s: float) -> SimReport:
+        factor = self.time_ns * 1e-9 / wall_elapsed_s if wall_elapsed_s > 0 else 0.0
+        return SimReport(self.phase, self.mode, self.simulator.on_ground, self._message,
+                         self.time_ns, self.steps, self.command_timeouts, factor)
+
+    def note(self, message: str) -> None:
+        """Set the status message (e.g. what the node is waiting for)."""
+        self._note(message)
+
+    def _note(self, message: str) -> None:
+        if message != self._message:
+            self._message = message
+            self._changed = True
+
+    def _apply_reset(self) -> None:
+        self._reset_pending = False
+        self.simulator.reset(self.initial_state, time=self.simulator.time)
+        self.held_command = tuple(float(v) for v in self.initial_state.rotor_speeds)
+        self._note(f'vehicle reset at t = {self.time_ns * 1e-9:.3f} s')
+
+    def _track(self, result: StepResult) -> None:
+        if result.crashed != self._last_crashed:
+            self._last_crashed = result.crashed
+            if result.crashed:
+                self._note(result.message)
+            self._changed = True
+        if result.on_ground != self._last_on_ground:
+            self._last_on_ground = result.on_ground
+            self._changed = True
+        if self.steps == 1:
+            self._note('running')
+            self._changed = True

@@ -1,0 +1,187 @@
+"""The quad_sim node: the simulator core on the ROS graph (console script quad-sim-node).
+
+Publishes /clock and /odom (stamped with the sim time, STREAM QoS) once per control period and
+/sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s);
+subscribes /cmd_rotor_speeds; service ~/reset (std_srvs/Trigger) puts the vehicle back at its
+start without turning the clock back.
+
+Lock-step (default): publish the state at t, wait for the command stamped t, step to t + dt,
+publish again. The step runs inside the command callback, so one round trip costs one publish and
+one callback on each side. A command that has not come within command_timeout_s of wall time is
+replaced by the last one, counted in command_timeouts and reported in the status: the sim never
+freezes silently. Real-time: a steady-clock timer advances the sim to real_time_factor x wall
+time, each period with the newest command.
+
+Start-up: with wait_for_controller (default), the first state is published once some node
+subscribes to /odom and publishes /cmd_rotor_speeds, so nodes can start in any order and the
+first command is not lost to discovery. The node's own timers use the steady clock: it is the
+source of /clock and must not wait on it.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from quad_msgs.msg import RotorSpeeds, SimStatus
+from std_srvs.srv import Trigger
+
+from quad_common import names
+from quad_common.node_main import run_node
+from quad_common.parameters import declare_parameters
+from quad_common.qos import LATCHED, STREAM
+from quad_sim.config import SimNodeConfig, build_loop
+from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
+from quad_sim.loop import SimMode
+from quad_sim.simulator import SimulatorError
+
+# /clock: ROS default QoS (reliable, volatile, depth 10); rclpy's TimeSource subscribes best
+# effort, which a reliable publisher serves.
+CLOCK_QOS = QoSProfile(depth=10)
+# Real-time mode never runs more than this many periods in one timer tick; when it falls further
+# behind it drops the backlog (and says so) instead of spiralling.
+MAX_CATCH_UP_PERIODS = 10
+
+
+class SimulatorNode(Node):
+    """quad_sim: see the module docstring."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(names.SIM_NODE, **node_kwargs)
+        self.config = declare_parameters(self, SimNodeConfig)
+        self.loop = build_loop(self.config)
+        self._lock_step = self.config.mode == SimMode.LOCK_STEP.value
+        self._odom_msg = Odometry()
+        self._odom_msg.header.frame_id = names.MAP_FRAME
+        self._odom_msg.child_frame_id = names.BASE_FRAME
+        self._clock_msg = Clock()
+        self._odom_pub = self.create_publisher(Odometry, names.ODOM, STREAM)
+        self._clock_pub = self.create_publisher(Clock, names.CLOCK, CLOCK_QOS)
+        self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
+        self._command_sub = self.create_subscription(
+            RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._started_at = None        # wall time of the first published state
+        self._awaiting_ns = None       # lock-step: stamp of the state waiting for its command
+        self._published_at = 0.0       # wall time of the last published state
+        self._newest_command = None    # real-time: newest valid command not applied yet
+        self._status_at = -math.inf
+        self._pacer = None
+        watch_period = min(self.config.command_timeout_s / 4, self.config.status_period_s)
+        self._watchdog = self.create_timer(watch_period, self._on_watchdog, clock=self._steady)
+        if not self.config.wait_for_controller:
+            self._start()
+        else:
+            self.loop.note(f'waiting for a controller: a subscriber on {names.ODOM} and a '
+                           f'publisher on {names.CMD_ROTOR_SPEEDS}')
+        self._publish_status()
+
+    # -- start-up and stepping --------------------------------------------------------------
+
+    def _controller_present(self) -> bool:
+        return (self._odom_pub.get_subscription_count() > 0
+                and self._command_sub.get_publisher_count() > 0)
+
+    def _start(self) -> None:
+        self._started_at = time.monotonic()
+        if not self._lock_step:
+            self._pacer = self.create_timer(
+                self.loop.period_ns * 1e-9 / self.config.real_time_factor, self._on_pace,
+                clock=self._steady)
+        self._publish_state()
+
+    def _publish_state(self) -> None:
+        now_ns = self.loop.time_ns
+        fill_clock(self._clock_msg, now_ns)
+        self._clock_pub.publish(self._clock_msg)
+        fill_odometry(self._odom_msg, self.loop.simulator.rigid_body, now_ns)
+        self._odom_pub.publish(self._odom_msg)
+        self._awaiting_ns = now_ns
+        self._published_at = time.monotonic()
+
+    def _advance(self, command) -> None:
+        """One control period with `command` (None: hold the last), then publish the state."""
+        self.loop.advance(command)
+        self._publish_state()
+        if self.loop.take_changed():
+            self._publish_status()
+
+    def _on_command(self, msg: RotorSpeeds) -> None:
+        stamp = msg.header.stamp
+        stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        command = msg.rotor_speeds.tolist()
+        if not all(math.isfinite(v) for v in command):
+            self.loop.reject(f'rotor speeds not finite: {command}')
+            return
+        if not self._lock_step:
+            self._newest_command = command
+            return
+        if stamp_ns != self._awaiting_ns:
+            # A late answer to a period that already timed out, or a foreign publisher.
+            self.loop.reject(f'stamp {stamp_ns * 1e-9:.6f} s, waiting for '
+                             f'{(self._awaiting_ns or 0) * 1e-9:.6f} s')
+            return
+        self._awaiting_ns = None
+        try:
+            self._advance(command)
+        except SimulatorError as error:
+            self.loop.reject(str(error))
+
+    def _on_pace(self) -> None:
+        """Real-time tick: run the periods that the wall clock says are due."""
+        elapsed = time.monotonic() - self._started_at
+        due = int(elapsed * self.config.real_time_factor * 1e9 // self.loop.period_ns)
+        behind = due - self.loop.steps
+        if behind > MAX_CATCH_UP_PERIODS:
+            # Re-anchor the wall clock: the sim runs slower than asked rather than in bursts.
+            self._started_at += (behind - 1) * self.loop.period_ns * 1e-9 / \
+                self.config.real_time_factor
+            self.loop.note(f'cannot keep real_time_factor {self.config.real_time_factor}: '
+                           f'dropped {behind - 1} periods')
+            behind = 1
+        for _ in range(max(0, behind)):
+            command, self._newest_command = self._newest_command, None
+            self._advance(command)
+
+    def _on_watchdog(self) -> None:
+        now = time.monotonic()
+        if self._started_at is None:
+            if self._controller_present():
+                self.loop.note('controller found: starting')
+                self._start()
+        elif (self._lock_step and self._awaiting_ns is not None
+              and now - self._published_at > self.config.command_timeout_s):
+            self._awaiting_ns = None
+            self._advance(None)
+        if self.loop.take_changed() or now - self._status_at >= self.config.status_period_s:
+            self._publish_status()
+
+    def _publish_status(self) -> None:
+        elapsed = time.monotonic() - self._started_at if self._started_at is not None else 0.0
+        self._status_pub.publish(sim_status_msg(self.loop.report(elapsed)))
+        self._status_at = time.monotonic()
+
+    def _on_reset(self, request, response):
+        response.message = self.loop.request_reset()
+        response.success = True
+        self._publish_status()
+        return response
+
+    def close(self) -> None:
+        """Stop the timers (quad_common.node_main calls this before destroying the node)."""
+        self._watchdog.cancel()
+        if self._pacer is not None:
+            self._pacer.cancel()
+
+
+def main(args=None) -> int:
+    return run_node(SimulatorNode, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,137 @@
+"""The quad_sim node on a private Context: lock-step with a fake controller, timeouts, reset."""
+import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+
+from quad_common import names
+from quad_common.qos import LATCHED, STREAM
+from quad_msgs.msg import RotorSpeeds, SimStatus
+from quad_sim.conversions import rotor_speeds_to_msg, state_from_odometry
+from quad_sim.node import SimulatorNode
+from quad_sim.params import CrazyflieParams
+from tests.ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+
+START = [1.0, 2.0, 1.5]
+
+
+def make_sim(ros_context, ros_executor, **parameters):
+    overrides = [Parameter('initial_position', value=START),
+                 Parameter('command_timeout_s', value=0.2),
+                 Parameter('status_period_s', value=0.2)]
+    overrides += [Parameter(name, value=value) for name, value in parameters.items()]
+    node = SimulatorNode(context=ros_context, parameter_overrides=overrides)
+    ros_executor.add_node(node)
+    return node
+
+
+class FakeController:
+    """Answers every /odom with fixed rotor speeds stamped with the odometry's stamp."""
+
+    def __init__(self, ros_context, ros_executor, speeds, answer=True):
+        self.node = rclpy.create_node('fake_controller', context=ros_context)
+        self.speeds = speeds
+        self.answer = answer
+        self.odometry = []
+        self.statuses = []
+        self.publisher = self.node.create_publisher(RotorSpeeds, names.CMD_ROTOR_SPEEDS, STREAM)
+        self.node.create_subscription(Odometry, names.ODOM, self.on_odom, STREAM)
+        self.node.create_subscription(SimStatus, names.SIM_STATUS, self.statuses.append, LATCHED)
+        ros_executor.add_node(self.node)
+
+    def on_odom(self, msg):
+        self.odometry.append(msg)
+        if self.answer:
+            self.publisher.publish(rotor_speeds_to_msg(self.speeds, msg.header.stamp))
+
+    def sim_time(self):
+        stamp = self.odometry[-1].header.stamp
+        return stamp.sec + stamp.nanosec * 1e-9
+
+
+def test_lock_step_hover_advances_one_period_per_command(ros_context, ros_executor):
+    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    controller = FakeController(ros_context, ros_executor, hover)
+    make_sim(ros_context, ros_executor)
+    assert spin_until(ros_executor, lambda: len(controller.odometry) >= 300, timeout_s=20)
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in controller.odometry]
+    assert stamps[:3] == [0, 2_000_000, 4_000_000]  # 500 Hz, exact nanoseconds
+    assert all(b - a == 2_000_000 for a, b in zip(stamps, stamps[1:]))
+    last = controller.odometry[-1]
+    assert last.header.frame_id == 'map' and last.child_frame_id == 'base_link'
+    state = state_from_odometry(last)
+    assert state.position == pytest.approx(START, abs=1e-9)
+    assert spin_until(ros_executor, lambda: any(
+        s.state == SimStatus.RUNNING for s in controller.statuses), timeout_s=5)
+    assert controller.statuses[0].state in (SimStatus.IDLE, SimStatus.RUNNING)
+    running = [s for s in controller.statuses if s.state == SimStatus.RUNNING][-1]
+    assert running.command_timeouts == 0 and running.mode == SimStatus.MODE_LOCK_STEP
+
+
+def test_missing_command_times_out_and_time_still_advances(ros_context, ros_executor):
+    controller = FakeController(ros_context, ros_executor, [0.0] * 4, answer=False)
+    make_sim(ros_context, ros_executor)
+    # Each period waits command_timeout_s (0.2 s) and then runs on the held command.
+    assert spin_until(ros_executor, lambda: len(controller.odometry) >= 4, timeout_s=10)
+    assert controller.sim_time() == pytest.approx(0.006)
+    assert spin_until(ros_executor, lambda: controller.statuses and
+                      controller.statuses[-1].command_timeouts >= 3, timeout_s=5)
+    status = controller.statuses[-1]
+    assert 'did not come in time' in status.message
+    assert status.state == SimStatus.RUNNING
+
+
+def test_does_not_start_without_a_controller(ros_context, ros_executor):
+    received = []
+    listener = rclpy.create_node('listener', context=ros_context)
+    listener.create_subscription(Odometry, names.ODOM, received.append, STREAM)
+    statuses = []
+    listener.create_subscription(SimStatus, names.SIM_STATUS, statuses.append, LATCHED)
+    ros_executor.add_node(listener)
+    make_sim(ros_context, ros_executor)
+    assert spin_until(ros_executor, lambda: statuses, timeout_s=5)
+    spin_until(ros_executor, lambda: False, timeout_s=0.5)
+    assert received == []
+    assert statuses[-1].state == SimStatus.IDLE
+    assert 'waiting for a controller' in statuses[-1].message
+
+
+def test_reset_service_returns_the_vehicle_to_its_start(ros_context, ros_executor):
+    climb = [CrazyflieParams().hover_rotor_speed * 1.05] * 4
+    controller = FakeController(ros_context, ros_executor, climb)
+    make_sim(ros_context, ros_executor)
+    assert spin_until(ros_executor, lambda: controller.odometry and
+                      controller.odometry[-1].pose.pose.position.z > START[2] + 0.05,
+                      timeout_s=20)
+    client = controller.node.create_client(Trigger, f'/{names.SIM_NODE}/reset')
+    assert client.wait_for_service(timeout_sec=5)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(ros_executor, future.done, timeout_s=5)
+    assert future.result().success
+    time_at_reset = controller.sim_time()
+    assert spin_until(ros_executor, lambda: controller.odometry[-1].pose.pose.position.z <
+                      START[2] + 0.001, timeout_s=5)
+    assert controller.sim_time() >= time_at_reset  # the clock never goes back
+
+
+def test_real_time_mode_paces_by_the_wall_clock(ros_context, ros_executor):
+    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    controller = FakeController(ros_context, ros_executor, hover)
+    make_sim(ros_context, ros_executor, mode='real_time', real_time_factor=2.0,
+             control_rate_hz=100.0)
+    assert spin_until(ros_executor, lambda: controller.odometry, timeout_s=5)
+    spin_until(ros_executor, lambda: False, timeout_s=0.5)
+    # 0.5 s of wall time at factor 2 is about 1 s of sim time; loose bounds (noisy machine).
+    assert 0.05 < controller.sim_time() < 3.0  # lock-step would be far ahead
+    assert spin_until(ros_executor, lambda: any(
+        s.mode == SimStatus.MODE_REAL_TIME for s in controller.statuses), timeout_s=5)
+
+
+def test_bad_parameter_is_a_parameter_error(ros_context):
+    from quad_common.parameters import ParameterError
+    with pytest.raises(ParameterError, match='mode'):
+        SimulatorNode(context=ros_context,
+                      parameter_overrides=[Parameter('mode', value='fast')])
