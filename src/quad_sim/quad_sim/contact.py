@@ -1,68 +1,68 @@
-"""Ground, obstacle and bounds tests of the simulated vehicle against a world (pure, no rclpy).
+"""The world as the simulator sees it: floor, bounds and obstacle boxes (pure, no rclpy).
 
 The world is quad_planner.world.World (`bounds` (6,) and `blocks`, each with `extents` (6,):
-xmin, xmax, ymin, ymax, zmin, zmax, in metres, map frame). The simulator asks these questions at
-every physics sub-step, so the boxes are kept as tuples of floats and tested with plain
-comparisons: a numpy call per sub-step would cost more than the whole test.
+xmin, xmax, ymin, ymax, zmin, zmax, in metres, map frame). The boxes are kept as float arrays for
+the compiled per-sub-step test (quad_sim.dynamics.classify), which `classify` here also uses.
 """
 from __future__ import annotations
 
-import dataclasses
 import enum
-import math
+
+import numpy as np
+
+from quad_sim import dynamics
 
 
 class Contact(enum.Enum):
     """What the vehicle's centre of mass touches after a sub-step."""
 
-    FREE = 'free'
-    OBSTACLE = 'obstacle'            # inside a block (boundary included)
-    OUT_OF_BOUNDS = 'out_of_bounds'  # outside the world's bounds
+    FREE = dynamics.FREE
+    OBSTACLE = dynamics.OBSTACLE            # inside a block (boundary included)
+    OUT_OF_BOUNDS = dynamics.OUT_OF_BOUNDS  # outside the world's bounds
 
 
-@dataclasses.dataclass(frozen=True)
 class WorldGeometry:
-    """The boxes of a world as plain floats: bounds and obstacle blocks [m].
+    """Floor height, bounds and blocks [m] of a world (or of free space above z = 0).
 
-    `floor` is the height that stops a descent (the world's z minimum; 0 with no world).
-    `bounds` None: unbounded, no obstacles (free space above the floor).
+    `floor` stops a descent: the world's z minimum, 0 with no world. Without a world there are
+    no bounds and no obstacles.
     """
 
-    floor: float = 0.0
-    bounds: tuple | None = None
-    blocks: tuple = ()
+    def __init__(self, floor: float = 0.0, bounds=None, blocks=()):
+        self.floor = float(floor)
+        self.bounded = bounds is not None
+        self.bounds = _box(bounds, 'world bounds') if bounds is not None else np.zeros(6)
+        self.blocks = np.array([_box(b, f'block {i}') for i, b in enumerate(blocks)],
+                               dtype=np.float64).reshape(-1, 6)
 
     @classmethod
     def from_world(cls, world) -> WorldGeometry:
         """The geometry of a quad_planner World (or anything with `bounds` and `blocks`)."""
         bounds = _box(world.bounds, 'world bounds')
-        blocks = tuple(_box(block.extents, f'block {index}')
-                       for index, block in enumerate(world.blocks))
-        return cls(floor=bounds[4], bounds=bounds, blocks=blocks)
+        return cls(floor=bounds[4], bounds=bounds,
+                   blocks=[block.extents for block in world.blocks])
+
+    @property
+    def options(self) -> int:
+        """The dynamics option bit of this geometry (BOUNDED or 0)."""
+        return dynamics.BOUNDED if self.bounded else 0
 
     def classify(self, x: float, y: float, z: float):
-        """(Contact, block index or None) of the point (x, y, z) [m].
+        """(Contact, block index or None) of the point (x, y, z) [m]; boxes are closed.
 
         Below the floor is OUT_OF_BOUNDS too: with ground handling on, the simulator puts a
         descending vehicle back on the floor before asking.
         """
-        bounds = self.bounds
-        if bounds is None:
-            return Contact.FREE, None
-        if not (bounds[0] <= x <= bounds[1] and bounds[2] <= y <= bounds[3]
-                and bounds[4] <= z <= bounds[5]):
-            return Contact.OUT_OF_BOUNDS, None
-        for index, (x0, x1, y0, y1, z0, z1) in enumerate(self.blocks):
-            if x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1:
-                return Contact.OBSTACLE, index
-        return Contact.FREE, None
+        code, index = dynamics.classify(self.bounds, self.blocks, self.options,
+                                        float(x), float(y), float(z))
+        return Contact(code), (int(index) if index >= 0 else None)
 
 
-def _box(extents, what: str) -> tuple:
-    values = tuple(float(v) for v in extents)
-    if len(values) != 6 or not all(math.isfinite(v) for v in values):
+def _box(extents, what: str) -> np.ndarray:
+    values = np.asarray(extents, dtype=np.float64).reshape(-1)
+    if values.size != 6 or not np.all(np.isfinite(values)):
         raise ValueError(f'{what} must be 6 finite numbers xmin, xmax, ymin, ymax, zmin, zmax, '
                          f'got {extents!r}')
-    if not (values[0] <= values[1] and values[2] <= values[3] and values[4] <= values[5]):
-        raise ValueError(f'{what} must have min <= max on each axis, got {values}')
+    if not np.all(values[0::2] <= values[1::2]):
+        raise ValueError(f'{what} must have min <= max on each axis, got {values.tolist()}')
     return values

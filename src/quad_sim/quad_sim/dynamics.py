@@ -1,142 +1,220 @@
-"""Rigid-body equations of motion of the quadrotor and their RK4 sub-step (pure, no rclpy).
+"""Equations of motion, RK4 and floor/crash tests of the simulator: compiled kernels (no rclpy).
 
 The seed's equations (7)-(10): rotor thrusts k_F w^2 along body z and reaction moments k_M w^2
-(the mixer of CrazyflieParams), gravity along -z of the world, Newton for the centre of mass,
-Euler's equation J dw/dt = tau - w x J w for the body rates (principal axes: diagonal inertia),
-and the quaternion kinematics dq/dt = q (x) (w, 0) / 2 in ROS order x, y, z, w.
+(CrazyflieParams.mixer), gravity along -z of the world, Newton for the centre of mass, Euler's
+equation J dw/dt = tau - w x J w for the body rates (principal axes: diagonal inertia), and the
+quaternion kinematics dq/dt = q (x) (w, 0) / 2 in ROS order x, y, z, w; optional linear drag
+-R D R^T v (D = diag(c_xy, c_xy, c_z)) and first-order rotor lag, solved exactly over a sub-step
+and sampled at the RK4 stage times.
 
-Why scalar Python instead of numpy: the state has 13 entries and the matrices are 3x3, where a
-numpy call (about 1 us) costs more than the arithmetic it does; plain float expressions on local
-variables make one RK4 sub-step a few microseconds and allocate no arrays (benchmarks/sim.py).
+Why numba: the state has 13 entries, where a numpy call costs more than its arithmetic and plain
+Python floats still cost ~5 us per RK4 sub-step (measured; benchmarks/sim.py). Compiled (cached
+on disk like quad_planner.kernels), a sub-step costs well under a microsecond, and `advance` runs
+all sub-steps of a control period, with the floor and obstacle tests after each, in one call.
+The arrays are preallocated by the simulator and written in place: no allocation per step.
 """
 from __future__ import annotations
 
 import math
 
+import numba
+import numpy as np
+
 from quad_sim.params import CrazyflieParams
 
-# Layout of the flat rigid-body state list used by the integrator.
-POSITION = slice(0, 3)
-VELOCITY = slice(3, 6)
-ORIENTATION = slice(6, 10)   # x, y, z, w
-ANGULAR_VELOCITY = slice(10, 13)
+# Flat rigid-body state: position (3), world velocity (3), quaternion x y z w (4), body rates (3).
 RIGID_BODY_SIZE = 13
 
+# Model vector layout (float64): constants of one vehicle and simulator configuration.
+_INVERSE_MASS, _GRAVITY = 0, 1
+_INVERSE_J = 2            # 3 entries: 1 / J_xx, 1 / J_yy, 1 / J_zz
+_GYRO = 5                 # 3 entries: (J_z - J_y) / J_x, (J_x - J_z) / J_y, (J_y - J_x) / J_z
+_DRAG_XY, _DRAG_Z = 8, 9  # drag coefficients / mass [1/s]
+_MIXER = 10               # 16 entries: CrazyflieParams.mixer, row-major
+_FLOOR = 26               # [m]
+_MOTOR_TAU = 27           # [s]
+MODEL_SIZE = 28
 
-class RigidBodyDynamics:
-    """The equations of motion of one vehicle, constants bound once for fast evaluation.
+# Option bits.
+LAG, DRAG, GROUND, BOUNDED = 1, 2, 4, 8
 
-    `drag`: add linear drag -D R^T v in the body frame, D = diag(c_xy, c_xy, c_z) from the
-    params (an approximation of rotor drag at moderate speed; off by default as in the seed).
-    """
-
-    def __init__(self, params: CrazyflieParams, drag: bool = False):
-        self.params = params
-        self.drag = drag
-        mixer = params.mixer
-        self._thrust_row = tuple(float(v) for v in mixer[0])
-        self._roll_row = tuple(float(v) for v in mixer[1])
-        self._pitch_row = tuple(float(v) for v in mixer[2])
-        self._yaw_row = tuple(float(v) for v in mixer[3])
-        self.rates = _make_rates(params, drag)
-
-    def wrench(self, w0: float, w1: float, w2: float, w3: float):
-        """(collective thrust [N], tau_x, tau_y, tau_z [N m]) of the rotor speeds [rad/s]."""
-        s0, s1, s2, s3 = w0 * w0, w1 * w1, w2 * w2, w3 * w3
-        t, r, p, y = self._thrust_row, self._roll_row, self._pitch_row, self._yaw_row
-        return (t[0] * s0 + t[1] * s1 + t[2] * s2 + t[3] * s3,
-                r[0] * s0 + r[1] * s1 + r[2] * s2 + r[3] * s3,
-                p[0] * s0 + p[1] * s1 + p[2] * s2 + p[3] * s3,
-                y[0] * s0 + y[1] * s1 + y[2] * s2 + y[3] * s3)
-
-    def rk4_step(self, s: list, h: float, wrench_start, wrench_mid, wrench_end) -> None:
-        """Advance the rigid-body state `s` (list, layout above) by `h` [s] in place.
-
-        The wrenches are (thrust, tau_x, tau_y, tau_z) at the start, middle and end of the step
-        (all equal without motor lag). The quaternion is renormalised afterwards.
-        """
-        rates = self.rates
-        px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = s
-        half = 0.5 * h
-
-        a1 = rates(vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, wrench_start)
-        v2x, v2y, v2z = vx + half * a1[0], vy + half * a1[1], vz + half * a1[2]
-        a2 = rates(v2x, v2y, v2z,
-                   qx + half * a1[3], qy + half * a1[4], qz + half * a1[5], qw + half * a1[6],
-                   wx + half * a1[7], wy + half * a1[8], wz + half * a1[9], wrench_mid)
-        v3x, v3y, v3z = vx + half * a2[0], vy + half * a2[1], vz + half * a2[2]
-        a3 = rates(v3x, v3y, v3z,
-                   qx + half * a2[3], qy + half * a2[4], qz + half * a2[5], qw + half * a2[6],
-                   wx + half * a2[7], wy + half * a2[8], wz + half * a2[9], wrench_mid)
-        v4x, v4y, v4z = vx + h * a3[0], vy + h * a3[1], vz + h * a3[2]
-        a4 = rates(v4x, v4y, v4z,
-                   qx + h * a3[3], qy + h * a3[4], qz + h * a3[5], qw + h * a3[6],
-                   wx + h * a3[7], wy + h * a3[8], wz + h * a3[9], wrench_end)
-
-        sixth = h / 6.0
-        s[0] = px + sixth * (vx + 2.0 * (v2x + v3x) + v4x)
-        s[1] = py + sixth * (vy + 2.0 * (v2y + v3y) + v4y)
-        s[2] = pz + sixth * (vz + 2.0 * (v2z + v3z) + v4z)
-        s[3] = vx + sixth * (a1[0] + 2.0 * (a2[0] + a3[0]) + a4[0])
-        s[4] = vy + sixth * (a1[1] + 2.0 * (a2[1] + a3[1]) + a4[1])
-        s[5] = vz + sixth * (a1[2] + 2.0 * (a2[2] + a3[2]) + a4[2])
-        qx += sixth * (a1[3] + 2.0 * (a2[3] + a3[3]) + a4[3])
-        qy += sixth * (a1[4] + 2.0 * (a2[4] + a3[4]) + a4[4])
-        qz += sixth * (a1[5] + 2.0 * (a2[5] + a3[5]) + a4[5])
-        qw += sixth * (a1[6] + 2.0 * (a2[6] + a3[6]) + a4[6])
-        inverse_norm = 1.0 / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-        s[6] = qx * inverse_norm
-        s[7] = qy * inverse_norm
-        s[8] = qz * inverse_norm
-        s[9] = qw * inverse_norm
-        s[10] = wx + sixth * (a1[7] + 2.0 * (a2[7] + a3[7]) + a4[7])
-        s[11] = wy + sixth * (a1[8] + 2.0 * (a2[8] + a3[8]) + a4[8])
-        s[12] = wz + sixth * (a1[9] + 2.0 * (a2[9] + a3[9]) + a4[9])
+# Contact codes returned by `classify` and `advance`.
+FREE, OBSTACLE, OUT_OF_BOUNDS = 0, 1, 2
 
 
-def _make_rates(params: CrazyflieParams, drag: bool):
-    """rates(v, q, w, wrench) -> (dv/dt (3), dq/dt (4), dw/dt (3)) for the vehicle `params`.
-
-    A closure so that the constants are cell variables (fast to read) rather than attributes.
-    """
-    inverse_mass = 1.0 / params.mass
-    gravity = params.gravity
+def model_vector(params: CrazyflieParams, floor: float) -> np.ndarray:
+    """The constants of `params` (and the floor height [m]) in the kernels' layout."""
+    model = np.zeros(MODEL_SIZE)
     jx, jy, jz = params.inertia_xx, params.inertia_yy, params.inertia_zz
-    # Euler's equation per axis: dw_x/dt = (tau_x - (J_z - J_y) w_y w_z) / J_x, and cyclic.
-    gyro_x, gyro_y, gyro_z = (jz - jy) / jx, (jx - jz) / jy, (jy - jx) / jz
-    inverse_jx, inverse_jy, inverse_jz = 1.0 / jx, 1.0 / jy, 1.0 / jz
-    drag_xy = params.drag_coefficient_xy * inverse_mass
-    drag_z = params.drag_coefficient_z * inverse_mass
+    model[_INVERSE_MASS] = 1.0 / params.mass
+    model[_GRAVITY] = params.gravity
+    model[_INVERSE_J:_INVERSE_J + 3] = (1.0 / jx, 1.0 / jy, 1.0 / jz)
+    model[_GYRO:_GYRO + 3] = ((jz - jy) / jx, (jx - jz) / jy, (jy - jx) / jz)
+    model[_DRAG_XY] = params.drag_coefficient_xy / params.mass
+    model[_DRAG_Z] = params.drag_coefficient_z / params.mass
+    model[_MIXER:_MIXER + 16] = params.mixer.ravel()
+    model[_FLOOR] = floor
+    model[_MOTOR_TAU] = params.motor_time_constant
+    return model
 
-    def rates(vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, wrench):
-        thrust, tau_x, tau_y, tau_z = wrench
-        specific_thrust = thrust * inverse_mass
-        # Third column of R(q): the body z axis in the world frame.
-        zx = 2.0 * (qx * qz + qy * qw)
-        zy = 2.0 * (qy * qz - qx * qw)
-        zz = 1.0 - 2.0 * (qx * qx + qy * qy)
-        ax = specific_thrust * zx
-        ay = specific_thrust * zy
-        az = specific_thrust * zz - gravity
-        if drag:
-            xx, xy, xz = (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qz * qw),
-                          2.0 * (qx * qz - qy * qw))
-            yx, yy, yz = (2.0 * (qx * qy - qz * qw), 1.0 - 2.0 * (qx * qx + qz * qz),
-                          2.0 * (qy * qz + qx * qw))
-            # Body-frame velocity R^T v, scaled per axis, rotated back: -R D R^T v / m.
-            bx = drag_xy * (xx * vx + xy * vy + xz * vz)
-            by = drag_xy * (yx * vx + yy * vy + yz * vz)
-            bz = drag_z * (zx * vx + zy * vy + zz * vz)
-            ax -= xx * bx + yx * by + zx * bz
-            ay -= xy * bx + yy * by + zy * bz
-            az -= xz * bx + yz * by + zz * bz
-        return (ax, ay, az,
-                0.5 * (qw * wx + qy * wz - qz * wy),
-                0.5 * (qw * wy + qz * wx - qx * wz),
-                0.5 * (qw * wz + qx * wy - qy * wx),
-                -0.5 * (qx * wx + qy * wy + qz * wz),
-                (tau_x * inverse_jx - gyro_x * wy * wz),
-                (tau_y * inverse_jy - gyro_y * wz * wx),
-                (tau_z * inverse_jz - gyro_z * wx * wy))
 
-    return rates
+@numba.njit(cache=True)
+def wrench(model, r0, r1, r2, r3):
+    """(collective thrust [N], tau_x, tau_y, tau_z [N m]) of four rotor speeds [rad/s]."""
+    s0, s1, s2, s3 = r0 * r0, r1 * r1, r2 * r2, r3 * r3
+    m = _MIXER
+    return (model[m] * s0 + model[m + 1] * s1 + model[m + 2] * s2 + model[m + 3] * s3,
+            model[m + 4] * s0 + model[m + 5] * s1 + model[m + 6] * s2 + model[m + 7] * s3,
+            model[m + 8] * s0 + model[m + 9] * s1 + model[m + 10] * s2 + model[m + 11] * s3,
+            model[m + 12] * s0 + model[m + 13] * s1 + model[m + 14] * s2 + model[m + 15] * s3)
+
+
+@numba.njit(cache=True)
+def rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force):
+    """(dv/dt (3), dq/dt (4), dw/dt (3)) at one state under the wrench `force` (4-tuple)."""
+    thrust, tau_x, tau_y, tau_z = force
+    specific_thrust = thrust * model[_INVERSE_MASS]
+    # Third column of R(q): the body z axis in the world frame.
+    zx = 2.0 * (qx * qz + qy * qw)
+    zy = 2.0 * (qy * qz - qx * qw)
+    zz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    ax = specific_thrust * zx
+    ay = specific_thrust * zy
+    az = specific_thrust * zz - model[_GRAVITY]
+    if drag:
+        xx, xy, xz = (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qz * qw),
+                      2.0 * (qx * qz - qy * qw))
+        yx, yy, yz = (2.0 * (qx * qy - qz * qw), 1.0 - 2.0 * (qx * qx + qz * qz),
+                      2.0 * (qy * qz + qx * qw))
+        # Body-frame velocity R^T v, scaled per axis, rotated back: -R D R^T v / m.
+        bx = model[_DRAG_XY] * (xx * vx + xy * vy + xz * vz)
+        by = model[_DRAG_XY] * (yx * vx + yy * vy + yz * vz)
+        bz = model[_DRAG_Z] * (zx * vx + zy * vy + zz * vz)
+        ax -= xx * bx + yx * by + zx * bz
+        ay -= xy * bx + yy * by + zy * bz
+        az -= xz * bx + yz * by + zz * bz
+    j, g = _INVERSE_J, _GYRO
+    return (ax, ay, az,
+            0.5 * (qw * wx + qy * wz - qz * wy),
+            0.5 * (qw * wy + qz * wx - qx * wz),
+            0.5 * (qw * wz + qx * wy - qy * wx),
+            -0.5 * (qx * wx + qy * wy + qz * wz),
+            tau_x * model[j] - model[g] * wy * wz,
+            tau_y * model[j + 1] - model[g + 1] * wz * wx,
+            tau_z * model[j + 2] - model[g + 2] * wx * wy)
+
+
+@numba.njit(cache=True)
+def rk4_step(body, model, drag, h, force_start, force_mid, force_end):
+    """Advance `body` by `h` [s] in place; wrenches at the start, middle and end of the step.
+
+    The quaternion is renormalised afterwards.
+    """
+    px, py, pz, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = (
+        body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8],
+        body[9], body[10], body[11], body[12])
+    half = 0.5 * h
+    a1 = rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force_start)
+    v2x, v2y, v2z = vx + half * a1[0], vy + half * a1[1], vz + half * a1[2]
+    a2 = rates(model, drag, v2x, v2y, v2z,
+               qx + half * a1[3], qy + half * a1[4], qz + half * a1[5], qw + half * a1[6],
+               wx + half * a1[7], wy + half * a1[8], wz + half * a1[9], force_mid)
+    v3x, v3y, v3z = vx + half * a2[0], vy + half * a2[1], vz + half * a2[2]
+    a3 = rates(model, drag, v3x, v3y, v3z,
+               qx + half * a2[3], qy + half * a2[4], qz + half * a2[5], qw + half * a2[6],
+               wx + half * a2[7], wy + half * a2[8], wz + half * a2[9], force_mid)
+    v4x, v4y, v4z = vx + h * a3[0], vy + h * a3[1], vz + h * a3[2]
+    a4 = rates(model, drag, v4x, v4y, v4z,
+               qx + h * a3[3], qy + h * a3[4], qz + h * a3[5], qw + h * a3[6],
+               wx + h * a3[7], wy + h * a3[8], wz + h * a3[9], force_end)
+    sixth = h / 6.0
+    body[0] = px + sixth * (vx + 2.0 * (v2x + v3x) + v4x)
+    body[1] = py + sixth * (vy + 2.0 * (v2y + v3y) + v4y)
+    body[2] = pz + sixth * (vz + 2.0 * (v2z + v3z) + v4z)
+    for i in range(3):
+        body[3 + i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
+        body[10 + i] += sixth * (a1[7 + i] + 2.0 * (a2[7 + i] + a3[7 + i]) + a4[7 + i])
+    norm = 0.0
+    for i in range(4):
+        body[6 + i] += sixth * (a1[3 + i] + 2.0 * (a2[3 + i] + a3[3 + i]) + a4[3 + i])
+        norm += body[6 + i] * body[6 + i]
+    inverse_norm = 1.0 / math.sqrt(norm)
+    for i in range(4):
+        body[6 + i] *= inverse_norm
+
+
+@numba.njit(cache=True)
+def classify(bounds, blocks, options, x, y, z):
+    """(contact code, block index or -1) of a point [m]: inside a block, out of bounds, free.
+
+    Boxes are closed (a point on a face is inside). Below the floor is out of bounds: with
+    ground handling on, the caller has already put a descending vehicle back on the floor.
+    """
+    if not options & BOUNDED:
+        return FREE, -1
+    if not (bounds[0] <= x <= bounds[1] and bounds[2] <= y <= bounds[3]
+            and bounds[4] <= z <= bounds[5]):
+        return OUT_OF_BOUNDS, -1
+    for index in range(blocks.shape[0]):
+        if (blocks[index, 0] <= x <= blocks[index, 1] and blocks[index, 2] <= y <= blocks[index, 3]
+                and blocks[index, 4] <= z <= blocks[index, 5]):
+            return OBSTACLE, index
+    return FREE, -1
+
+
+@numba.njit(cache=True)
+def rest_on_floor(body, floor):
+    """Stop the vehicle on the floor: no penetration, no sliding, level, yaw kept."""
+    body[2] = floor
+    for i in (3, 4, 5, 10, 11, 12):
+        body[i] = 0.0
+    qx, qy, qz, qw = body[6], body[7], body[8], body[9]
+    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    body[6], body[7], body[8], body[9] = 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+
+
+@numba.njit(cache=True)
+def advance(body, rotors, command, model, options, bounds, blocks, count, h):
+    """`count` sub-steps of `h` [s] holding `command` (4 clipped speeds) from state `body`.
+
+    `rotors` (4,) are the actual rotor speeds, updated in place (equal to the command without
+    motor lag). After each sub-step: floor contact (GROUND), then the block and bounds test.
+    Returns (sub-steps done, contact code, block index or -1, on_ground); on a contact other
+    than FREE the vehicle's velocities are zeroed and the remaining sub-steps skipped.
+    """
+    drag = (options & DRAG) != 0
+    lag = (options & LAG) != 0
+    c0, c1, c2, c3 = command
+    if lag:
+        decay_half = math.exp(-0.5 * h / model[_MOTOR_TAU])
+        decay_full = math.exp(-h / model[_MOTOR_TAU])
+    else:
+        rotors[0], rotors[1], rotors[2], rotors[3] = c0, c1, c2, c3
+        decay_half = decay_full = 0.0
+    force_start = wrench(model, rotors[0], rotors[1], rotors[2], rotors[3])
+    on_ground = False
+    floor = model[_FLOOR]
+    for done in range(1, count + 1):
+        r0, r1, r2, r3 = rotors[0], rotors[1], rotors[2], rotors[3]
+        force_mid = wrench(model, c0 + (r0 - c0) * decay_half, c1 + (r1 - c1) * decay_half,
+                           c2 + (r2 - c2) * decay_half, c3 + (r3 - c3) * decay_half)
+        rotors[0] = c0 + (r0 - c0) * decay_full
+        rotors[1] = c1 + (r1 - c1) * decay_full
+        rotors[2] = c2 + (r2 - c2) * decay_full
+        rotors[3] = c3 + (r3 - c3) * decay_full
+        force_end = wrench(model, rotors[0], rotors[1], rotors[2], rotors[3])
+        rk4_step(body, model, drag, h, force_start, force_mid, force_end)
+        force_start = force_end
+        on_ground = False
+        if options & GROUND and body[2] <= floor:
+            if body[5] <= 0.0:
+                rest_on_floor(body, floor)
+                on_ground = True
+            else:
+                body[2] = floor
+        contact, index = classify(bounds, blocks, options, body[0], body[1], body[2])
+        if contact != FREE:
+            for i in (3, 4, 5, 10, 11, 12):
+                body[i] = 0.0
+            return done, contact, index, on_ground
+    return count, FREE, -1, on_ground

@@ -7,7 +7,8 @@ first-order system (solved exactly over each sub-step, so the lag is stable for 
 constant). After every sub-step the vehicle is tested against the world: the floor (the world's
 z minimum) stops a descent and the vehicle rests there; entering a block, or leaving the bounds
 other than through the floor, is a crash, after which the vehicle stays frozen until `reset`.
-The same inputs give bit-identical outputs (no randomness, no adaptive steps).
+The same inputs give bit-identical outputs (no randomness, no adaptive steps). The arithmetic is
+in the compiled kernels of quad_sim.dynamics; this class validates inputs and keeps the state.
 """
 from __future__ import annotations
 
@@ -17,8 +18,8 @@ import math
 import numpy as np
 
 from quad_common.config import documented, require, require_positive
+from quad_sim import dynamics
 from quad_sim.contact import Contact, WorldGeometry
-from quad_sim.dynamics import RIGID_BODY_SIZE, RigidBodyDynamics
 from quad_sim.params import CrazyflieParams
 from quad_sim.state import VehicleState
 
@@ -78,12 +79,16 @@ class QuadrotorSimulator:
         self.params = params
         self.config = config
         self.geometry = WorldGeometry.from_world(world) if world is not None else WorldGeometry()
-        self._dynamics = RigidBodyDynamics(params, drag=config.drag)
+        self._model = dynamics.model_vector(params, self.geometry.floor)
+        self._options = (self.geometry.options
+                         | (dynamics.LAG if config.motor_lag else 0)
+                         | (dynamics.DRAG if config.drag else 0)
+                         | (dynamics.GROUND if config.ground else 0))
         self._substep = 1.0 / config.physics_rate_hz
         self._limits = (float(params.rotor_speed_min), float(params.rotor_speed_max))
         # Preallocated flat state: the rigid body (dynamics layout) and the actual rotor speeds.
-        self._body = [0.0] * RIGID_BODY_SIZE
-        self._rotors = [0.0] * 4
+        self._body = np.zeros(dynamics.RIGID_BODY_SIZE)
+        self._rotors = np.zeros(4)
         self._time_ns = 0
         self._on_ground = False
         self._crash = None
@@ -95,21 +100,21 @@ class QuadrotorSimulator:
     def state(self) -> VehicleState:
         """A copy of the current state."""
         body = self._body
-        return VehicleState(np.array(body[0:3]), np.array(body[3:6]), np.array(body[6:10]),
-                            np.array(body[10:13]), np.array(self._rotors))
+        return VehicleState(body[0:3].copy(), body[3:6].copy(), body[6:10].copy(),
+                            body[10:13].copy(), self._rotors.copy())
 
     @property
-    def rigid_body(self) -> tuple:
+    def rigid_body(self) -> list:
         """The state as 13 floats: position, velocity (world), quaternion x y z w, body rates.
 
-        The allocation-light accessor for the node's per-step odometry.
+        The allocation-light accessor for the node's per-step odometry (a new list).
         """
-        return tuple(self._body)
+        return self._body.tolist()
 
     @property
     def rotor_speeds(self) -> tuple:
         """[rad/s] the 4 actual rotor speeds."""
-        return tuple(self._rotors)
+        return tuple(self._rotors.tolist())
 
     @property
     def time(self) -> float:
@@ -127,7 +132,7 @@ class QuadrotorSimulator:
 
     @property
     def crash(self) -> StepResult | None:
-        """The step that crashed (contact, block index, message), None while flying."""
+        """The step that crashed (time, contact, block index, message), None while flying."""
         return self._crash
 
     @property
@@ -155,14 +160,14 @@ class QuadrotorSimulator:
         if contact is not Contact.FREE:
             raise SimulatorError(f'initial position ({x:.3f}, {y:.3f}, {z:.3f}) is '
                                  f'{_contact_text(contact, block)}')
-        self._body[:] = [float(v) for v in np.concatenate(
-            [state.position, state.velocity, state.orientation, state.angular_velocity])]
-        self._rotors[:] = [float(v) for v in state.rotor_speeds]
+        self._body[:] = np.concatenate(
+            [state.position, state.velocity, state.orientation, state.angular_velocity])
+        self._rotors[:] = state.rotor_speeds
         self._time_ns = round(time * 1e9)
         self._crash = None
-        self._on_ground = False
-        if self.config.ground and z <= floor:
-            self._rest_on_floor()
+        self._on_ground = self.config.ground and z <= floor
+        if self._on_ground:
+            dynamics.rest_on_floor(self._body, floor)
 
     # -- stepping ---------------------------------------------------------------------------
 
@@ -172,6 +177,8 @@ class QuadrotorSimulator:
         The command is clipped to the rotor speed limits (StepResult.clipped says so); a command
         that is not 4 finite numbers, or a negative/non-finite duration, raises SimulatorError
         and leaves the state unchanged. A crashed vehicle stays frozen; time still advances.
+        The clock counts whole nanoseconds (`time_ns`): a duration is integrated exactly but
+        added to the clock rounded to 1 ns.
         """
         command, clipped = self._clip_command(rotor_speed_command)
         if not (math.isfinite(duration) and duration >= 0.0):
@@ -179,113 +186,40 @@ class QuadrotorSimulator:
         start = self.time
         if self._crash is None and duration > 0.0:
             count = max(1, math.ceil(duration / self._substep - 1e-9))
-            integrate = self._integrate_with_lag if self.config.motor_lag else self._integrate
-            crashed_after = integrate(command, count, duration / count)
-            if crashed_after:
-                self._crash = dataclasses.replace(
-                    self._crash, time=start + crashed_after * (duration / count))
+            h = duration / count
+            geometry = self.geometry
+            done, contact, block, self._on_ground = dynamics.advance(
+                self._body, self._rotors, command, self._model, self._options,
+                geometry.bounds, geometry.blocks, count, h)
+            if contact != dynamics.FREE:
+                self._freeze(Contact(contact), int(block), start + done * h)
         self._time_ns += round(duration * 1e9)
         if self._crash is not None:
             return dataclasses.replace(self._crash, time=self.time, clipped=clipped)
         return StepResult(self.time, False, self._on_ground, clipped)
 
     def _clip_command(self, command):
+        """(4-tuple of floats within the limits, whether any was clipped); SimulatorError."""
         try:
             c0, c1, c2, c3 = command
             values = (float(c0), float(c1), float(c2), float(c3))
+            c0, c1, c2, c3 = values
         except (TypeError, ValueError):
             raise SimulatorError(
                 f'rotor speed command must be 4 numbers, got {command!r}') from None
+        if not (math.isfinite(c0) and math.isfinite(c1) and math.isfinite(c2)
+                and math.isfinite(c3)):
+            raise SimulatorError(f'rotor speed command must be finite, got {values}')
         low, high = self._limits
-        clipped = False
-        result = []
-        for value in values:
-            if not math.isfinite(value):
-                raise SimulatorError(f'rotor speed command must be finite, got {values}')
-            if value < low:
-                value, clipped = low, True
-            elif value > high:
-                value, clipped = high, True
-            result.append(value)
-        return result, clipped
+        if low <= min(values) and max(values) <= high:
+            return values, False
+        return tuple(min(max(v, low), high) for v in values), True
 
-    def _integrate(self, command, count: int, h: float) -> int:
-        """Sub-steps with the rotors at the command at once: one wrench for the whole hold.
-
-        Returns 0, or the number of sub-steps done when the vehicle crashed (the rest skipped).
-        """
-        self._rotors[:] = command
-        wrench = self._dynamics.wrench(*command)
-        rk4_step, body = self._dynamics.rk4_step, self._body
-        for index in range(count):
-            rk4_step(body, h, wrench, wrench, wrench)
-            if self._after_substep():
-                return index + 1
-        return 0
-
-    def _integrate_with_lag(self, command, count: int, h: float) -> int:
-        """Sub-steps with first-order rotor lag, w(t) = c + (w0 - c) exp(-t / tau), exact.
-
-        The rigid body sees the exact rotor speeds at the RK4 stage times (start, middle, end).
-        Returns like `_integrate`.
-        """
-        tau = self.params.motor_time_constant
-        decay_half, decay_full = math.exp(-0.5 * h / tau), math.exp(-h / tau)
-        wrench_of, rk4_step, body = self._dynamics.wrench, self._dynamics.rk4_step, self._body
-        rotors = self._rotors
-        c0, c1, c2, c3 = command
-        start = wrench_of(*rotors)
-        for index in range(count):
-            r0, r1, r2, r3 = rotors
-            middle = wrench_of(c0 + (r0 - c0) * decay_half, c1 + (r1 - c1) * decay_half,
-                               c2 + (r2 - c2) * decay_half, c3 + (r3 - c3) * decay_half)
-            rotors[:] = (c0 + (r0 - c0) * decay_full, c1 + (r1 - c1) * decay_full,
-                         c2 + (r2 - c2) * decay_full, c3 + (r3 - c3) * decay_full)
-            end = wrench_of(*rotors)
-            rk4_step(body, h, start, middle, end)
-            start = end
-            if self._after_substep():
-                return index + 1
-        return 0
-
-    def _after_substep(self) -> bool:
-        """Floor contact and crash tests after a sub-step; True when the vehicle crashed."""
-        body = self._body
-        if self.config.ground and body[2] <= self.geometry.floor:
-            if body[5] <= 0.0:
-                self._rest_on_floor()
-            else:
-                body[2] = self.geometry.floor
-                self._on_ground = False
-        else:
-            self._on_ground = False
-        if self.geometry.bounds is None:
-            return False
-        contact, block = self.geometry.classify(body[0], body[1], body[2])
-        if contact is Contact.FREE:
-            return False
-        self._freeze(contact, block)
-        return True
-
-    def _rest_on_floor(self) -> None:
-        """Stop the vehicle on the floor: no penetration, no sliding, level, yaw kept."""
-        body = self._body
-        body[2] = self.geometry.floor
-        body[3:6] = (0.0, 0.0, 0.0)
-        body[10:13] = (0.0, 0.0, 0.0)
-        qx, qy, qz, qw = body[6:10]
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        body[6:10] = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
-        self._on_ground = True
-
-    def _freeze(self, contact: Contact, block) -> None:
-        body = self._body
-        body[3:6] = (0.0, 0.0, 0.0)
-        body[10:13] = (0.0, 0.0, 0.0)
-        x, y, z = body[0:3]
+    def _freeze(self, contact: Contact, block: int, time: float) -> None:
+        block = block if contact is Contact.OBSTACLE else None
+        x, y, z = self._body[0:3].tolist()
         message = f'crashed at ({x:.3f}, {y:.3f}, {z:.3f}) m: {_contact_text(contact, block)}'
-        self._crash = StepResult(self.time, True, self._on_ground, False, contact, block,
-                                 message)
+        self._crash = StepResult(time, True, self._on_ground, False, contact, block, message)
 
 
 def _contact_text(contact: Contact, block) -> str:
