@@ -1,0 +1,172 @@
+"""Configuration of the trajectory server and the quad-traj CLI: the one home of every option,
+limit and tolerance of quad_trajectory (no rclpy).
+
+The node declares one ROS parameter per field (config/trajectory.yaml documents them under the key
+`quad_trajectory`); the CLI reads the same YAML with quad_common.config.load_config. The pieces
+of the pipeline take the small typed settings built by the methods at the end.
+"""
+import dataclasses
+import math
+
+from quad_common.config import (documented, require, require_choice, require_non_negative,
+                                require_positive)
+from quad_trajectory.minsnap import METHODS
+
+ANALYTIC = 'analytic'
+FINITE_DIFFERENCE = 'finite-difference'
+GRADIENTS = (ANALYTIC, FINITE_DIFFERENCE)
+
+
+@dataclasses.dataclass(frozen=True)
+class TimeOptimizationSettings:
+    """Projected gradient descent on the segment times at fixed total time (seed section 3.3)."""
+
+    gradient: str                 # ANALYTIC or FINITE_DIFFERENCE
+    min_segment_time_s: float     # [s] lower bound of every segment time
+    step_tolerance_s: float       # [s] stop when no segment time moves by more than this
+    max_iterations: int
+    time_budget_s: float          # [s] wall-time budget
+    initial_step_fraction: float  # first trial step moves a time by this fraction of the mean
+    sufficient_decrease: float    # Armijo constant
+    backtracking_factor: float    # step shrink factor of the line search
+    max_backtracks: int
+    finite_difference_step: float  # relative to the shortest segment time
+
+
+@dataclasses.dataclass(frozen=True)
+class FeasibilityLimits:
+    """Vehicle limits that the feasibility check enforces by stretching time uniformly."""
+
+    max_speed_mps: float
+    max_acceleration_mps2: float
+    thrust_fraction: float        # of the vehicle's maximum collective thrust
+    rotor_speed_fraction: float   # of the vehicle's maximum rotor speed
+    samples_per_segment: int
+    scale_tolerance: float        # relative resolution of the time scale's bisection
+    max_time_scale: float
+
+
+@dataclasses.dataclass(frozen=True)
+class RepairSettings:
+    """Collision check against the inflated map and midpoint insertion (Richter et al.)."""
+
+    sample_spacing_fraction: float  # sample spacing along the path, in voxel edges
+    max_rounds: int
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectoryConfig:
+    """Options of the trajectory build (quad_trajectory.builder.build_trajectory), the node and
+    the CLI. SI units."""
+
+    total_time_s: float = documented(
+        0.0, '[s] trajectory duration before feasibility scaling; 0: from max_speed_mps and '
+        'max_acceleration_mps2 (a trapezoidal speed profile over the path length)')
+    max_speed_mps: float = documented(
+        1.5, '[m/s] speed limit: sets the duration when total_time_s is 0 and is enforced by '
+        'the feasibility scaling')
+    max_acceleration_mps2: float = documented(
+        3.0, '[m/s^2] acceleration limit, used like max_speed_mps')
+    solver: str = documented(
+        'direct', "min-snap solver: 'direct' (banded KKT solve, fast) or 'osqp' (the seed's QP)")
+    free_end: bool = documented(
+        False, 'true: velocity, acceleration and jerk at the last waypoint are free; '
+        'false: the trajectory stops there')
+    merge_distance_m: float = documented(
+        0.005, '[m] a waypoint closer than this to the previous one is merged into it')
+    optimize_times: bool = documented(
+        True, 'optimise the segment times at fixed total time (seed section 3.3)')
+    gradient: str = documented(
+        ANALYTIC, "gradient of the cost in the segment times: 'analytic' (exact, from the "
+        "solver) or 'finite-difference' (the seed's, central differences)")
+    min_segment_time_s: float = documented(
+        0.02, '[s] lower bound of a segment time during the optimisation')
+    step_tolerance_s: float = documented(
+        1e-4, '[s] the optimisation stops when no segment time changes by more than this')
+    max_iterations: int = documented(100, 'iteration limit of the time optimisation')
+    time_budget_s: float = documented(
+        0.03, '[s] wall-time budget of the time optimisation (the result so far is kept)')
+    initial_step_fraction: float = documented(
+        0.1, '[-] the first trial step changes a segment time by at most this fraction of the '
+        'mean segment time; later ones start from the Barzilai-Borwein step')
+    sufficient_decrease: float = documented(1e-4, '[-] Armijo constant of the line search')
+    backtracking_factor: float = documented(0.5, '[-] step shrink factor of the line search')
+    max_backtracks: int = documented(30, 'line-search step reductions before giving up')
+    finite_difference_step: float = documented(
+        1e-5, '[-] finite-difference step relative to the shortest segment time')
+    check_feasibility: bool = documented(
+        True, 'stretch time uniformly until the speed, acceleration, thrust and rotor speed '
+        'limits hold')
+    thrust_fraction: float = documented(
+        0.8, '[-] share of the maximum collective thrust the feed-forward may use (the rest is '
+        'left to the feedback)')
+    rotor_speed_fraction: float = documented(
+        0.9, '[-] share of the maximum rotor speed the feed-forward may use')
+    feasibility_samples_per_segment: int = documented(
+        64, 'samples per segment for the limit checks')
+    scale_tolerance: float = documented(
+        1e-3, '[-] relative resolution of the time-scale bisection (thrust, rotor limits)')
+    max_time_scale: float = documented(
+        100.0, '[-] largest uniform time stretch tried before declaring the path infeasible')
+    collision_sample_fraction: float = documented(
+        0.25, '[voxels] spacing of the collision samples along the path, in voxel edges')
+    max_repair_rounds: int = documented(
+        8, 'collision repair rounds (midpoint insertions) before giving up')
+    world_file: str = documented(
+        '', "world JSON for the collision check and repair; '' = no check")
+    map_resolution_m: float = documented(
+        0.0, "[m] voxel edge of the collision map; 0 = the world file's, else quad_planner's "
+        "default")
+    map_margin_m: float = documented(
+        -1.0, "[m] inflation of the collision map; negative = the world file's, else "
+        "quad_planner's default (use the planner's value)")
+    vehicle_file: str = documented(
+        '', "vehicle YAML (config/vehicles/) for the feasibility limits; '' = quad_sim's "
+        "built-in Crazyflie")
+    start_delay_s: float = documented(
+        0.5, '[s] node: the trajectory starts this long after it is published (node clock), so '
+        'that the controller holds it before t = 0')
+    path_sample_step_s: float = documented(
+        0.05, '[s] node: time step of the dense /trajectory_path samples')
+
+    def __post_init__(self):
+        require_non_negative(self, 'total_time_s', 'merge_distance_m', 'map_resolution_m',
+                             'start_delay_s')
+        require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_time_s',
+                         'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
+                         'finite_difference_step', 'scale_tolerance', 'max_time_scale',
+                         'collision_sample_fraction', 'path_sample_step_s')
+        require_choice(self, 'solver', METHODS)
+        require_choice(self, 'gradient', GRADIENTS)
+        for name in ('sufficient_decrease', 'backtracking_factor'):
+            value = getattr(self, name)
+            require(0.0 < value < 1.0, f'{name} must be in (0, 1), got {value!r}')
+        for name in ('thrust_fraction', 'rotor_speed_fraction'):
+            value = getattr(self, name)
+            require(0.0 < value <= 1.0, f'{name} must be in (0, 1], got {value!r}')
+        for name in ('max_iterations', 'max_backtracks', 'max_repair_rounds'):
+            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+        require(self.feasibility_samples_per_segment >= 2,
+                'feasibility_samples_per_segment must be >= 2')
+        require(self.max_time_scale >= 1.0, 'max_time_scale must be >= 1')
+        require(math.isfinite(self.map_margin_m), 'map_margin_m must be a finite number')
+
+    def time_optimization(self) -> TimeOptimizationSettings:
+        return TimeOptimizationSettings(
+            gradient=self.gradient, min_segment_time_s=self.min_segment_time_s,
+            step_tolerance_s=self.step_tolerance_s, max_iterations=self.max_iterations,
+            time_budget_s=self.time_budget_s, initial_step_fraction=self.initial_step_fraction,
+            sufficient_decrease=self.sufficient_decrease,
+            backtracking_factor=self.backtracking_factor, max_backtracks=self.max_backtracks,
+            finite_difference_step=self.finite_difference_step)
+
+    def feasibility_limits(self) -> FeasibilityLimits:
+        return FeasibilityLimits(
+            max_speed_mps=self.max_speed_mps, max_acceleration_mps2=self.max_acceleration_mps2,
+            thrust_fraction=self.thrust_fraction, rotor_speed_fraction=self.rotor_speed_fraction,
+            samples_per_segment=self.feasibility_samples_per_segment,
+            scale_tolerance=self.scale_tolerance, max_time_scale=self.max_time_scale)
+
+    def repair_settings(self) -> RepairSettings:
+        return RepairSettings(sample_spacing_fraction=self.collision_sample_fraction,
+                              max_rounds=self.max_repair_rounds)
