@@ -44,24 +44,44 @@ def test_too_much_yaw_is_dropped_before_roll_and_pitch():
     assert max(speeds) == pytest.approx(PARAMS.rotor_speed_max) or min(speeds) == 0.0
 
 
-def test_too_much_roll_keeps_thrust_and_the_moment_direction():
+def test_too_much_roll_keeps_the_moment_direction_and_uses_the_full_spread():
     thrust, tau = PARAMS.weight, (0.05, 0.02, 1e-4)
     speeds, saturated = MIXER.mix(thrust, tau)
     assert saturated
     u1, tau_x, tau_y, tau_z = produced(speeds)
-    assert u1 == pytest.approx(thrust, rel=1e-9)
     assert tau_x / tau_y == pytest.approx(tau[0] / tau[1], rel=1e-9)
     assert 0 < tau_x < tau[0]
-    # Yaw gets only the room left over; here a rotor is at a limit, so it got less than asked.
-    assert 0 <= tau_z < tau[2]
-    assert np.isclose(max(speeds), PARAMS.rotor_speed_max) or np.isclose(min(speeds), 0.0)
+    assert max(speeds) == pytest.approx(PARAMS.rotor_speed_max)
+    assert min(speeds) == pytest.approx(PARAMS.rotor_speed_min, abs=1e-6)
+    assert u1 == pytest.approx(thrust, rel=0.1), 'the collective moves only a little'
+
+
+def test_zero_thrust_demand_still_gets_its_roll_moment():
+    # An upside-down vehicle asks for no thrust; without roll authority it could not right itself.
+    tau = (2e-3, 0.0, 0.0)
+    speeds, saturated = MIXER.mix(0.0, tau)
+    assert saturated
+    u1, tau_x, tau_y, _ = produced(speeds)
+    assert (tau_x, tau_y) == pytest.approx(tau[:2], abs=1e-12)
+    assert 0.0 < u1 < PARAMS.weight
+    assert min(speeds) == pytest.approx(PARAMS.rotor_speed_min, abs=1e-6)
+
+
+def test_full_thrust_demand_gives_way_to_roll():
+    tau = (2e-3, 0.0, 0.0)
+    speeds, saturated = MIXER.mix(MIXER.max_thrust, tau)
+    assert saturated
+    u1, tau_x, _, _ = produced(speeds)
+    assert tau_x == pytest.approx(tau[0])
+    assert u1 < MIXER.max_thrust
+    assert max(speeds) == pytest.approx(PARAMS.rotor_speed_max)
 
 
 def test_thrust_beyond_the_rotors_is_clipped():
     speeds, saturated = MIXER.mix(10.0, (0.0, 0.0, 0.0))
     assert saturated
     np.testing.assert_allclose(speeds, PARAMS.rotor_speed_max)
-    speeds, saturated = MIXER.mix(-1.0, (1e-3, 0.0, 0.0))
+    speeds, saturated = MIXER.mix(-1.0, (0.0, 0.0, 0.0))
     assert saturated
     np.testing.assert_allclose(speeds, PARAMS.rotor_speed_min)
 
@@ -69,13 +89,24 @@ def test_thrust_beyond_the_rotors_is_clipped():
 @settings(max_examples=200, derandomize=True, deadline=None)
 @given(thrust=st.floats(-1.0, 1.0), tau=st.tuples(*[st.floats(-0.05, 0.05)] * 3),
        layout=st.sampled_from(['plus', 'x']))
-def test_speeds_always_within_limits_and_thrust_kept_when_possible(thrust, tau, layout):
+def test_limits_priorities_and_directions_hold_for_any_demand(thrust, tau, layout):
     params = CrazyflieParams(rotor_layout=layout)
     mixer = RotorMixer(params)
     speeds, saturated = mixer.mix(thrust, tau)
     speeds = np.asarray(speeds)
     assert np.all(speeds >= params.rotor_speed_min) and np.all(speeds <= params.rotor_speed_max)
-    achievable = min(max(thrust, mixer.min_thrust), mixer.max_thrust)
-    assert produced(speeds, params)[0] == pytest.approx(achievable, rel=1e-9, abs=1e-12)
+    u1, *moments = produced(speeds, params)
+    moments = np.asarray(moments)
     if not saturated:
-        np.testing.assert_allclose(produced(speeds, params)[1:], tau, rtol=1e-8, atol=1e-12)
+        np.testing.assert_allclose(produced(speeds, params), [thrust, *tau], rtol=1e-8,
+                                   atol=1e-12)
+        return
+    # Roll/pitch: same direction, never more than asked; yaw: same sign, never more.
+    demanded = np.asarray(tau[:2])
+    if np.linalg.norm(demanded) > 1e-12:
+        cross = moments[0] * demanded[1] - moments[1] * demanded[0]
+        assert abs(cross) <= 1e-9 * np.abs(demanded).max() * np.abs(moments[:2]).max() + 1e-18
+        assert moments[:2] @ demanded >= -1e-15
+        assert np.linalg.norm(moments[:2]) <= np.linalg.norm(demanded) * (1 + 1e-9) + 1e-15
+    assert moments[2] * tau[2] >= -1e-18 and abs(moments[2]) <= abs(tau[2]) * (1 + 1e-9) + 1e-15
+    assert mixer.min_thrust - 1e-12 <= u1 <= mixer.max_thrust + 1e-12

@@ -2,15 +2,18 @@
 
 The inverse of the seed's mixer, eq. (10) (quad_sim CrazyflieParams.mixer_inverse), gives the
 squared rotor speeds, w^2 = M^-1 [u1, tau_x, tau_y, tau_z]. When that asks for speeds outside
-[rotor_speed_min, rotor_speed_max], authority is given up in order of importance for staying in
-the air and upright:
+[rotor_speed_min, rotor_speed_max], authority is given up in order of importance for staying
+upright and in the air, yaw (the weakest axis and the least urgent) always last:
 
-1. the collective thrust is clipped to what the rotors can produce at all;
-2. the roll/pitch moment is scaled down (direction kept) until it fits on top of the thrust;
-3. the yaw moment, the least important and weakest axis, is scaled down to what still fits.
+1. the collective thrust is clipped to what the rotors can produce;
+2. the roll/pitch moment is kept whole if the spread of the rotor speeds allows it, by moving the
+   collective thrust as little as needed (up from a near-zero demand: without it a vehicle that
+   asks for no thrust has no roll/pitch authority and cannot right itself; down from a
+   near-maximum one); if even the full spread is too small, the moment is scaled down (its
+   direction kept) to fill it;
+3. the yaw moment is scaled down to what still fits on top.
 
-Each scale is the largest s in [0, 1] keeping every rotor in range, found in closed form because
-w^2 is affine in s.
+Each step is closed form because w^2 is affine in the collective shift and in the scales.
 """
 from __future__ import annotations
 
@@ -22,7 +25,7 @@ from quad_sim.params import CrazyflieParams
 
 class MixerResult(typing.NamedTuple):
     rotor_speeds: tuple[float, float, float, float]  # [rad/s], rotor order of CrazyflieParams
-    saturated: bool  # the demand was outside the rotor limits and was reduced
+    saturated: bool  # the demand was outside the rotor limits and was changed
 
 
 def _max_scale(base, step, low: float, high: float) -> float:
@@ -41,28 +44,41 @@ class RotorMixer:
 
     def __init__(self, params: CrazyflieParams):
         inverse = params.mixer_inverse.tolist()
-        self._thrust_column = [row[0] for row in inverse]
+        thrust_column = [row[0] for row in inverse]
+        if max(thrust_column) - min(thrust_column) > 1e-9 * max(map(abs, thrust_column)):
+            raise ValueError('RotorMixer needs a layout where collective thrust loads every '
+                             'rotor equally (the plus and x layouts do)')
+        # w^2 of each rotor per newton of collective thrust.
+        self._speed_squared_per_newton = thrust_column[0]
         self._roll_pitch_columns = [(row[1], row[2]) for row in inverse]
         self._yaw_column = [row[3] for row in inverse]
         self._low = params.rotor_speed_min ** 2
         self._high = params.rotor_speed_max ** 2
-        thrust_per_speed_squared = float(params.mixer[0].sum()) / 4.0
-        self.min_thrust = 4.0 * thrust_per_speed_squared * self._low
-        self.max_thrust = 4.0 * thrust_per_speed_squared * self._high
+        self.min_thrust = self._low / self._speed_squared_per_newton
+        self.max_thrust = self._high / self._speed_squared_per_newton
 
     def mix(self, thrust: float, moments) -> MixerResult:
         """Rotor speeds for the collective thrust [N] and body moments (3,) [N m]."""
-        clipped = min(max(thrust, self.min_thrust), self.max_thrust)
-        tau_x, tau_y, tau_z = moments
-        base = [c * clipped for c in self._thrust_column]
-        roll_pitch = [cx * tau_x + cy * tau_y for cx, cy in self._roll_pitch_columns]
         low, high = self._low, self._high
-        roll_pitch_scale = _max_scale(base, roll_pitch, low, high)
-        base = [b + roll_pitch_scale * d for b, d in zip(base, roll_pitch)]
+        clipped = min(max(thrust, self.min_thrust), self.max_thrust)
+        collective = clipped * self._speed_squared_per_newton
+        tau_x, tau_y, tau_z = moments
+        roll_pitch = [cx * tau_x + cy * tau_y for cx, cy in self._roll_pitch_columns]
+        spread = max(roll_pitch) - min(roll_pitch)
+        roll_pitch_scale = 1.0
+        if spread > high - low:
+            roll_pitch_scale = (high - low) / spread
+            roll_pitch = [roll_pitch_scale * d for d in roll_pitch]
+        # Smallest collective shift that brings every rotor into [low, high] (one exists now
+        # that the spread fits).
+        lowest, highest = collective + min(roll_pitch), collective + max(roll_pitch)
+        shift = low - lowest if lowest < low else (high - highest if highest > high else 0.0)
+        base = [collective + shift + d for d in roll_pitch]
         yaw = [c * tau_z for c in self._yaw_column]
         yaw_scale = _max_scale(base, yaw, low, high)
         # The final clip only removes rounding below/above the limits.
         speeds = tuple(math.sqrt(min(max(b + yaw_scale * d, low), high))
                        for b, d in zip(base, yaw))
-        saturated = clipped != thrust or roll_pitch_scale < 1.0 or yaw_scale < 1.0
+        saturated = (clipped != thrust or roll_pitch_scale < 1.0 or shift != 0.0
+                     or yaw_scale < 1.0)
         return MixerResult(speeds, saturated)
