@@ -12,9 +12,10 @@ def random_trajectory(num_axes=4, order=7, seed=3):
                                rng.normal(size=(3, num_axes, order + 1)))
 
 
-@pytest.mark.parametrize('t', [-1.0, 0.0, 0.3, 1.0, 2.2, 3.9, 100.0])
-def test_evaluator_matches_evaluate_derivatives(t):
+@pytest.mark.parametrize('fraction', [0.0, 0.1, 0.35, 0.6, 0.99, 1.0])
+def test_evaluator_matches_evaluate_derivatives(fraction):
     trajectory = random_trajectory()
+    t = fraction * trajectory.duration
     expected = trajectory.evaluate_derivatives(t, 4)
     reference = TrajectoryEvaluator(trajectory).at(t)
     for d, name in enumerate(('position', 'velocity', 'acceleration', 'jerk', 'snap')):
@@ -23,6 +24,22 @@ def test_evaluator_matches_evaluate_derivatives(t):
     assert reference.yaw == pytest.approx(expected[0, 3])
     assert reference.yaw_rate == pytest.approx(expected[1, 3])
     assert reference.yaw_acceleration == pytest.approx(expected[2, 3])
+
+
+def test_outside_the_trajectory_the_reference_is_at_rest():
+    trajectory = random_trajectory()
+    evaluator = TrajectoryEvaluator(trajectory)
+    for t, at in ((-1.0, 0.0), (trajectory.duration + 0.5, trajectory.duration)):
+        reference = evaluator.at(t)
+        values = trajectory.evaluate(at)
+        np.testing.assert_allclose(reference.position, values[:3])
+        assert reference.yaw == pytest.approx(values[3])
+        for name in ('velocity', 'acceleration', 'jerk', 'snap'):
+            assert getattr(reference, name) == (0.0, 0.0, 0.0), name
+        assert reference.yaw_rate == 0.0 and reference.yaw_acceleration == 0.0
+    # At the very end the derivatives are the trajectory's own.
+    np.testing.assert_allclose(evaluator.at(trajectory.duration).snap,
+                               trajectory.evaluate(trajectory.duration, 4)[:3])
 
 
 def test_breakpoints_belong_to_the_later_segment():

@@ -70,7 +70,7 @@ class FlatOutputs:
     @classmethod
     def from_polynomial(cls, trajectory: PiecewisePolynomial, t: float) -> FlatOutputs:
         """The reference of a trajectory with axes x, y, z[, yaw] at time t [s] from its start
-        (clamped into [0, duration] like PiecewisePolynomial.evaluate)."""
+        (at rest at the start/end point outside [0, duration], see TrajectoryEvaluator.at)."""
         return TrajectoryEvaluator(trajectory).at(t)
 
 
@@ -98,6 +98,8 @@ class TrajectoryEvaluator:
         self._breakpoints = trajectory.breakpoints.tolist()
         self._last_segment = trajectory.num_segments - 1
         self.duration = trajectory.duration
+        self._start_hover = self._hover_at(0.0)
+        self._end_hover = self._hover_at(self.duration)
 
     def segment_of(self, t: float) -> int:
         """Index of the segment holding t (t at a breakpoint belongs to the later segment)."""
@@ -105,8 +107,18 @@ class TrajectoryEvaluator:
         return min(max(index, 0), self._last_segment)
 
     def at(self, t: float) -> FlatOutputs:
-        """The reference at time t [s] from the trajectory's start, clamped into [0, duration]."""
-        t = min(max(float(t), 0.0), self.duration)
+        """The reference at time t [s] from the trajectory's start.
+
+        Outside [0, duration] the reference is at rest at the start or end point: every
+        derivative zero. (PiecewisePolynomial.evaluate clamps t and so keeps the end's nonzero
+        derivatives, e.g. the snap that min-snap leaves free, which a controller must not feed
+        forward while holding.)
+        """
+        t = float(t)
+        if t < 0.0:
+            return self._start_hover
+        if t > self.duration:
+            return self._end_hover
         index = self.segment_of(t)
         tau = t - self._breakpoints[index]
         values = (self._matrices[index] @ (tau ** self._exponents)).tolist()
@@ -116,5 +128,8 @@ class TrajectoryEvaluator:
 
     def end(self) -> FlatOutputs:
         """Hover at the trajectory's final position and yaw (what is held after its end)."""
-        final = self.at(self.duration)
-        return FlatOutputs.hover(final.position, final.yaw)
+        return self._end_hover
+
+    def _hover_at(self, t: float) -> FlatOutputs:
+        values = self.trajectory.evaluate(t)
+        return FlatOutputs.hover(values[:3], float(values[3]) if values.size > 3 else 0.0)
