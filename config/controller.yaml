@@ -2,8 +2,10 @@
 #   quad-controller-node --ros-args --params-file config/controller.yaml
 # Every key is a field of quad_control.config.ControllerGains or ControllerNodeConfig (units and
 # meaning there); per-axis lists are x, y, z (world frame for position, body frame for attitude).
-# Gains: translational poles ~4 rad/s (x, y) and ~5.5 rad/s (z), attitude ~25 rad/s (roll, pitch)
-# and 10 rad/s (yaw), damping ~0.9; see tests/quad_control/test_stability.py.
+# Gains: translational poles ~4 rad/s (x, y) and ~5.5 rad/s (z), attitude 25 rad/s (roll, pitch)
+# and 10 rad/s (yaw), damping 0.9, for the lag-free MEAM 620 vehicle. With rotorpy's 72 ms motor
+# lag use attitude_gain [400, 400, 100] and angular_rate_gain [50, 50, 25] (see
+# quad_control/config.py); tests/quad_control/test_stability.py checks both.
 quad_control:
   ros__parameters:
     law: geometric                   # 'geometric' (Lee 2010 + feed-forward) or 'seed' (eq. (15))
@@ -13,6 +15,7 @@ quad_control:
     angular_rate_gain: [45.0, 45.0, 18.0]  # [1/s]   K_w, inertia-scaled (geometric law)
     seed_attitude_gain: [8.9375e-3, 8.9375e-3, 2.89e-3]     # [N m] K_R of the seed law
     seed_angular_rate_gain: [6.435e-4, 6.435e-4, 5.202e-4]  # [N m s/rad] K_w of the seed law
+    max_tilt: 1.0472           # [rad] (60 deg) largest tilt of the desired thrust axis
     min_force_norm: 1.0e-3     # [m/s^2] below: keep the current thrust axis (free fall)
     min_heading_norm: 1.0e-3   # [-] below |b3_d x c1|: heading from the current body x axis
     vehicle_file: ''           # YAML of CrazyflieParams; '' = built-in MEAM 620 Crazyflie

@@ -1,11 +1,18 @@
 """Configuration of the controller: gains and law (`ControllerGains`) and the node's own options
 (`ControllerNodeConfig`). Both are read from the `quad_control` section of config/controller.yaml.
 
-Gain sources: the position gains place the translational error poles at about 4 rad/s (x, y)
-and 5.5 rad/s (z), damping ~0.9; the inertia-scaled attitude gains place the roll/pitch poles at
-about 25 rad/s and yaw at 10 rad/s, damping ~0.9 — a factor 6 of time-scale separation between
-the loops, well below the 500 Hz control rate, and inside the rotors' authority for a 30 deg tilt.
-The closed loop's eigenvalues are checked in tests/quad_control/test_stability.py.
+Gain sources: K_p = w^2 and K_v = 2 zeta w per loop, zeta = 0.9, with w = 4 rad/s (x, y) and
+5.5 rad/s (z) for the position; the inertia-scaled attitude gains with w = 25 rad/s (roll, pitch)
+and 10 rad/s (yaw): a factor ~6 of time-scale separation between the loops, far below the
+500 Hz control rate, and inside the rotors' authority for a 30 deg tilt. Sampled and coupled, the
+closed loop around hover has its least damped pole at zeta ~0.7 and its slowest at -3.6 rad/s
+(tests/quad_control/test_stability.py).
+
+The defaults are for the lag-free MEAM 620 vehicle (the issue's default). With a motor lag as
+long as rotorpy's 72 ms (config/vehicles/crazyflie_rotorpy.yaml, motor lag on) the 25 rad/s
+attitude loop is unstable: use attitude_gain [400, 400, 100] and angular_rate_gain
+[50, 50, 25] (close to rotorpy's own kp_att 310, kd_att 57), stable but lightly damped
+(zeta ~0.1: a first-order lag of that size limits a PD attitude loop).
 """
 from __future__ import annotations
 
@@ -56,6 +63,9 @@ class ControllerGains:
     seed_angular_rate_gain: tuple[float, ...] = documented(
         (6.435e-4, 6.435e-4, 5.202e-4),
         '[N m s/rad] K_w of the seed law, a moment per rad/s of body rate (defaults as above)')
+    max_tilt: float = documented(
+        1.0472, '[rad] largest angle of the desired thrust axis from vertical (60 deg): large '
+        'position errors cannot ask the vehicle to tip over; the vertical demand has priority')
     min_force_norm: float = documented(
         1e-3, '[m/s^2] below this desired mass-normalised force (commanded free fall) the '
         'desired thrust axis stays the current body z axis')
@@ -69,6 +79,8 @@ class ControllerGains:
                                  'angular_rate_gain', 'seed_attitude_gain',
                                  'seed_angular_rate_gain')
         require_positive(self, 'min_force_norm', 'min_heading_norm')
+        require(0.0 < self.max_tilt < math.pi / 2,
+                f'max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}')
 
 
 @dataclasses.dataclass(frozen=True)

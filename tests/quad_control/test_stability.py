@@ -1,0 +1,107 @@
+"""The shipped gains give a stable closed loop: eigenvalues of the sampled system linearised
+numerically around hover (quad_sim's RK4 at 1 kHz, the controller at 500 Hz, zero-order hold).
+
+The state is (p, v, theta, w) with the attitude as a rotation vector theta about hover; one
+control period maps it to the next, x_{k+1} = F(x_k). Stable iff every eigenvalue of dF/dx is
+inside the unit circle; s = ln(lambda) / dt gives the equivalent continuous poles, compared with
+the design in quad_control.config.
+"""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from quad_control.config import ControllerGains, load_controller_config
+from quad_control.controller import SE3Controller
+from quad_control.flat_outputs import FlatOutputs
+from quad_sim.params import CrazyflieParams
+from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
+from quad_sim.state import VehicleState
+from tests.quad_control.test_config import CONFIG
+
+DT = 1.0 / 500.0
+EPS = 1e-6
+HOVER_POINT = (0.0, 0.0, 1.0)
+
+
+def period_map(params, gains, config=SimulatorConfig(ground=False)):
+    controller = SE3Controller(params, gains)
+    simulator = QuadrotorSimulator(params, config)
+    reference = FlatOutputs.hover(HOVER_POINT)
+    lag = config.motor_lag
+
+    def step(x):
+        rotor_offsets = x[12:16] if lag else np.zeros(4)
+        state = VehicleState(position=np.add(HOVER_POINT, x[0:3]), velocity=x[3:6],
+                             orientation=Rotation.from_rotvec(x[6:9]).as_quat(),
+                             angular_velocity=x[9:12],
+                             rotor_speeds=params.hover_rotor_speed + rotor_offsets)
+        simulator.reset(state)
+        command = controller.compute(simulator.state, reference).rotor_speeds
+        simulator.step(command, DT)
+        after = simulator.state
+        parts = [after.position - HOVER_POINT, after.velocity,
+                 Rotation.from_quat(after.orientation).as_rotvec(), after.angular_velocity]
+        if lag:
+            parts.append(after.rotor_speeds - params.hover_rotor_speed)
+        return np.concatenate(parts)
+    return step, 16 if lag else 12
+
+
+def jacobian(step, size):
+    columns = []
+    for i in range(size):
+        dx = np.zeros(size)
+        dx[i] = EPS
+        columns.append((step(dx) - step(-dx)) / (2 * EPS))
+    return np.column_stack(columns)
+
+
+def poles(params, gains, config=SimulatorConfig(ground=False)):
+    step, size = period_map(params, gains, config)
+    np.testing.assert_allclose(step(np.zeros(size)), 0.0, atol=1e-12)  # hover is an equilibrium
+    eigenvalues = np.linalg.eigvals(jacobian(step, size))
+    return eigenvalues, np.log(eigenvalues.astype(complex)) / DT
+
+
+@pytest.mark.parametrize('law', ['geometric', 'seed'])
+def test_shipped_gains_are_stable_around_hover(law):
+    gains, _ = load_controller_config(CONFIG)
+    eigenvalues, continuous = poles(CrazyflieParams(), ControllerGains(
+        **{**gains.__dict__, 'law': law}))
+    assert np.abs(eigenvalues).max() < 1.0
+    # Margin: the slowest pole decays at least as fast as exp(-2 t).
+    assert continuous.real.max() < -2.0
+
+
+def test_poles_are_well_damped():
+    # The loops are coupled (the attitude lags the desired thrust direction) and sampled, so the
+    # poles are not the per-loop design values; they must be well damped and not slow.
+    _, continuous = poles(CrazyflieParams(), ControllerGains())
+    damping = -continuous.real / np.abs(continuous)
+    assert damping.min() > 0.6
+    assert continuous.real.max() < -3.0
+
+
+LAG_TOLERANT = ControllerGains(attitude_gain=(400.0, 400.0, 100.0),
+                               angular_rate_gain=(50.0, 50.0, 25.0))
+# rotorpy's Crazyflie: X layout, k_M ten times larger, 72 ms motor time constant.
+ROTORPY_VEHICLE = CrazyflieParams(rotor_layout='x', moment_coefficient=7.8e-10,
+                                  motor_time_constant=0.072)
+WITH_LAG = SimulatorConfig(ground=False, motor_lag=True)
+
+
+def test_motor_lag_needs_the_slower_attitude_gains():
+    # The shipped 25 rad/s attitude loop is unstable with a 72 ms motor lag; the gains that
+    # quad_control.config recommends for it are stable.
+    shipped, _ = poles(ROTORPY_VEHICLE, ControllerGains(), WITH_LAG)
+    tolerant, _ = poles(ROTORPY_VEHICLE, LAG_TOLERANT, WITH_LAG)
+    assert np.abs(tolerant).max() < 1.0 < np.abs(shipped).max()
+    lag_free, _ = poles(CrazyflieParams(), LAG_TOLERANT)
+    assert np.abs(lag_free).max() < 1.0
+
+
+def test_too_aggressive_attitude_gains_are_detected_as_unstable():
+    # The check can fail: attitude poles far beyond what the 500 Hz sampling supports.
+    gains = ControllerGains(attitude_gain=(4e5, 4e5, 1e5), angular_rate_gain=(1500.0,) * 3)
+    eigenvalues, _ = poles(CrazyflieParams(), gains)
+    assert np.abs(eigenvalues).max() > 1.0
