@@ -14,6 +14,7 @@ between voxel centres differs from the exact distance to the blocks by at most h
 diagonal, so only voxels within that band of the margin need the exact point-to-box distance.
 """
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -38,6 +39,17 @@ _CROSSING_MERGE = 1e-9
 
 class OccupancyMapError(ValueError):
     """Resolution or margin unusable for a world (non-positive, non-finite, too many voxels)."""
+
+
+def resolve_map_settings(world: World, resolution=None, margin=None) -> tuple:
+    """(resolution, margin) [m] to build `world`'s map with: a value that is None (or, as the
+    configuration files write 'unset', a resolution <= 0 or a negative margin) is taken from
+    the world file, else from DEFAULT_RESOLUTION_M / DEFAULT_MARGIN_M."""
+    if resolution is None or resolution <= 0:
+        resolution = DEFAULT_RESOLUTION_M if world.resolution is None else world.resolution
+    if margin is None or margin < 0:
+        margin = DEFAULT_MARGIN_M if world.margin is None else world.margin
+    return float(resolution), float(margin)
 
 
 def grid_shape(world: World, resolution: float) -> tuple:
@@ -153,10 +165,26 @@ class OccupancyMap:
         """(3,) [m] the upper corner of the bounds."""
         return self.bounds[1::2]
 
+    @functools.cached_property
+    def padded_free(self) -> np.ndarray:
+        """uint8 (nx + 2, ny + 2, nz + 2): 1 where free, inside a border of occupied voxels.
+
+        The grid the compiled search and pruning walk: every inner voxel has all 26 neighbours.
+        Built on first use and kept (about one byte per voxel).
+        """
+        padded = np.zeros(tuple(n + 2 for n in self.shape), dtype=np.uint8)
+        padded[1:-1, 1:-1, 1:-1] = ~self.occupied
+        padded.flags.writeable = False
+        return padded
+
     def in_bounds(self, points) -> np.ndarray:
         """bool (n,): each of `points` (n, 3) [m] lies in the closed bounds (False for NaN)."""
         points = as_points(points)
         return np.all((points >= self.low) & (points <= self.high), axis=1)
+
+    def grid_units(self, points) -> np.ndarray:
+        """(n, 3) the points [m] in voxel units from the lower corner ((p - low) / resolution)."""
+        return (as_points(points) - self.low) / self.resolution
 
     def index_of(self, points) -> np.ndarray:
         """(n, 3) int: the voxel containing each point [m].

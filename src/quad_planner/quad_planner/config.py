@@ -1,0 +1,37 @@
+"""Options of the planner, shared by the node (ROS parameters), the CLI and in-process users
+(no rclpy). Documented in config/planner.yaml under the node name `quad_planner`."""
+import dataclasses
+import math
+
+from quad_common.config import documented, require, require_choice
+from quad_planner.pruning import PRUNING_METHODS
+from quad_planner.search import ALGORITHMS
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerConfig:
+    world_file: str = documented(
+        '', 'world JSON (MEAM 620 / rotorpy format) the map is built from; required by the node')
+    resolution: float = documented(
+        0.0, "[m] voxel edge of the occupancy map; 0 = the world file's 'resolution', else 0.1")
+    margin: float = documented(
+        -1.0, "[m] obstacles are inflated by this (voxel centres closer are occupied); "
+        "negative = the world file's 'margin', else 0.2")
+    algorithm: str = documented(
+        'astar', "'astar' (Euclidean heuristic) or 'dijkstra' (zero heuristic); same path cost")
+    pruning: str = documented(
+        'line-of-sight', "waypoint reduction: 'line-of-sight', 'every-third' (the seed paper's) "
+        "or 'none'")
+    frame_id: str = documented(
+        'map', 'frame of goals, odometry, the planned path and the markers')
+
+    def __post_init__(self):
+        require(math.isfinite(self.resolution) and self.resolution >= 0,
+                f"resolution must be a finite number >= 0 (0: the world file's), "
+                f'got {self.resolution!r}')
+        require(math.isfinite(self.margin),
+                f'margin must be a finite number (negative: the world file\'s), '
+                f'got {self.margin!r}')
+        require_choice(self, 'algorithm', ALGORITHMS)
+        require_choice(self, 'pruning', PRUNING_METHODS)
+        require(bool(self.frame_id), 'frame_id must not be empty')

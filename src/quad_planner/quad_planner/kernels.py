@@ -1,0 +1,254 @@
+"""The compiled inner loops of the planner (numba, cached on disk; no rclpy).
+
+They work on the free-space grid padded by one occupied voxel on every side, flattened in C
+order, so that the 26 neighbours of any inner voxel are a fixed set of index offsets and the
+search needs no bounds checks. Coordinates passed in are grid units u = (p - low) / resolution
+of the unpadded grid. Keep this module to plain loops over arrays: the readable definitions are
+in search.py, pruning.py and occupancy.py, and the tests compare against them.
+"""
+import time
+
+import numba
+import numpy as np
+
+_INITIAL_HEAP = 4096
+_CROSSING_MERGE = 1e-9  # as occupancy._CROSSING_MERGE: near-equal face crossings are one
+
+
+@numba.njit(cache=True)
+def neighbour_offsets(padded_shape):
+    """The 26 neighbours: flat index offsets, Euclidean step lengths [voxels] and steps (26, 3)."""
+    ny, nz = padded_shape[1], padded_shape[2]
+    offsets = np.empty(26, dtype=np.int64)
+    costs = np.empty(26, dtype=np.float64)
+    steps = np.empty((26, 3), dtype=np.int64)
+    count = 0
+    for di in range(-1, 2):
+        for dj in range(-1, 2):
+            for dk in range(-1, 2):
+                if di == 0 and dj == 0 and dk == 0:
+                    continue
+                offsets[count] = (di * ny + dj) * nz + dk
+                costs[count] = np.sqrt(float(di * di + dj * dj + dk * dk))
+                steps[count, 0], steps[count, 1], steps[count, 2] = di, dj, dk
+                count += 1
+    return offsets, costs, steps
+
+
+@numba.njit(cache=True, inline='always')
+def _before(f_a, g_a, f_b, g_b):
+    # Lower f first; among equal f the deeper node (larger g) first, which on open ground
+    # follows one of the many equal-cost paths instead of widening over all of them.
+    return f_a < f_b or (f_a == f_b and g_a > g_b)
+
+
+@numba.njit(cache=True)
+def _sift_up(keys_f, keys_g, nodes, slot, i, f, g, node):
+    """Place (f, g, node) at heap position i or above; `slot` maps node -> position."""
+    while i > 0:
+        parent = (i - 1) >> 1
+        if not _before(f, g, keys_f[parent], keys_g[parent]):
+            break
+        keys_f[i], keys_g[i], nodes[i] = keys_f[parent], keys_g[parent], nodes[parent]
+        slot[nodes[i]] = i
+        i = parent
+    keys_f[i], keys_g[i], nodes[i] = f, g, node
+    slot[node] = i
+
+
+@numba.njit(cache=True)
+def _pop(keys_f, keys_g, nodes, slot, size):
+    """Remove and return the first node of a heap of `size` > 0 entries."""
+    top = nodes[0]
+    size -= 1
+    if size > 0:
+        f, g, node = keys_f[size], keys_g[size], nodes[size]
+        i = 0
+        while True:
+            child = 2 * i + 1
+            if child >= size:
+                break
+            if child + 1 < size and _before(keys_f[child + 1], keys_g[child + 1],
+                                            keys_f[child], keys_g[child]):
+                child += 1
+            if not _before(keys_f[child], keys_g[child], f, g):
+                break
+            keys_f[i], keys_g[i], nodes[i] = keys_f[child], keys_g[child], nodes[child]
+            slot[nodes[i]] = i
+            i = child
+        keys_f[i], keys_g[i], nodes[i] = f, g, node
+        slot[node] = i
+    return top
+
+
+_UNSEEN = -1
+_CLOSED = -2
+
+
+@numba.njit(cache=True)
+def _trace_back(start, goal, offsets, came_by):
+    """The flat path start..goal from the direction each node was entered by."""
+    length = 1
+    node = goal
+    while node != start:
+        node -= offsets[came_by[node]]
+        length += 1
+    path = np.empty(length, dtype=np.int64)
+    node = goal
+    for i in range(length - 1, -1, -1):
+        path[i] = node
+        if i > 0:
+            node -= offsets[came_by[node]]
+    return path
+
+
+@numba.njit(cache=True)
+def grid_search(free, padded_shape, start, goal, heuristic_weight):
+    """Best-first search on the padded flat grid `free` (uint8, 1 = free) from `start` to `goal`
+    (flat padded indices); heuristic_weight 1 is A* with the Euclidean heuristic, 0 Dijkstra.
+
+    A binary heap with decrease-key (each open node once, `slot` = its heap position) keeps the
+    heap small. Memory per voxel: 8 B cost, 4 B slot, 1 B entry direction.
+    Returns (path as flat padded indices start..goal, empty if unreachable; expanded nodes;
+    path cost in voxel edges).
+    """
+    ny, nz = padded_shape[1], padded_shape[2]
+    goal_i = goal // (ny * nz)
+    goal_j = (goal - goal_i * ny * nz) // nz
+    goal_k = goal - goal_i * ny * nz - goal_j * nz
+    offsets, costs, steps = neighbour_offsets(padded_shape)
+    cost_to = np.full(free.size, np.inf)
+    slot = np.full(free.size, _UNSEEN, dtype=np.int32)
+    came_by = np.zeros(free.size, dtype=np.uint8)
+    keys_f = np.empty(_INITIAL_HEAP)
+    keys_g = np.empty(_INITIAL_HEAP)
+    nodes = np.empty(_INITIAL_HEAP, dtype=np.int64)
+    cost_to[start] = 0.0
+    _sift_up(keys_f, keys_g, nodes, slot, 0, 0.0, 0.0, start)
+    size = 1
+    expanded = 0
+    while size > 0:
+        node = _pop(keys_f, keys_g, nodes, slot, size)
+        size -= 1
+        slot[node] = _CLOSED
+        expanded += 1
+        if node == goal:
+            return _trace_back(start, goal, offsets, came_by), expanded, cost_to[goal]
+        base = cost_to[node]
+        # The node's offset from the goal; each neighbour's is this plus its step.
+        di = node // (ny * nz) - goal_i
+        dj = (node // nz) % ny - goal_j
+        dk = node % nz - goal_k
+        for d in range(26):
+            neighbour = node + offsets[d]
+            if free[neighbour] == 0 or slot[neighbour] == _CLOSED:
+                continue
+            cost = base + costs[d]
+            if cost >= cost_to[neighbour]:
+                continue
+            cost_to[neighbour] = cost
+            came_by[neighbour] = d
+            ei, ej, ek = di + steps[d, 0], dj + steps[d, 1], dk + steps[d, 2]
+            estimate = cost + heuristic_weight * np.sqrt(float(ei * ei + ej * ej + ek * ek))
+            position = slot[neighbour]
+            # Two call sites on purpose: one shared call after the growth branch makes numba
+            # count references to the (possibly reallocated) heap arrays on every push, 3x
+            # slower.
+            if position != _UNSEEN:
+                _sift_up(keys_f, keys_g, nodes, slot, position, estimate, cost, neighbour)
+                continue
+            if size == keys_f.size:
+                keys_f = np.concatenate((keys_f, np.empty(size)))
+                keys_g = np.concatenate((keys_g, np.empty(size)))
+                nodes = np.concatenate((nodes, np.empty(size, dtype=np.int64)))
+            _sift_up(keys_f, keys_g, nodes, slot, size, estimate, cost, neighbour)
+            size += 1
+    return np.empty(0, dtype=np.int64), expanded, np.inf
+
+
+@numba.njit(cache=True)
+def _is_free_at(free, padded_shape, shape, u0, u1, u2):
+    """Whether the point u (grid units, inside the closed bounds) is in a free voxel."""
+    i = min(int(np.floor(u0)), shape[0] - 1) + 1
+    j = min(int(np.floor(u1)), shape[1] - 1) + 1
+    k = min(int(np.floor(u2)), shape[2] - 1) + 1
+    return free[(i * padded_shape[1] + j) * padded_shape[2] + k] != 0
+
+
+@numba.njit(cache=True)
+def segment_is_free(free, padded_shape, shape, a, b):
+    """Whether the segment a -> b (grid units, both ends inside the closed bounds) lies in free
+    voxels: the ends and one point between each pair of consecutive voxel-face crossings are
+    looked up, exactly as occupancy.OccupancyMap.is_segment_free does."""
+    count = 2
+    for axis in range(3):
+        lo, hi = min(a[axis], b[axis]), max(a[axis], b[axis])
+        count += max(0, int(np.ceil(hi)) - int(np.floor(lo)) - 1)
+    t = np.empty(count)
+    t[0], t[1] = 0.0, 1.0
+    n = 2
+    for axis in range(3):
+        lo, hi = min(a[axis], b[axis]), max(a[axis], b[axis])
+        for plane in range(int(np.floor(lo)) + 1, int(np.ceil(hi))):
+            t[n] = (plane - a[axis]) / (b[axis] - a[axis])
+            n += 1
+    t = np.sort(t)
+    for end in range(2):
+        s = float(end)
+        if not _is_free_at(free, padded_shape, shape, a[0] + s * (b[0] - a[0]),
+                           a[1] + s * (b[1] - a[1]), a[2] + s * (b[2] - a[2])):
+            return False
+    previous = -1.0
+    for m in range(count):
+        # The last of each cluster of near-equal crossings stands for the cluster.
+        if m + 1 < count and t[m + 1] - t[m] <= _CROSSING_MERGE:
+            continue
+        if previous >= 0.0:
+            s = 0.5 * (previous + t[m])
+            if not _is_free_at(free, padded_shape, shape, a[0] + s * (b[0] - a[0]),
+                               a[1] + s * (b[1] - a[1]), a[2] + s * (b[2] - a[2])):
+                return False
+        previous = t[m]
+    return True
+
+
+@numba.njit(cache=True)
+def line_of_sight_pass(free, padded_shape, shape, points, keep):
+    """One sweep of line-of-sight pruning over the kept `points` (grid units): a kept point is
+    dropped when the segment from the last kept point before it to the next kept point after it
+    is free. Updates `keep` in place; returns how many points were dropped."""
+    n = points.shape[0]
+    anchor = 0
+    dropped = 0
+    current = -1
+    for i in range(1, n):
+        if not keep[i]:
+            continue
+        if current < 0:
+            current = i
+            continue
+        # `current` lies between `anchor` and `i`: drop it if anchor -> i is free.
+        if segment_is_free(free, padded_shape, shape, points[anchor], points[i]):
+            keep[current] = False
+            dropped += 1
+        else:
+            anchor = current
+        current = i
+    return dropped
+
+
+def warm_up() -> float:
+    """Compile (or load from the on-disk cache) every kernel; return the seconds it took."""
+    began = time.perf_counter()
+    padded_shape = np.array([4, 4, 4], dtype=np.int64)
+    shape = np.array([2, 2, 2], dtype=np.int64)
+    free = np.zeros(64, dtype=np.uint8)
+    for i in (1, 2):
+        for j in (1, 2):
+            free[(i * 4 + j) * 4 + 1:(i * 4 + j) * 4 + 3] = 1
+    free.flags.writeable = False  # as OccupancyMap.padded_free, so the same compiled code
+    grid_search(free, padded_shape, 21, 42, 1.0)
+    points = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [1.5, 1.5, 1.5]])
+    line_of_sight_pass(free, padded_shape, shape, points, np.ones(3, dtype=np.bool_))
+    segment_is_free(free, padded_shape, shape, points[0], points[2])
+    return time.perf_counter() - began

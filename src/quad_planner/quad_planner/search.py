@@ -1,0 +1,109 @@
+"""A* and Dijkstra on the 26-connected voxel grid of an OccupancyMap (no rclpy).
+
+Edge costs are the Euclidean distances between voxel centres (1, sqrt 2, sqrt 3 voxel edges);
+A* uses the Euclidean distance to the goal centre as its heuristic, which is consistent for these
+costs, so both algorithms return a cheapest grid path (they may pick different ones among equals).
+Start and goal are checked first; every failure is a PlanningError with its code.
+"""
+import dataclasses
+import time
+
+import numpy as np
+
+from quad_planner import kernels
+from quad_planner.errors import PlanningError, PlanningErrorCode
+from quad_planner.occupancy import OccupancyMap
+
+HEURISTIC_WEIGHTS = {'astar': 1.0, 'dijkstra': 0.0}
+"""Factor of the Euclidean heuristic per algorithm: Dijkstra is A* with a zero heuristic."""
+ALGORITHMS = tuple(HEURISTIC_WEIGHTS)
+
+
+@dataclasses.dataclass(frozen=True)
+class SearchResult:
+    """A collision-free grid path from a start to a goal."""
+
+    cells: np.ndarray
+    """(k, 3) int voxel indices from the start's voxel to the goal's, each 26-adjacent to the
+    next."""
+    points: np.ndarray
+    """(m, 3) [m] the metric path: the exact start, the centres of `cells`, the exact goal
+    (an end equal to its voxel centre appears once)."""
+    cost_m: float
+    """[m] length of the centre-to-centre path through `cells` (what the search minimises)."""
+    length_m: float
+    """[m] length of the polyline `points`."""
+    expanded_nodes: int
+    """Voxels taken off the open list and expanded."""
+    time_s: float
+    """[s] wall time of the search."""
+    algorithm: str
+
+
+def polyline_length(points) -> float:
+    """[m] total length of the polyline through `points` (n, 3)."""
+    points = np.asarray(points, dtype=np.float64)
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def _format_point(point) -> str:
+    return '(' + ', '.join(f'{v:.6g}' for v in point) + ')'
+
+
+def _check_end(grid: OccupancyMap, name: str, point: np.ndarray, not_finite: PlanningErrorCode,
+               outside: PlanningErrorCode, occupied: PlanningErrorCode) -> None:
+    if not np.all(np.isfinite(point)):
+        raise PlanningError(not_finite, f'{name} {_format_point(point)} is not a finite point')
+    if not grid.in_bounds(point)[0]:
+        low, high = grid.low, grid.high
+        box = ' x '.join(f'[{lo:g}, {hi:g}]' for lo, hi in zip(low, high))
+        raise PlanningError(outside, f'{name} {_format_point(point)} is outside the world '
+                            f'bounds {box} m')
+    if grid.is_occupied(point)[0]:
+        raise PlanningError(occupied, f'{name} {_format_point(point)} is inside an obstacle '
+                            f'inflated by the {grid.margin:g} m margin')
+
+
+def check_endpoints(grid: OccupancyMap, start, goal) -> tuple:
+    """(start, goal) as float (3,) arrays, or the PlanningError of the first failed check."""
+    start = np.asarray(start, dtype=np.float64).reshape(3)
+    goal = np.asarray(goal, dtype=np.float64).reshape(3)
+    codes = PlanningErrorCode
+    _check_end(grid, 'goal', goal, codes.INVALID_GOAL, codes.GOAL_OUT_OF_BOUNDS,
+               codes.GOAL_OCCUPIED)
+    _check_end(grid, 'start', start, codes.START_OUT_OF_BOUNDS, codes.START_OUT_OF_BOUNDS,
+               codes.START_OCCUPIED)
+    return start, goal
+
+
+def _metric_points(grid: OccupancyMap, cells: np.ndarray, start, goal) -> np.ndarray:
+    centres = grid.center_of(cells)
+    points = np.vstack([start, centres, goal])
+    repeated = np.concatenate(([False], np.all(points[1:] == points[:-1], axis=1)))
+    return points[~repeated]
+
+
+def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> SearchResult:
+    """The cheapest 26-connected grid path from `start` to `goal` [m] (3,), or PlanningError
+    (out of bounds, occupied, unreachable); ValueError for an unknown algorithm."""
+    if algorithm not in HEURISTIC_WEIGHTS:
+        raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {algorithm!r}')
+    start, goal = check_endpoints(occupancy_map, start, goal)
+    began = time.perf_counter()
+    padded = occupancy_map.padded_free
+    padded_shape = np.array(padded.shape, dtype=np.int64)
+    first, last = (np.ravel_multi_index(tuple(occupancy_map.index_of(p)[0] + 1), padded.shape)
+                   for p in (start, goal))
+    flat_path, expanded, cost = kernels.grid_search(padded.ravel(), padded_shape, first, last,
+                                                    HEURISTIC_WEIGHTS[algorithm])
+    elapsed = time.perf_counter() - began
+    if flat_path.size == 0:
+        raise PlanningError(PlanningErrorCode.UNREACHABLE,
+                            f'no collision-free path from {_format_point(start)} to '
+                            f'{_format_point(goal)} at margin {occupancy_map.margin:g} m '
+                            f'({expanded} voxels searched)')
+    cells = np.stack(np.unravel_index(flat_path, padded.shape), axis=1) - 1
+    points = _metric_points(occupancy_map, cells, start, goal)
+    return SearchResult(cells=cells, points=points, cost_m=float(cost) * occupancy_map.resolution,
+                        length_m=polyline_length(points), expanded_nodes=int(expanded),
+                        time_s=elapsed, algorithm=algorithm)

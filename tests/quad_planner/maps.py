@@ -1,0 +1,48 @@
+"""Seeded random maps and an independent scipy reference for the planner tests."""
+import itertools
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from quad_planner.occupancy import OccupancyMap
+
+STEPS = np.array([s for s in itertools.product((-1, 0, 1), repeat=3) if any(s)])
+
+
+def random_map(seed: int, shape=(14, 11, 8), fill: float = 0.3,
+               resolution: float = 0.1) -> OccupancyMap:
+    """A map with voxels occupied independently with probability `fill`."""
+    rng = np.random.default_rng(seed)
+    occupied = rng.random(shape) < fill
+    occupied.flags.writeable = False
+    bounds = np.zeros(6)
+    bounds[1::2] = np.array(shape) * resolution
+    return OccupancyMap(resolution=resolution, margin=0.0, bounds=bounds, occupied=occupied)
+
+
+def free_cells(grid: OccupancyMap, rng, count: int) -> np.ndarray:
+    cells = np.argwhere(~grid.occupied)
+    return cells[rng.choice(len(cells), size=count, replace=False)]
+
+
+def reference_costs(grid: OccupancyMap, source) -> np.ndarray:
+    """Cheapest 26-connected centre-to-centre cost [m] from `source` (3,) to every voxel
+    (inf where unreachable), from scipy's compiled Dijkstra on the explicit graph."""
+    shape = np.array(grid.shape)
+    free = ~grid.occupied
+    rows, cols, weights = [], [], []
+    cells = np.argwhere(free)
+    for step in STEPS:
+        target = cells + step
+        inside = np.all((target >= 0) & (target < shape), axis=1)
+        source_cells, target = cells[inside], target[inside]
+        ok = free[tuple(target.T)]
+        rows.append(np.ravel_multi_index(tuple(source_cells[ok].T), grid.shape))
+        cols.append(np.ravel_multi_index(tuple(target[ok].T), grid.shape))
+        weights.append(np.full(int(ok.sum()), np.linalg.norm(step) * grid.resolution))
+    size = int(np.prod(shape))
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(size, size)).tocsr()
+    start = np.ravel_multi_index(tuple(source), grid.shape)
+    return dijkstra(graph, indices=start).reshape(grid.shape)

@@ -1,0 +1,109 @@
+"""quad_planner.search: A*/Dijkstra optimality against scipy on seeded random maps, path
+validity, and every error case with its code."""
+import numpy as np
+import pytest
+
+from quad_planner.errors import PlanningError, PlanningErrorCode
+from quad_planner.occupancy import OccupancyMap
+from quad_planner.search import plan, polyline_length
+from quad_planner.world import Block, World
+from tests.quad_planner.maps import free_cells, random_map, reference_costs
+
+# (seed, fraction of occupied voxels): the dense maps are fragmented, some pairs unreachable.
+MAPS = [(seed, 0.3) for seed in range(8)] + [(seed, 0.8) for seed in range(8, 14)]
+
+
+def check_path(grid, result, start, goal):
+    cells = result.cells
+    assert not grid.occupied[tuple(cells.T)].any(), 'a path cell is occupied'
+    steps = np.abs(np.diff(cells, axis=0))
+    assert np.all(steps.max(axis=1) == 1), 'consecutive cells must be 26-adjacent'
+    assert cells[0].tolist() == grid.index_of(start)[0].tolist()
+    assert cells[-1].tolist() == grid.index_of(goal)[0].tolist()
+    np.testing.assert_allclose(result.points[0], start)
+    np.testing.assert_allclose(result.points[-1], goal)
+    centres = grid.center_of(cells)
+    assert result.cost_m == pytest.approx(polyline_length(centres), rel=1e-12)
+    assert result.length_m == pytest.approx(polyline_length(result.points), rel=1e-12)
+
+
+@pytest.mark.parametrize('seed, fill', MAPS)
+@pytest.mark.parametrize('algorithm', ['astar', 'dijkstra'])
+def test_path_cost_equals_scipy_dijkstra(seed, fill, algorithm):
+    grid = random_map(seed, fill=fill)
+    rng = np.random.default_rng(100 + seed)
+    start_cell, goal_cell = free_cells(grid, rng, 2)
+    costs = reference_costs(grid, start_cell)
+    # Random points inside the chosen voxels, not only their centres.
+    start, goal = (grid.low + (c + rng.uniform(0.05, 0.95, 3)) * grid.resolution
+                   for c in (start_cell, goal_cell))
+    expected = costs[tuple(goal_cell)]
+    if np.isinf(expected):
+        with pytest.raises(PlanningError) as error:
+            plan(grid, start, goal, algorithm)
+        assert error.value.code == PlanningErrorCode.UNREACHABLE
+        return
+    result = plan(grid, start, goal, algorithm)
+    assert result.cost_m == pytest.approx(expected, rel=1e-9)
+    check_path(grid, result, start, goal)
+    assert result.algorithm == algorithm and result.time_s >= 0
+
+
+def test_astar_expands_fewer_nodes_than_dijkstra_in_open_space():
+    grid = OccupancyMap.from_world(World(bounds=[0, 3, 0, 3, 0, 3]), 0.1, 0.0)
+    astar = plan(grid, [0.05, 0.05, 0.05], [2.95, 2.95, 2.95], 'astar')
+    dijkstra = plan(grid, [0.05, 0.05, 0.05], [2.95, 2.95, 2.95], 'dijkstra')
+    assert astar.cost_m == pytest.approx(dijkstra.cost_m) == pytest.approx(29 * np.sqrt(3) * 0.1)
+    assert astar.expanded_nodes < dijkstra.expanded_nodes / 10
+    assert len(astar.cells) == 30
+
+
+def test_same_cell_start_and_goal():
+    grid = OccupancyMap.from_world(World(bounds=[0, 1, 0, 1, 0, 1]), 0.1, 0.0)
+    result = plan(grid, [0.51, 0.52, 0.53], [0.55, 0.58, 0.59])
+    assert result.cells.tolist() == [[5, 5, 5]] and result.cost_m == 0.0
+    assert len(result.points) == 3  # start, the voxel centre, goal
+
+
+def test_start_on_its_voxel_centre_appears_once():
+    grid = OccupancyMap.from_world(World(bounds=[0, 1, 0, 1, 0, 1]), 0.1, 0.0)
+    result = plan(grid, [0.05, 0.05, 0.05], [0.25, 0.05, 0.05])
+    np.testing.assert_allclose(result.points, [[0.05, 0.05, 0.05], [0.15, 0.05, 0.05],
+                                               [0.25, 0.05, 0.05]])
+
+
+# A wall across x = 1 and a small block beyond it.
+WALLED = World(bounds=[0, 2, 0, 1, 0, 1],
+               blocks=(Block([0.9, 1.1, 0, 1, 0, 1]), Block([1.5, 1.6, 0.4, 0.6, 0.4, 0.6])))
+
+
+@pytest.mark.parametrize('start, goal, code, words', [
+    ([0.2, 0.5, 0.5], [np.nan, 0.5, 0.5], PlanningErrorCode.INVALID_GOAL, 'goal (nan'),
+    ([0.2, 0.5, 0.5], [1.8, np.inf, 0.5], PlanningErrorCode.INVALID_GOAL, 'not a finite'),
+    ([np.nan, 0.5, 0.5], [0.2, 0.6, 0.5], PlanningErrorCode.START_OUT_OF_BOUNDS, 'start'),
+    ([-0.1, 0.5, 0.5], [0.2, 0.6, 0.5], PlanningErrorCode.START_OUT_OF_BOUNDS,
+     'outside the world bounds [0, 2] x [0, 1] x [0, 1]'),
+    ([1.0, 0.5, 0.5], [0.2, 0.5, 0.5], PlanningErrorCode.START_OCCUPIED, 'inflated'),
+    ([0.2, 0.5, 0.5], [0.2, 0.5, 1.5], PlanningErrorCode.GOAL_OUT_OF_BOUNDS, 'goal'),
+    ([0.2, 0.5, 0.5], [1.55, 0.5, 0.5], PlanningErrorCode.GOAL_OCCUPIED, 'goal (1.55'),
+    ([0.2, 0.5, 0.5], [1.8, 0.5, 0.5], PlanningErrorCode.UNREACHABLE, 'no collision-free'),
+])
+def test_errors_have_their_own_code(start, goal, code, words):
+    grid = OccupancyMap.from_world(WALLED, 0.1, 0.05)
+    with pytest.raises(PlanningError) as error:
+        plan(grid, start, goal)
+    assert error.value.code == code
+    assert words in str(error.value)
+
+
+def test_goal_is_checked_before_start():
+    grid = OccupancyMap.from_world(WALLED, 0.1, 0.05)
+    with pytest.raises(PlanningError) as error:
+        plan(grid, [np.nan, 0, 0], [5, 5, 5])
+    assert error.value.code == PlanningErrorCode.GOAL_OUT_OF_BOUNDS
+
+
+def test_unknown_algorithm_is_a_value_error():
+    grid = OccupancyMap.from_world(WALLED, 0.1, 0.05)
+    with pytest.raises(ValueError, match='algorithm'):
+        plan(grid, [0.2, 0.5, 0.5], [0.3, 0.5, 0.5], 'bfs')
