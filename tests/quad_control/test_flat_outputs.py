@@ -1,4 +1,6 @@
 """FlatOutputs construction and the fast trajectory evaluator."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -24,6 +26,9 @@ def test_evaluator_matches_evaluate_derivatives(fraction):
     assert reference.yaw == pytest.approx(expected[0, 3])
     assert reference.yaw_rate == pytest.approx(expected[1, 3])
     assert reference.yaw_acceleration == pytest.approx(expected[2, 3])
+    # The unvalidated per-step construction gives what the validating one would.
+    assert reference == FlatOutputs(**dataclasses.asdict(reference))
+    assert all(isinstance(v, float) for v in reference.position + reference.snap)
 
 
 def test_outside_the_trajectory_the_reference_is_at_rest():

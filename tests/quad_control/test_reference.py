@@ -6,7 +6,6 @@ import pytest
 
 from quad_common.rotations import quaternion_from_yaw
 from quad_control.reference import ControlMode, ReferenceSchedule, heading_of
-from quad_sim.state import VehicleState
 from quad_trajectory.polynomial import PiecewisePolynomial
 
 
@@ -20,30 +19,29 @@ def line(start, end, duration, yaw=0.0):
     return PiecewisePolynomial([duration], coefficients)
 
 
-STATE = VehicleState(position=[1.0, 2.0, 0.5], orientation=quaternion_from_yaw(0.3))
+STATE = ((1.0, 2.0, 0.5), tuple(quaternion_from_yaw(0.3)))
 
 
 def test_hovers_at_the_first_position_and_heading_seen():
     schedule = ReferenceSchedule()
     assert schedule.mode == ControlMode.WAITING
-    reference = schedule.reference_at(0.0, STATE)
+    reference = schedule.reference_at(0.0, *STATE)
     assert schedule.mode == ControlMode.HOVERING
     assert reference.position == (1.0, 2.0, 0.5) and reference.yaw == pytest.approx(0.3)
-    moved = VehicleState(position=[5.0, 5.0, 5.0])
-    assert schedule.reference_at(1.0, moved).position == (1.0, 2.0, 0.5)
+    assert schedule.reference_at(1.0, (5.0, 5.0, 5.0), (0, 0, 0, 1)).position == (1.0, 2.0, 0.5)
 
 
 def test_trajectory_starts_at_its_stamp_and_is_held_after_its_end():
     schedule = ReferenceSchedule()
-    schedule.reference_at(0.0, STATE)
+    schedule.reference_at(0.0, *STATE)
     schedule.submit(line([0, 0, 1], [2, 0, 1], 2.0, yaw=0.1), start_time=1.0)
-    assert schedule.reference_at(0.99, STATE).position == (1.0, 2.0, 0.5)
+    assert schedule.reference_at(0.99, *STATE).position == (1.0, 2.0, 0.5)
     assert schedule.mode == ControlMode.HOVERING and schedule.generation == 0
-    reference = schedule.reference_at(2.0, STATE)
+    reference = schedule.reference_at(2.0, *STATE)
     assert schedule.mode == ControlMode.TRACKING and schedule.generation == 1
     assert reference.position == pytest.approx((1.0, 0.0, 1.0))
     assert reference.velocity == pytest.approx((1.0, 0.0, 0.0))
-    held = schedule.reference_at(3.5, STATE)
+    held = schedule.reference_at(3.5, *STATE)
     assert schedule.mode == ControlMode.HOLDING
     assert held.position == pytest.approx((2.0, 0.0, 1.0)) and held.yaw == pytest.approx(0.1)
     assert held.velocity == (0.0, 0.0, 0.0)
@@ -52,10 +50,10 @@ def test_trajectory_starts_at_its_stamp_and_is_held_after_its_end():
 def test_new_trajectory_replaces_the_old_one_at_its_start():
     schedule = ReferenceSchedule()
     schedule.submit(line([0, 0, 1], [4, 0, 1], 4.0), start_time=0.0)
-    schedule.reference_at(0.5, STATE)
+    schedule.reference_at(0.5, *STATE)
     schedule.submit(line([0, 5, 1], [0, 6, 1], 1.0), start_time=2.0)
-    assert schedule.reference_at(1.5, STATE).position == pytest.approx((1.5, 0.0, 1.0))
-    assert schedule.reference_at(2.5, STATE).position == pytest.approx((0.0, 5.5, 1.0))
+    assert schedule.reference_at(1.5, *STATE).position == pytest.approx((1.5, 0.0, 1.0))
+    assert schedule.reference_at(2.5, *STATE).position == pytest.approx((0.0, 5.5, 1.0))
     assert schedule.generation == 2
     assert schedule.active.start_time == 2.0 and schedule.active.end_time == 3.0
 
@@ -64,8 +62,8 @@ def test_a_newer_pending_trajectory_replaces_an_unstarted_one():
     schedule = ReferenceSchedule()
     schedule.submit(line([0, 0, 1], [1, 0, 1], 1.0), start_time=5.0)
     schedule.submit(line([3, 0, 1], [4, 0, 1], 1.0), start_time=6.0)
-    assert schedule.reference_at(5.5, STATE).position == (1.0, 2.0, 0.5)
-    assert schedule.reference_at(6.0, STATE).position == pytest.approx((3.0, 0.0, 1.0))
+    assert schedule.reference_at(5.5, *STATE).position == (1.0, 2.0, 0.5)
+    assert schedule.reference_at(6.0, *STATE).position == pytest.approx((3.0, 0.0, 1.0))
 
 
 def test_non_finite_start_is_rejected():
@@ -74,5 +72,12 @@ def test_non_finite_start_is_rejected():
 
 
 def test_heading_of_a_tilted_vehicle():
-    q = quaternion_from_yaw(-2.0)
-    assert heading_of(VehicleState(orientation=q)) == pytest.approx(-2.0)
+    yawed = quaternion_from_yaw(-2.0)
+    # A 0.4 rad roll about the body x axis does not change the heading of body x.
+    roll = np.array([np.sin(0.2), 0.0, 0.0, np.cos(0.2)])
+    x1, y1, z1, w1 = yawed
+    x2, y2, z2, w2 = roll
+    tilted = (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+              w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
+    assert heading_of(yawed) == pytest.approx(-2.0)
+    assert heading_of(tilted) == pytest.approx(-2.0)

@@ -90,11 +90,20 @@ class SE3Controller:
 
     def compute(self, state: VehicleState, reference: FlatOutputs) -> ControlOutput:
         """Thrust, moments and rotor speeds that steer `state` onto `reference`."""
+        return self.compute_motion(state.position.tolist(), state.velocity.tolist(),
+                                   state.orientation.tolist(), state.angular_velocity.tolist(),
+                                   reference)
+
+    def compute_motion(self, position, velocity, orientation, angular_velocity,
+                       reference: FlatOutputs) -> ControlOutput:
+        """`compute` for a state given as sequences of floats: position [m] and velocity [m/s]
+        in the world frame, the unit quaternion x, y, z, w and the body rates [rad/s] (the
+        node's path from odometry, which skips building a VehicleState)."""
         gains = self.gains
-        rotation = rotation_from_quaternion(state.orientation.tolist())
-        omega = tuple(state.angular_velocity.tolist())
-        position_error = sub(tuple(state.position.tolist()), reference.position)
-        velocity_error = sub(tuple(state.velocity.tolist()), reference.velocity)
+        rotation = rotation_from_quaternion(orientation)
+        omega = tuple(angular_velocity)
+        position_error = sub(position, reference.position)
+        velocity_error = sub(velocity, reference.velocity)
         force = self._desired_force(position_error, velocity_error, reference.acceleration)
         limited = self._limit_force(force)
         jerk, snap = reference.jerk, reference.snap

@@ -63,6 +63,18 @@ class FlatOutputs:
             object.__setattr__(self, name, value)
 
     @classmethod
+    def _trusted(cls, position, velocity, acceleration, jerk, snap, yaw, yaw_rate,
+                 yaw_acceleration) -> FlatOutputs:
+        """Build without validation from values known to be finite floats (a validated
+        polynomial's, evaluated inside its time span): the per-step path, ~5 us faster."""
+        self = object.__new__(cls)
+        self.__dict__.update(position=tuple(position), velocity=tuple(velocity),
+                             acceleration=tuple(acceleration), jerk=tuple(jerk),
+                             snap=tuple(snap), yaw=yaw, yaw_rate=yaw_rate,
+                             yaw_acceleration=yaw_acceleration)
+        return self
+
+    @classmethod
     def hover(cls, position, yaw: float = 0.0) -> FlatOutputs:
         """Hold `position` [m] at heading `yaw` [rad]: every derivative zero."""
         return cls(position=position, yaw=yaw)
@@ -122,9 +134,8 @@ class TrajectoryEvaluator:
         index = self.segment_of(t)
         tau = t - self._breakpoints[index]
         values = (self._matrices[index] @ (tau ** self._exponents)).tolist()
-        return FlatOutputs(position=values[0:3], velocity=values[4:7],
-                           acceleration=values[8:11], jerk=values[12:15], snap=values[16:19],
-                           yaw=values[3], yaw_rate=values[7], yaw_acceleration=values[11])
+        return FlatOutputs._trusted(values[0:3], values[4:7], values[8:11], values[12:15],
+                                    values[16:19], values[3], values[7], values[11])
 
     def end(self) -> FlatOutputs:
         """Hover at the trajectory's final position and yaw (what is held after its end)."""

@@ -12,7 +12,6 @@ import enum
 import math
 
 from quad_control.flat_outputs import FlatOutputs, TrajectoryEvaluator
-from quad_sim.state import VehicleState
 from quad_trajectory.polynomial import PiecewisePolynomial
 
 
@@ -25,9 +24,10 @@ class ControlMode(enum.IntEnum):
     HOLDING = 3   # the trajectory has ended: holding its final reference
 
 
-def heading_of(state: VehicleState) -> float:
-    """[rad] yaw of the body x axis of `state` projected on the world xy plane."""
-    x, y, z, w = state.orientation.tolist()
+def heading_of(orientation) -> float:
+    """[rad] yaw of the body x axis of a unit quaternion (x, y, z, w) projected on the world
+    xy plane."""
+    x, y, z, w = orientation
     return math.atan2(2.0 * (x * y + z * w), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -58,8 +58,9 @@ class ReferenceSchedule:
         self.pending = ScheduledTrajectory(trajectory, start_time)
         return self.pending
 
-    def reference_at(self, t: float, state: VehicleState) -> FlatOutputs:
-        """The reference at time t [s] for a vehicle in `state` (used for the first hover)."""
+    def reference_at(self, t: float, position, orientation) -> FlatOutputs:
+        """The reference at time t [s] for a vehicle at `position` [m] with the unit quaternion
+        `orientation` (x, y, z, w): they set the first hover point and heading."""
         pending = self.pending
         if pending is not None and t >= pending.start_time:
             self.active, self.pending = pending, None
@@ -67,7 +68,7 @@ class ReferenceSchedule:
         active = self.active
         if active is None:
             if self.hover_reference is None:
-                self.hover_reference = FlatOutputs.hover(state.position, heading_of(state))
+                self.hover_reference = FlatOutputs.hover(position, heading_of(orientation))
             self.mode = ControlMode.HOVERING
             return self.hover_reference
         if t <= active.end_time:

@@ -1,0 +1,188 @@
+"""The quad_control node: the SE3 controller on the ROS graph (console script
+quad-controller-node).
+
+Subscribes /trajectory (quad_msgs/PolynomialTrajectory, LATCHED) and /odom (STREAM). For every
+odometry message, at its stamp t (sim time):
+
+1. the reference at t (quad_control.reference: hover at the first position seen until a
+   trajectory starts at its header stamp, then the trajectory at t - start, then its end point;
+   a newer trajectory replaces the current one at its own start stamp);
+2. the control law; /cmd_rotor_speeds stamped t is published *first*, because in lock-step the
+   simulator waits for exactly that stamp and steps while this node finishes;
+3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
+4. /control/status (LATCHED): WAITING at start-up, then on every state change, on every received
+   or rejected trajectory, and every status_period_s of sim time, with the RMS and maximum of
+   the position error over the current trajectory (or the hover before it).
+
+A malformed trajectory is rejected with a warning in the status and the previous one is kept; a
+malformed odometry message gets no command (the simulator's timeout then reports it) and a
+warning in the status. Per-message work reuses prebuilt messages and logs nothing.
+"""
+from __future__ import annotations
+
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
+
+from quad_common import names
+from quad_common.node_main import run_node
+from quad_common.parameters import declare_parameters
+from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import stamp_to_nanoseconds
+from quad_control.config import ControllerGains, ControllerNodeConfig
+from quad_control.controller import SE3Controller
+from quad_control.conversions import (control_status_msg, fill_reference_odometry,
+                                      fill_tracking_error, motion_from_odometry)
+from quad_control.reference import ControlMode, ReferenceSchedule
+from quad_control.status import ControlStatusReport, TrackingStatistics
+from quad_sim.conversions import MessageError
+from quad_sim.params import CrazyflieParams
+from quad_trajectory.conversions import TrajectoryMessageError, trajectory_from_msg
+
+_MODE_TEXT = {
+    ControlMode.WAITING: 'waiting for odometry',
+    ControlMode.HOVERING: 'no trajectory: hovering at the first position seen',
+    ControlMode.TRACKING: 'tracking the trajectory',
+    ControlMode.HOLDING: 'trajectory ended: holding its final point',
+}
+
+
+def load_vehicle(path: str) -> CrazyflieParams:
+    """The vehicle of `vehicle_file` ('' = the built-in MEAM 620 Crazyflie); ConfigError."""
+    return CrazyflieParams.from_yaml(path) if path else CrazyflieParams()
+
+
+class ControllerNode(Node):
+    """quad_control: see the module docstring."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(names.CONTROLLER_NODE, **node_kwargs)
+        self.gains = declare_parameters(self, ControllerGains)
+        self.config = declare_parameters(self, ControllerNodeConfig)
+        self.controller = SE3Controller(load_vehicle(self.config.vehicle_file), self.gains)
+        self.schedule = ReferenceSchedule()
+        self.statistics = TrackingStatistics()
+        self.commands = 0
+        self.saturated_commands = 0
+        self._time_ns = 0
+        self._generation = 0
+        self._mode = ControlMode.WAITING
+        self._message = _MODE_TEXT[ControlMode.WAITING]
+        self._odometry_error = ''
+        self._status_due_ns = 0
+        self._status_period_ns = round(self.config.status_period_s * 1e9)
+        self._build_messages()
+        self._command_pub = self.create_publisher(RotorSpeeds, names.CMD_ROTOR_SPEEDS, STREAM)
+        self._reference_pub = self.create_publisher(Odometry, names.REFERENCE, STREAM)
+        self._error_pub = self.create_publisher(TrackingError, names.TRACKING_ERROR, STREAM)
+        self._status_pub = self.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
+        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
+                                 LATCHED)
+        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM)
+        self._publish_status()
+
+    def _build_messages(self) -> None:
+        """The per-step messages, built once and refilled (frame ids never change)."""
+        self._command_msg = RotorSpeeds()
+        self._command_msg.header.frame_id = self.config.base_frame
+        self._reference_msg = Odometry()
+        self._reference_msg.header.frame_id = self.config.map_frame
+        self._reference_msg.child_frame_id = self.config.base_frame
+        self._error_msg = TrackingError()
+        self._error_msg.header.frame_id = self.config.map_frame
+
+    # -- callbacks ------------------------------------------------------------------------------
+
+    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
+        frame = msg.header.frame_id
+        try:
+            if frame not in ('', self.config.map_frame):
+                raise TrajectoryMessageError(
+                    f'trajectory frame {frame!r} is not the map frame {self.config.map_frame!r}')
+            trajectory = trajectory_from_msg(msg)
+        except TrajectoryMessageError as error:
+            self._message = f'rejected a trajectory, keeping the previous one: {error}'
+            self.get_logger().warning(self._message)
+        else:
+            scheduled = self.schedule.submit(
+                trajectory, stamp_to_nanoseconds(msg.header.stamp) * 1e-9)
+            self._message = (f'trajectory received: {trajectory.num_segments} segments, '
+                             f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
+        self._publish_status()
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        try:
+            if msg.header.frame_id != self.config.map_frame:
+                raise MessageError(f'odometry frame {msg.header.frame_id!r} is not '
+                                   f'{self.config.map_frame!r}')
+            motion = motion_from_odometry(msg)
+        except MessageError as error:
+            self._reject_odometry(msg.header.stamp, str(error))
+            return
+        stamp_ns = motion.stamp_ns
+        reference = self.schedule.reference_at(stamp_ns * 1e-9, motion.position,
+                                               motion.orientation)
+        output = self.controller.compute_motion(motion.position, motion.velocity,
+                                                motion.orientation, motion.angular_velocity,
+                                                reference)
+        command = self._command_msg
+        command.header.stamp = msg.header.stamp
+        command.rotor_speeds = output.rotor_speeds
+        self._command_pub.publish(command)
+        # The simulator can step now; the rest only reports.
+        fill_reference_odometry(self._reference_msg, reference, output, stamp_ns)
+        self._reference_pub.publish(self._reference_msg)
+        fill_tracking_error(self._error_msg, output, stamp_ns)
+        self._error_pub.publish(self._error_msg)
+        self._account(stamp_ns, output.saturated, self._error_msg.position_error_norm)
+
+    # -- status ---------------------------------------------------------------------------------
+
+    def _account(self, stamp_ns: int, saturated: bool, error_norm: float) -> None:
+        """Counters and statistics of one command; status on a change or when due."""
+        self._time_ns = stamp_ns
+        self.commands += 1
+        self.saturated_commands += saturated
+        changed = False
+        if self.schedule.generation != self._generation:
+            self._generation = self.schedule.generation
+            self.statistics.reset()
+            changed = True
+        self.statistics.add(error_norm)
+        if self.schedule.mode != self._mode:
+            self._mode = self.schedule.mode
+            self._message = _MODE_TEXT[self._mode]
+            changed = True
+        if changed or stamp_ns >= self._status_due_ns:
+            self._publish_status()
+
+    def _reject_odometry(self, stamp, error: str) -> None:
+        """Warn (log and status) when the reason changes, not for every bad message."""
+        if error != self._odometry_error:
+            self._odometry_error = error
+            self._message = (f'no command for the odometry at '
+                             f'{stamp_to_nanoseconds(stamp) * 1e-9:.3f} s: {error}')
+            self.get_logger().warning(self._message)
+            self._publish_status()
+
+    def status_report(self) -> ControlStatusReport:
+        active = self.schedule.active
+        return ControlStatusReport(
+            time=self._time_ns * 1e-9, mode=self._mode, message=self._message,
+            trajectory_start_s=active.start_time if active else 0.0,
+            trajectory_end_s=active.end_time if active else 0.0,
+            position_error_norm=self.statistics.latest,
+            position_error_rms=self.statistics.rms, position_error_max=self.statistics.maximum,
+            commands=self.commands, saturated_commands=self.saturated_commands)
+
+    def _publish_status(self) -> None:
+        self._status_pub.publish(control_status_msg(self.status_report(), self.config.map_frame))
+        self._status_due_ns = self._time_ns + self._status_period_ns
+
+
+def main(args=None) -> int:
+    return run_node(ControllerNode, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

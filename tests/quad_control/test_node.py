@@ -1,0 +1,169 @@
+"""The quad_control node alone on a private Context, driven by a test node that plays the
+simulator: stamps, frames, the reference rules, bad input, parameters."""
+import numpy as np
+import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+
+from quad_common import names
+from quad_common.config import ConfigError
+from quad_common.parameters import ParameterError
+from quad_common.qos import LATCHED, STREAM
+from quad_common.rotations import quaternion_to_matrix
+from quad_common.stamps import nanoseconds_to_stamp, seconds_to_stamp
+from quad_control.node import ControllerNode
+from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
+from quad_sim.conversions import odometry_from_state
+from quad_sim.params import CrazyflieParams
+from quad_sim.state import VehicleState
+from quad_trajectory.conversions import trajectory_to_msg
+from tests.quad_control.test_reference import line
+from tests.ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+
+START = (1.0, 2.0, 1.5)
+PERIOD_NS = 2_000_000
+
+
+class FakeSimulator:
+    """Publishes /odom of a fixed state on demand and records everything the controller sends."""
+
+    def __init__(self, ros_context, ros_executor):
+        self.node = rclpy.create_node('fake_sim', context=ros_context)
+        self.executor = ros_executor
+        self.commands, self.references, self.errors, self.statuses = [], [], [], []
+        self.odom_pub = self.node.create_publisher(Odometry, names.ODOM, STREAM)
+        self.trajectory_pub = self.node.create_publisher(PolynomialTrajectory, names.TRAJECTORY,
+                                                         LATCHED)
+        for msg_type, topic, sink, qos in (
+                (RotorSpeeds, names.CMD_ROTOR_SPEEDS, self.commands, STREAM),
+                (Odometry, names.REFERENCE, self.references, STREAM),
+                (TrackingError, names.TRACKING_ERROR, self.errors, STREAM),
+                (ControlStatus, names.CONTROL_STATUS, self.statuses, LATCHED)):
+            self.node.create_subscription(msg_type, topic, sink.append, qos)
+        ros_executor.add_node(self.node)
+
+    def connected(self, controller):
+        return spin_until(self.executor, lambda: (
+            self.odom_pub.get_subscription_count() > 0
+            and controller.count_subscribers(names.TRAJECTORY) > 0
+            and self.node.count_publishers(names.CMD_ROTOR_SPEEDS) > 0 and self.statuses),
+            timeout_s=10)
+
+    def step(self, stamp_ns, state=VehicleState(position=START), frame_id='map'):
+        """Publish one odometry and wait for its command."""
+        msg = odometry_from_state(state, nanoseconds_to_stamp(stamp_ns), frame_id=frame_id)
+        count = len(self.commands)
+        self.odom_pub.publish(msg)
+        return spin_until(self.executor, lambda: len(self.commands) > count, timeout_s=5)
+
+    def wait_for_status(self, predicate):
+        return spin_until(self.executor, lambda: self.statuses and predicate(self.statuses[-1]),
+                          timeout_s=5)
+
+
+@pytest.fixture
+def rig(ros_context, ros_executor):
+    controller = ControllerNode(context=ros_context, parameter_overrides=[
+        Parameter('status_period_s', value=0.1)])
+    ros_executor.add_node(controller)
+    sim = FakeSimulator(ros_context, ros_executor)
+    assert sim.connected(controller)
+    return controller, sim
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_waiting_at_start_then_hovering_at_the_first_position(rig):
+    controller, sim = rig
+    assert sim.statuses[0].state == ControlStatus.WAITING
+    for k in range(5):
+        assert sim.step(k * PERIOD_NS)
+    assert spin_until(sim.executor, lambda: len(sim.errors) >= 5 and len(sim.references) >= 5)
+    assert [stamp_ns(m) for m in sim.commands] == [k * PERIOD_NS for k in range(5)]
+    command = sim.commands[-1]
+    assert command.header.frame_id == 'base_link'
+    np.testing.assert_allclose(command.rotor_speeds, CrazyflieParams().hover_rotor_speed,
+                               rtol=1e-9)
+    reference = sim.references[-1]
+    assert stamp_ns(reference) == 4 * PERIOD_NS
+    assert reference.header.frame_id == 'map' and reference.child_frame_id == 'base_link'
+    p = reference.pose.pose.position
+    assert (p.x, p.y, p.z) == START
+    assert stamp_ns(sim.errors[-1]) == 4 * PERIOD_NS and sim.errors[-1].position_error_norm == 0
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.HOVERING and s.commands == 1)
+    assert controller.commands == 5 and controller.saturated_commands == 0
+
+
+def test_trajectory_starts_at_its_stamp_and_ends_holding(rig):
+    controller, sim = rig
+    sim.step(0)
+    trajectory = line(START, (2.0, 2.0, 1.5), 0.01)
+    sim.trajectory_pub.publish(trajectory_to_msg(trajectory, seconds_to_stamp(0.004)))
+    assert sim.wait_for_status(lambda s: 'trajectory received' in s.message)
+    sim.step(PERIOD_NS)
+    assert sim.statuses[-1].state == ControlStatus.HOVERING
+    sim.step(2 * PERIOD_NS)
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.TRACKING)
+    status = sim.statuses[-1]
+    assert status.trajectory_start_s == pytest.approx(0.004)
+    assert status.trajectory_end_s == pytest.approx(0.014)
+    sim.step(5 * PERIOD_NS)
+    assert spin_until(sim.executor, lambda: len(sim.references) >= 4)
+    # At t = 0.010 s the reference is 0.006 s into the 0.01 s line: x = 1.6.
+    assert sim.references[-1].pose.pose.position.x == pytest.approx(1.6)
+    # The twist is in the desired body frame: rotated back it is the line's 100 m/s along x.
+    o, v = sim.references[-1].pose.pose.orientation, sim.references[-1].twist.twist.linear
+    world = quaternion_to_matrix([o.x, o.y, o.z, o.w]) @ [v.x, v.y, v.z]
+    np.testing.assert_allclose(world, [100.0, 0.0, 0.0], atol=1e-9)
+    sim.step(10 * PERIOD_NS)
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.HOLDING)
+    assert spin_until(sim.executor, lambda: len(sim.references) >= 5)
+    assert sim.references[-1].pose.pose.position.x == pytest.approx(2.0)
+    status = sim.statuses[-1]
+    # Statistics cover the trajectory only (the vehicle never moves): errors 0 m at its start
+    # (0.004 s), 0.6 m at 0.010 s and 1.0 m at the held end.
+    assert status.position_error_max == pytest.approx(1.0)
+    assert status.position_error_rms == pytest.approx(np.sqrt((0.6 ** 2 + 1.0) / 3))
+
+
+def test_bad_trajectory_is_rejected_and_the_old_one_kept(rig):
+    controller, sim = rig
+    sim.step(0)
+    sim.trajectory_pub.publish(trajectory_to_msg(line(START, (1.0, 3.0, 1.5), 10.0),
+                                                 seconds_to_stamp(0.002)))
+    assert sim.wait_for_status(lambda s: 'trajectory received' in s.message)
+    bad = trajectory_to_msg(line(START, (9.0, 9.0, 9.0), 1.0), seconds_to_stamp(0.002))
+    bad.x = bad.x[:-1]
+    sim.trajectory_pub.publish(bad)
+    assert sim.wait_for_status(lambda s: 'rejected' in s.message and 'x has 1' in s.message)
+    wrong_frame = trajectory_to_msg(line(START, (9.0, 9.0, 9.0), 1.0), seconds_to_stamp(0.002),
+                                    frame_id='odom')
+    sim.trajectory_pub.publish(wrong_frame)
+    assert sim.wait_for_status(lambda s: 'rejected' in s.message and 'odom' in s.message)
+    sim.step(5 * PERIOD_NS)
+    assert spin_until(sim.executor, lambda: len(sim.references) >= 2)
+    assert sim.references[-1].pose.pose.position.y == pytest.approx(2.0 + 0.008 / 10.0)
+    assert controller.schedule.active.end_time == pytest.approx(10.002)
+
+
+def test_bad_odometry_gets_no_command_and_a_warning(rig):
+    controller, sim = rig
+    assert not sim.step(0, frame_id='odom')
+    assert sim.wait_for_status(lambda s: 'no command' in s.message and 'odom' in s.message)
+    assert sim.step(PERIOD_NS)
+
+
+def test_bad_parameters_are_named(ros_context):
+    with pytest.raises(ParameterError, match='attitude_gain'):
+        ControllerNode(context=ros_context, parameter_overrides=[
+            Parameter('attitude_gain', value=[1.0, 2.0])])
+    with pytest.raises(ParameterError, match='law'):
+        ControllerNode(context=ros_context, parameter_overrides=[Parameter('law', value='pid')])
+    with pytest.raises(ConfigError, match='missing.yaml'):
+        ControllerNode(context=ros_context, parameter_overrides=[
+            Parameter('vehicle_file', value='/nonexistent/missing.yaml')])
