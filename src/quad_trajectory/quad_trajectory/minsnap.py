@@ -106,6 +106,23 @@ class MinSnapProblem:
     def num_axes(self) -> int:
         return self.waypoints.shape[1]
 
+    @functools.cached_property
+    def fixed_knot_values(self) -> np.ndarray:
+        """(num_waypoints, 4, num_axes) knot positions and derivatives with the fixed entries
+        (positions, start state, a stopped end) set and the free ones zero."""
+        values = np.zeros((self.num_segments + 1, KNOT_DERIVATIVES, self.num_axes))
+        values[:, 0] = self.waypoints
+        values[0, 1:] = self.start_derivatives
+        values.setflags(write=False)
+        return values
+
+    @functools.cached_property
+    def fixed_end_values(self) -> np.ndarray:
+        """fixed_knot_values per segment (n, 8, num_axes), see _segment_end_values."""
+        values = _segment_end_values(self.fixed_knot_values)
+        values.setflags(write=False)
+        return values
+
     def check_times(self, segment_times) -> np.ndarray:
         """`segment_times` as a float array of shape (num_segments,), all finite and > 0."""
         times = np.asarray(segment_times, dtype=np.float64)
@@ -255,14 +272,6 @@ def _layout(num_segments: int, free_end: bool) -> _Layout:
     return _Layout(band_index, upper_k, upper_l, fixed, free, fixed_band_entries, band_rows)
 
 
-def _fixed_knot_values(problem: MinSnapProblem) -> np.ndarray:
-    """(num_waypoints, 4, num_axes) knot values with the fixed entries set, free ones zero."""
-    values = np.zeros((problem.num_segments + 1, KNOT_DERIVATIVES, problem.num_axes))
-    values[:, 0] = problem.waypoints
-    values[0, 1:] = problem.start_derivatives
-    return values
-
-
 def _segment_end_values(knots: np.ndarray) -> np.ndarray:
     """(n, 8, num_axes) derivatives 0..3 at the start then the end of every segment, positions
     relative to the segment's start. The cost matrices annihilate a common offset, but with
@@ -279,14 +288,13 @@ def _solve_knot_values(problem: MinSnapProblem, matrices: np.ndarray) -> np.ndar
     n = problem.num_segments
     layout = _layout(n, problem.free_end)
     size = KNOT_DERIVATIVES * (n + 1)
-    knots = _fixed_knot_values(problem)
+    flat = problem.fixed_knot_values.reshape(size, problem.num_axes)
     if layout.free.size == 0:
-        return knots
+        return problem.fixed_knot_values.copy()
     band = np.bincount(layout.band_index, matrices[:, layout.upper_k, layout.upper_l].ravel(),
                        minlength=(BANDWIDTH + 1) * size)
     # Right-hand side: minus the coupling of the fixed values into every row.
-    coupling = np.einsum('ikl,ila->ika', matrices, _segment_end_values(knots))
-    flat = knots.reshape(size, problem.num_axes)
+    coupling = np.matmul(matrices, problem.fixed_end_values)
     rhs = np.zeros_like(flat)
     rhs[:-KNOT_DERIVATIVES] -= coupling[:, :KNOT_DERIVATIVES].reshape(-1, problem.num_axes)
     rhs[KNOT_DERIVATIVES:] -= coupling[:, KNOT_DERIVATIVES:].reshape(-1, problem.num_axes)
@@ -297,7 +305,7 @@ def _solve_knot_values(problem: MinSnapProblem, matrices: np.ndarray) -> np.ndar
     rhs[layout.fixed] = flat[layout.fixed]
     # Jacobi equilibration: the diagonal spans T^-5 .. T^-1 over knots with very different T.
     diagonal = band[BANDWIDTH]
-    if not np.all(np.isfinite(band)) or np.any(diagonal <= 0):
+    if not diagonal.min() > 0.0:  # also catches NaN
         raise MinSnapError('the minimum-snap system is not positive definite '
                            '(segment times too extreme?)')
     scale = 1.0 / np.sqrt(diagonal)
@@ -307,7 +315,7 @@ def _solve_knot_values(problem: MinSnapProblem, matrices: np.ndarray) -> np.ndar
     # times).
     _, scaled, info = _BANDED_CHOLESKY_SOLVE(band, rhs * scale[:, None], lower=0,
                                              overwrite_ab=1, overwrite_b=1)
-    if info != 0:
+    if info != 0 or not np.isfinite(scaled).all():
         raise MinSnapError(f'the minimum-snap system could not be factorised (LAPACK info '
                            f'{info}): segment times too extreme?')
     solution = scaled * scale[:, None]
@@ -358,8 +366,14 @@ def _coefficients(knots: np.ndarray, end_values: np.ndarray, segment_times: np.n
 def min_snap_cost(problem: MinSnapProblem, segment_times,
                   gradient: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
     """Optimal cost per axis (num_axes,) and, if asked, its exact gradient (num_axes, n) with
-    respect to the segment times [unit^2/s^8]. The time optimiser's inner call (DIRECT)."""
-    times = problem.check_times(segment_times)
+    respect to the segment times [unit^2/s^8] (DIRECT solver)."""
+    return optimal_cost(problem, problem.check_times(segment_times), gradient)
+
+
+def optimal_cost(problem: MinSnapProblem, times: np.ndarray,
+                 gradient: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """min_snap_cost without the argument checks, for the time optimiser's inner loop: `times`
+    must be a float64 array (num_segments,) of finite values > 0."""
     end_values = _segment_end_values(_solve_knot_values(problem, segment_cost_matrices(times)))
     if not gradient:
         return _costs(end_values, times), None

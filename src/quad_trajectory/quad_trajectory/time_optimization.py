@@ -9,7 +9,7 @@ projection of T - alpha * grad onto {sum T = total, T >= T_min} (the bound const
 satisfied without clipping), alpha starts from the Barzilai-Borwein step of the last two
 iterates and is halved until the Armijo condition along the projection arc holds.
 
-Gradients: ANALYTIC is the exact dJ/dT from the direct solver (minsnap.min_snap_cost); the
+Gradients: ANALYTIC is the exact dJ/dT from the direct solver (minsnap.optimal_cost); the
 FINITE_DIFFERENCE option is the seed's, central differences of J along each g_i.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from quad_trajectory.config import ANALYTIC, FINITE_DIFFERENCE, TimeOptimizationSettings
-from quad_trajectory.minsnap import MinSnapProblem, min_snap_cost
+from quad_trajectory.minsnap import MinSnapProblem, optimal_cost
 
 POSITION_AXES = 3
 
@@ -87,7 +87,7 @@ class _Objective:
 
     def cost(self, times: np.ndarray) -> float:
         self.evaluations += 1
-        return float(min_snap_cost(self.problem, times)[0][self.axes].sum())
+        return float(optimal_cost(self.problem, times)[0][self.axes].sum())
 
     def trial(self, times: np.ndarray) -> tuple[float, np.ndarray | None]:
         """J at a line-search trial point, with the analytic gradient (nearly free: the same
@@ -99,7 +99,7 @@ class _Objective:
     def cost_and_gradient(self, times: np.ndarray) -> tuple[float, np.ndarray]:
         if self.settings.gradient == ANALYTIC:
             self.evaluations += 1
-            costs, gradient = min_snap_cost(self.problem, times, gradient=True)
+            costs, gradient = optimal_cost(self.problem, times, gradient=True)
             return float(costs[self.axes].sum()), gradient[self.axes].sum(axis=0)
         if self.settings.gradient == FINITE_DIFFERENCE:
             return self.cost(times), self.finite_difference_gradient(times)

@@ -1,0 +1,239 @@
+"""The trajectory build: waypoints in, a smooth, feasible, collision-free trajectory out (pure
+core; what the node, the CLI and the orchestrator call).
+
+Stages, each timed: waypoint checks and merging; initial segment times (proportional to length,
+for the configured total time or one from the speed and acceleration limits); the min-snap
+solve; the segment-time optimisation at fixed total time; collision check and repair against the
+inflated map (midpoint insertion, re-solve, bounded rounds; the repaired times are the halved
+optimised ones, not re-optimised); the feasibility stretch for the vehicle limits. A failure
+raises TrajectoryError whose code is the TrajectoryStatus ERROR_* of the stage.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from quad_sim.params import CrazyflieParams
+from quad_trajectory.allocation import proportional_times, times_from_limits
+from quad_trajectory.collision import (check_waypoint_path, colliding_segments, insert_midpoints,
+                                       rounds_needed_message)
+from quad_trajectory.config import TrajectoryConfig
+from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
+from quad_trajectory.feasibility import Envelope, FlightSamples, make_feasible
+from quad_trajectory.minsnap import SNAP, MinSnapError, MinSnapProblem, solve_min_snap
+from quad_trajectory.polynomial import PiecewisePolynomial
+from quad_trajectory.time_optimization import optimize_segment_times
+from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
+
+# A moving start cannot be stretched by time_scaled (it would slow the start state too): the
+# stretched times are re-solved with the given start state and checked again, this many times.
+MAX_RESOLVED_STRETCHES = 5
+# The snap cost of a trajectory stretched by alpha is alpha^-7 times the original.
+COST_TIME_EXPONENT = -(2 * SNAP - 1)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class TrajectoryResult:
+    """A built trajectory and everything quad_msgs/TrajectoryStatus reports about it.
+
+    trajectory              x, y, z (and yaw if the waypoints had it), order 7
+    waypoints               (m, 3|4) after merging and repair insertions
+    segment_times           [s] final (optimised, repaired, stretched)
+    costs                   per axis, integral of squared snap of the final trajectory
+                            [m^2/s^7; rad^2/s^7 for yaw]
+    initial_segment_times   [s] the allocation before optimisation
+    initial_costs           per axis at the initial times
+    iterations              time-optimisation iterations (0 when off)
+    optimization_stop       why the optimisation stopped ('' when off)
+    repair_rounds           collision-repair rounds that inserted waypoints
+    time_scale              feasibility stretch alpha >= 1 (1: none)
+    binding_limit           'speed', 'acceleration', 'thrust', 'rotor_speed' or ''
+    max_speed_mps, max_acceleration_mps2   along the final trajectory
+    *_time_s                [s] wall times of the stages and of the whole build
+    merged_waypoints        input waypoints merged into a near neighbour
+    """
+
+    trajectory: PiecewisePolynomial
+    waypoints: np.ndarray
+    segment_times: np.ndarray
+    costs: np.ndarray
+    initial_segment_times: np.ndarray
+    initial_costs: np.ndarray
+    iterations: int
+    optimization_stop: str
+    repair_rounds: int
+    time_scale: float
+    binding_limit: str
+    max_speed_mps: float
+    max_acceleration_mps2: float
+    min_snap_time_s: float
+    time_optimization_time_s: float
+    repair_time_s: float
+    feasibility_time_s: float
+    solve_time_s: float
+    merged_waypoints: int
+
+    @property
+    def cost_mean(self) -> float:
+        """Mean of the x, y, z costs, as the seed reports it [m^2/s^7]."""
+        return float(self.costs[:POSITION_AXES].mean())
+
+    @property
+    def initial_cost_mean(self) -> float:
+        return float(self.initial_costs[:POSITION_AXES].mean())
+
+    @property
+    def total_time_s(self) -> float:
+        return self.trajectory.duration
+
+    @property
+    def num_waypoints(self) -> int:
+        return self.waypoints.shape[0]
+
+
+class _Stopwatch:
+    def __init__(self):
+        self.started = time.perf_counter()
+
+    def lap(self) -> float:
+        now = time.perf_counter()
+        elapsed, self.started = now - self.started, now
+        return elapsed
+
+
+def _solve(problem: MinSnapProblem, times: np.ndarray, config: TrajectoryConfig):
+    try:
+        return solve_min_snap(problem, times, config.solver)
+    except MinSnapError as error:
+        raise TrajectoryError(TrajectoryErrorCode.SOLVER, str(error)) from None
+
+
+def _problem(waypoints: np.ndarray, start_derivatives, config: TrajectoryConfig):
+    return MinSnapProblem(waypoints, start_derivatives, config.free_end)
+
+
+def _start_derivatives(num_axes: int, start_velocity, start_acceleration):
+    """(3, num_axes) velocity, acceleration, jerk at the start, or None (at rest)."""
+    if start_velocity is None and start_acceleration is None:
+        return None
+    derivatives = np.zeros((3, num_axes))
+    for row, value, name in ((0, start_velocity, 'start_velocity'),
+                             (1, start_acceleration, 'start_acceleration')):
+        if value is None:
+            continue
+        value = np.asarray(value, dtype=np.float64).ravel()
+        if value.size != POSITION_AXES or not np.all(np.isfinite(value)):
+            raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                                  f'{name} must be 3 finite numbers, got {value.tolist()}')
+        derivatives[row, :POSITION_AXES] = value
+    return derivatives
+
+
+def initial_segment_times(waypoints: np.ndarray, config: TrajectoryConfig) -> np.ndarray:
+    if config.total_time_s > 0:
+        return proportional_times(waypoints, config.total_time_s)
+    return times_from_limits(waypoints, config.max_speed_mps, config.max_acceleration_mps2)
+
+
+def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
+                     occupancy_map=None, vehicle: CrazyflieParams | None = None,
+                     start_velocity=None, start_acceleration=None) -> TrajectoryResult:
+    """The trajectory through `waypoints` ((m, 3) [m], or (m, 4) with yaw [rad]).
+
+    occupancy_map  an inflated quad_planner OccupancyMap: turns on the collision check and
+                   repair (None: no check)
+    vehicle        the limits' vehicle (None: quad_sim's default Crazyflie)
+    start_velocity, start_acceleration  (3,) [m/s, m/s^2] to start from a moving state
+                   (None: at rest)
+    TrajectoryError with the failing stage's code otherwise.
+    """
+    total = _Stopwatch()
+    watch = _Stopwatch()
+    raw_count = len(waypoints) if hasattr(waypoints, '__len__') else 0
+    points = prepare_waypoints(waypoints, config.merge_distance_m)
+    start = _start_derivatives(points.shape[1], start_velocity, start_acceleration)
+    problem = _problem(points, start, config)
+    times = initial_segment_times(points, config)
+    watch.lap()
+    solution = _solve(problem, times, config)
+    min_snap_time = watch.lap()
+    initial_times, initial_costs = times, solution.costs
+    iterations, stop = 0, ''
+    if config.optimize_times and problem.num_segments > 1:
+        optimised = optimize_segment_times(problem, times, config.time_optimization())
+        iterations, stop, times = optimised.iterations, optimised.stop_reason, \
+            optimised.segment_times
+        solution = _solve(problem, times, config)
+    optimization_time = watch.lap()
+    repair_rounds = 0
+    if occupancy_map is not None:
+        problem, solution, repair_rounds = _repair(problem, solution, occupancy_map, config)
+    repair_time = watch.lap()
+    trajectory, costs, scale, binding, envelope = _make_feasible(problem, solution, config,
+                                                                 vehicle or CrazyflieParams())
+    feasibility_time = watch.lap()
+    return TrajectoryResult(
+        trajectory=trajectory, waypoints=problem.waypoints, segment_times=trajectory.durations,
+        costs=costs, initial_segment_times=initial_times, initial_costs=initial_costs,
+        iterations=iterations, optimization_stop=stop, repair_rounds=repair_rounds,
+        time_scale=scale, binding_limit=binding, max_speed_mps=envelope.max_speed_mps,
+        max_acceleration_mps2=envelope.max_acceleration_mps2, min_snap_time_s=min_snap_time,
+        time_optimization_time_s=optimization_time, repair_time_s=repair_time,
+        feasibility_time_s=feasibility_time, solve_time_s=total.lap(),
+        merged_waypoints=raw_count - points.shape[0])
+
+
+def _repair(problem: MinSnapProblem, solution, occupancy_map, config: TrajectoryConfig):
+    """(problem, solution, rounds) collision-free in the map, or TrajectoryError(COLLISION)."""
+    settings = config.repair_settings()
+    check_waypoint_path(problem.waypoints, occupancy_map)
+    rounds = 0
+    while True:
+        segments = colliding_segments(solution.trajectory, occupancy_map,
+                                      settings.sample_spacing_fraction)
+        if segments.size == 0:
+            return problem, solution, rounds
+        if rounds == settings.max_rounds:
+            raise TrajectoryError(TrajectoryErrorCode.COLLISION,
+                                  rounds_needed_message(rounds, segments))
+        waypoints, times = insert_midpoints(problem.waypoints, solution.trajectory.durations,
+                                            segments)
+        problem = _problem(waypoints, problem.start_derivatives, config)
+        solution = _solve(problem, times, config)
+        rounds += 1
+
+
+def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
+                   vehicle: CrazyflieParams):
+    """(trajectory, costs, time scale, binding limit, envelope) of the feasible trajectory."""
+    limits = config.feasibility_limits()
+    trajectory = solution.trajectory
+    if not config.check_feasibility:
+        envelope = Envelope.of(FlightSamples.of(trajectory, limits.samples_per_segment), vehicle)
+        return trajectory, solution.costs, 1.0, '', envelope
+    result = make_feasible(trajectory, vehicle, limits)
+    if result.time_scale == 1.0:
+        return trajectory, solution.costs, 1.0, '', result.envelope
+    at_rest = not np.any(problem.start_derivatives)
+    if at_rest:
+        # J(alpha T) = alpha^-7 J(T) from rest: the stretched trajectory is the optimum for the
+        # stretched times, and its cost follows exactly.
+        costs = solution.costs * result.time_scale ** COST_TIME_EXPONENT
+        return result.trajectory, costs, result.time_scale, result.binding_limit, result.envelope
+    return _stretch_moving_start(problem, solution.trajectory.durations, result, vehicle, config)
+
+
+def _stretch_moving_start(problem, times, result, vehicle, config):
+    limits = config.feasibility_limits()
+    scale, binding = result.time_scale, result.binding_limit
+    for _ in range(MAX_RESOLVED_STRETCHES):
+        solution = _solve(problem, times * scale, config)
+        check = make_feasible(solution.trajectory, vehicle, limits)
+        if check.time_scale == 1.0:
+            return solution.trajectory, solution.costs, scale, binding, check.envelope
+        scale *= check.time_scale
+    raise TrajectoryError(TrajectoryErrorCode.INFEASIBLE,
+                          f'the {binding} limit is still violated after stretching time '
+                          f'{scale:.3g}x from the given start state')

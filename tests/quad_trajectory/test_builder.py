@@ -1,0 +1,192 @@
+"""build_trajectory end to end: default world, repair, feasibility, options and errors."""
+import dataclasses
+import pathlib
+
+import numpy as np
+import pytest
+
+from quad_planner.occupancy import OccupancyMap
+from quad_planner.world import World
+from quad_sim.params import CrazyflieParams
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.collision import load_occupancy_map
+from quad_trajectory.config import TrajectoryConfig
+from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
+from quad_trajectory.feasibility import Envelope, FlightSamples
+from quad_trajectory.minsnap import snap_cost_by_quadrature
+
+REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
+DEFAULT_WORLD = REPOSITORY / 'config/worlds/default.json'
+# quad_planner's pruned A* path from the default world's start to its goal.
+DEFAULT_WAYPOINTS = np.array([[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45],
+                              [3.35, 2.45, 2.45], [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]])
+# No wall-time limit: results must not depend on the machine's load.
+CONFIG = TrajectoryConfig(time_budget_s=1e9)
+VEHICLE = CrazyflieParams()
+
+
+@pytest.fixture(scope='module')
+def default_map():
+    return load_occupancy_map(str(DEFAULT_WORLD), 0.0, -1.0)
+
+
+@pytest.fixture(scope='module')
+def corner_map():
+    # Right after the corner of an L, a block that the min-snap overshoot runs into.
+    world = World.from_dict({'bounds': {'extents': [0, 5, 0, 5, 0, 2]},
+                             'blocks': [{'extents': [3.8, 4.5, 0.0, 1.2, 0, 2]}]})
+    return OccupancyMap.from_world(world, 0.1, 0.2)
+
+
+CORNER_PATH = np.array([[0.3, 0.5, 1.0], [3.5, 0.5, 1.0], [3.5, 4.5, 1.0]])
+
+
+def assert_collision_free(trajectory, occupancy_map, spacing=0.002):
+    times = np.arange(0.0, trajectory.duration, spacing / 3.0)  # top speed < 3 m/s here
+    assert not occupancy_map.is_occupied(trajectory.evaluate(times)[:, :3]).any()
+
+
+def assert_passes_through(trajectory, waypoints):
+    positions = trajectory.evaluate(trajectory.breakpoints)[:, :3]
+    for point in waypoints:
+        assert np.linalg.norm(positions - point[:3], axis=1).min() < 1e-9
+
+
+def assert_within_limits(result, config):
+    limits = config.feasibility_limits()
+    samples = FlightSamples.of(result.trajectory, 4 * limits.samples_per_segment)
+    envelope = Envelope.of(samples, VEHICLE)
+    assert envelope.max_speed_mps <= config.max_speed_mps * 1.001
+    assert envelope.max_acceleration_mps2 <= config.max_acceleration_mps2 * 1.001
+    assert envelope.violated(VEHICLE, limits) == ''
+
+
+def test_default_world_end_to_end(default_map):
+    result = build_trajectory(DEFAULT_WAYPOINTS, CONFIG, default_map)
+    trajectory = result.trajectory
+    assert_collision_free(trajectory, default_map)
+    assert_passes_through(trajectory, DEFAULT_WAYPOINTS)
+    assert_within_limits(result, CONFIG)
+    np.testing.assert_allclose(trajectory.evaluate([0.0, trajectory.duration], 1), 0.0,
+                               atol=1e-9)
+    assert result.total_time_s == pytest.approx(result.segment_times.sum())
+    assert result.num_waypoints == result.segment_times.size + 1
+    assert result.num_waypoints >= DEFAULT_WAYPOINTS.shape[0]
+    np.testing.assert_allclose(snap_cost_by_quadrature(trajectory), result.costs, rtol=1e-8)
+    assert result.cost_mean == pytest.approx(result.costs.mean())
+    assert result.iterations > 0 and result.optimization_stop == 'step_tolerance'
+    assert result.time_scale >= 1.0 and result.binding_limit in ('', 'speed', 'acceleration',
+                                                                 'thrust', 'rotor_speed')
+    # The optimised times beat the proportional ones even before the stretch.
+    assert result.costs[:3].sum() * result.time_scale ** 7 < result.initial_costs[:3].sum()
+    stages = (result.min_snap_time_s, result.time_optimization_time_s, result.repair_time_s,
+              result.feasibility_time_s)
+    assert min(stages) >= 0.0 and sum(stages) <= result.solve_time_s
+
+
+def test_the_corner_overshoot_is_repaired_by_midpoint_insertion(corner_map):
+    with pytest.raises(TrajectoryError, match='after 0 repair rounds') as error:
+        build_trajectory(CORNER_PATH, dataclasses.replace(CONFIG, max_repair_rounds=0),
+                         corner_map)
+    assert error.value.code == TrajectoryErrorCode.COLLISION
+    result = build_trajectory(CORNER_PATH, CONFIG, corner_map)
+    assert result.repair_rounds >= 1
+    assert result.num_waypoints > CORNER_PATH.shape[0]
+    assert_collision_free(result.trajectory, corner_map)
+    assert_passes_through(result.trajectory, CORNER_PATH)
+    # The inserted points lie on the original straight segments.
+    for point in result.waypoints:
+        distances = [np.linalg.norm(np.cross(b - a, point - a)) / np.linalg.norm(b - a)
+                     for a, b in zip(CORNER_PATH[:-1], CORNER_PATH[1:])]
+        assert min(distances) < 1e-12
+
+
+def test_a_path_through_an_obstacle_is_a_collision_error(default_map):
+    with pytest.raises(TrajectoryError, match='crosses the inflated map') as error:
+        build_trajectory([[0.4, 0.4, 1.0], [4.6, 4.6, 2.5]], CONFIG, default_map)
+    assert error.value.code == TrajectoryErrorCode.COLLISION
+
+
+def test_total_time_is_kept_without_feasibility_scaling():
+    config = dataclasses.replace(CONFIG, total_time_s=20.0, check_feasibility=False)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config)
+    assert result.total_time_s == pytest.approx(20.0)
+    assert (result.time_scale, result.binding_limit) == (1.0, '')
+    assert result.initial_segment_times.sum() == pytest.approx(20.0)
+
+
+def test_a_short_total_time_is_stretched_to_the_limits():
+    config = dataclasses.replace(CONFIG, total_time_s=2.0)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config)
+    assert result.time_scale > 1.0 and result.binding_limit
+    assert result.total_time_s == pytest.approx(2.0 * result.time_scale)
+    assert_within_limits(result, config)
+    np.testing.assert_allclose(snap_cost_by_quadrature(result.trajectory), result.costs,
+                               rtol=1e-8)
+
+
+def test_without_optimisation_the_times_are_proportional():
+    config = dataclasses.replace(CONFIG, optimize_times=False, check_feasibility=False,
+                                 total_time_s=10.0)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config)
+    assert (result.iterations, result.optimization_stop) == (0, '')
+    np.testing.assert_allclose(result.segment_times, result.initial_segment_times)
+    lengths = np.linalg.norm(np.diff(DEFAULT_WAYPOINTS, axis=0), axis=1)
+    np.testing.assert_allclose(result.segment_times, 10.0 * lengths / lengths.sum())
+
+
+def test_finite_difference_gradient_and_osqp_give_the_same_trajectory():
+    reference = build_trajectory(DEFAULT_WAYPOINTS, CONFIG)
+    other = build_trajectory(DEFAULT_WAYPOINTS, dataclasses.replace(
+        CONFIG, gradient='finite-difference', solver='osqp'))
+    np.testing.assert_allclose(other.segment_times, reference.segment_times, rtol=1e-3)
+    np.testing.assert_allclose(other.costs, reference.costs, rtol=1e-3)
+
+
+def test_a_moving_start_keeps_its_state_through_the_stretch():
+    velocity, acceleration = np.array([0.8, -0.3, 0.2]), np.array([0.5, 0.0, -0.4])
+    config = dataclasses.replace(CONFIG, total_time_s=3.0)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config, start_velocity=velocity,
+                              start_acceleration=acceleration)
+    assert result.time_scale > 1.0
+    start = result.trajectory.evaluate_derivatives(0.0, 3)
+    np.testing.assert_allclose(start[1, :3], velocity, atol=1e-9)
+    np.testing.assert_allclose(start[2, :3], acceleration, atol=1e-9)
+    assert_within_limits(result, config)
+    with pytest.raises(TrajectoryError, match='start_velocity') as error:
+        build_trajectory(DEFAULT_WAYPOINTS, config, start_velocity=[1.0, np.nan, 0.0])
+    assert error.value.code == TrajectoryErrorCode.INVALID_PATH
+
+
+def test_free_end_keeps_moving_at_the_goal():
+    config = dataclasses.replace(CONFIG, free_end=True, check_feasibility=False,
+                                 total_time_s=8.0)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config)
+    end_speed = np.linalg.norm(result.trajectory.evaluate(result.total_time_s, 1))
+    assert end_speed > 0.01
+
+
+def test_yaw_waypoints_give_a_yaw_axis():
+    waypoints = np.column_stack([DEFAULT_WAYPOINTS, np.linspace(0.0, 1.0, 6)])
+    result = build_trajectory(waypoints, CONFIG)
+    assert result.trajectory.num_axes == 4 and result.costs.shape == (4,)
+    np.testing.assert_allclose(result.trajectory.evaluate(result.trajectory.breakpoints)[:, 3],
+                               waypoints[:, 3], atol=1e-9)
+    assert result.cost_mean == pytest.approx(result.costs[:3].mean())
+
+
+def test_near_duplicates_are_merged_and_counted():
+    waypoints = np.insert(DEFAULT_WAYPOINTS, 2, DEFAULT_WAYPOINTS[1] + 0.001, axis=0)
+    result = build_trajectory(waypoints, CONFIG)
+    assert result.merged_waypoints == 1
+    assert result.num_waypoints == DEFAULT_WAYPOINTS.shape[0]
+
+
+def test_invalid_waypoints_and_infeasible_limits_raise_with_their_codes():
+    with pytest.raises(TrajectoryError) as error:
+        build_trajectory([[0.0, 0.0, 1.0]], CONFIG)
+    assert error.value.code == TrajectoryErrorCode.INVALID_PATH
+    weak = dataclasses.replace(CONFIG, rotor_speed_fraction=0.5)
+    with pytest.raises(TrajectoryError) as error:
+        build_trajectory(DEFAULT_WAYPOINTS, weak)
+    assert error.value.code == TrajectoryErrorCode.INFEASIBLE
