@@ -1,0 +1,140 @@
+"""quad-traj: a minimum-snap trajectory through waypoints from the command line (no ROS).
+
+    quad-traj --waypoints FILE.json [--total-time T] [--optimize-times | --no-optimize-times]
+              [--gradient analytic|finite-difference] [--solver direct|osqp]
+              [--max-speed V] [--max-acceleration A] [--world WORLD.json] [--vehicle FILE.yaml]
+              [--config config/trajectory.yaml] [--output FILE.json] [--csv FILE.csv]
+
+FILE.json is a JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]. Prints one JSON
+object: segment_times, total_time, cost (per axis and mean over x, y, z), iterations,
+solve_time_s and the rest of the build's figures. --output writes the trajectory (see
+quad_trajectory.trajectory_io), --csv the Crazyflie uav_trajectories CSV. --world turns on the
+collision check and repair against the world's inflated map (the world file's resolution and
+margin, else quad_planner's 0.1 m and 0.2 m). Options default to quad_trajectory.config's
+TrajectoryConfig, or to the quad_trajectory section of --config; the time optimisation is off
+unless --optimize-times (or the config file) turns it on. Any error: exit code 2 and one line on
+stderr.
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+from quad_common.config import ConfigError, load_config
+from quad_common.names import TRAJECTORY_NODE
+from quad_planner.occupancy import OccupancyMapError
+from quad_planner.world import WorldFileError
+from quad_sim.params import CrazyflieParams
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.collision import load_occupancy_map
+from quad_trajectory.config import GRADIENTS, TrajectoryConfig
+from quad_trajectory.errors import TrajectoryError
+from quad_trajectory.minsnap import METHODS
+from quad_trajectory.trajectory_io import (TrajectoryFileError, result_summary, write_json,
+                                           write_uav_csv)
+
+PROGRAM = 'quad-traj'
+EXIT_ERROR = 2
+
+
+class UsageError(Exception):
+    """Bad command-line input; the message is the one line printed."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROGRAM, description='Build a minimum-snap trajectory through '
+                     'waypoints (optionally with optimised segment times and a collision '
+                     'check) and print its figures as JSON.')
+    parser.add_argument('--waypoints', required=True, metavar='FILE.json',
+                        help='JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]')
+    parser.add_argument('--total-time', type=float, metavar='T',
+                        help='[s] duration before the feasibility stretch (default: from the '
+                        'speed and acceleration limits)')
+    parser.add_argument('--optimize-times', action=argparse.BooleanOptionalAction, default=None,
+                        help='optimise the segment times at fixed total time (default: off)')
+    parser.add_argument('--gradient', choices=GRADIENTS, help='time-optimisation gradient')
+    parser.add_argument('--solver', choices=METHODS, help='min-snap solver')
+    parser.add_argument('--max-speed', type=float, metavar='V', help='[m/s] speed limit')
+    parser.add_argument('--max-acceleration', type=float, metavar='A',
+                        help='[m/s^2] acceleration limit')
+    parser.add_argument('--world', metavar='WORLD.json',
+                        help='check and repair collisions against this world')
+    parser.add_argument('--vehicle', metavar='FILE.yaml',
+                        help="vehicle parameters for the limits (default: quad_sim's Crazyflie)")
+    parser.add_argument('--config', metavar='FILE.yaml',
+                        help='ROS parameter file whose quad_trajectory section sets the defaults')
+    parser.add_argument('--output', metavar='FILE.json', help='write the trajectory as JSON')
+    parser.add_argument('--csv', metavar='FILE.csv', help='write the uav_trajectories CSV')
+    return parser
+
+
+def read_waypoints(path) -> list:
+    """The waypoint list of a JSON file (shape and values are checked by the builder)."""
+    try:
+        data = json.loads(pathlib.Path(path).read_text())
+    except OSError as error:
+        raise UsageError(f'{path}: cannot read: {error.strerror}') from None
+    except json.JSONDecodeError as error:
+        raise UsageError(f'{path}: not valid JSON: {error}') from None
+    if not isinstance(data, list):
+        raise UsageError(f'{path}: expected a JSON list of [x, y, z] waypoints')
+    return data
+
+
+def _config(args) -> TrajectoryConfig:
+    if args.total_time is not None and not (math.isfinite(args.total_time)
+                                            and args.total_time > 0):
+        raise UsageError(f'--total-time must be a finite number > 0 s, got {args.total_time}')
+    optimize = args.optimize_times
+    if optimize is None and args.config is None:
+        optimize = False  # the CLI's default, as the issue specifies; the node's is on
+    return load_config(TrajectoryConfig, args.config, TRAJECTORY_NODE,
+                       total_time_s=args.total_time, optimize_times=optimize,
+                       gradient=args.gradient, solver=args.solver,
+                       max_speed_mps=args.max_speed, max_acceleration_mps2=args.max_acceleration,
+                       world_file=args.world, vehicle_file=args.vehicle)
+
+
+def _write(path, writer, trajectory) -> None:
+    try:
+        writer(path, trajectory)
+    except OSError as error:
+        raise UsageError(f'cannot write {path}: {error.strerror}') from None
+
+
+def run(argv) -> dict:
+    """Parse `argv`, build, write the files; the printed summary, or an error."""
+    args = _parser().parse_args(argv)
+    config = _config(args)
+    waypoints = read_waypoints(args.waypoints)
+    occupancy_map = (load_occupancy_map(config.world_file, config.map_resolution_m,
+                                        config.map_margin_m) if config.world_file else None)
+    vehicle = (CrazyflieParams.from_yaml(config.vehicle_file) if config.vehicle_file
+               else CrazyflieParams())
+    result = build_trajectory(waypoints, config, occupancy_map, vehicle)
+    if args.output:
+        _write(args.output, write_json, result.trajectory)
+    if args.csv:
+        _write(args.csv, write_uav_csv, result.trajectory)
+    return result_summary(result)
+
+
+def main(argv=None) -> int:
+    try:
+        summary = run(sys.argv[1:] if argv is None else argv)
+    except (UsageError, ConfigError, TrajectoryError, TrajectoryFileError, WorldFileError,
+            OccupancyMapError) as error:
+        print(f'{PROGRAM}: {error}', file=sys.stderr)
+        return EXIT_ERROR
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

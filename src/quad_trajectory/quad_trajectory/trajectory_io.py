@@ -1,0 +1,143 @@
+"""Trajectory files (pure core): the project's JSON, the Crazyflie uav_trajectories CSV, and the
+JSON summary of a build that quad-traj prints.
+
+JSON (quad-traj --output): {"format": "quadflight-polynomial-trajectory", "version": 1,
+"frame_id": "map", "order": 7, "segment_durations": [T_0, ...],
+"coefficients": {"x": [[c_0, ..., c_7] per segment], "y": ..., "z": ..., "yaw": ...}} with
+coefficient k of segment i multiplying tau^k (tau in seconds from the segment start), SI units:
+the layout of quad_msgs/PolynomialTrajectory, unflattened.
+
+CSV (quad-traj --csv): the uav_trajectories / Crazyswarm2 format, one row per segment:
+duration, then 8 coefficients each of x, y, z, yaw, lowest order first, with the header
+"Duration,x^0,...,yaw^7" (read by crazyflie_py.uav_trajectory.Trajectory.loadcsv).
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+
+from quad_common.names import MAP_FRAME
+from quad_trajectory.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
+
+JSON_FORMAT = 'quadflight-polynomial-trajectory'
+JSON_VERSION = 1
+CSV_ORDER = 7  # the Crazyflie's poly4d segments are 7th-order
+
+
+class TrajectoryFileError(ValueError):
+    """A trajectory file that cannot be read or does not describe a trajectory."""
+
+
+def _four_axes(trajectory: PiecewisePolynomial) -> np.ndarray:
+    """(n, 4, order + 1) coefficients of x, y, z, yaw (a missing yaw is zero)."""
+    coefficients = np.zeros((trajectory.num_segments, len(AXES_XYZ_YAW), trajectory.order + 1))
+    axes = min(trajectory.num_axes, len(AXES_XYZ_YAW))
+    coefficients[:, :axes] = trajectory.coefficients[:, :axes]
+    return coefficients
+
+
+def trajectory_to_dict(trajectory: PiecewisePolynomial, frame_id: str = MAP_FRAME) -> dict:
+    coefficients = _four_axes(trajectory)
+    return {
+        'format': JSON_FORMAT, 'version': JSON_VERSION, 'frame_id': frame_id,
+        'order': trajectory.order, 'segment_durations': trajectory.durations.tolist(),
+        'coefficients': {axis: coefficients[:, a].tolist()
+                         for a, axis in enumerate(AXES_XYZ_YAW)},
+    }
+
+
+def trajectory_from_dict(data, source: str = '<trajectory>') -> PiecewisePolynomial:
+    """The trajectory of a parsed JSON document, or TrajectoryFileError naming the problem."""
+    if not isinstance(data, dict) or data.get('format') != JSON_FORMAT:
+        raise TrajectoryFileError(f'{source}: not a {JSON_FORMAT} document')
+    try:
+        durations = np.asarray(data['segment_durations'], dtype=np.float64)
+        axes = [np.asarray(data['coefficients'][axis], dtype=np.float64)
+                for axis in AXES_XYZ_YAW]
+        return PiecewisePolynomial(durations, np.stack(axes, axis=1))
+    except (KeyError, TypeError, ValueError) as error:
+        raise TrajectoryFileError(f'{source}: malformed trajectory: {error}') from None
+
+
+def write_json(path, trajectory: PiecewisePolynomial, frame_id: str = MAP_FRAME) -> None:
+    pathlib.Path(path).write_text(json.dumps(trajectory_to_dict(trajectory, frame_id), indent=1)
+                                  + '\n')
+
+
+def read_json(path) -> PiecewisePolynomial:
+    try:
+        data = json.loads(pathlib.Path(path).read_text())
+    except OSError as error:
+        raise TrajectoryFileError(f'{path}: cannot read: {error.strerror}') from None
+    except json.JSONDecodeError as error:
+        raise TrajectoryFileError(f'{path}: not valid JSON: {error}') from None
+    return trajectory_from_dict(data, str(path))
+
+
+def csv_header() -> str:
+    return ','.join(['Duration'] + [f'{axis}^{k}' for axis in AXES_XYZ_YAW
+                                    for k in range(CSV_ORDER + 1)])
+
+
+def write_uav_csv(path, trajectory: PiecewisePolynomial) -> None:
+    """One row per segment: duration, then x, y, z, yaw coefficients (lowest order first)."""
+    if trajectory.order != CSV_ORDER:
+        raise TrajectoryFileError(f'the uav_trajectories CSV holds order-{CSV_ORDER} segments, '
+                                  f'this trajectory has order {trajectory.order}')
+    rows = np.column_stack([trajectory.durations,
+                            _four_axes(trajectory).reshape(trajectory.num_segments, -1)])
+    lines = [csv_header()] + [','.join(repr(float(v)) for v in row) for row in rows]
+    pathlib.Path(path).write_text('\n'.join(lines) + '\n')
+
+
+def read_uav_csv(path) -> PiecewisePolynomial:
+    """A uav_trajectories CSV back as a four-axis trajectory (header line skipped)."""
+    try:
+        rows = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
+    except (OSError, ValueError) as error:
+        raise TrajectoryFileError(f'{path}: not a uav_trajectories CSV: {error}') from None
+    width = 1 + len(AXES_XYZ_YAW) * (CSV_ORDER + 1)
+    if rows.shape[1] != width:
+        raise TrajectoryFileError(f'{path}: expected {width} columns, got {rows.shape[1]}')
+    try:
+        return PiecewisePolynomial(rows[:, 0], rows[:, 1:].reshape(rows.shape[0],
+                                                                   len(AXES_XYZ_YAW),
+                                                                   CSV_ORDER + 1))
+    except ValueError as error:
+        raise TrajectoryFileError(f'{path}: {error}') from None
+
+
+def _costs_dict(costs: np.ndarray) -> dict:
+    named = {axis: float(value) for axis, value in zip(AXES_XYZ_YAW, costs)}
+    named['mean'] = float(np.mean(costs[:3]))
+    return named
+
+
+def result_summary(result) -> dict:
+    """The JSON-ready summary of a builder.TrajectoryResult (what quad-traj prints)."""
+    return {
+        'segment_times': result.segment_times.tolist(),
+        'total_time': result.total_time_s,
+        'cost': _costs_dict(result.costs),
+        'iterations': result.iterations,
+        'solve_time_s': result.solve_time_s,
+        'num_waypoints': result.num_waypoints,
+        'waypoints': result.waypoints.tolist(),
+        'merged_waypoints': result.merged_waypoints,
+        'initial_segment_times': result.initial_segment_times.tolist(),
+        'initial_cost': _costs_dict(result.initial_costs),
+        'optimization_stop': result.optimization_stop,
+        'repair_rounds': result.repair_rounds,
+        'time_scale': result.time_scale,
+        'binding_limit': result.binding_limit,
+        'max_speed_mps': result.max_speed_mps,
+        'max_acceleration_mps2': result.max_acceleration_mps2,
+        'stage_times_s': {
+            'min_snap': result.min_snap_time_s,
+            'time_optimization': result.time_optimization_time_s,
+            'repair': result.repair_time_s,
+            'feasibility': result.feasibility_time_s,
+        },
+    }
