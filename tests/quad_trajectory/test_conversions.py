@@ -4,10 +4,17 @@ import array
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
 
-from quad_msgs.msg import PolynomialTrajectory
-from quad_trajectory.conversions import (TrajectoryMessageError, trajectory_from_msg,
-                                         trajectory_to_msg)
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.config import TrajectoryConfig
+from quad_trajectory.conversions import (TrajectoryMessageError, building_status, idle_status,
+                                         path_from_trajectory, status_from_error,
+                                         status_from_result, trajectory_from_msg,
+                                         trajectory_to_msg, waypoints_from_path)
+from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.polynomial import PiecewisePolynomial
 
 
@@ -95,3 +102,94 @@ def test_message_with_non_finite_coefficients_is_rejected():
     msg.y = array.array('d', values)
     with pytest.raises(TrajectoryMessageError, match='finite'):
         trajectory_from_msg(msg)
+
+
+# -- the planner's path, the dense path, the status -----------------------------------------------
+
+def planner_path(points, frame_id='map', pose_frame='map'):
+    msg = Path()
+    msg.header.frame_id = frame_id
+    for x, y, z in points:
+        pose = PoseStamped()
+        pose.header.frame_id = pose_frame
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = x, y, z
+        msg.poses.append(pose)
+    return msg
+
+
+def test_error_codes_equal_the_status_constants():
+    for code in TrajectoryErrorCode:
+        assert getattr(TrajectoryStatus, f'ERROR_{code.name}') == code.value
+    constants = {name for name in dir(TrajectoryStatus) if name.startswith('ERROR_')}
+    assert constants == {f'ERROR_{code.name}' for code in TrajectoryErrorCode}
+
+
+def test_waypoints_from_path():
+    points = [(0.0, 1.0, 2.0), (3.0, 4.0, 5.0)]
+    np.testing.assert_array_equal(waypoints_from_path(planner_path(points)), points)
+    np.testing.assert_array_equal(waypoints_from_path(planner_path(points, pose_frame='')),
+                                  points)
+    assert waypoints_from_path(planner_path([])).shape == (0, 3)
+
+
+@pytest.mark.parametrize('frame_id, pose_frame, message', [
+    ('odom', 'map', "path in frame 'odom'"),
+    ('', 'map', "path in frame ''"),
+    ('map', 'base_link', "pose 0 in frame 'base_link'"),
+])
+def test_a_path_in_another_frame_is_invalid(frame_id, pose_frame, message):
+    with pytest.raises(TrajectoryError, match=message) as error:
+        waypoints_from_path(planner_path([(0.0, 0.0, 1.0)], frame_id, pose_frame))
+    assert error.value.code == TrajectoryErrorCode.INVALID_PATH
+
+
+def test_dense_path_samples_stamps_and_yaw():
+    rng = np.random.default_rng(5)
+    trajectory = PiecewisePolynomial([0.4, 0.6], rng.normal(size=(2, 4, 8)) * 0.1)
+    start = Time(sec=10, nanosec=900_000_000)
+    msg = path_from_trajectory(trajectory, start, 0.1)
+    assert msg.header.frame_id == 'map' and len(msg.poses) == 11
+    last = msg.poses[-1]
+    assert (last.header.stamp.sec, last.header.stamp.nanosec) == (11, 900_000_000)
+    assert last.header.frame_id == 'map'
+    end = trajectory.evaluate(trajectory.duration)
+    assert last.pose.position.x == pytest.approx(end[0])
+    q = last.pose.orientation
+    assert 2 * np.arctan2(q.z, q.w) == pytest.approx(end[3])
+    assert (q.x, q.y) == (0.0, 0.0)
+
+
+def built_result():
+    waypoints = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.5]]
+    return build_trajectory(waypoints, TrajectoryConfig(time_budget_s=1e9))
+
+
+def test_status_from_result_carries_every_figure():
+    result = built_result()
+    msg = status_from_result(result, Time(sec=4))
+    assert (msg.state, msg.error_code) == (TrajectoryStatus.SUCCEEDED,
+                                           TrajectoryStatus.ERROR_NONE)
+    assert msg.header.frame_id == 'map' and msg.header.stamp.sec == 4
+    assert msg.num_waypoints == 3 and msg.total_time_s == result.total_time_s
+    np.testing.assert_array_equal(msg.segment_times_s, result.segment_times)
+    assert [msg.cost_x, msg.cost_y, msg.cost_z] == result.costs.tolist()
+    assert msg.cost_mean == result.cost_mean
+    assert msg.iterations == result.iterations
+    assert (msg.time_scale, msg.binding_limit) == (result.time_scale, result.binding_limit)
+    assert msg.max_speed_mps == result.max_speed_mps
+    assert msg.min_snap_time_s == result.min_snap_time_s
+    assert msg.time_optimization_time_s == result.time_optimization_time_s
+    assert msg.feasibility_time_s == result.feasibility_time_s
+    assert msg.repair_time_s == result.repair_time_s
+    assert msg.repair_rounds == result.repair_rounds
+
+
+def test_idle_building_and_failed_statuses():
+    idle = idle_status(Time(sec=1))
+    assert idle.state == TrajectoryStatus.IDLE and '/planned_path' in idle.message
+    building = building_status(7, Time(sec=2))
+    assert (building.state, building.num_waypoints) == (TrajectoryStatus.BUILDING, 7)
+    failed = status_from_error(TrajectoryErrorCode.COLLISION, 'still colliding', 5, Time(sec=3))
+    assert (failed.state, failed.error_code) == (TrajectoryStatus.FAILED,
+                                                 TrajectoryStatus.ERROR_COLLISION)
+    assert (failed.message, failed.num_waypoints) == ('still colliding', 5)

@@ -237,3 +237,15 @@ def _stretch_moving_start(problem, times, result, vehicle, config):
     raise TrajectoryError(TrajectoryErrorCode.INFEASIBLE,
                           f'the {binding} limit is still violated after stretching time '
                           f'{scale:.3g}x from the given start state')
+
+
+WARM_UP_WAYPOINTS = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0))
+
+
+def warm_up(config: TrajectoryConfig = TrajectoryConfig()) -> float:
+    """[s] Build a tiny trajectory once, so that the first real build does not pay one-off
+    costs (first LAPACK and OSQP calls, index caches; about 4 ms measured): the node calls this
+    at start-up, the orchestrator may before it times a build."""
+    began = time.perf_counter()
+    build_trajectory(WARM_UP_WAYPOINTS, config)
+    return time.perf_counter() - began

@@ -1,15 +1,23 @@
-"""Conversions between the trajectory core types and ROS messages.
+"""Conversions between the trajectory core types and ROS messages (the one module of
+quad_trajectory that knows them).
 
-quad_msgs/PolynomialTrajectory <-> (PiecewisePolynomial, start stamp); PiecewisePolynomial ->
-nav_msgs/Path of dense samples for RViz. The layout is the one the .msg documents: coefficients
-segment-major, lowest order first, one flat float64[] per axis x, y, z, yaw.
+quad_msgs/PolynomialTrajectory <-> PiecewisePolynomial (the layout the .msg documents:
+coefficients segment-major, lowest order first, one flat float64[] per axis x, y, z, yaw);
+nav_msgs/Path (the planner's waypoints) -> waypoints; PiecewisePolynomial -> nav_msgs/Path of
+dense samples for RViz; TrajectoryResult / TrajectoryError -> quad_msgs/TrajectoryStatus.
 """
 import numpy as np
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
 
 from quad_common.arrays import as_double_array
-from quad_common.names import MAP_FRAME
-from quad_msgs.msg import PolynomialTrajectory
+from quad_common.names import MAP_FRAME, PLANNED_PATH
+from quad_common.rotations import quaternion_from_yaw
+from quad_common.stamps import NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+from quad_trajectory.builder import TrajectoryResult
+from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
 
 
@@ -56,3 +64,103 @@ def trajectory_from_msg(msg: PolynomialTrajectory) -> PiecewisePolynomial:
         return PiecewisePolynomial(durations, np.stack(axes, axis=1))
     except ValueError as error:
         raise TrajectoryMessageError(f'PolynomialTrajectory: {error}') from None
+
+
+# -- in: the planner's path -----------------------------------------------------------------------
+
+def waypoints_from_path(msg: Path, frame_id: str = MAP_FRAME) -> np.ndarray:
+    """(n, 3) [m] the pose positions of a /planned_path message, or TrajectoryError
+    (INVALID_PATH) when it is not in `frame_id` (the poses may leave their frame empty).
+    Counts, NaN and duplicates are checked by the builder."""
+    if msg.header.frame_id != frame_id:
+        raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                              f"path in frame '{msg.header.frame_id}', expected '{frame_id}'")
+    for index, pose in enumerate(msg.poses):
+        if pose.header.frame_id not in ('', frame_id):
+            raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                                  f"path pose {index} in frame '{pose.header.frame_id}', "
+                                  f"expected '{frame_id}'")
+    return np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z]
+                     for p in msg.poses], dtype=np.float64).reshape(-1, 3)
+
+
+# -- out: the dense path for RViz -----------------------------------------------------------------
+
+def path_from_trajectory(trajectory: PiecewisePolynomial, start: Time, time_step: float,
+                         frame_id: str = MAP_FRAME) -> Path:
+    """nav_msgs/Path of samples every `time_step` [s] (both ends included), each pose stamped
+    with its time on the trajectory's clock (start + t) and oriented by the yaw axis."""
+    times, positions = trajectory.sample(time_step)
+    yaws = positions[:, 3] if trajectory.num_axes > 3 else np.zeros(times.size)
+    start_ns = stamp_to_nanoseconds(start)
+    msg = Path()
+    msg.header.stamp = start
+    msg.header.frame_id = frame_id
+    for t, position, yaw in zip(times, positions, yaws):
+        pose = PoseStamped()
+        pose.header.stamp = nanoseconds_to_stamp(start_ns + round(t * NANOSECONDS_PER_SECOND))
+        pose.header.frame_id = frame_id
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
+            float(position[0]), float(position[1]), float(position[2]))
+        q = quaternion_from_yaw(float(yaw))
+        orientation = pose.pose.orientation
+        orientation.x, orientation.y, orientation.z, orientation.w = (float(v) for v in q)
+        msg.poses.append(pose)
+    return msg
+
+
+# -- out: status ----------------------------------------------------------------------------------
+
+def _status(state: int, stamp: Time, frame_id: str, message: str) -> TrajectoryStatus:
+    msg = TrajectoryStatus()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.state = state
+    msg.message = message
+    return msg
+
+
+def idle_status(stamp: Time, frame_id: str = MAP_FRAME) -> TrajectoryStatus:
+    return _status(TrajectoryStatus.IDLE, stamp, frame_id, f'waiting for {PLANNED_PATH}')
+
+
+def building_status(num_waypoints: int, stamp: Time, frame_id: str = MAP_FRAME
+                    ) -> TrajectoryStatus:
+    msg = _status(TrajectoryStatus.BUILDING, stamp, frame_id,
+                  f'smoothing a path of {num_waypoints} waypoints')
+    msg.num_waypoints = num_waypoints
+    return msg
+
+
+def status_from_result(result: TrajectoryResult, stamp: Time, frame_id: str = MAP_FRAME
+                       ) -> TrajectoryStatus:
+    """SUCCEEDED with every figure of the build (costs of the final, stretched trajectory)."""
+    msg = _status(TrajectoryStatus.SUCCEEDED, stamp, frame_id,
+                  f'{result.num_waypoints} waypoints, {result.total_time_s:.2f} s, built in '
+                  f'{1e3 * result.solve_time_s:.1f} ms')
+    msg.error_code = TrajectoryStatus.ERROR_NONE
+    msg.num_waypoints = result.num_waypoints
+    msg.total_time_s = result.total_time_s
+    msg.segment_times_s = as_double_array(result.segment_times)
+    msg.cost_x, msg.cost_y, msg.cost_z = (float(c) for c in result.costs[:3])
+    msg.cost_mean = result.cost_mean
+    msg.iterations = result.iterations
+    msg.min_snap_time_s = result.min_snap_time_s
+    msg.time_optimization_time_s = result.time_optimization_time_s
+    msg.feasibility_time_s = result.feasibility_time_s
+    msg.repair_time_s = result.repair_time_s
+    msg.repair_rounds = result.repair_rounds
+    msg.time_scale = result.time_scale
+    msg.binding_limit = result.binding_limit
+    msg.max_speed_mps = result.max_speed_mps
+    msg.max_acceleration_mps2 = result.max_acceleration_mps2
+    return msg
+
+
+def status_from_error(code: TrajectoryErrorCode, message: str, num_waypoints: int,
+                      stamp: Time, frame_id: str = MAP_FRAME) -> TrajectoryStatus:
+    """FAILED with the error code and message; nothing was published on /trajectory."""
+    msg = _status(TrajectoryStatus.FAILED, stamp, frame_id, message)
+    msg.error_code = int(code)
+    msg.num_waypoints = num_waypoints
+    return msg

@@ -1,0 +1,44 @@
+# Parameters of the quad_trajectory node (quad-trajectory-node), ROS 2 --params-file format:
+#   quad-trajectory-node --ros-args --params-file config/trajectory.yaml
+# Every key is a field of quad_trajectory.config.TrajectoryConfig (units and meaning there); the
+# values are its defaults except world_file. The CLI reads the same section with
+# `quad-traj --config config/trajectory.yaml`. Relative paths are from the working directory.
+quad_trajectory:
+  ros__parameters:
+    # Segment times and limits
+    total_time_s: 0.0            # [s] duration before the feasibility stretch; 0 = from the limits
+    max_speed_mps: 1.5           # [m/s] sets the duration (total_time_s 0) and is enforced
+    max_acceleration_mps2: 3.0   # [m/s^2] likewise
+    # Min-snap problem
+    solver: direct               # direct (banded KKT solve, ~20x faster) | osqp (the seed's QP)
+    free_end: false              # true: velocity/acceleration/jerk free at the goal; false: stop
+    merge_distance_m: 0.005      # [m] a waypoint closer than this to the previous one is merged
+    # Segment-time optimisation at fixed total time (seed section 3.3)
+    optimize_times: true
+    gradient: analytic           # analytic (exact) | finite-difference (the seed's)
+    min_segment_time_s: 0.02     # [s] lower bound of every segment time
+    step_tolerance_s: 0.0001     # [s] stop when no segment time moves by more than this
+    max_iterations: 100
+    time_budget_s: 0.03          # [s] wall-time budget; the best times so far are kept
+    initial_step_fraction: 0.1   # first trial step: at most this fraction of the mean time
+    sufficient_decrease: 0.0001  # Armijo constant
+    backtracking_factor: 0.5     # line-search step shrink factor
+    max_backtracks: 30
+    finite_difference_step: 1.0e-05  # relative to the shortest segment time
+    # Feasibility (uniform time stretch until the limits hold)
+    check_feasibility: true
+    thrust_fraction: 0.8         # share of the maximum collective thrust for the feed-forward
+    rotor_speed_fraction: 0.9    # share of the maximum rotor speed for the feed-forward
+    feasibility_samples_per_segment: 64
+    scale_tolerance: 0.001       # relative resolution of the stretch's bisection
+    max_time_scale: 100.0        # largest stretch tried before reporting ERROR_INFEASIBLE
+    # Collision check and repair against the inflated map
+    collision_sample_fraction: 0.25  # [voxels] sample spacing along the path
+    max_repair_rounds: 8         # midpoint-insertion rounds before reporting ERROR_COLLISION
+    world_file: config/worlds/default.json  # '' = no collision check
+    map_resolution_m: 0.0        # [m] 0 = the world file's, else 0.1 (as quad_planner)
+    map_margin_m: -1.0           # [m] negative = the world file's, else 0.2 (as quad_planner)
+    vehicle_file: ''             # '' = quad_sim's built-in Crazyflie (config/vehicles/*.yaml)
+    # Node
+    start_delay_s: 0.5           # [s] /trajectory starts this long after it is published
+    path_sample_step_s: 0.05     # [s] time step of the /trajectory_path samples

@@ -1,0 +1,167 @@
+"""The quad_trajectory node on a private Context, fed by a test node playing the planner."""
+import pathlib
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from quad_common import names
+from quad_common.config import ConfigError
+from quad_common.parameters import ParameterError
+from quad_common.qos import LATCHED
+from quad_common.stamps import stamp_to_seconds
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+from quad_trajectory.conversions import trajectory_from_msg
+from quad_trajectory.node import TrajectoryNode
+from tests.ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+
+REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
+WORLD = str(REPOSITORY / 'config/worlds/default.json')
+ANSWERS = (TrajectoryStatus.SUCCEEDED, TrajectoryStatus.FAILED)
+WAYPOINTS = [(0.4, 0.4, 1.0), (1.25, 0.65, 1.25), (2.75, 1.95, 2.45), (3.35, 2.45, 2.45),
+             (4.55, 3.65, 2.55), (4.6, 4.6, 2.5)]
+
+
+def path_msg(points, frame_id='map'):
+    msg = Path()
+    msg.header.frame_id = frame_id
+    for x, y, z in points:
+        pose = PoseStamped()
+        pose.header.frame_id = frame_id
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, (x, y, z))
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+class FakePlanner:
+    """Publishes /planned_path and records what the trajectory node publishes."""
+
+    def __init__(self, ros_context, ros_executor):
+        self.node = rclpy.create_node('fake_planner', context=ros_context)
+        self.executor = ros_executor
+        self.path_pub = self.node.create_publisher(Path, names.PLANNED_PATH, LATCHED)
+        self.clock_pub = self.node.create_publisher(Clock, names.CLOCK, 10)
+        self.trajectories, self.paths, self.statuses = [], [], []
+        for msg_type, topic, sink in ((PolynomialTrajectory, names.TRAJECTORY, self.trajectories),
+                                      (Path, names.TRAJECTORY_PATH, self.paths),
+                                      (TrajectoryStatus, names.TRAJECTORY_STATUS, self.statuses)):
+            self.node.create_subscription(msg_type, topic, sink.append, LATCHED)
+        ros_executor.add_node(self.node)
+
+    def wait(self, predicate, timeout_s=10.0):
+        return spin_until(self.executor, predicate, timeout_s)
+
+    def answers(self) -> int:
+        return sum(s.state in ANSWERS for s in self.statuses)
+
+    def send(self, msg):
+        """Publish a path and wait for the status that answers it (SUCCEEDED or FAILED)."""
+        done = self.answers()
+        self.path_pub.publish(msg)
+        assert self.wait(lambda: self.answers() > done)
+        return self.statuses[-1]
+
+
+def start_node(ros_context, ros_executor, *parameters):
+    node = TrajectoryNode(context=ros_context, parameter_overrides=[
+        Parameter('world_file', value=WORLD), *parameters])
+    ros_executor.add_node(node)
+    return node
+
+
+@pytest.fixture
+def planner(ros_context, ros_executor):
+    return FakePlanner(ros_context, ros_executor)
+
+
+def test_idle_then_a_trajectory_for_a_path(ros_context, ros_executor, planner):
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.statuses)
+    assert planner.statuses[0].state == TrajectoryStatus.IDLE
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    before = stamp_to_seconds(node.get_clock().now().to_msg())
+    status = planner.send(path_msg(WAYPOINTS))
+    assert status.state == TrajectoryStatus.SUCCEEDED, status.message
+    # (BUILDING, published just before, is usually overwritten in the depth-1 latched queue.)
+    assert planner.wait(lambda: planner.trajectories and planner.paths)
+    msg = planner.trajectories[-1]
+    assert msg.header.frame_id == 'map' and msg.order == 7
+    start = stamp_to_seconds(msg.header.stamp)
+    # The start lies start_delay_s (0.5 s) after the build, on the node's clock.
+    assert before + 0.5 <= start <= stamp_to_seconds(node.get_clock().now().to_msg()) + 0.5
+    trajectory = trajectory_from_msg(msg)
+    positions = trajectory.evaluate(trajectory.breakpoints)[:, :3]
+    for point in WAYPOINTS:
+        assert np.linalg.norm(positions - point, axis=1).min() < 1e-9
+    assert status.num_waypoints == trajectory.num_segments + 1
+    assert status.total_time_s == pytest.approx(trajectory.duration)
+    np.testing.assert_allclose(status.segment_times_s, trajectory.durations)
+    assert status.cost_mean > 0 and status.iterations > 0 and status.time_scale >= 1.0
+    dense = planner.paths[-1]
+    assert len(dense.poses) > 50 and stamp_to_seconds(dense.poses[0].header.stamp) == start
+    end = dense.poses[-1].pose.position
+    assert (end.x, end.y, end.z) == pytest.approx(WAYPOINTS[-1])
+
+
+@pytest.mark.parametrize('msg, code', [
+    (path_msg(WAYPOINTS[:1]), TrajectoryStatus.ERROR_INVALID_PATH),
+    (path_msg([WAYPOINTS[0], WAYPOINTS[0], WAYPOINTS[1]]), TrajectoryStatus.ERROR_INVALID_PATH),
+    (path_msg(WAYPOINTS, frame_id='odom'), TrajectoryStatus.ERROR_INVALID_PATH),
+    (path_msg([(0.4, 0.4, 1.0), (float('nan'), 1.0, 1.0)]),
+     TrajectoryStatus.ERROR_INVALID_PATH),
+    (path_msg([WAYPOINTS[0], WAYPOINTS[-1]]), TrajectoryStatus.ERROR_COLLISION),
+])
+def test_a_bad_path_fails_publishes_nothing_and_the_node_lives_on(
+        ros_context, ros_executor, planner, msg, code):
+    start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    status = planner.send(msg)
+    assert (status.state, status.error_code) == (TrajectoryStatus.FAILED, code)
+    assert status.message
+    assert not planner.trajectories and not planner.paths
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+    assert planner.wait(lambda: planner.trajectories)
+
+
+def test_the_start_stamp_is_sim_time(ros_context, ros_executor, planner):
+    node = start_node(ros_context, ros_executor, Parameter('use_sim_time', value=True),
+                      Parameter('start_delay_s', value=1.25))
+    assert planner.wait(lambda: node.count_publishers(names.CLOCK) > 0
+                        and planner.path_pub.get_subscription_count() > 0)
+    clock = Clock()
+    clock.clock.sec = 100
+    assert planner.wait(lambda: (planner.clock_pub.publish(clock)
+                                 or node.get_clock().now().nanoseconds == 100_000_000_000))
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+    assert planner.wait(lambda: planner.trajectories)
+    assert stamp_to_seconds(planner.trajectories[-1].header.stamp) == pytest.approx(101.25)
+
+
+def test_a_late_subscriber_gets_the_latched_results(ros_context, ros_executor, planner):
+    start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+    late = rclpy.create_node('late_listener', context=ros_context)
+    received = []
+    late.create_subscription(PolynomialTrajectory, names.TRAJECTORY, received.append, LATCHED)
+    ros_executor.add_node(late)
+    assert planner.wait(lambda: received)
+
+
+def test_bad_parameters_are_refused_at_start_up(ros_context):
+    with pytest.raises(ParameterError, match='solver'):
+        TrajectoryNode(context=ros_context,
+                       parameter_overrides=[Parameter('solver', value='cvxopt')])
+    with pytest.raises(ConfigError, match='world_file'):
+        TrajectoryNode(context=ros_context,
+                       parameter_overrides=[Parameter('world_file', value='/no/world.json')])
+    with pytest.raises(ConfigError, match='vehicle_file'):
+        TrajectoryNode(context=ros_context,
+                       parameter_overrides=[Parameter('vehicle_file', value='/no/vehicle.yaml')])
