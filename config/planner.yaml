@@ -1,0 +1,12 @@
+# Parameters of the quad_planner node (quad-planner-node), ROS 2 --params-file format:
+#   quad-planner-node --ros-args --params-file config/planner.yaml
+# Every key is a field of quad_planner.config.PlannerConfig (units and meaning there). The CLI
+# quad-plan takes the same options as flags. Relative paths are from the working directory.
+quad_planner:
+  ros__parameters:
+    world_file: config/worlds/default.json  # world JSON (MEAM 620 / rotorpy format); required
+    resolution: 0.0         # [m] voxel edge; 0 = the world file's "resolution", else 0.1
+    margin: -1.0            # [m] obstacle inflation; negative = the world file's "margin", else 0.2
+    algorithm: astar        # astar (Euclidean heuristic) | dijkstra (zero heuristic), same cost
+    pruning: line-of-sight  # line-of-sight | every-third (the seed paper's) | none
+    frame_id: map           # frame of goals, odometry, /planned_path and /world_markers

@@ -1,0 +1,195 @@
+"""The quad_planner node on a private rclpy Context: goals in, a latched Path and a status out;
+bad goals get a failure status and the node keeps serving."""
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from nav_msgs.srv import GetPlan
+from quad_msgs.msg import PlannerStatus
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import MarkerArray
+
+from quad_common import names
+from quad_common.config import ConfigError
+from quad_common.parameters import ParameterError
+from quad_common.qos import LATCHED, STREAM
+from quad_planner.conversions import path_from_msg
+from quad_planner.node import PlannerNode
+from quad_planner.world import load_world
+from tests.quad_planner.test_world import DEFAULT_WORLD
+from tests.ros_helpers import spin_until
+
+pytestmark = pytest.mark.ros
+WORLD = load_world(DEFAULT_WORLD)
+TIMEOUT_S = 15.0
+
+
+class Probe:
+    """The test's side of the graph: publishes odometry and goals, records what comes back."""
+
+    def __init__(self, context, executor):
+        self.node = rclpy.create_node('planner_probe', context=context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.statuses, self.paths, self.markers = [], [], []
+        self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS,
+                                      self.statuses.append, LATCHED)
+        self.node.create_subscription(Path, names.PLANNED_PATH, self.paths.append, LATCHED)
+        self.node.create_subscription(MarkerArray, names.WORLD_MARKERS, self.markers.append,
+                                      LATCHED)
+        self.odometry = self.node.create_publisher(Odometry, names.ODOM, STREAM)
+        self.goals = self.node.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
+
+    def spin_until(self, predicate):
+        assert spin_until(self.executor, predicate, TIMEOUT_S)
+
+    def connect(self):
+        self.spin_until(lambda: self.goals.get_subscription_count() > 0
+                        and self.odometry.get_subscription_count() > 0
+                        and self.statuses and self.markers)
+
+    def send_odometry(self, position, frame='map'):
+        msg = Odometry()
+        msg.header.frame_id = frame
+        msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = position
+        msg.pose.pose.orientation.w = 1.0
+        self.odometry.publish(msg)
+
+    def request(self, goal, frame='map'):
+        """Publish a goal; return the terminal status it got."""
+        count = len(self.statuses)
+        msg = PoseStamped()
+        msg.header.frame_id = frame
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = goal
+        msg.pose.orientation.w = 1.0
+        self.goals.publish(msg)
+        terminal = (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED)
+        self.spin_until(lambda: any(s.state in terminal for s in self.statuses[count:]))
+        return next(s for s in self.statuses[count:] if s.state in terminal)
+
+
+@pytest.fixture
+def planner(ros_context, ros_executor):
+    node = PlannerNode(context=ros_context, parameter_overrides=[
+        Parameter('world_file', value=str(DEFAULT_WORLD))])
+    ros_executor.add_node(node)
+    return node
+
+
+def test_goal_gives_a_latched_path_and_status(planner, ros_context, ros_executor):
+    probe = Probe(ros_context, ros_executor)
+    probe.connect()
+    idle = probe.statuses[0]
+    assert idle.state == PlannerStatus.IDLE and idle.map_time_s > 0
+    assert len(probe.markers[-1].markers) == len(WORLD.blocks) + 2
+
+    failed = probe.request(WORLD.goal)
+    assert failed.error_code == PlannerStatus.ERROR_NO_ODOMETRY and not probe.paths
+
+    probe.send_odometry(WORLD.start)
+    probe.spin_until(lambda: planner._start is not None)
+    done = probe.request(WORLD.goal)
+    assert done.state == PlannerStatus.SUCCEEDED, done.message
+    assert done.error_code == PlannerStatus.ERROR_NONE
+    assert (done.start.x, done.start.y, done.start.z) == tuple(WORLD.start)
+    assert 0 < done.waypoints_length_m <= done.path_length_m
+    assert done.search_time_s > 0 and done.expanded_nodes > 0
+    probe.spin_until(lambda: probe.paths)
+    path = probe.paths[-1]
+    assert path.header.frame_id == 'map' and len(path.poses) == done.num_waypoints
+    waypoints = path_from_msg(path)
+    np.testing.assert_allclose(waypoints[0], WORLD.start)
+    np.testing.assert_allclose(waypoints[-1], WORLD.goal)
+
+    # A late joiner still gets the path: /planned_path is latched.
+    late = []
+    probe.node.create_subscription(Path, names.PLANNED_PATH, late.append, LATCHED)
+    probe.spin_until(lambda: late)
+    np.testing.assert_allclose(path_from_msg(late[0]), waypoints)
+
+
+@pytest.mark.parametrize('goal, frame, code', [
+    ((math.nan, 1.0, 1.0), 'map', PlannerStatus.ERROR_INVALID_GOAL),
+    ((4.6, 4.6, 2.5), 'base_link', PlannerStatus.ERROR_INVALID_GOAL),
+    ((9.0, 1.0, 1.0), 'map', PlannerStatus.ERROR_GOAL_OUT_OF_BOUNDS),
+    ((1.0, 1.2, 1.0), 'map', PlannerStatus.ERROR_GOAL_OCCUPIED),
+])
+def test_bad_goal_fails_and_the_node_keeps_planning(planner, ros_context, ros_executor, goal,
+                                                    frame, code):
+    probe = Probe(ros_context, ros_executor)
+    probe.connect()
+    probe.send_odometry(WORLD.start)
+    probe.spin_until(lambda: planner._start is not None)
+    failed = probe.request(goal, frame)
+    assert failed.state == PlannerStatus.FAILED and failed.error_code == code, failed.message
+    assert failed.message
+    assert not probe.paths
+    done = probe.request(WORLD.goal)
+    assert done.state == PlannerStatus.SUCCEEDED
+
+
+def test_odometry_in_another_frame_is_not_a_start(planner, ros_context, ros_executor):
+    probe = Probe(ros_context, ros_executor)
+    probe.connect()
+    probe.send_odometry(WORLD.start, frame='odom')
+    probe.spin_until(lambda: planner._odometry_frame == 'odom')
+    assert probe.request(WORLD.goal).error_code == PlannerStatus.ERROR_NO_ODOMETRY
+
+
+def test_get_plan_service(planner, ros_context, ros_executor):
+    probe = Probe(ros_context, ros_executor)
+    client = probe.node.create_client(GetPlan, '/quad_planner/plan')
+    probe.spin_until(client.service_is_ready)
+
+    def call(start, goal, frame='map'):
+        request = GetPlan.Request()
+        for pose, point in ((request.start, start), (request.goal, goal)):
+            pose.header.frame_id = frame
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = point
+        future = client.call_async(request)
+        probe.spin_until(future.done)
+        return future.result().plan
+
+    plan = call([0.4, 0.4, 1.0], [0.4, 4.6, 1.0])
+    points = path_from_msg(plan)
+    assert plan.header.frame_id == 'map' and len(points) >= 2
+    np.testing.assert_allclose(points[[0, -1]], [[0.4, 0.4, 1.0], [0.4, 4.6, 1.0]])
+    probe.spin_until(lambda: probe.statuses
+                     and probe.statuses[-1].state == PlannerStatus.SUCCEEDED)
+    assert not probe.paths, 'a service answer is not published on /planned_path'
+    assert not call([0.4, 0.4, 1.0], [1.0, 1.2, 1.0]).poses
+    probe.spin_until(lambda: probe.statuses[-1].error_code == PlannerStatus.ERROR_GOAL_OCCUPIED)
+
+
+def test_path_is_stamped_with_sim_time(ros_context, ros_executor):
+    planner = PlannerNode(context=ros_context, parameter_overrides=[
+        Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('use_sim_time', value=True)])
+    ros_executor.add_node(planner)
+    probe = Probe(ros_context, ros_executor)
+    clock = probe.node.create_publisher(Clock, names.CLOCK, 10)
+    probe.connect()
+    probe.spin_until(lambda: clock.get_subscription_count() > 0)
+    clock.publish(Clock(clock=rclpy.time.Time(seconds=42).to_msg()))
+    probe.spin_until(lambda: planner.get_clock().now().nanoseconds == 42_000_000_000)
+    probe.send_odometry(WORLD.start)
+    probe.spin_until(lambda: planner._start is not None)
+    assert probe.request(WORLD.goal).header.stamp.sec == 42
+    probe.spin_until(lambda: probe.paths)
+    assert probe.paths[-1].header.stamp.sec == 42
+
+
+@pytest.mark.parametrize('overrides, error, words', [
+    ([], ConfigError, 'world_file: required'),
+    ([Parameter('world_file', value='/nonexistent/world.json')], ConfigError, 'cannot read'),
+    ([Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('pruning', value='spline')],
+     ParameterError, 'pruning'),
+    ([Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('resolution', value=1e-4)],
+     ConfigError, 'voxels'),
+])
+def test_bad_parameters_are_rejected_at_start_up(ros_context, overrides, error, words):
+    with pytest.raises(error, match=words):
+        PlannerNode(context=ros_context, parameter_overrides=overrides)
