@@ -1,0 +1,244 @@
+"""`quad-topic`: the `ros2 topic` commands a user of this graph needs, with the same type names
+(geometry_msgs/msg/PoseStamped) and the same YAML message syntax.
+
+    quad-topic list [-t]
+    quad-topic echo TOPIC [TYPE] [--once] [--timeout S]
+    quad-topic hz TOPIC [--window N] [--duration S]
+    quad-topic pub TOPIC TYPE [VALUES] [--once | --times N] [--rate HZ] [-w N]
+
+Example, send a goal to a running graph:
+    quad-topic pub --once /goal_pose geometry_msgs/msg/PoseStamped \\
+        '{header: {frame_id: map}, pose: {position: {x: 4.0, y: 4.0, z: 2.0}}}'
+"""
+import argparse
+import contextlib
+import math
+import statistics
+import sys
+import time
+
+from quad_bringup.graph import subscription_qos, topic_types, wait_for_publishers
+from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
+                                   message_class, message_from_yaml, message_to_yaml)
+
+# [s] `list` listens for discovery at least DISCOVERY_MIN_S (no ros2 daemon keeps a graph cache
+# here), then until nothing new showed up for DISCOVERY_SETTLE_S.
+DISCOVERY_MIN_S = 1.5
+DISCOVERY_SETTLE_S = 0.5
+# [s] how long `pub` keeps its publisher alive after the last message so reliable delivery ends.
+DEFAULT_KEEP_ALIVE_S = 0.3
+
+
+class TopicToolError(ValueError):
+    """A request the tool cannot serve: unknown topic or type, bad values, timeout."""
+
+
+@contextlib.contextmanager
+def ros_session(name: str):
+    """(node, executor) on a fresh default context, shut down on exit."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from quad_common.ros_env import configure_ros_environment
+    configure_ros_environment()
+    rclpy.init()
+    node = rclpy.create_node(name)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        yield node, executor
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def spin_for(executor, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=min(0.05, max(deadline - time.monotonic(), 0.0)))
+
+
+def discovered_topics(node, executor, max_wait_s: float) -> dict:
+    """Topic -> type once discovery has settled (no new topic for DISCOVERY_SETTLE_S)."""
+    start = time.monotonic()
+    known, quiet_since = {}, start
+    while time.monotonic() < start + max_wait_s:
+        spin_for(executor, 0.1)
+        current = topic_types(node)
+        now = time.monotonic()
+        if current != known:
+            known, quiet_since = current, now
+        elif now - quiet_since >= DISCOVERY_SETTLE_S and now - start >= DISCOVERY_MIN_S:
+            break
+    return known
+
+
+def command_list(args) -> int:
+    with ros_session('quad_topic_list') as (node, executor):
+        for name, type_name in sorted(discovered_topics(node, executor, args.spin_time).items()):
+            print(f'{name} [{type_name}]' if args.show_types else name)
+    return 0
+
+
+def _subscription_type_and_qos(node, executor, topic, type_name, timeout_s):
+    publishers = wait_for_publishers(node, executor, topic, timeout_s)
+    if type_name is None:
+        if not publishers:
+            raise TopicToolError(f'no publisher of {topic} appeared within {timeout_s:g} s; '
+                                 'give the type to wait for one')
+        type_name = publishers[0].topic_type
+    return message_class(type_name), subscription_qos(p.qos_profile for p in publishers)
+
+
+def command_echo(args) -> int:
+    with ros_session('quad_topic_echo') as (node, executor):
+        cls, qos = _subscription_type_and_qos(node, executor, args.topic, args.type, args.timeout)
+        received = []
+
+        def show(msg):
+            received.append(msg)
+            print(message_to_yaml(msg) + '---', flush=True)
+
+        node.create_subscription(cls, args.topic, show, qos)
+        deadline = time.monotonic() + args.timeout if args.once else math.inf
+        while not (args.once and received):
+            if time.monotonic() > deadline:
+                raise TopicToolError(f'no message on {args.topic} within {args.timeout:g} s')
+            executor.spin_once(timeout_sec=0.1)
+    return 0
+
+
+def rate_statistics(arrivals) -> tuple:
+    """(rate [Hz], min, max, std dev of the periods [s]) of arrival times [s]."""
+    periods = [b - a for a, b in zip(arrivals, arrivals[1:])]
+    mean = sum(periods) / len(periods)
+    deviation = statistics.pstdev(periods) if len(periods) > 1 else 0.0
+    return 1.0 / mean if mean > 0 else math.inf, min(periods), max(periods), deviation
+
+
+def command_hz(args) -> int:
+    with ros_session('quad_topic_hz') as (node, executor):
+        cls, qos = _subscription_type_and_qos(node, executor, args.topic, args.type, args.timeout)
+        arrivals = []
+        node.create_subscription(cls, args.topic, lambda _: arrivals.append(time.monotonic()),
+                                 qos, raw=True)
+        end = time.monotonic() + args.duration if args.duration else math.inf
+        next_report = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() >= next_report:
+                next_report += 1.0
+                del arrivals[:-args.window]
+                if len(arrivals) < 2:
+                    print(f'no new messages on {args.topic}', flush=True)
+                    continue
+                rate, low, high, deviation = rate_statistics(arrivals)
+                print(f'average rate: {rate:.3f}\n\tmin: {low:.6f}s max: {high:.6f}s '
+                      f'std dev: {deviation:.5f}s window: {len(arrivals)}', flush=True)
+    return 0
+
+
+def _publisher_qos(args):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(
+        depth=args.qos_depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT if args.qos_reliability == 'best_effort'
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if args.qos_durability == 'transient_local'
+        else DurabilityPolicy.VOLATILE)
+
+
+def command_pub(args) -> int:
+    if not args.rate > 0:
+        raise TopicToolError(f'--rate must be > 0, got {args.rate}')
+    times = 1 if args.once else args.times
+    wait_for = args.wait_matching_subscriptions
+    if wait_for is None:
+        wait_for = 1 if times else 0
+    with ros_session('quad_topic_pub') as (node, executor):
+        cls = message_class(args.type)
+        message_from_yaml(args.type, args.values)  # reject bad values before waiting
+        publisher = node.create_publisher(cls, args.topic, _publisher_qos(args))
+        deadline = time.monotonic() + args.timeout
+        while publisher.get_subscription_count() < wait_for:
+            if time.monotonic() > deadline:
+                raise TopicToolError(f'{wait_for} matching subscription(s) on {args.topic} did '
+                                     f'not appear within {args.timeout:g} s')
+            spin_for(executor, 0.05)
+        count = 0
+        while times is None or count < times:
+            msg = message_from_yaml(args.type, args.values, node.get_clock().now().nanoseconds)
+            print(f'publishing #{count + 1}: {msg}', flush=True)
+            publisher.publish(msg)
+            count += 1
+            if times is None or count < times:
+                spin_for(executor, 1.0 / args.rate)
+        spin_for(executor, args.keep_alive)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='quad-topic', description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog='\n'.join(__doc__.splitlines()[2:]))
+    commands = parser.add_subparsers(dest='command', required=True)
+    listing = commands.add_parser('list', help='topics of the running graph')
+    listing.add_argument('-t', '--show-types', action='store_true')
+    listing.add_argument('--spin-time', type=float, default=5.0,
+                         help='[s] longest wait for discovery to settle')
+    for name, text in (('echo', 'print messages of a topic'), ('hz', 'rate of a topic')):
+        sub = commands.add_parser(name, help=text)
+        sub.add_argument('topic')
+        sub.add_argument('type', nargs='?', help='message type (default: the publisher\'s)')
+        sub.add_argument('--timeout', type=float, default=10.0,
+                         help='[s] wait for a publisher (echo --once: for a message)')
+        if name == 'echo':
+            sub.add_argument('--once', action='store_true', help='print one message and exit')
+        else:
+            sub.add_argument('--window', type=int, default=10000, help='messages per estimate')
+            sub.add_argument('--duration', type=float, help='[s] stop after this long')
+    pub = commands.add_parser('pub', help='publish a message given in YAML')
+    pub.add_argument('topic')
+    pub.add_argument('type')
+    pub.add_argument('values', nargs='?', default='{}', help="YAML, e.g. '{data: hello}'")
+    pub.add_argument('-1', '--once', action='store_true', help='publish one message and exit')
+    pub.add_argument('-t', '--times', type=int, help='publish this many messages and exit')
+    pub.add_argument('-r', '--rate', type=float, default=1.0, help='[Hz] publishing rate')
+    pub.add_argument('-w', '--wait-matching-subscriptions', type=int,
+                     help='wait for this many subscriptions (default 1 with --once/--times)')
+    pub.add_argument('--timeout', type=float, default=30.0,
+                     help='[s] longest wait for matching subscriptions')
+    pub.add_argument('--keep-alive', type=float, default=DEFAULT_KEEP_ALIVE_S,
+                     help='[s] keep the publisher alive after the last message')
+    pub.add_argument('--qos-depth', type=int, default=1)
+    pub.add_argument('--qos-reliability', choices=('reliable', 'best_effort'),
+                     default='reliable')
+    pub.add_argument('--qos-durability', choices=('volatile', 'transient_local'),
+                     default='volatile')
+    return parser
+
+
+COMMANDS = {'list': command_list, 'echo': command_echo, 'hz': command_hz, 'pub': command_pub}
+
+
+def main(argv=None) -> int:
+    from rclpy.executors import ExternalShutdownException
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    if getattr(args, 'type', None):
+        try:
+            args.type = canonical_type_name(args.type)
+        except MessageTypeError as error:
+            print(f'quad-topic: {error}', file=sys.stderr)
+            return 2
+    try:
+        return COMMANDS[args.command](args)
+    except (TopicToolError, MessageTypeError, MessageFieldError) as error:
+        print(f'quad-topic: {error}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
