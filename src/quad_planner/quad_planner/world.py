@@ -49,7 +49,8 @@ def as_points(points) -> np.ndarray:
     return array
 
 
-@dataclasses.dataclass(frozen=True)
+# eq=False: the fields are arrays, whose == is element-wise; compare `extents` explicitly.
+@dataclasses.dataclass(frozen=True, eq=False)
 class Block:
     """An axis-aligned obstacle box."""
 
@@ -78,7 +79,7 @@ class Block:
         return bool(np.all(point >= self.low) and np.all(point <= self.high))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class World:
     """Bounds, obstacle blocks and the optional planning settings of one world file."""
 
