@@ -190,3 +190,15 @@ def test_invalid_waypoints_and_infeasible_limits_raise_with_their_codes():
     with pytest.raises(TrajectoryError) as error:
         build_trajectory(DEFAULT_WAYPOINTS, weak)
     assert error.value.code == TrajectoryErrorCode.INFEASIBLE
+
+
+def test_a_stretched_moving_start_is_checked_for_collisions_again(default_map):
+    # Heading towards the second waypoint, too fast for the given total time.
+    direction = DEFAULT_WAYPOINTS[1] - DEFAULT_WAYPOINTS[0]
+    velocity = 0.8 * direction / np.linalg.norm(direction)
+    config = dataclasses.replace(CONFIG, total_time_s=3.0)
+    result = build_trajectory(DEFAULT_WAYPOINTS, config, default_map, start_velocity=velocity)
+    assert result.time_scale > 1.0
+    np.testing.assert_allclose(result.trajectory.evaluate(0.0, 1)[:3], velocity, atol=1e-9)
+    assert_collision_free(result.trajectory, default_map)
+    assert_within_limits(result, config)

@@ -5,7 +5,8 @@ Stages, each timed: waypoint checks and merging; initial segment times (proporti
 for the configured total time or one from the speed and acceleration limits); the min-snap
 solve; the segment-time optimisation at fixed total time; collision check and repair against the
 inflated map (midpoint insertion, re-solve, bounded rounds; the repaired times are the halved
-optimised ones, not re-optimised); the feasibility stretch for the vehicle limits. A failure
+optimised ones, not re-optimised); the feasibility stretch for the vehicle limits (from a moving
+start it re-solves, changing the path, so it alternates with further repair rounds). A failure
 raises TrajectoryError whose code is the TrajectoryStatus ERROR_* of the stage.
 """
 from __future__ import annotations
@@ -28,8 +29,9 @@ from quad_trajectory.time_optimization import optimize_segment_times
 from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
 
 # A moving start cannot be stretched by time_scaled (it would slow the start state too): the
-# stretched times are re-solved with the given start state and checked again, this many times.
-MAX_RESOLVED_STRETCHES = 5
+# stretched times are re-solved with the given start state and checked again, this many times
+# (each round cuts the remaining excess about tenfold on the default world).
+MAX_RESOLVED_STRETCHES = 8
 # The snap cost of a trajectory stretched by alpha is alpha^-7 times the original.
 COST_TIME_EXPONENT = -(2 * SNAP - 1)
 
@@ -171,15 +173,19 @@ def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
     if occupancy_map is not None:
         problem, solution, repair_rounds = _repair(problem, solution, occupancy_map, config)
     repair_time = watch.lap()
-    trajectory, costs, scale, binding, envelope = _make_feasible(problem, solution, config,
-                                                                 vehicle or CrazyflieParams())
+    feasible = _make_feasible(problem, solution, config, vehicle or CrazyflieParams(),
+                              occupancy_map, repair_rounds)
     feasibility_time = watch.lap()
+    trajectory = feasible.trajectory
     return TrajectoryResult(
-        trajectory=trajectory, waypoints=problem.waypoints, segment_times=trajectory.durations,
-        costs=costs, initial_segment_times=initial_times, initial_costs=initial_costs,
-        iterations=iterations, optimization_stop=stop, repair_rounds=repair_rounds,
-        time_scale=scale, binding_limit=binding, max_speed_mps=envelope.max_speed_mps,
-        max_acceleration_mps2=envelope.max_acceleration_mps2, min_snap_time_s=min_snap_time,
+        trajectory=trajectory, waypoints=feasible.problem.waypoints,
+        segment_times=trajectory.durations, costs=feasible.costs,
+        initial_segment_times=initial_times, initial_costs=initial_costs, iterations=iterations,
+        optimization_stop=stop, repair_rounds=feasible.repair_rounds,
+        time_scale=feasible.time_scale, binding_limit=feasible.binding_limit,
+        max_speed_mps=feasible.envelope.max_speed_mps,
+        max_acceleration_mps2=feasible.envelope.max_acceleration_mps2,
+        min_snap_time_s=min_snap_time,
         time_optimization_time_s=optimization_time, repair_time_s=repair_time,
         feasibility_time_s=feasibility_time, solve_time_s=total.lap(),
         merged_waypoints=raw_count - points.shape[0])
@@ -205,35 +211,79 @@ def _repair(problem: MinSnapProblem, solution, occupancy_map, config: Trajectory
         rounds += 1
 
 
+@dataclasses.dataclass(frozen=True)
+class _Feasible:
+    """The outcome of the feasibility stage (a moving start may also have repaired further)."""
+
+    problem: MinSnapProblem
+    trajectory: PiecewisePolynomial
+    costs: np.ndarray
+    time_scale: float
+    binding_limit: str
+    envelope: Envelope
+    repair_rounds: int
+
+
 def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
-                   vehicle: CrazyflieParams):
-    """(trajectory, costs, time scale, binding limit, envelope) of the feasible trajectory."""
+                   vehicle: CrazyflieParams, occupancy_map, repair_rounds: int) -> _Feasible:
     limits = config.feasibility_limits()
     trajectory = solution.trajectory
     if not config.check_feasibility:
         envelope = Envelope.of(FlightSamples.of(trajectory, limits.samples_per_segment), vehicle)
-        return trajectory, solution.costs, 1.0, '', envelope
+        return _Feasible(problem, trajectory, solution.costs, 1.0, '', envelope, repair_rounds)
     result = make_feasible(trajectory, vehicle, limits)
     if result.time_scale == 1.0:
-        return trajectory, solution.costs, 1.0, '', result.envelope
-    at_rest = not np.any(problem.start_derivatives)
-    if at_rest:
+        return _Feasible(problem, trajectory, solution.costs, 1.0, '', result.envelope,
+                         repair_rounds)
+    if not np.any(problem.start_derivatives):
         # J(alpha T) = alpha^-7 J(T) from rest: the stretched trajectory is the optimum for the
-        # stretched times, and its cost follows exactly.
+        # stretched times (the same path), and its cost follows exactly.
         costs = solution.costs * result.time_scale ** COST_TIME_EXPONENT
-        return result.trajectory, costs, result.time_scale, result.binding_limit, result.envelope
-    return _stretch_moving_start(problem, solution.trajectory.durations, result, vehicle, config)
+        return _Feasible(problem, result.trajectory, costs, result.time_scale,
+                         result.binding_limit, result.envelope, repair_rounds)
+    return _stretch_moving_start(problem, solution.trajectory.durations, result, vehicle,
+                                 config, occupancy_map, repair_rounds)
 
 
-def _stretch_moving_start(problem, times, result, vehicle, config):
-    limits = config.feasibility_limits()
+def _stretch_moving_start(problem, times, result, vehicle, config, occupancy_map,
+                          repair_rounds) -> _Feasible:
+    """From a moving start, time_scaled would slow the start state too, so the stretched times
+    are re-solved with the given start state, which changes the path: the stretch and the
+    collision repair then alternate until both hold (within max_repair_rounds in all)."""
+    unstretched = float(times.sum())
     scale, binding = result.time_scale, result.binding_limit
+    while True:
+        solution, envelope, binding = _resolve_until_feasible(problem, times, scale, binding,
+                                                              vehicle, config)
+        segments = (np.empty(0) if occupancy_map is None else colliding_segments(
+            solution.trajectory, occupancy_map, config.collision_sample_fraction))
+        if segments.size == 0:
+            return _Feasible(problem, solution.trajectory, solution.costs,
+                             solution.trajectory.duration / unstretched, binding, envelope,
+                             repair_rounds)
+        if repair_rounds == config.max_repair_rounds:
+            raise TrajectoryError(TrajectoryErrorCode.COLLISION,
+                                  rounds_needed_message(repair_rounds, segments)
+                                  + ' and the stretch from the given start state')
+        waypoints, times = insert_midpoints(problem.waypoints, solution.trajectory.durations,
+                                            segments)
+        problem = _problem(waypoints, problem.start_derivatives, config)
+        scale = 1.0
+        repair_rounds += 1
+
+
+def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
+    """(solution at times * stretch meeting the limits, its envelope, the binding limit)."""
+    limits = config.feasibility_limits()
     for _ in range(MAX_RESOLVED_STRETCHES):
         solution = _solve(problem, times * scale, config)
         check = make_feasible(solution.trajectory, vehicle, limits)
         if check.time_scale == 1.0:
-            return solution.trajectory, solution.costs, scale, binding, check.envelope
-        scale *= check.time_scale
+            return solution, check.envelope, binding
+        binding = check.binding_limit
+        # The start state pulls the re-solved curve back towards the limit a little each time;
+        # stretching by the tolerance more lands on the feasible side.
+        scale *= check.time_scale * (1.0 + limits.scale_tolerance)
     raise TrajectoryError(TrajectoryErrorCode.INFEASIBLE,
                           f'the {binding} limit is still violated after stretching time '
                           f'{scale:.3g}x from the given start state')
