@@ -79,3 +79,13 @@ def test_config_validation(fields, words):
     from quad_common.config import ConfigError
     with pytest.raises(ConfigError, match=words):
         PlannerConfig(**fields)
+
+
+def test_parameter_file_documents_every_field_with_valid_values():
+    import dataclasses
+    from quad_common.config import load_config, read_ros_parameters
+    path = DEFAULT_WORLD.parents[1] / 'planner.yaml'
+    keys = set(read_ros_parameters(path, 'quad_planner'))
+    assert keys == {f.name for f in dataclasses.fields(PlannerConfig)}
+    config = load_config(PlannerConfig, path, 'quad_planner')
+    assert (DEFAULT_WORLD.parents[2] / config.world_file).resolve() == DEFAULT_WORLD.resolve()
