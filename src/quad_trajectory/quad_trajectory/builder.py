@@ -164,7 +164,11 @@ def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
     initial_times, initial_costs = times, solution.costs
     iterations, stop = 0, ''
     if config.optimize_times and problem.num_segments > 1:
-        optimised = optimize_segment_times(problem, times, config.time_optimization())
+        try:
+            optimised = optimize_segment_times(problem, times, config.time_optimization())
+        except MinSnapError as error:
+            raise TrajectoryError(TrajectoryErrorCode.SOLVER,
+                                  f'time optimisation: {error}') from None
         iterations, stop, times = optimised.iterations, optimised.stop_reason, \
             optimised.segment_times
         solution = _solve(problem, times, config)
