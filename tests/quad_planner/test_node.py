@@ -35,10 +35,11 @@ class Probe:
         self.node = rclpy.create_node('planner_probe', context=context)
         executor.add_node(self.node)
         self.executor = executor
-        self.statuses, self.paths, self.markers = [], [], []
+        self.statuses, self.paths, self.grid_paths, self.markers = [], [], [], []
         self.node.create_subscription(PlannerStatus, names.PLANNER_STATUS,
                                       self.statuses.append, LATCHED)
         self.node.create_subscription(Path, names.PLANNED_PATH, self.paths.append, LATCHED)
+        self.node.create_subscription(Path, names.GRID_PATH, self.grid_paths.append, LATCHED)
         self.node.create_subscription(MarkerArray, names.WORLD_MARKERS, self.markers.append,
                                       LATCHED)
         self.odometry = self.node.create_publisher(Odometry, names.ODOM, STREAM)
@@ -104,6 +105,10 @@ def test_goal_gives_a_latched_path_and_status(planner, ros_context, ros_executor
     waypoints = path_from_msg(path)
     np.testing.assert_allclose(waypoints[0], WORLD.start)
     np.testing.assert_allclose(waypoints[-1], WORLD.goal)
+    probe.spin_until(lambda: probe.grid_paths)
+    grid = path_from_msg(probe.grid_paths[-1])
+    assert len(grid) >= done.num_path_cells >= len(waypoints)
+    np.testing.assert_allclose(grid[[0, -1]], waypoints[[0, -1]])
 
     # A late joiner still gets the path: /planned_path is latched.
     late = []

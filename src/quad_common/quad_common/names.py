@@ -6,6 +6,7 @@ BASE_FRAME = 'base_link'
 
 GOAL_POSE = '/goal_pose'
 PLANNED_PATH = '/planned_path'
+GRID_PATH = '/planner/grid_path'  # the full A* cell path, for RViz and the report
 WORLD_MARKERS = '/world_markers'
 TRAJECTORY = '/trajectory'
 TRAJECTORY_PATH = '/trajectory_path'

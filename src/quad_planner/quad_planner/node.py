@@ -3,7 +3,8 @@
 Subscribes /odom (nav_msgs/Odometry: the latest position is the start of the next plan) and
 /goal_pose (geometry_msgs/PoseStamped); serves nav_msgs/srv/GetPlan on ~/plan for an explicit
 start and goal (answered, not published on /planned_path). Publishes /planned_path (the pruned
-waypoints), /planner/status and /world_markers, all latched. A bad goal gets a FAILED status with
+waypoints), /planner/grid_path (the full A* cell path, for RViz and the flight report),
+/planner/status and /world_markers, all latched. A bad goal gets a FAILED status with
 its code and the node waits for the next one. Parameters: PlannerConfig (config/planner.yaml).
 """
 import traceback
@@ -41,6 +42,7 @@ class PlannerNode(Node):
         self._start = None
         self._odometry_frame = None
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
+        self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
         self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
                                                        LATCHED)
         self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
@@ -99,8 +101,11 @@ class PlannerNode(Node):
             return
         result = self._plan(self._start, goal)
         if result is not None:
+            stamp = self._now()
+            self._grid_path_publisher.publish(
+                conversions.path_to_msg(result.path, stamp, self.config.frame_id))
             self._path_publisher.publish(
-                conversions.path_to_msg(result.waypoints, self._now(), self.config.frame_id))
+                conversions.path_to_msg(result.waypoints, stamp, self.config.frame_id))
 
     def _on_plan_request(self, request, response):
         response.plan.header.frame_id = self.config.frame_id
