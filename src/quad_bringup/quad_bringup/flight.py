@@ -1,0 +1,219 @@
+"""One mission from start-up to report: the orchestrator's main loop (imports rclpy)."""
+from __future__ import annotations
+
+import contextlib
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from quad_bringup.launch import GraphStartError, InProcessGraph, ProcessGraph
+from quad_bringup.messages import message_to_dict
+from quad_bringup.mission import Mission
+from quad_bringup.monitor import FlightMonitor, Phase
+from quad_bringup.record import RECORDER_NODE
+from quad_bringup.report import (FlightRecord, StreamSamples, build_report, write_plots,
+                                 write_report)
+from quad_common import names
+from quad_common.ros_env import configure_ros_environment
+from quad_common.stamps import stamp_to_nanoseconds
+from quad_planner.conversions import path_from_msg
+from quad_trajectory.conversions import trajectory_from_msg
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
+SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
+
+# Who must subscribe to what before the goal is sent: the graph of DESIGN.md.
+REQUIRED_SUBSCRIPTIONS = (
+    (names.GOAL_POSE, names.PLANNER_NODE), (names.ODOM, names.PLANNER_NODE),
+    (names.PLANNED_PATH, names.TRAJECTORY_NODE), (names.TRAJECTORY, names.CONTROLLER_NODE),
+    (names.ODOM, names.CONTROLLER_NODE), (names.CMD_ROTOR_SPEEDS, names.SIM_NODE),
+)
+# What the recorder must have subscribed to before the goal is sent (the rest of the graph's
+# topics appear later, when first published, and are picked up by its discovery).
+RECORDED_BEFORE_GOAL = (
+    names.GOAL_POSE, names.WORLD_MARKERS, names.ODOM, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
+    names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
+    names.SIM_STATUS, names.CONTROL_STATUS)
+# [s] sim time the graph runs after every connection is seen and before the goal is sent: the
+# graph view says a subscription exists, not that its first message arrived (the planner plans
+# from the latest /odom it received).
+SETTLE_BEFORE_GOAL_S = 0.1
+STATUS_TOPICS = (names.PLANNER_STATUS, names.TRAJECTORY_STATUS, names.SIM_STATUS,
+                 names.CONTROL_STATUS)
+
+
+class FlightError(RuntimeError):
+    """The flight cannot go on: a node died, a phase timed out."""
+
+
+def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
+    """What is not up yet, in words, for the start-up wait and its timeout message."""
+    missing = [f'{topic} (no status from its node)' for topic in STATUS_TOPICS
+               if topic not in monitor.status]
+    wanted = list(REQUIRED_SUBSCRIPTIONS)
+    if mission.record:
+        wanted += [(topic, RECORDER_NODE) for topic in RECORDED_BEFORE_GOAL]
+    for topic, node_name in wanted:
+        subscribers = {info.node_name for info in monitor.get_subscriptions_info_by_topic(topic)}
+        if node_name not in subscribers:
+            missing.append(f'{node_name} subscribed to {topic}')
+    if not len(monitor.odom):
+        missing.append(f'{names.ODOM} flowing (the sim stepping)')
+    return missing
+
+
+def _spin_until(executor, graph, condition, timeout_s: float, what: str) -> None:
+    """Spin until condition() is empty/false; FlightError naming what never came."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        pending = condition()
+        if not pending:
+            return
+        failure = graph.failure()
+        if failure:
+            raise FlightError(failure)
+        if time.monotonic() > deadline:
+            detail = '; '.join(pending) if isinstance(pending, list) else str(pending)
+            raise FlightError(f'{what} within {timeout_s:g} s: {detail}')
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+
+
+def _progress_line(monitor: FlightMonitor) -> str:
+    return (f'quad-fly: [{monitor.phase.value}] sim {monitor.latest_time_ns() * 1e-9:7.2f} s, '
+            f'{monitor.distance_to_goal():5.2f} m to the goal')
+
+
+def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
+    """From the goal to a finished monitor; FlightError on a node death or timeout."""
+    monitor.send_goal()
+    print(f'quad-fly: goal {np.round(mission.goal, 3).tolist()} sent', flush=True)
+    _spin_until(executor, graph, lambda: monitor.trajectory is None and not monitor.finished,
+                mission.timeouts.planning_wall_s, 'no trajectory came')
+    deadline = time.monotonic() + mission.timeouts.flight_wall_s
+    next_progress = time.monotonic()
+    while not monitor.finished:
+        if time.monotonic() >= next_progress:
+            print(_progress_line(monitor), flush=True)
+            next_progress += PROGRESS_PERIOD_S
+        failure = graph.failure()
+        if failure:
+            raise FlightError(failure)
+        if time.monotonic() > deadline:
+            raise FlightError(f'the flight took longer than {mission.timeouts.flight_wall_s:g} '
+                              f's of wall time ({monitor.phase.value})')
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+
+
+def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
+                   processes: dict) -> FlightRecord:
+    def samples(stream):
+        if not len(stream):
+            return StreamSamples.empty()
+        return StreamSamples(*stream.arrays())
+
+    status = {topic: message_to_dict(msg) for topic, msg in monitor.status.items()}
+    trajectory = start_ns = None
+    if monitor.trajectory is not None:
+        trajectory = trajectory_from_msg(monitor.trajectory)
+        start_ns = stamp_to_nanoseconds(monitor.trajectory.header.stamp)
+    return FlightRecord(
+        world=mission.world, world_file=str(mission.world_file), start=mission.start,
+        goal=mission.goal, mode=mission.mode, odom=samples(monitor.odom),
+        reference=samples(monitor.reference),
+        planner_status=status.get(names.PLANNER_STATUS),
+        trajectory_status=status.get(names.TRAJECTORY_STATUS),
+        grid_path=path_from_msg(monitor.grid_path) if monitor.grid_path else None,
+        waypoints=path_from_msg(monitor.planned_path) if monitor.planned_path else None,
+        trajectory=trajectory, trajectory_start_ns=start_ns,
+        goal_sent_ns=monitor.goal_sent_ns, end_ns=monitor.latest_time_ns(),
+        flight_wall_time_s=wall_time_s, reached_goal=monitor.phase is Phase.SUCCEEDED,
+        crashed=monitor.crashed, failure=monitor.failure, processes=processes)
+
+
+def _summary(report: dict, out_dir) -> str:
+    timings = report['stage_timings_s']
+    total = timings.get('total')
+
+    def ms(value):
+        return 'n/a' if value is None else f'{1e3 * value:.1f} ms'
+
+    def cm(value):
+        return 'n/a' if value is None else f'{100 * value:.2f} cm'
+    lines = [
+        f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
+        + (f': {report["failure"]}' if report['failure'] else ''),
+        f'  planning chain {ms(total)} (map {ms(timings["map"])}, search '
+        f'{ms(timings["search"])}, pruning {ms(timings["pruning"])}, min-snap '
+        f'{ms(timings["min_snap"])}, time optimisation {ms(timings["time_optimization"])}, '
+        f'feasibility {ms(timings["feasibility"])}, repair {ms(timings["repair"])})',
+        f'  path {report["path_length_m"]} m, {report["num_waypoints"]} waypoints, trajectory '
+        f'{report["trajectory_duration_s"]} s',
+        f'  tracking error RMS {cm(report["tracking_error_rms_m"])}, max '
+        f'{cm(report["tracking_error_max_m"])}; min clearance {cm(report["min_clearance_m"])}',
+        f'  flight: {report["flight_sim_time_s"]} s sim in {report["flight_wall_time_s"]:.2f} s '
+        f'wall (real-time factor {report["real_time_factor"]}), final position '
+        f'{report["final_position"]}',
+        f'  report: {out_dir}/report.json',
+    ]
+    return '\n'.join(lines)
+
+
+@contextlib.contextmanager
+def _ros_context():
+    """A context whose shutdown the orchestrator controls: signals are its own to handle, so
+    that Ctrl-C stops the nodes in order instead of tearing the context down under them."""
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInterrupt) -> int:
+    """Fly `mission`; returns the exit code. The report is written whatever happens."""
+    configure_ros_environment()
+    with _ros_context() as context:
+        executor = EventsExecutor(context=context)
+        try:
+            graph = (InProcessGraph(mission, generated_params, context) if mission.in_process
+                     else ProcessGraph(mission, generated_params))
+        except GraphStartError as error:
+            print(f'quad-fly: {error}', flush=True)
+            return EXIT_BAD_INPUT
+        monitor = FlightMonitor(mission.goal, mission.criteria, context=context)
+        executor.add_node(monitor)
+        graph.add_to(executor)
+        print(f'quad-fly: {mission.mode}; waiting for the nodes', flush=True)
+        code = EXIT_FAILED
+        wall_start = None
+        try:
+            _spin_until(executor, graph, lambda: _missing_connections(monitor, mission),
+                        mission.timeouts.startup_wall_s, 'the graph did not come up')
+            ready_ns = monitor.latest_time_ns() + round(SETTLE_BEFORE_GOAL_S * 1e9)
+            _spin_until(executor, graph, lambda: monitor.latest_time_ns() < ready_ns,
+                        mission.timeouts.startup_wall_s, 'the sim did not advance')
+            wall_start = time.monotonic()
+            _fly(monitor, executor, graph, mission)
+            code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
+        except FlightError as error:
+            monitor.phase, monitor.failure = Phase.FAILED, str(error)
+        except (interrupted_type, KeyboardInterrupt, ExternalShutdownException):
+            monitor.phase, monitor.failure = Phase.FAILED, 'interrupted'
+            code = EXIT_INTERRUPTED
+        wall_time = time.monotonic() - wall_start if wall_start is not None else 0.0
+        processes = graph.stop()
+        record = _flight_record(monitor, mission, wall_time, processes)
+        executor.remove_node(monitor)
+        monitor.destroy_node()
+        executor.shutdown()
+    report = build_report(record)
+    write_report(report, mission.out_dir)
+    write_plots(record, mission.out_dir)
+    print(_summary(report, mission.out_dir), flush=True)
+    return code

@@ -1,0 +1,73 @@
+"""`quad-fly`: start the graph, fly from start to goal, record, and report.
+
+    quad-fly [--world WORLD.json] [--start X Y Z] [--goal X Y Z] [--total-time T] [--out DIR]
+             [--record] [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
+
+Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
+(the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
+interrupted (Ctrl-C or SIGTERM: the nodes are still stopped and the bag and report written).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import signal
+import sys
+
+from quad_bringup.mission import MissionError, build_mission, write_parameters
+
+EXIT_BAD_INPUT = 2
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM: stop everything cleanly and still write what was recorded."""
+
+
+def _interrupt(signum, frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def parse_arguments(argv):
+    parser = argparse.ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog='\n'.join(__doc__.splitlines()[5:]))
+    parser.add_argument('--world', help='world JSON (default config/worlds/default.json)')
+    parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
+                        help='[m] start (default: the world file\'s)')
+    parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
+                        help='[m] goal (default: the world file\'s)')
+    parser.add_argument('--total-time', type=float, metavar='T',
+                        help='[s] trajectory duration (default: the world file\'s total_time, '
+                        'else from the speed limits)')
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    parser.add_argument('--out', default=f'out/flight-{stamp}',
+                        help='output directory (report, plots, logs, bag)')
+    parser.add_argument('--record', action='store_true', help='record a rosbag2 bag in DIR/bag')
+    parser.add_argument('--in-process', action='store_true',
+                        help='all nodes in this process on one executor')
+    parser.add_argument('--realtime', type=float, nargs='?', const=1.0, metavar='FACTOR',
+                        help='pace the sim by the wall clock (default lock-step)')
+    parser.add_argument('--params', metavar='FILE.yaml',
+                        help='ROS parameter file applied after config/<node>.yaml')
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    try:
+        mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
+                                args.record, args.in_process, args.realtime, args.params)
+    except MissionError as error:
+        print(f'quad-fly: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from quad_bringup.flight import run_flight
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return run_flight(mission, write_parameters(mission), Interrupted)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Start the four nodes (and the recorder) of a mission: as separate processes, each its console
+script with --ros-args --params-file, or all in this process on the orchestrator's executor."""
+from __future__ import annotations
+
+import pathlib
+
+from quad_bringup.mission import Mission, NODE_NAMES, parameter_files
+from quad_bringup.processes import NodeProcess, StopTimeouts, stop_all
+from quad_bringup.record import RECORDER_NODE
+from quad_common import names
+
+SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
+           names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
+LOG_DIR = 'logs'
+
+
+class GraphStartError(RuntimeError):
+    """A node could not be started (its parameters were rejected, its script is missing)."""
+
+
+def ros_arguments(mission: Mission, node_name: str, generated: pathlib.Path) -> list:
+    arguments = ['--ros-args']
+    for path in parameter_files(mission, node_name, generated):
+        arguments += ['--params-file', str(path)]
+    return arguments
+
+
+class ProcessGraph:
+    """Each node in its own process; logs in DIR/logs/<node>.log."""
+
+    def __init__(self, mission: Mission, generated: pathlib.Path, env=None):
+        log_dir = mission.out_dir / LOG_DIR
+        self.nodes = []
+        self.recorder = None
+        try:
+            for node_name in NODE_NAMES:
+                self.nodes.append(NodeProcess(
+                    node_name, SCRIPTS[node_name], ros_arguments(mission, node_name, generated),
+                    log_dir / f'{node_name}.log', env))
+            if mission.record:
+                self.recorder = NodeProcess(
+                    RECORDER_NODE, 'quad-record',
+                    ['-o', mission.bag_path, '--use-sim-time'],
+                    log_dir / f'{RECORDER_NODE}.log', env)
+        except FileNotFoundError as error:
+            self.stop()
+            raise GraphStartError(str(error)) from None
+
+    def add_to(self, executor) -> None:
+        """Nothing runs in this process."""
+
+    def failure(self):
+        """Why the graph is broken (a process has exited), or None."""
+        for process in self.nodes + ([self.recorder] if self.recorder else []):
+            code = process.exit_code()
+            if code is not None:
+                return (f'{process.name} exited with code {code}; last lines of '
+                        f'{process.log_path}:\n{process.log_tail()}')
+        return None
+
+    def pids(self) -> list:
+        return [p.pid for p in self.nodes + ([self.recorder] if self.recorder else [])]
+
+    def stop(self, timeouts: StopTimeouts = StopTimeouts()) -> dict:
+        """Nodes first, then the recorder, so the bag sees the end; name -> how it ended."""
+        ended = stop_all(self.nodes, timeouts)
+        if self.recorder is not None:
+            ended.update(stop_all([self.recorder], timeouts))
+        return ended
+
+
+class InProcessGraph:
+    """The four nodes (and a recorder) in this process, on the given context."""
+
+    def __init__(self, mission: Mission, generated: pathlib.Path, context):
+        from rclpy.node import Node
+
+        from quad_bringup.recorder import BagRecorder
+        from quad_common.config import ConfigError
+        from quad_common.parameters import ParameterError
+        from quad_control.node import ControllerNode
+        from quad_planner.node import PlannerNode
+        from quad_sim.node import SimulatorNode
+        from quad_trajectory.node import TrajectoryNode
+        classes = {names.PLANNER_NODE: PlannerNode, names.TRAJECTORY_NODE: TrajectoryNode,
+                   names.CONTROLLER_NODE: ControllerNode, names.SIM_NODE: SimulatorNode}
+        self.nodes = []
+        self.recorder = None
+        self._executor = None
+        try:
+            for node_name in NODE_NAMES:
+                self.nodes.append(classes[node_name](
+                    context=context, cli_args=ros_arguments(mission, node_name, generated)))
+        except (ConfigError, ParameterError) as error:
+            self.stop()
+            raise GraphStartError(f'{node_name}: {error}') from None
+        if mission.record:
+            recorder_node = Node(RECORDER_NODE, context=context, cli_args=[
+                '--ros-args', '-p', 'use_sim_time:=true'])
+            self.nodes.append(recorder_node)
+            self.recorder = BagRecorder(recorder_node, mission.bag_path)
+
+    def add_to(self, executor) -> None:
+        self._executor = executor
+        for node in self.nodes:
+            executor.add_node(node)
+
+    def failure(self):
+        return None
+
+    def pids(self) -> list:
+        return []
+
+    def stop(self, timeouts: StopTimeouts = StopTimeouts()) -> dict:
+        if self.recorder is not None:
+            self.recorder.close()
+        ended = {}
+        for node in self.nodes:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            ended[node.get_name()] = 'destroyed'
+            if self._executor is not None:
+                self._executor.remove_node(node)
+            node.destroy_node()
+        self.nodes = []
+        return ended

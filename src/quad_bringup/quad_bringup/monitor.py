@@ -1,0 +1,186 @@
+"""The orchestrator's node: sends the goal, follows the status topics and records what the report
+needs (/odom, /reference, paths, the trajectory), then judges the flight."""
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
+                           TrajectoryStatus)
+from rclpy.node import Node
+
+from quad_bringup.monitor_criteria import SettleCriteria
+from quad_common import names
+from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import stamp_to_nanoseconds
+from quad_control.conversions import motion_from_odometry
+
+MONITOR_NODE = 'quad_fly'
+
+
+class Phase(enum.Enum):
+    STARTING = 'starting nodes'
+    PLANNING = 'planning'
+    SMOOTHING = 'smoothing'
+    WAITING_FOR_START = 'waiting for the trajectory start'
+    FLYING = 'flying'
+    SETTLING = 'settling at the goal'
+    SUCCEEDED = 'reached the goal'
+    FAILED = 'failed'
+
+
+class Samples:
+    """Growing columns of one stream: stamps [ns], positions [m], velocities [m/s] (world)."""
+
+    def __init__(self):
+        self.stamps, self.positions, self.velocities = [], [], []
+
+    def add(self, stamp_ns: int, position, velocity) -> None:
+        self.stamps.append(stamp_ns)
+        self.positions.append(position)
+        self.velocities.append(velocity)
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+    def arrays(self):
+        """(stamps (n,) int64, positions (n, 3), velocities (n, 3))."""
+        return (np.array(self.stamps, dtype=np.int64), np.array(self.positions).reshape(-1, 3),
+                np.array(self.velocities).reshape(-1, 3))
+
+
+class FlightMonitor(Node):
+    """Publishes the goal, watches the graph, keeps the data; `phase` and `failure` say how the
+    flight goes. Everything happens in callbacks: spin it with the executor that runs the graph
+    (in-process) or with its own (separate processes)."""
+
+    def __init__(self, goal, criteria: SettleCriteria = SettleCriteria(), **node_kwargs):
+        super().__init__(MONITOR_NODE, **node_kwargs)
+        self.goal = np.asarray(goal, dtype=np.float64)
+        self.criteria = criteria
+        self.phase = Phase.STARTING
+        self.failure = ''
+        self.crashed = False
+        self.status = {}
+        self.odom, self.reference = Samples(), Samples()
+        self.planned_path = self.grid_path = self.trajectory = None
+        self.goal_sent_ns = None
+        self.settled_since_ns = None
+        self._goal_publisher = self.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
+        for topic, msg_type in ((names.PLANNER_STATUS, PlannerStatus),
+                                (names.TRAJECTORY_STATUS, TrajectoryStatus),
+                                (names.SIM_STATUS, SimStatus),
+                                (names.CONTROL_STATUS, ControlStatus)):
+            self.create_subscription(msg_type, topic,
+                                     lambda msg, topic=topic: self._on_status(topic, msg),
+                                     LATCHED)
+        self.create_subscription(Path, names.PLANNED_PATH, self._on_planned_path, LATCHED)
+        self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
+        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
+                                 LATCHED)
+        self.create_subscription(Odometry, names.ODOM, self._on_odom, STREAM)
+        self.create_subscription(Odometry, names.REFERENCE, self._on_reference, STREAM)
+
+    # -- the goal ---------------------------------------------------------------------------
+
+    def goal_subscribers(self) -> int:
+        return self._goal_publisher.get_subscription_count()
+
+    def send_goal(self) -> None:
+        msg = PoseStamped()
+        msg.header.frame_id = names.MAP_FRAME
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, self.goal)
+        self.goal_sent_ns = self.latest_time_ns()
+        self._goal_publisher.publish(msg)
+        self.phase = Phase.PLANNING
+
+    # -- what the graph says ----------------------------------------------------------------
+
+    def _on_status(self, topic: str, msg) -> None:
+        self.status[topic] = msg
+        if self.phase in (Phase.SUCCEEDED, Phase.FAILED):
+            return
+        if topic == names.SIM_STATUS and msg.state == SimStatus.CRASHED:
+            self.crashed = True
+            self._fail(f'the vehicle crashed: {msg.message}')
+        elif self.phase is Phase.PLANNING and topic == names.PLANNER_STATUS:
+            if msg.state == PlannerStatus.FAILED:
+                self._fail(f'planning failed: {msg.message}')
+            elif msg.state == PlannerStatus.SUCCEEDED:
+                self.phase = Phase.SMOOTHING
+        elif self.phase is Phase.SMOOTHING and topic == names.TRAJECTORY_STATUS:
+            if msg.state == TrajectoryStatus.FAILED:
+                self._fail(f'trajectory failed: {msg.message}')
+
+    def _fail(self, reason: str) -> None:
+        self.phase, self.failure = Phase.FAILED, reason
+
+    def _on_planned_path(self, msg: Path) -> None:
+        self.planned_path = msg
+
+    def _on_grid_path(self, msg: Path) -> None:
+        self.grid_path = msg
+
+    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
+        self.trajectory = msg
+        if self.phase in (Phase.SMOOTHING, Phase.PLANNING):
+            self.phase = Phase.WAITING_FOR_START
+
+    def _on_reference(self, msg: Odometry) -> None:
+        motion = motion_from_odometry(msg)
+        self.reference.add(motion.stamp_ns, motion.position, motion.velocity)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        motion = motion_from_odometry(msg)
+        self.odom.add(motion.stamp_ns, motion.position, motion.velocity)
+        if self.trajectory is not None and self.phase not in (Phase.SUCCEEDED, Phase.FAILED):
+            self._follow(motion)
+
+    def _follow(self, motion) -> None:
+        start_ns, end_ns = self.trajectory_window_ns()
+        now = motion.stamp_ns
+        if now < start_ns:
+            return
+        if now < end_ns:
+            self.phase = Phase.FLYING
+            return
+        self.phase = Phase.SETTLING
+        arrived = (math.dist(motion.position, self.goal) <= self.criteria.goal_tolerance_m
+                   and math.hypot(*motion.velocity) <= self.criteria.speed_tolerance_mps)
+        if not arrived:
+            self.settled_since_ns = None
+        elif self.settled_since_ns is None:
+            self.settled_since_ns = now
+        if (self.settled_since_ns is not None
+                and now - self.settled_since_ns >= self.criteria.settle_time_s * 1e9):
+            self.phase = Phase.SUCCEEDED
+        elif now - end_ns > self.criteria.settle_timeout_s * 1e9:
+            self._fail(f'did not settle within {self.criteria.goal_tolerance_m:g} m of the goal '
+                       f'{self.criteria.settle_timeout_s:g} s after the trajectory ended '
+                       f'(distance {self.distance_to_goal():.3f} m)')
+
+    # -- summaries --------------------------------------------------------------------------
+
+    def trajectory_window_ns(self):
+        """(start, end) [ns] sim time of the current trajectory."""
+        start = stamp_to_nanoseconds(self.trajectory.header.stamp)
+        return start, start + round(sum(self.trajectory.segment_durations) * 1e9)
+
+    def latest_time_ns(self) -> int:
+        """[ns] the newest sim time seen on /odom (0 before any)."""
+        return self.odom.stamps[-1] if self.odom.stamps else 0
+
+    def latest_position(self):
+        return np.array(self.odom.positions[-1]) if self.odom.positions else None
+
+    def distance_to_goal(self) -> float:
+        position = self.latest_position()
+        return math.inf if position is None else float(np.linalg.norm(position - self.goal))
+
+    @property
+    def finished(self) -> bool:
+        return self.phase in (Phase.SUCCEEDED, Phase.FAILED)
