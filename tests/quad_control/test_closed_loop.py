@@ -31,7 +31,7 @@ def hovering_at(position, params=PARAMS, config=FREE_SPACE, orientation=(0.0, 0.
 def fly_square(gains=ControllerGains(), params=PARAMS, config=FREE_SPACE, duration=8.0):
     evaluator = TrajectoryEvaluator(square_trajectory())
     return fly(hovering_at((0.0, 0.0, 0.0), params, config), SE3Controller(params, gains),
-               lambda t, state: evaluator.at(t), duration, CONTROL_RATE_HZ)
+               evaluator.at, duration, CONTROL_RATE_HZ)
 
 
 @pytest.fixture(scope='module')
@@ -60,7 +60,7 @@ def test_helix_with_turning_heading():
     helix = Helix(radius=1.0, rate=1.5, climb=0.2, yaw_rate=0.5)
     start = state_on(helix.at(0.0), PARAMS)
     simulator = QuadrotorSimulator(PARAMS, FREE_SPACE, initial_state=start)
-    log = fly(simulator, SE3Controller(PARAMS), lambda t, state: helix.at(t), 6.0,
+    log = fly(simulator, SE3Controller(PARAMS), helix.at, 6.0,
               CONTROL_RATE_HZ)
     assert log.position_error_rms() <= RMS_LIMIT and log.position_error_max() <= MAX_LIMIT
     yaw_final = 2 * math.atan2(log.orientations[-1, 2], log.orientations[-1, 3])
@@ -78,7 +78,7 @@ def quaternion_about(axis, degrees):
 def test_recovers_from_a_30_degree_tilt(axis):
     simulator = hovering_at((0.0, 0.0, 1.0), orientation=quaternion_about(axis, 30.0))
     hover = FlatOutputs.hover((0.0, 0.0, 1.0))
-    log = fly(simulator, SE3Controller(PARAMS), lambda t, state: hover, 3.0, CONTROL_RATE_HZ)
+    log = fly(simulator, SE3Controller(PARAMS), lambda t: hover, 3.0, CONTROL_RATE_HZ)
     assert log.tilt_angles()[0] == pytest.approx(math.radians(30.0))
     assert log.position_error_max() < 0.2, 'a brief excursion only'
     late = log.times > 2.0
@@ -91,7 +91,7 @@ def test_rights_itself_from_upside_down():
     # Zero thrust demand while inverted: the mixer must still give roll authority.
     simulator = hovering_at((0.0, 0.0, 10.0), orientation=quaternion_about((1, 0, 0), 150.0))
     hover = FlatOutputs.hover((0.0, 0.0, 10.0))
-    log = fly(simulator, SE3Controller(PARAMS), lambda t, state: hover, 5.0, CONTROL_RATE_HZ)
+    log = fly(simulator, SE3Controller(PARAMS), lambda t: hover, 5.0, CONTROL_RATE_HZ)
     assert log.saturated.any()
     assert log.tilt_angles()[log.times > 1.5].max() < math.radians(10.0)
     assert log.positions[:, 2].min() > 9.0
@@ -102,7 +102,7 @@ def test_saturating_step_does_not_diverge():
     # A 5 m step asks for ~80 m/s^2: the force limit and the mixer saturate, then it settles.
     simulator = hovering_at((0.0, 0.0, 1.0))
     target = FlatOutputs.hover((5.0, 0.0, 1.0))
-    log = fly(simulator, SE3Controller(PARAMS), lambda t, state: target, 6.0, CONTROL_RATE_HZ)
+    log = fly(simulator, SE3Controller(PARAMS), lambda t: target, 6.0, CONTROL_RATE_HZ)
     assert log.force_limited.any()
     assert log.tilt_angles().max() < ControllerGains().max_tilt + math.radians(10.0)
     assert log.positions[:, 2].min() > 0.8, 'vertical priority: little height lost'
@@ -116,7 +116,7 @@ def test_weak_rotors_saturate_on_a_fast_square_without_diverging():
     trajectory = square_trajectory().time_scaled(5.0 / 8.0)
     evaluator = TrajectoryEvaluator(trajectory)
     log = fly(hovering_at((0.0, 0.0, 0.0), weak), SE3Controller(weak),
-              lambda t, state: evaluator.at(t), trajectory.duration + 4.0, CONTROL_RATE_HZ)
+              evaluator.at, trajectory.duration + 4.0, CONTROL_RATE_HZ)
     assert log.saturated.sum() > 100 and log.force_limited.any()
     assert np.all(np.isfinite(log.positions)) and not log.crashed
     assert log.position_error_max() < 0.5

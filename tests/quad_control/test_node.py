@@ -125,10 +125,11 @@ def test_trajectory_starts_at_its_stamp_and_ends_holding(rig):
     assert spin_until(sim.executor, lambda: len(sim.references) >= 5)
     assert sim.references[-1].pose.pose.position.x == pytest.approx(2.0)
     status = sim.statuses[-1]
-    # Statistics cover the trajectory only (the vehicle never moves): errors 0 m at its start
-    # (0.004 s), 0.6 m at 0.010 s and 1.0 m at the held end.
-    assert status.position_error_max == pytest.approx(1.0)
-    assert status.position_error_rms == pytest.approx(np.sqrt((0.6 ** 2 + 1.0) / 3))
+    # Statistics cover the trajectory's span only (the vehicle never moves): errors 0 m at its
+    # start (0.004 s) and 0.6 m at 0.010 s; not the 1.0 m of the held end.
+    assert status.position_error_norm == pytest.approx(1.0)
+    assert status.position_error_max == pytest.approx(0.6)
+    assert status.position_error_rms == pytest.approx(np.sqrt(0.6 ** 2 / 2))
 
 
 def test_bad_trajectory_is_rejected_and_the_old_one_kept(rig):

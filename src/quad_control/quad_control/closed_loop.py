@@ -14,10 +14,9 @@ import numpy as np
 from quad_control.controller import SE3Controller
 from quad_control.flat_outputs import FlatOutputs
 from quad_sim.simulator import QuadrotorSimulator
-from quad_sim.state import VehicleState
 
-# A reference: the flat outputs for sim time t [s] and the current state (hover uses the state).
-Reference = typing.Callable[[float, VehicleState], FlatOutputs]
+# A reference: the flat outputs for sim time t [s], e.g. TrajectoryEvaluator.at.
+Reference = typing.Callable[[float], FlatOutputs]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,13 +73,16 @@ def fly(simulator: QuadrotorSimulator, controller: SE3Controller, reference: Ref
     crashed = False
     for _ in range(steps):
         time = simulator.time
-        state = simulator.state
-        target = reference(time, state)
-        output = controller.compute(state, target)
+        # The 13-float accessor: building a VehicleState would cost more than the physics.
+        body = simulator.rigid_body
+        position, orientation = body[0:3], body[6:10]
+        target = reference(time)
+        output = controller.compute_motion(position, body[3:6], orientation, body[10:13],
+                                           target)
         times.append(time)
-        positions.append(state.position)
+        positions.append(position)
         desired.append(target.position)
-        orientations.append(state.orientation)
+        orientations.append(orientation)
         commands.append(output.rotor_speeds)
         saturated.append(output.saturated)
         limited.append(output.force_limited)

@@ -12,7 +12,8 @@ odometry message, at its stamp t (sim time):
 3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
 4. /control/status (LATCHED): WAITING at start-up, then on every state change, on every received
    or rejected trajectory, and every status_period_s of sim time, with the RMS and maximum of
-   the position error over the current trajectory (or the hover before it).
+   the position error over the current trajectory from its start to its end (before any
+   trajectory: over the hover; while holding the end: the figures of the finished trajectory).
 
 A malformed trajectory is rejected with a warning in the status and the previous one is kept; a
 malformed odometry message gets no command (the simulator's timeout then reports it) and a
@@ -64,11 +65,13 @@ class ControllerNode(Node):
         self.statistics = TrackingStatistics()
         self.commands = 0
         self.saturated_commands = 0
+        self.late_trajectories = 0  # received after their start stamp
         self._time_ns = 0
         self._generation = 0
         self._mode = ControlMode.WAITING
         self._message = _MODE_TEXT[ControlMode.WAITING]
         self._odometry_error = ''
+        self._latest_error = 0.0
         self._status_due_ns = 0
         self._status_period_ns = round(self.config.status_period_s * 1e9)
         self._build_messages()
@@ -108,9 +111,24 @@ class ControllerNode(Node):
                 trajectory, stamp_to_nanoseconds(msg.header.stamp) * 1e-9)
             self._message = (f'trajectory received: {trajectory.num_segments} segments, '
                              f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
+            late = self._time_ns * 1e-9 - scheduled.start_time
+            if self.commands and late > 0.0:
+                # Its stamp is absolute: the reference jumps to where it is by now.
+                self.late_trajectories += 1
+                self._message += f', {late:.3f} s late: joining it part-way'
+                self.get_logger().warning(self._message)
         self._publish_status()
 
     def _on_odometry(self, msg: Odometry) -> None:
+        try:
+            self._control(msg)
+        except Exception:
+            # SIGINT/SIGTERM can shut the context down in the middle of this callback; its next
+            # publish then fails, which is the shutdown, not an error worth a traceback.
+            if self.context.ok():
+                raise
+
+    def _control(self, msg: Odometry) -> None:
         try:
             if msg.header.frame_id != self.config.map_frame:
                 raise MessageError(f'odometry frame {msg.header.frame_id!r} is not '
@@ -148,7 +166,10 @@ class ControllerNode(Node):
             self._generation = self.schedule.generation
             self.statistics.reset()
             changed = True
-        self.statistics.add(error_norm)
+        self._latest_error = error_norm
+        if self.schedule.mode != ControlMode.HOLDING:
+            # After the end the figures stay those of the trajectory itself.
+            self.statistics.add(error_norm)
         if self.schedule.mode != self._mode:
             self._mode = self.schedule.mode
             self._message = _MODE_TEXT[self._mode]
@@ -171,7 +192,7 @@ class ControllerNode(Node):
             time=self._time_ns * 1e-9, mode=self._mode, message=self._message,
             trajectory_start_s=active.start_time if active else 0.0,
             trajectory_end_s=active.end_time if active else 0.0,
-            position_error_norm=self.statistics.latest,
+            position_error_norm=self._latest_error,
             position_error_rms=self.statistics.rms, position_error_max=self.statistics.maximum,
             commands=self.commands, saturated_commands=self.saturated_commands)
 

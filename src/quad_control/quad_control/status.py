@@ -17,7 +17,6 @@ class TrackingStatistics:
         self.count = 0
         self._sum_of_squares = 0.0
         self.maximum = 0.0
-        self.latest = 0.0
 
     def add(self, error_norm: float) -> None:
         """One sample of |p - p_d| [m]."""
@@ -25,7 +24,6 @@ class TrackingStatistics:
         self._sum_of_squares += error_norm * error_norm
         if error_norm > self.maximum:
             self.maximum = error_norm
-        self.latest = error_norm
 
     @property
     def rms(self) -> float:
