@@ -1,0 +1,470 @@
+"""Benchmark of the closed loop: quad_sim + quad_control in pure Python, against rotorpy, and
+the lock-step real-time factor over ROS 2.
+
+1. Core: the issue's flight (7th-order min-snap square (0,0,0) -> (2.5,0,0) -> (2.5,5,0) ->
+   (0,5,0) in 8 s, from hover) at 500 Hz control / 1 kHz physics on the MEAM 620 vehicle:
+   closed-loop steps per second, real-time factor and tracking error, geometric law and seed
+   law; the per-step cost of each part.
+2. rotorpy side by side (its own venv, in a subprocess): the same flight at 100 Hz on rotorpy's
+   Crazyflie (X layout, 72 ms motor lag; rotorpy with its aerodynamics and SE3Control, ours with
+   motor lag, linear drag and the lag-tolerant gains); ratio of the wall times.
+3. ROS 2 lock-step at 500 Hz, the vehicle tracking the same square 1 m up: sim and controller
+   as separate processes (their console scripts), and both nodes in one process; the baseline
+   measured in the same run is a bare ping-pong of the same message types between two
+   processes (the rclpy round-trip limit), so the ratio says how much of it the nodes keep.
+
+    .venv/bin/python benchmarks/closed_loop.py [--rotorpy-python PATH] [--ros-seconds 8]
+                                              [--skip-ros]
+
+Prints the figures and writes benchmarks/results/closed_loop.json. Timings are wall times on a
+shared machine: compare the ratios, not the absolute numbers, between runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
+
+from quad_control.closed_loop import fly  # noqa: E402
+from quad_control.config import ControllerGains  # noqa: E402
+from quad_control.controller import SE3Controller  # noqa: E402
+from quad_control.flat_outputs import TrajectoryEvaluator  # noqa: E402
+from quad_sim.params import CrazyflieParams  # noqa: E402
+from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig  # noqa: E402
+from quad_sim.state import VehicleState  # noqa: E402
+from tests.quad_control.references import square_trajectory  # noqa: E402
+
+RESULTS = ROOT / 'benchmarks' / 'results' / 'closed_loop.json'
+ROTORPY_VEHICLE = ROOT / 'config' / 'vehicles' / 'crazyflie_rotorpy.yaml'
+DEFAULT_ROTORPY_PYTHON = '/work/rotorpy-venv/bin/python'
+BIN = pathlib.Path(sys.executable).parent
+CONTROL_RATE_HZ = 500.0
+ROTORPY_RATE_HZ = 100.0
+REPEATS = 3  # best of, for the pure-Python timings
+LAG_TOLERANT = dict(attitude_gain=(400.0, 400.0, 100.0), angular_rate_gain=(50.0, 50.0, 25.0))
+ROS_START = (0.0, 0.0, 1.0)   # the ROS runs fly the square 1 m above the floor
+TRAJECTORY_DELAY_S = 2.0      # [s] of sim time from publishing the trajectory to its start
+WORKER_START_S = 20.0         # [s] wall time a worker may take to find its peers
+
+ROTORPY_RUNNER = r'''
+import json, sys, time
+import numpy as np
+from rotorpy.controllers.quadrotor_control import SE3Control
+from rotorpy.vehicles.crazyflie_params import quad_params
+from rotorpy.vehicles.multirotor import Multirotor
+job = json.load(sys.stdin)
+hover = float(job['hover'])
+state = {'x': np.zeros(3), 'v': np.zeros(3), 'q': np.array([0, 0, 0, 1.0]), 'w': np.zeros(3),
+         'wind': np.zeros(3), 'rotor_speeds': np.full(4, hover)}
+vehicle = Multirotor(quad_params, initial_state=state, control_abstraction='cmd_motor_speeds')
+controller = SE3Control(quad_params)
+names = ('x', 'x_dot', 'x_ddot', 'x_dddot', 'x_ddddot')
+flats = [{**{n: np.array(f[n]) for n in names}, 'yaw': f['yaw'], 'yaw_dot': f['yaw_dot']}
+         for f in job['flats']]
+period = job['period']
+errors = []
+started = time.perf_counter()
+for k, flat in enumerate(flats):
+    errors.append(float(np.linalg.norm(state['x'] - flat['x'])))
+    control = controller.update(k * period, state, flat)
+    state = vehicle.step(state, control, period)
+elapsed = time.perf_counter() - started
+json.dump({'elapsed_s': elapsed, 'errors': errors}, sys.stdout)
+'''
+
+
+# -- 1. pure-Python core ----------------------------------------------------------------------
+
+def hovering_simulator(params, config, position=(0.0, 0.0, 0.0)):
+    start = VehicleState(position=position, rotor_speeds=[params.hover_rotor_speed] * 4)
+    return QuadrotorSimulator(params, config, initial_state=start)
+
+
+def timed_flight(params, gains, config, rate_hz):
+    """(best wall time [s], FlightLog) of the square from hover at `rate_hz`."""
+    evaluator = TrajectoryEvaluator(square_trajectory())
+    best, log = math.inf, None
+    for _ in range(REPEATS):
+        simulator = hovering_simulator(params, config)
+        controller = SE3Controller(params, gains)
+        began = time.perf_counter()
+        log = fly(simulator, controller, evaluator.at, evaluator.duration,
+                  rate_hz)
+        best = min(best, time.perf_counter() - began)
+    return best, log
+
+
+def per_call_us(function, count=5000) -> float:
+    best = math.inf
+    for _ in range(REPEATS):
+        began = time.perf_counter()
+        for _ in range(count):
+            function()
+        best = min(best, (time.perf_counter() - began) / count)
+    return best * 1e6
+
+
+def core_benchmark() -> dict:
+    params = CrazyflieParams()
+    config = SimulatorConfig(physics_rate_hz=1000.0, ground=False)
+    result = {}
+    for law in ('geometric', 'seed'):
+        wall, log = timed_flight(params, ControllerGains(law=law), config, CONTROL_RATE_HZ)
+        steps = len(log.times)
+        result[law] = {'wall_s': wall, 'steps_per_s': steps / wall,
+                       'real_time_factor': log.times[-1] / wall,
+                       'position_error_rms_m': log.position_error_rms(),
+                       'position_error_max_m': log.position_error_max()}
+        print(f'core {law:9s}: {steps} steps in {wall * 1e3:6.1f} ms = {steps / wall:7.0f} '
+              f'steps/s, RTF {log.times[-1] / wall:5.1f}; error RMS '
+              f'{log.position_error_rms() * 1e3:.4f} mm, max {log.position_error_max() * 1e3:.4f} '
+              f'mm')
+    result['seed_over_geometric_rms'] = (result['seed']['position_error_rms_m']
+                                         / result['geometric']['position_error_rms_m'])
+    result['parts_us'] = step_parts(params, config)
+    print('per step [us]: ' + ', '.join(f'{k} {v:.1f}' for k, v in result['parts_us'].items()))
+    return result
+
+
+def step_parts(params, config) -> dict:
+    """Cost of each part of one closed-loop step."""
+    evaluator = TrajectoryEvaluator(square_trajectory())
+    controller = SE3Controller(params)
+    simulator = hovering_simulator(params, config)
+    state = simulator.state
+    reference = evaluator.at(3.21)
+    command = controller.compute(state, reference).rotor_speeds
+    body = simulator.rigid_body
+    motion = (body[0:3], body[3:6], body[6:10], body[10:13])
+    return {
+        'reference': per_call_us(lambda: evaluator.at(3.21)),
+        'controller': per_call_us(lambda: controller.compute_motion(*motion, reference)),
+        'controller_from_state': per_call_us(lambda: controller.compute(state, reference)),
+        'simulator_step': per_call_us(
+            lambda: simulator.step(command, 1.0 / CONTROL_RATE_HZ), count=2000),
+        'simulator_state_copy': per_call_us(lambda: simulator.state),
+    }
+
+
+# -- 2. rotorpy side by side -------------------------------------------------------------------
+
+def rotorpy_benchmark(python: str) -> dict:
+    params = CrazyflieParams.from_yaml(ROTORPY_VEHICLE)
+    config = SimulatorConfig(physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=True)
+    wall, log = timed_flight(params, ControllerGains(**LAG_TOLERANT), config, ROTORPY_RATE_HZ)
+    evaluator = TrajectoryEvaluator(square_trajectory())
+    period = 1.0 / ROTORPY_RATE_HZ
+    flats = []
+    for k in range(len(log.times)):
+        f = evaluator.at(k * period)
+        flats.append({'x': f.position, 'x_dot': f.velocity, 'x_ddot': f.acceleration,
+                      'x_dddot': f.jerk, 'x_ddddot': f.snap, 'yaw': f.yaw,
+                      'yaw_dot': f.yaw_rate})
+    job = {'flats': flats, 'period': period, 'hover': params.hover_rotor_speed}
+    env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+    done = subprocess.run([python, '-c', ROTORPY_RUNNER], input=json.dumps(job), text=True,
+                          capture_output=True, env=env, timeout=900)
+    if done.returncode != 0:
+        raise RuntimeError(f'rotorpy run failed: {done.stderr.strip().splitlines()[-1:]}')
+    theirs = json.loads(done.stdout)
+    errors = np.array(theirs['errors'])
+    result = {'rate_hz': ROTORPY_RATE_HZ, 'quad_wall_s': wall, 'rotorpy_wall_s':
+              theirs['elapsed_s'], 'speedup': theirs['elapsed_s'] / wall,
+              'quad_position_error_rms_m': log.position_error_rms(),
+              'quad_position_error_max_m': log.position_error_max(),
+              'rotorpy_position_error_rms_m': float(np.sqrt(np.mean(errors ** 2))),
+              'rotorpy_position_error_max_m': float(errors.max())}
+    print(f'rotorpy side by side at {ROTORPY_RATE_HZ:.0f} Hz (rotorpy Crazyflie): quad '
+          f'{wall * 1e3:.0f} ms, rotorpy {theirs["elapsed_s"] * 1e3:.0f} ms: '
+          f'{result["speedup"]:.0f}x faster; error RMS/max quad '
+          f'{result["quad_position_error_rms_m"] * 1e3:.2f}/'
+          f'{result["quad_position_error_max_m"] * 1e3:.2f} mm, rotorpy SE3Control '
+          f'{result["rotorpy_position_error_rms_m"] * 1e3:.2f}/'
+          f'{result["rotorpy_position_error_max_m"] * 1e3:.2f} mm')
+    return result
+
+
+# -- 3. ROS 2 lock-step ------------------------------------------------------------------------
+
+def run_ping_pong(role: str, seconds: float) -> None:
+    """Worker: the bare round trip of the lock-step message types, nothing computed."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import RotorSpeeds
+    from rclpy.experimental import EventsExecutor
+
+    from quad_common.qos import STREAM
+    rclpy.init()
+    node = rclpy.create_node('ping_pong_' + role)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    if role == 'responder':
+        answer = RotorSpeeds()
+        publisher = node.create_publisher(RotorSpeeds, '/ping_pong/cmd', STREAM)
+
+        def on_odom(msg):
+            answer.header.stamp = msg.header.stamp
+            publisher.publish(answer)
+        node.create_subscription(Odometry, '/ping_pong/odom', on_odom, STREAM)
+        spin_for(executor, seconds + WORKER_START_S)  # bounded: never outlives the run
+        return
+    odom = Odometry()
+    publisher = node.create_publisher(Odometry, '/ping_pong/odom', STREAM)
+    count = [0]
+
+    def send():
+        odom.header.stamp.nanosec = (odom.header.stamp.nanosec + 2_000_000) % 1_000_000_000
+        publisher.publish(odom)
+
+    def on_cmd(msg):
+        # Like the lock-step: only the answer to the latest state counts, so the start-up
+        # retries below cannot leave two round trips in flight.
+        if msg.header.stamp.nanosec != odom.header.stamp.nanosec:
+            return
+        count[0] += 1
+        send()
+    node.create_subscription(RotorSpeeds, '/ping_pong/cmd', on_cmd, STREAM)
+    deadline = time.monotonic() + WORKER_START_S
+    while count[0] == 0:
+        # Until the first answer: discovery may match one direction before the other.
+        if time.monotonic() > deadline:
+            raise RuntimeError('ping-pong: no answer from the responder')
+        send()
+        spin_for(executor, 0.1)
+    spin_for(executor, 1.0)
+    counted, began = count[0], time.monotonic()
+    spin_for(executor, seconds)
+    print(json.dumps({'round_trips_per_s': (count[0] - counted) / (time.monotonic() - began)}))
+
+
+def spin_for(executor, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def run_one_process(seconds: float) -> None:
+    """Worker: quad_sim and quad_control nodes on one EventsExecutor in this process."""
+    import rclpy
+    from quad_msgs.msg import PolynomialTrajectory
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from quad_common import names
+    from quad_common.qos import LATCHED
+    from quad_control.node import ControllerNode
+    from quad_sim.node import SimulatorNode
+    rclpy.init()
+    publisher_node = rclpy.create_node('bench_trajectory')
+    publisher = publisher_node.create_publisher(PolynomialTrajectory, names.TRAJECTORY,
+                                                LATCHED)
+    sim = SimulatorNode(parameter_overrides=[
+        Parameter('initial_position', value=list(ROS_START))])
+    controller = ControllerNode()
+    executor = EventsExecutor()
+    for node in (publisher_node, controller, sim):
+        executor.add_node(node)
+    deadline = time.monotonic() + WORKER_START_S
+    while sim.loop.steps == 0 or publisher.get_subscription_count() == 0:
+        if time.monotonic() > deadline:
+            raise RuntimeError('the sim never started or the controller never subscribed')
+        executor.spin_once(timeout_sec=0.05)
+    publisher.publish(square_message(sim.loop.time_ns * 1e-9 + TRAJECTORY_DELAY_S))
+    spin_for(executor, 1.0)
+    sim_began, began = sim.loop.time_ns, time.monotonic()
+    spin_for(executor, seconds)
+    wall = time.monotonic() - began
+    if controller.schedule.active is None or controller.late_trajectories:
+        raise RuntimeError('the trajectory was not tracked from its start')
+    print(json.dumps({'real_time_factor': (sim.loop.time_ns - sim_began) * 1e-9 / wall,
+                      'command_timeouts': sim.loop.command_timeouts,
+                      'sim_time_s': sim.loop.time_ns * 1e-9,
+                      'position_error_rms_m': controller.statistics.rms,
+                      'position_error_max_m': controller.statistics.maximum,
+                      'mode': int(controller.schedule.mode)}))
+    sim.close()
+
+
+def ros_environment() -> dict:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def worker(name: str, seconds: float, env: dict, background: bool = False):
+    """Run a worker of this script in a fresh process (its own rclpy)."""
+    command = [sys.executable, __file__, '--worker', name, '--ros-seconds', str(seconds)]
+    if background:
+        return subprocess.Popen(command, env=env)
+    done = subprocess.run(command, env=env, capture_output=True, text=True,
+                          timeout=seconds + 60)
+    if done.returncode != 0:
+        raise RuntimeError(f'{name} failed: {done.stderr.strip()[-500:]}')
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def ping_pong(seconds: float, env: dict) -> float:
+    responder = worker('ping-pong-responder', seconds, env, background=True)
+    try:
+        return worker('ping-pong-initiator', seconds, env)['round_trips_per_s']
+    finally:
+        responder.terminate()
+        responder.wait(timeout=10)
+
+
+def square_message(start_s: float):
+    """The square 1 m up (ROS_START) as a PolynomialTrajectory starting at `start_s`."""
+    from quad_common.stamps import seconds_to_stamp
+    from quad_trajectory.conversions import trajectory_to_msg
+    from quad_trajectory.polynomial import PiecewisePolynomial
+    trajectory = square_trajectory()
+    coefficients = trajectory.coefficients.copy()
+    coefficients[:, :3, 0] += ROS_START
+    return trajectory_to_msg(PiecewisePolynomial(trajectory.durations, coefficients),
+                             seconds_to_stamp(start_s))
+
+
+def separate_processes(seconds: float, env: dict) -> dict:
+    """quad-sim-node and quad-controller-node as two processes; this one publishes the
+    trajectory and reads /sim/status and /control/status."""
+    import rclpy
+    from quad_msgs.msg import ControlStatus, PolynomialTrajectory, SimStatus
+    from rosgraph_msgs.msg import Clock
+    from quad_common import names
+    from quad_common.qos import LATCHED
+
+    start = ','.join(str(v) for v in ROS_START)
+    processes = [
+        subprocess.Popen([str(BIN / 'quad-sim-node'), '--ros-args', '-p',
+                          f'initial_position:=[{start}]', '-p', 'status_period_s:=0.5'],
+                         env=env),
+        subprocess.Popen([str(BIN / 'quad-controller-node')], env=env),
+    ]
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('bench_observer', context=context)
+    sim_statuses, control_statuses = [], []
+    node.create_subscription(SimStatus, names.SIM_STATUS,
+                             lambda m: sim_statuses.append((time.monotonic(), m)), LATCHED)
+    node.create_subscription(ControlStatus, names.CONTROL_STATUS, control_statuses.append,
+                             LATCHED)
+    publisher = node.create_publisher(PolynomialTrajectory, names.TRAJECTORY, LATCHED)
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        # The trajectory's stamp is absolute sim time and the sim runs several times faster
+        # than the wall clock: once the controller's subscription has matched, start it a
+        # little after the current /clock (read only now: a /clock subscriber costs the sim).
+        clock = []
+        clock_sub = node.create_subscription(Clock, names.CLOCK, clock.append, 10)
+        deadline = time.monotonic() + WORKER_START_S
+        while not clock or publisher.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('no /clock, or the controller never subscribed /trajectory')
+            executor.spin_once(timeout_sec=0.05)
+        now = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9
+        publisher.publish(square_message(now + TRAJECTORY_DELAY_S))
+        node.destroy_subscription(clock_sub)
+        end = time.monotonic() + seconds + 3.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.wait(timeout=10)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    running = [(t, m) for t, m in sim_statuses if m.state == SimStatus.RUNNING and m.steps > 0]
+    if len(running) < 3:
+        raise RuntimeError(f'the sim did not run: {[m.message for _, m in sim_statuses]}')
+    (t0, first), (t1, last) = running[1], running[-1]  # skip the start-up status
+    final = control_statuses[-1]
+    if 'late' in ' '.join(s.message for s in control_statuses):
+        raise RuntimeError('the trajectory arrived after its start: the errors would be '
+                           'wrong; ' + ' | '.join(s.message for s in control_statuses))
+    return {'real_time_factor': (last.sim_time_s - first.sim_time_s) / (t1 - t0),
+            'command_timeouts': last.command_timeouts, 'sim_time_s': last.sim_time_s,
+            'position_error_rms_m': final.position_error_rms,
+            'position_error_max_m': final.position_error_max, 'mode': final.state}
+
+
+def one_process(seconds: float, env: dict) -> dict:
+    return worker('one-process', seconds, env)
+
+
+def ros_benchmark(seconds: float) -> dict:
+    env = ros_environment()
+    limit = ping_pong(seconds, env)
+    result = {'ping_pong_round_trips_per_s': limit,
+              'ping_pong_real_time_factor_limit': limit / CONTROL_RATE_HZ}
+    print(f'ROS ping-pong baseline: {limit:.0f} round trips/s = RTF limit '
+          f'{limit / CONTROL_RATE_HZ:.2f} at {CONTROL_RATE_HZ:.0f} Hz')
+    for name, run in (('separate_processes', separate_processes), ('one_process', one_process)):
+        figures = run(seconds, env)
+        figures['fraction_of_ping_pong'] = (figures['real_time_factor'] * CONTROL_RATE_HZ
+                                            / limit)
+        result[name] = figures
+        print(f'ROS lock-step, {name.replace("_", " ")}: RTF {figures["real_time_factor"]:.2f} '
+              f'({figures["fraction_of_ping_pong"] * 100:.0f} % of the ping-pong limit), '
+              f'{figures["command_timeouts"]} timeouts, tracking error RMS '
+              f'{figures["position_error_rms_m"] * 1e3:.3f} mm, max '
+              f'{figures["position_error_max_m"] * 1e3:.3f} mm')
+    return result
+
+
+WORKERS = {
+    'ping-pong-responder': lambda seconds: run_ping_pong('responder', seconds),
+    'ping-pong-initiator': lambda seconds: run_ping_pong('initiator', seconds),
+    'one-process': run_one_process,
+}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--rotorpy-python', default=DEFAULT_ROTORPY_PYTHON,
+                        help='interpreter with rotorpy installed (skipped if missing)')
+    parser.add_argument('--ros-seconds', type=float, default=8.0,
+                        help='wall seconds measured per ROS run')
+    parser.add_argument('--skip-ros', action='store_true', help='only the pure-Python parts')
+    parser.add_argument('--worker', choices=WORKERS, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        try:
+            WORKERS[args.worker](args.ros_seconds)
+        except KeyboardInterrupt:
+            pass
+        return 0
+    results = {'machine': platform.processor() or platform.machine(),
+               'python': platform.python_version(), 'cpus': os.cpu_count(),
+               'control_rate_hz': CONTROL_RATE_HZ, 'core': core_benchmark()}
+    if pathlib.Path(args.rotorpy_python).exists():
+        results['rotorpy'] = rotorpy_benchmark(args.rotorpy_python)
+    else:
+        print(f'rotorpy not found at {args.rotorpy_python}: side-by-side skipped')
+    if not args.skip_ros:
+        results['ros'] = ros_benchmark(args.ros_seconds)
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
+    print(f'wrote {RESULTS.relative_to(ROOT)}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
