@@ -1,5 +1,5 @@
-"""Reference trajectories of the closed-loop tests (the issue's flights), built without the
-trajectory server so that the controller is tested on its own."""
+"""Reference trajectories of the closed-loop tests and the benchmark (the issue's flights)."""
+import functools
 import math
 
 import numpy as np
@@ -9,65 +9,28 @@ from quad_control.flat_outputs import FlatOutputs
 from quad_control.vector3 import quaternion_from_rotation
 from quad_sim.params import CrazyflieParams
 from quad_sim.state import VehicleState
-from quad_trajectory.polynomial import PiecewisePolynomial, derivative_factors
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.config import TrajectoryConfig
+from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
+from quad_trajectory.polynomial import PiecewisePolynomial
 
-ORDER = 7
-# The issue's flight: (0,0,0) -> (2.5,0,0) -> (2.5,5,0) -> (0,5,0) in 8 s. Segment times: the
-# allocation that minimises the total snap for 8 s (found once by Nelder-Mead over this solver:
-# 2.626, 2.748, 2.626 s). Times proportional to the lengths (2, 4, 2 s) would overshoot the
-# middle corner by 4.9 m and double the cost.
+# The issue's flight: (0,0,0) -> (2.5,0,0) -> (2.5,5,0) -> (0,5,0) in 8 s, built by the
+# trajectory server's own pipeline (min-snap, segment times optimised at the fixed total time:
+# 2.626, 2.748, 2.626 s). No feasibility stretch: the 8 s are the issue's.
 SQUARE_WAYPOINTS = ((0.0, 0.0, 0.0), (2.5, 0.0, 0.0), (2.5, 5.0, 0.0), (0.0, 5.0, 0.0))
-SQUARE_DURATIONS = (2.625, 2.75, 2.625)
+SQUARE_TIME_S = 8.0
 
 
-def _rows(tau: float, max_derivative: int) -> np.ndarray:
-    """Row d: the d-th derivative of sum_k c_k tau^k as a linear function of c."""
-    rows = np.zeros((max_derivative + 1, ORDER + 1))
-    for d in range(max_derivative + 1):
-        factors = derivative_factors(ORDER, d)
-        rows[d, d:] = factors[d:] * tau ** np.arange(ORDER + 1 - d)
-    return rows
+@functools.lru_cache(maxsize=None)
+def square_trajectory() -> PiecewisePolynomial:
+    config = TrajectoryConfig(total_time_s=SQUARE_TIME_S, check_feasibility=False)
+    return build_trajectory(np.array(SQUARE_WAYPOINTS), config).trajectory
 
 
 def min_snap_through(waypoints, durations) -> PiecewisePolynomial:
-    """7th-order polynomials through `waypoints`, at rest (velocity, acceleration, jerk zero) at
-    both ends and C^6 at the interior waypoints: for fixed segment times this is exactly the
-    minimum-snap trajectory (its optimality conditions make the derivatives 1..6 continuous),
-    and the constraints determine it uniquely."""
-    waypoints = np.asarray(waypoints, dtype=float)
-    n = len(durations)
-    size = n * (ORDER + 1)
-    matrix, rhs = np.zeros((size, size)), np.zeros((size, waypoints.shape[1]))
-    row = 0
-
-    def constrain(segment, rows, values):
-        nonlocal row
-        for r, value in zip(rows, values):
-            matrix[row, segment * (ORDER + 1):(segment + 1) * (ORDER + 1)] = r
-            rhs[row] = value
-            row += 1
-
-    for i, duration in enumerate(durations):
-        constrain(i, _rows(0.0, 0)[:1], [waypoints[i]])
-        constrain(i, _rows(duration, 0)[:1], [waypoints[i + 1]])
-    zeros = np.zeros(waypoints.shape[1])
-    constrain(0, _rows(0.0, 3)[1:], [zeros] * 3)
-    constrain(n - 1, _rows(durations[-1], 3)[1:], [zeros] * 3)
-    for i in range(n - 1):
-        left, right = _rows(durations[i], 6)[1:], _rows(0.0, 6)[1:]
-        for d in range(6):
-            matrix[row, i * (ORDER + 1):(i + 1) * (ORDER + 1)] = left[d]
-            matrix[row, (i + 1) * (ORDER + 1):(i + 2) * (ORDER + 1)] = -right[d]
-            row += 1
-    assert row == size
-    coefficients = np.linalg.solve(matrix, rhs).reshape(n, ORDER + 1, -1)
-    axes = np.transpose(coefficients, (0, 2, 1))
-    yaw = np.zeros((n, 1, ORDER + 1))
-    return PiecewisePolynomial(np.asarray(durations, float), np.concatenate([axes, yaw], axis=1))
-
-
-def square_trajectory() -> PiecewisePolynomial:
-    return min_snap_through(SQUARE_WAYPOINTS, SQUARE_DURATIONS)
+    """The minimum-snap trajectory through `waypoints` with fixed segment `durations` [s], at
+    rest at both ends (quad_trajectory's solver)."""
+    return solve_min_snap(MinSnapProblem(np.asarray(waypoints, float)), durations).trajectory
 
 
 class Helix:
@@ -103,5 +66,5 @@ def state_on(reference: FlatOutputs, params: CrazyflieParams) -> VehicleState:
                         rotor_speeds=[params.hover_rotor_speed] * 4)
 
 
-__all__ = ['Helix', 'SQUARE_DURATIONS', 'SQUARE_WAYPOINTS', 'min_snap_through',
+__all__ = ['Helix', 'SQUARE_TIME_S', 'SQUARE_WAYPOINTS', 'min_snap_through',
            'square_trajectory', 'state_on']
