@@ -7,7 +7,7 @@ the lock-step real-time factor over ROS 2.
    law; the per-step cost of each part.
 2. rotorpy side by side (its own venv, in a subprocess): the same flight at 100 Hz on rotorpy's
    Crazyflie (X layout, 72 ms motor lag; rotorpy with its aerodynamics and SE3Control, ours with
-   motor lag, linear drag and the lag-tolerant gains); ratio of the wall times.
+   motor lag, linear drag and config/controller_rotorpy.yaml); ratio of the wall times.
 3. ROS 2 lock-step at 500 Hz, the vehicle tracking the same square 1 m up: sim and controller
    as separate processes (their console scripts), and both nodes in one process; the baseline
    measured in the same run is a bare ping-pong of the same message types between two
@@ -43,16 +43,15 @@ from quad_control.flat_outputs import TrajectoryEvaluator  # noqa: E402
 from quad_sim.params import CrazyflieParams  # noqa: E402
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig  # noqa: E402
 from quad_sim.state import VehicleState  # noqa: E402
-from tests.quad_control.references import square_trajectory  # noqa: E402
+from tests.quad_control.references import (rotorpy_vehicle_and_gains,  # noqa: E402
+                                           square_trajectory)
 
 RESULTS = ROOT / 'benchmarks' / 'results' / 'closed_loop.json'
-ROTORPY_VEHICLE = ROOT / 'config' / 'vehicles' / 'crazyflie_rotorpy.yaml'
 DEFAULT_ROTORPY_PYTHON = '/work/rotorpy-venv/bin/python'
 BIN = pathlib.Path(sys.executable).parent
 CONTROL_RATE_HZ = 500.0
 ROTORPY_RATE_HZ = 100.0
 REPEATS = 3  # best of, for the pure-Python timings
-LAG_TOLERANT = dict(attitude_gain=(400.0, 400.0, 100.0), angular_rate_gain=(50.0, 50.0, 25.0))
 ROS_START = (0.0, 0.0, 1.0)   # the ROS runs fly the square 1 m above the floor
 TRAJECTORY_DELAY_S = 2.0      # [s] of sim time from publishing the trajectory to its start
 WORKER_START_S = 20.0         # [s] wall time a worker may take to find its peers
@@ -160,9 +159,9 @@ def step_parts(params, config) -> dict:
 # -- 2. rotorpy side by side -------------------------------------------------------------------
 
 def rotorpy_benchmark(python: str) -> dict:
-    params = CrazyflieParams.from_yaml(ROTORPY_VEHICLE)
+    params, gains = rotorpy_vehicle_and_gains()  # config/controller_rotorpy.yaml
     config = SimulatorConfig(physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=True)
-    wall, log = timed_flight(params, ControllerGains(**LAG_TOLERANT), config, ROTORPY_RATE_HZ)
+    wall, log = timed_flight(params, gains, config, ROTORPY_RATE_HZ)
     evaluator = TrajectoryEvaluator(square_trajectory())
     period = 1.0 / ROTORPY_RATE_HZ
     flats = []

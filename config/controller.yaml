@@ -3,9 +3,9 @@
 # Every key is a field of quad_control.config.ControllerGains or ControllerNodeConfig (units and
 # meaning there); per-axis lists are x, y, z (world frame for position, body frame for attitude).
 # Gains: translational poles ~4 rad/s (x, y) and ~5.5 rad/s (z), attitude 25 rad/s (roll, pitch)
-# and 10 rad/s (yaw), damping 0.9, for the lag-free MEAM 620 vehicle. With rotorpy's 72 ms motor
-# lag use attitude_gain [400, 400, 100] and angular_rate_gain [50, 50, 25] (see
-# quad_control/config.py); tests/quad_control/test_stability.py checks both.
+# and 10 rad/s (yaw), damping 0.9, for the lag-free MEAM 620 vehicle. For rotorpy's vehicle with
+# its 72 ms motor lag use config/controller_rotorpy.yaml (see quad_control/config.py);
+# tests/quad_control/test_stability.py checks both.
 quad_control:
   ros__parameters:
     law: geometric                   # 'geometric' (Lee 2010 + feed-forward) or 'seed' (eq. (15))

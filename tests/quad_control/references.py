@@ -1,10 +1,12 @@
 """Reference trajectories of the closed-loop tests and the benchmark (the issue's flights)."""
 import functools
 import math
+import pathlib
 
 import numpy as np
 
 from quad_control.attitude import desired_attitude
+from quad_control.config import ControllerGains, load_controller_config
 from quad_control.flat_outputs import FlatOutputs
 from quad_control.vector3 import quaternion_from_rotation
 from quad_sim.params import CrazyflieParams
@@ -31,6 +33,16 @@ def min_snap_through(waypoints, durations) -> PiecewisePolynomial:
     """The minimum-snap trajectory through `waypoints` with fixed segment `durations` [s], at
     rest at both ends (quad_trajectory's solver)."""
     return solve_min_snap(MinSnapProblem(np.asarray(waypoints, float)), durations).trajectory
+
+
+CONFIG_DIR = pathlib.Path(__file__).resolve().parents[2] / 'config'
+# rotorpy's Crazyflie with motor lag, and the gains shipped for it.
+ROTORPY_CONTROLLER = CONFIG_DIR / 'controller_rotorpy.yaml'
+
+
+def rotorpy_vehicle_and_gains() -> tuple[CrazyflieParams, ControllerGains]:
+    gains, node = load_controller_config(ROTORPY_CONTROLLER)
+    return CrazyflieParams.from_yaml(CONFIG_DIR.parent / node.vehicle_file), gains
 
 
 class Helix:
@@ -66,5 +78,5 @@ def state_on(reference: FlatOutputs, params: CrazyflieParams) -> VehicleState:
                         rotor_speeds=[params.hover_rotor_speed] * 4)
 
 
-__all__ = ['Helix', 'SQUARE_TIME_S', 'SQUARE_WAYPOINTS', 'min_snap_through',
-           'square_trajectory', 'state_on']
+__all__ = ['Helix', 'ROTORPY_CONTROLLER', 'SQUARE_TIME_S', 'SQUARE_WAYPOINTS',
+           'min_snap_through', 'rotorpy_vehicle_and_gains', 'square_trajectory', 'state_on']

@@ -125,7 +125,7 @@ def test_weak_rotors_saturate_on_a_fast_square_without_diverging():
 
 def test_lag_tolerant_gains_fly_the_square_with_rotorpy_motor_lag():
     # 72 ms first-order motor lag (rotorpy's tau_m) and X layout, with the slower attitude gains
-    # that quad_control.config recommends for it: the feed-forward keeps the error small.
+    # of config/controller_rotorpy.yaml: the feed-forward keeps the error small.
     log = fly_square(gains=LAG_TOLERANT, params=ROTORPY_VEHICLE, config=SimulatorConfig(
         physics_rate_hz=1000.0, ground=False, motor_lag=True))
     assert log.position_error_rms() <= RMS_LIMIT and log.position_error_max() <= MAX_LIMIT

@@ -6,6 +6,8 @@ control period maps it to the next, x_{k+1} = F(x_k). Stable iff every eigenvalu
 inside the unit circle; s = ln(lambda) / dt gives the equivalent continuous poles, compared with
 the design in quad_control.config.
 """
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -16,6 +18,7 @@ from quad_control.flat_outputs import FlatOutputs
 from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
 from quad_sim.state import VehicleState
+from tests.quad_control.references import rotorpy_vehicle_and_gains
 from tests.quad_control.test_config import CONFIG
 
 DT = 1.0 / 500.0
@@ -66,8 +69,7 @@ def poles(params, gains, config=SimulatorConfig(ground=False)):
 @pytest.mark.parametrize('law', ['geometric', 'seed'])
 def test_shipped_gains_are_stable_around_hover(law):
     gains, _ = load_controller_config(CONFIG)
-    eigenvalues, continuous = poles(CrazyflieParams(), ControllerGains(
-        **{**gains.__dict__, 'law': law}))
+    eigenvalues, continuous = poles(CrazyflieParams(), dataclasses.replace(gains, law=law))
     assert np.abs(eigenvalues).max() < 1.0
     # Margin: the slowest pole decays at least as fast as exp(-2 t).
     assert continuous.real.max() < -2.0
@@ -82,17 +84,20 @@ def test_poles_are_well_damped():
     assert continuous.real.max() < -3.0
 
 
-LAG_TOLERANT = ControllerGains(attitude_gain=(400.0, 400.0, 100.0),
-                               angular_rate_gain=(50.0, 50.0, 25.0))
-# rotorpy's Crazyflie: X layout, k_M ten times larger, 72 ms motor time constant.
-ROTORPY_VEHICLE = CrazyflieParams(rotor_layout='x', moment_coefficient=7.8e-10,
-                                  motor_time_constant=0.072)
+ROTORPY_VEHICLE, LAG_TOLERANT = rotorpy_vehicle_and_gains()
 WITH_LAG = SimulatorConfig(ground=False, motor_lag=True)
 
 
+def test_rotorpy_files_differ_from_the_defaults_where_expected():
+    assert ROTORPY_VEHICLE.motor_time_constant == pytest.approx(0.072)
+    assert ROTORPY_VEHICLE.rotor_layout == 'x'
+    assert LAG_TOLERANT.attitude_gain != ControllerGains().attitude_gain
+    assert LAG_TOLERANT.position_gain == ControllerGains().position_gain
+
+
 def test_motor_lag_needs_the_slower_attitude_gains():
-    # The shipped 25 rad/s attitude loop is unstable with a 72 ms motor lag; the gains that
-    # quad_control.config recommends for it are stable.
+    # The default 25 rad/s attitude loop is unstable with a 72 ms motor lag; the gains of
+    # config/controller_rotorpy.yaml are stable.
     shipped, _ = poles(ROTORPY_VEHICLE, ControllerGains(), WITH_LAG)
     tolerant, _ = poles(ROTORPY_VEHICLE, LAG_TOLERANT, WITH_LAG)
     assert np.abs(tolerant).max() < 1.0 < np.abs(shipped).max()
