@@ -1,4 +1,4 @@
-"""Nodes declare one typed, documented, read-only parameter per config field and reject bad ones."""
+"""Nodes declare one typed, documented, read-only parameter per field and reject bad ones."""
 import dataclasses
 
 import pytest

@@ -1,28 +1,37 @@
 """The common `main` of the project's nodes: environment, init, spin, clean shutdown."""
+import signal
 import sys
+import threading
 import typing
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from quad_common.config import ConfigError
 from quad_common.parameters import ParameterError
 from quad_common.ros_env import configure_ros_environment
 
-
-# [s] longest wait of one spin_once: bounds how late a shutdown is noticed.
+# [s] longest wait of one spin_once: bounds how late a stop request is noticed.
 SPIN_PERIOD_S = 0.1
 
 
-def spin_until_shutdown(executor, context) -> None:
-    """Spin until the context shuts down (SIGINT/SIGTERM) or KeyboardInterrupt.
+def spin_until_stopped(executor, context, stop: threading.Event) -> None:
+    """Spin until `stop` is set or the context shuts down.
 
-    EventsExecutor.spin() of this rclpy never returns once a signal has shut the context down
-    (it busy-loops); spin_once with a timeout sees the shutdown and returns.
+    EventsExecutor.spin() of this rclpy never returns once the context is shut down (it
+    busy-loops), and rclpy's own signal handler shuts the context down under a running callback,
+    whose next publish then fails. So the nodes take SIGINT/SIGTERM themselves: the handler only
+    sets `stop`, the callback in progress finishes, and the loop ends between callbacks.
     """
-    while context.ok():
+    while context.ok() and not stop.is_set():
         executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+
+
+def stop_on_signals(stop: threading.Event) -> None:
+    """SIGINT and SIGTERM set `stop` (main thread only, as Python requires)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
 
 
 def run_node(node_factory: typing.Callable, args=None, startup_errors=()) -> int:
@@ -33,7 +42,9 @@ def run_node(node_factory: typing.Callable, args=None, startup_errors=()) -> int
     EventsExecutor: the stock MultiThreadedExecutor of this rclpy stalls (rclpy issue 1452).
     """
     configure_ros_environment()
-    rclpy.init(args=args)
+    stop = threading.Event()
+    stop_on_signals(stop)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = node_factory()
     except (ParameterError, ConfigError, *startup_errors) as error:
@@ -43,9 +54,7 @@ def run_node(node_factory: typing.Callable, args=None, startup_errors=()) -> int
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        spin_until_shutdown(executor, node.context)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_stopped(executor, node.context, stop)
     finally:
         close = getattr(node, 'close', None)
         if close is not None:
