@@ -9,7 +9,13 @@ with its Multirotor.step (scipy solve_ivp RK45 per command period) in its own ve
 subprocess. A second rotorpy run with tight tolerances and no aerodynamics checks that both
 simulators fly the same trajectory (the same physics, rotor numbering and signs).
 
-    .venv/bin/python benchmarks/sim.py [--rotorpy-python /work/rotorpy-venv/bin/python]
+Then the node: the lock-step real-time factor of quad-sim-node (500 Hz control, 1 kHz physics)
+in its own process against a minimal controller in this process that answers every /odom with
+hover speeds, next to the baseline of the same run: a bare rclpy ping-pong of the same message
+types (Odometry out, RotorSpeeds back) between two processes, with no simulation at all. And
+the cost of one publish of /clock and of /odom, to show what /clock adds per period.
+
+    .venv/bin/python benchmarks/sim.py [--rotorpy-python PATH] [--skip-ros] [--ros-seconds S]
 
 Prints the figures and writes benchmarks/results/sim.json.
 """
@@ -113,6 +119,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rotorpy-python', default=DEFAULT_ROTORPY_PYTHON,
                         help='interpreter with rotorpy installed (skipped if missing)')
+    parser.add_argument('--skip-ros', action='store_true', help='only the core benchmark')
+    parser.add_argument('--ros-seconds', type=float, default=5.0,
+                        help='[s] wall time of each lock-step measurement')
     args = parser.parse_args(argv)
     params = CrazyflieParams.from_yaml(VEHICLE)
     have_rotorpy = pathlib.Path(args.rotorpy_python).exists()
@@ -141,6 +150,8 @@ def main(argv=None) -> int:
         results['cases'].append(case)
     if not have_rotorpy:
         print(f'rotorpy not found at {args.rotorpy_python}: no ratio')
+    if not args.skip_ros:
+        results['lock_step'] = measure_lock_step(args.ros_seconds)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + '\n')
     print(f'wrote {RESULTS.relative_to(ROOT)}')
@@ -160,6 +171,155 @@ def compare_with_rotorpy(python, params, commands, period, ours_s, ours_drag_s, 
             'speedup_vs_rotorpy_aero': aero_s / ours_drag_s,
             'speedup_vs_rotorpy_no_aero': plain_s / ours_s,
             'max_position_difference_m': difference, 'max_travel_m': travel}
+
+
+# -- the node over ROS 2 ------------------------------------------------------------------------
+
+CONTROL_RATE_HZ = 500.0
+# The baseline "simulator": answers each RotorSpeeds with the next Odometry, nothing else.
+PING_PONG_RUNNER = r'''
+import sys
+from nav_msgs.msg import Odometry
+from quad_msgs.msg import RotorSpeeds
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from quad_common import names
+from quad_common.node_main import run_node
+from quad_common.qos import STREAM
+PERIOD_NS = int(sys.argv[1])
+
+class PingPong(Node):
+    # Structured like quad_sim.node (run_node, steady-clock start-up timer), minus the sim.
+    def __init__(self):
+        super().__init__('ping_pong_baseline')
+        self.odom = Odometry()
+        self.t = 0
+        self.publisher = self.create_publisher(Odometry, names.ODOM, STREAM)
+        self.subscription = self.create_subscription(
+            RotorSpeeds, names.CMD_ROTOR_SPEEDS, self.answer, STREAM)
+        self.timer = self.create_timer(0.05, self.start,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def start(self):
+        if self.publisher.get_subscription_count() and self.subscription.get_publisher_count():
+            self.timer.cancel()
+            self.publisher.publish(self.odom)
+
+    def answer(self, msg):
+        self.t += PERIOD_NS
+        stamp = self.odom.header.stamp
+        stamp.sec, stamp.nanosec = divmod(self.t, 1_000_000_000)
+        self.publisher.publish(self.odom)
+
+sys.exit(run_node(PingPong))
+'''
+
+
+def measure_lock_step(seconds: float) -> dict:
+    """Round trips per second against quad-sim-node and against the bare ping-pong."""
+    from quad_common.ros_env import configure_ros_environment
+    os.environ.setdefault('ROS_DOMAIN_ID', str(101 + os.getpid() % 100))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    configure_ros_environment()
+    import rclpy
+    rclpy.init()
+    try:
+        period_ns = round(1e9 / CONTROL_RATE_HZ)
+        sim_node = [str(pathlib.Path(sys.prefix) / 'bin' / 'quad-sim-node'), '--ros-args',
+                    '-p', 'initial_position:=[0.0, 0.0, 1.0]']
+        sim_rate, status = _echo_against(sim_node, seconds)
+        baseline_cmd = [sys.executable, '-c', PING_PONG_RUNNER, str(period_ns)]
+        baseline_rate, _ = _echo_against(baseline_cmd, seconds)
+        costs = _publish_costs()
+    finally:
+        rclpy.try_shutdown()
+    result = {'control_rate_hz': CONTROL_RATE_HZ, 'seconds': seconds,
+              'sim_round_trips_per_s': sim_rate,
+              'sim_real_time_factor': sim_rate / CONTROL_RATE_HZ,
+              'sim_status_real_time_factor': status.real_time_factor if status else None,
+              'sim_command_timeouts': status.command_timeouts if status else None,
+              'baseline_round_trips_per_s': baseline_rate,
+              'baseline_real_time_factor': baseline_rate / CONTROL_RATE_HZ,
+              'sim_vs_baseline': sim_rate / baseline_rate if baseline_rate else None, **costs}
+    print(f'lock-step at {CONTROL_RATE_HZ:.0f} Hz, quad-sim-node and a hover echo in separate '
+          f'processes: {sim_rate:.0f} round trips/s = real-time factor {sim_rate / 500:.2f}; '
+          f'bare ping-pong baseline {baseline_rate:.0f}/s = {baseline_rate / 500:.2f} '
+          f'(sim at {result["sim_vs_baseline"]:.0%} of it)')
+    print(f'one publish: /clock {costs["clock_publish_us"]:.1f} us, /odom '
+          f'{costs["odom_publish_us"]:.1f} us')
+    return result
+
+
+def _echo_against(command, seconds: float):
+    """Start `command` (a lock-step state publisher), answer its /odom with hover speeds for
+    `seconds` of wall time after the first one; (round trips per second, last SimStatus)."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from quad_msgs.msg import RotorSpeeds, SimStatus
+    from rclpy.experimental import EventsExecutor
+    from quad_common import names
+    from quad_common.qos import LATCHED, STREAM
+    process = subprocess.Popen(command)
+    node = rclpy.create_node('sim_benchmark_echo')
+    executor = EventsExecutor()
+    try:
+        answer = RotorSpeeds()
+        answer.header.frame_id = 'base_link'
+        answer.rotor_speeds = [CrazyflieParams().hover_rotor_speed] * 4
+        publisher = node.create_publisher(RotorSpeeds, names.CMD_ROTOR_SPEEDS, STREAM)
+        count, statuses = [0], []
+
+        def on_odom(msg):
+            answer.header.stamp = msg.header.stamp
+            publisher.publish(answer)
+            count[0] += 1
+
+        node.create_subscription(Odometry, names.ODOM, on_odom, STREAM)
+        node.create_subscription(SimStatus, names.SIM_STATUS, statuses.append, LATCHED)
+        executor.add_node(node)
+        deadline = time.monotonic() + 30.0
+        while not count[0] and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        began, first = time.monotonic(), count[0]
+        while time.monotonic() - began < seconds:
+            executor.spin_once(timeout_sec=0.05)
+        rate = (count[0] - first) / (time.monotonic() - began)
+        return rate, (statuses[-1] if statuses else None)
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        executor.shutdown()
+        node.destroy_node()
+
+
+def _publish_costs(count: int = 5000) -> dict:
+    """[us] one publish of the sim's prebuilt Clock and Odometry, with a matched subscriber."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from quad_common.qos import STREAM
+    node = rclpy.create_node('sim_benchmark_publisher')
+    try:
+        costs = {}
+        for name, kind, qos in (('clock', Clock, 10), ('odom', Odometry, STREAM)):
+            topic = f'/sim_benchmark/{name}'
+            publisher = node.create_publisher(kind, topic, qos)
+            node.create_subscription(kind, topic, lambda msg: None, qos)
+            deadline = time.monotonic() + 5.0
+            while not publisher.get_subscription_count() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            msg = kind()
+            began = time.perf_counter()
+            for _ in range(count):
+                publisher.publish(msg)
+            costs[f'{name}_publish_us'] = (time.perf_counter() - began) / count * 1e6
+        return costs
+    finally:
+        node.destroy_node()
 
 
 if __name__ == '__main__':

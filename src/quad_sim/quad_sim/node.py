@@ -24,6 +24,7 @@ import time
 
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
@@ -107,9 +108,15 @@ class SimulatorNode(Node):
     def _advance(self, command) -> None:
         """One control period with `command` (None: hold the last), then publish the state."""
         self.loop.advance(command)
-        self._publish_state()
-        if self.loop.take_changed():
-            self._publish_status()
+        try:
+            self._publish_state()
+            if self.loop.take_changed():
+                self._publish_status()
+        except _rclpy.RCLError:
+            # SIGINT/SIGTERM shut the context down while a command was being handled: the
+            # executor stops next; anything else is a real error.
+            if self.context.ok():
+                raise
 
     def _on_command(self, msg: RotorSpeeds) -> None:
         stamp = msg.header.stamp
