@@ -135,3 +135,31 @@ def test_bad_parameter_is_a_parameter_error(ros_context):
     with pytest.raises(ParameterError, match='mode'):
         SimulatorNode(context=ros_context,
                       parameter_overrides=[Parameter('mode', value='fast')])
+
+
+def test_a_crash_is_reported_in_the_status(ros_context, ros_executor, tmp_path):
+    world = tmp_path / 'room.json'
+    world.write_text('{"bounds": {"extents": [0, 3, 0, 3, 0, 3]}, '
+                     '"blocks": [{"extents": [0, 3, 0, 3, 2.5, 3]}]}')
+    climb = [CrazyflieParams().hover_rotor_speed * 1.3] * 4
+    controller = FakeController(ros_context, ros_executor, climb)
+    make_sim(ros_context, ros_executor, world_file=str(world))
+    assert spin_until(ros_executor, lambda: controller.statuses and
+                      controller.statuses[-1].state == SimStatus.CRASHED, timeout_s=20)
+    assert 'inside obstacle block 0' in controller.statuses[-1].message
+    frozen = controller.odometry[-1].pose.pose.position.z
+    count = len(controller.odometry)
+    assert spin_until(ros_executor, lambda: len(controller.odometry) > count + 20, timeout_s=5)
+    assert controller.odometry[-1].pose.pose.position.z == frozen  # frozen, clock goes on
+
+
+def test_console_script_rejects_bad_parameters_with_exit_code_2():
+    import subprocess
+    import sys
+    from pathlib import Path
+    script = Path(sys.prefix) / 'bin' / 'quad-sim-node'
+    done = subprocess.run([str(script), '--ros-args', '-p', 'mode:=fast'], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'mode' in lines[0], done.stderr
