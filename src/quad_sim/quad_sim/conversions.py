@@ -18,7 +18,6 @@ from quad_msgs.msg import RotorSpeeds, SimStatus
 from rosgraph_msgs.msg import Clock
 
 from quad_common.names import BASE_FRAME, MAP_FRAME
-from quad_common.rotations import quaternion_to_matrix
 from quad_common.stamps import NANOSECONDS_PER_SECOND
 from quad_sim.state import VehicleState
 
@@ -76,19 +75,26 @@ def state_from_odometry(msg: Odometry) -> VehicleState:
     zero in the result. MessageError for a non-finite value or a zero quaternion.
     """
     pose, twist = msg.pose.pose, msg.twist.twist
-    q = np.array([pose.orientation.x, pose.orientation.y, pose.orientation.z,
-                  pose.orientation.w])
-    norm = float(np.linalg.norm(q))
+    o = pose.orientation
+    norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
     if not math.isfinite(norm) or norm < 1e-9:
-        raise MessageError(f'odometry orientation is not a usable quaternion: {q}')
-    q /= norm
-    body_velocity = np.array([twist.linear.x, twist.linear.y, twist.linear.z])
+        raise MessageError(f'odometry orientation is not a usable quaternion: '
+                           f'({o.x}, {o.y}, {o.z}, {o.w})')
+    qx, qy, qz, qw = o.x / norm, o.y / norm, o.z / norm, o.w / norm
+    # World velocity R v_body, with R(q) written out (quad_common.rotations layout).
+    bx, by, bz = twist.linear.x, twist.linear.y, twist.linear.z
+    velocity = (
+        (1.0 - 2.0 * (qy * qy + qz * qz)) * bx + 2.0 * (qx * qy - qz * qw) * by
+        + 2.0 * (qx * qz + qy * qw) * bz,
+        2.0 * (qx * qy + qz * qw) * bx + (1.0 - 2.0 * (qx * qx + qz * qz)) * by
+        + 2.0 * (qy * qz - qx * qw) * bz,
+        2.0 * (qx * qz - qy * qw) * bx + 2.0 * (qy * qz + qx * qw) * by
+        + (1.0 - 2.0 * (qx * qx + qy * qy)) * bz)
     try:
         return VehicleState(
-            position=[pose.position.x, pose.position.y, pose.position.z],
-            velocity=quaternion_to_matrix(q) @ body_velocity,
-            orientation=q,
-            angular_velocity=[twist.angular.x, twist.angular.y, twist.angular.z])
+            position=(pose.position.x, pose.position.y, pose.position.z),
+            velocity=velocity, orientation=(qx, qy, qz, qw),
+            angular_velocity=(twist.angular.x, twist.angular.y, twist.angular.z))
     except ValueError as error:
         raise MessageError(f'odometry: {error}') from None
 
