@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from quad_planner.cli import main
-from tests.quad_planner.test_world import DEFAULT_WORLD
+from tests.fixtures import BLOCK_FIELD
 
-WORLD = str(DEFAULT_WORLD)
+WORLD = str(BLOCK_FIELD)
 KEYS = {'path', 'waypoints', 'length_m', 'expanded_nodes', 'planning_time_s'}
 
 

@@ -20,11 +20,11 @@ from quad_common.qos import LATCHED, STREAM
 from quad_planner.conversions import path_from_msg
 from quad_planner.node import PlannerNode
 from quad_planner.world import load_world
-from tests.quad_planner.test_world import DEFAULT_WORLD
+from tests.fixtures import BLOCK_FIELD
 from tests.ros_helpers import spin_until
 
 pytestmark = pytest.mark.ros
-WORLD = load_world(DEFAULT_WORLD)
+WORLD = load_world(BLOCK_FIELD)
 TIMEOUT_S = 15.0
 
 
@@ -76,7 +76,7 @@ class Probe:
 @pytest.fixture
 def planner(ros_context, ros_executor):
     node = PlannerNode(context=ros_context, parameter_overrides=[
-        Parameter('world_file', value=str(DEFAULT_WORLD))])
+        Parameter('world_file', value=str(BLOCK_FIELD))])
     ros_executor.add_node(node)
     return node
 
@@ -172,7 +172,7 @@ def test_get_plan_service(planner, ros_context, ros_executor):
 
 def test_path_is_stamped_with_sim_time(ros_context, ros_executor):
     planner = PlannerNode(context=ros_context, parameter_overrides=[
-        Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('use_sim_time', value=True)])
+        Parameter('world_file', value=str(BLOCK_FIELD)), Parameter('use_sim_time', value=True)])
     ros_executor.add_node(planner)
     probe = Probe(ros_context, ros_executor)
     clock = probe.node.create_publisher(Clock, names.CLOCK, 10)
@@ -190,9 +190,9 @@ def test_path_is_stamped_with_sim_time(ros_context, ros_executor):
 @pytest.mark.parametrize('overrides, error, words', [
     ([], ConfigError, 'world_file: required'),
     ([Parameter('world_file', value='/nonexistent/world.json')], ConfigError, 'cannot read'),
-    ([Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('pruning', value='spline')],
+    ([Parameter('world_file', value=str(BLOCK_FIELD)), Parameter('pruning', value='spline')],
      ParameterError, 'pruning'),
-    ([Parameter('world_file', value=str(DEFAULT_WORLD)), Parameter('resolution', value=1e-4)],
+    ([Parameter('world_file', value=str(BLOCK_FIELD)), Parameter('resolution', value=1e-4)],
      ConfigError, 'voxels'),
 ])
 def test_bad_parameters_are_rejected_at_start_up(ros_context, overrides, error, words):

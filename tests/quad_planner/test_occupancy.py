@@ -55,9 +55,9 @@ def test_inflation_matches_exact_point_to_box_distance(seed, resolution, margin)
 
 
 def test_default_world_inflation_is_exact_including_ties():
-    from tests.quad_planner.test_world import DEFAULT_WORLD
+    from tests.fixtures import BLOCK_FIELD
     from quad_planner.world import load_world
-    world = load_world(DEFAULT_WORLD)
+    world = load_world(BLOCK_FIELD)
     grid = check_against_exact(world, 0.1, 0.2)
     centres = grid.center_of(np.argwhere(np.ones(grid.shape, dtype=bool)))
     within = world.distance_to_blocks(centres) <= 0.2 + DISTANCE_TOLERANCE_M

@@ -8,12 +8,12 @@ from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_planner.occupancy import OccupancyMapError
 from quad_planner.planner import Planner
 from quad_planner.world import World, load_world
-from tests.quad_planner.test_world import DEFAULT_WORLD
+from tests.fixtures import BLOCK_FIELD
 
 
 @pytest.fixture(scope='module')
 def default_planner():
-    return Planner(load_world(DEFAULT_WORLD))
+    return Planner(load_world(BLOCK_FIELD))
 
 
 def test_default_world_plan(default_planner):
@@ -65,7 +65,7 @@ def test_settings_come_from_arguments_then_world_then_defaults():
 
 
 def test_from_config():
-    planner = Planner.from_config(PlannerConfig(world_file=str(DEFAULT_WORLD), resolution=0.25,
+    planner = Planner.from_config(PlannerConfig(world_file=str(BLOCK_FIELD), resolution=0.25,
                                                 pruning='every-third'))
     assert planner.map.resolution == 0.25 and planner.map.margin == 0.2
     assert planner.pruning == 'every-third'
@@ -84,8 +84,10 @@ def test_config_validation(fields, words):
 def test_parameter_file_documents_every_field_with_valid_values():
     import dataclasses
     from quad_common.config import load_config, read_ros_parameters
-    path = DEFAULT_WORLD.parents[1] / 'planner.yaml'
+    repository = BLOCK_FIELD.parents[2]
+    path = repository / 'config' / 'planner.yaml'
     keys = set(read_ros_parameters(path, 'quad_planner'))
     assert keys == {f.name for f in dataclasses.fields(PlannerConfig)}
     config = load_config(PlannerConfig, path, 'quad_planner')
-    assert (DEFAULT_WORLD.parents[2] / config.world_file).resolve() == DEFAULT_WORLD.resolve()
+    shipped = repository / 'config' / 'worlds' / 'default.json'
+    assert (repository / config.world_file).resolve() == shipped.resolve()

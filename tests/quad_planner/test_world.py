@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from quad_planner.world import Block, World, WorldFileError, load_world
+from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
-DEFAULT_WORLD = REPOSITORY / 'config' / 'worlds' / 'default.json'
 
 
 def minimal(**extra):
@@ -18,13 +18,13 @@ def minimal(**extra):
     return data
 
 
-def test_default_world_loads_with_its_settings():
-    world = load_world(DEFAULT_WORLD)
+def test_fixture_world_loads_with_its_settings():
+    world = load_world(BLOCK_FIELD)
     assert world.bounds.tolist() == [0, 5, 0, 5, 0, 5]
     assert len(world.blocks) == 13
     assert world.start.tolist() == [0.4, 0.4, 1.0]
     assert world.resolution == 0.1 and world.margin == 0.2
-    assert world.source == str(DEFAULT_WORLD)
+    assert world.source == str(BLOCK_FIELD)
 
 
 def test_round_trip_through_dict_and_unknown_keys_ignored():

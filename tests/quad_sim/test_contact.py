@@ -1,5 +1,4 @@
 """Floor contact and crash detection of QuadrotorSimulator in a world."""
-import pathlib
 
 import numpy as np
 import pytest
@@ -10,10 +9,10 @@ from quad_sim.contact import Contact, WorldGeometry
 from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
 from quad_sim.state import VehicleState
+from tests.fixtures import BLOCK_FIELD
 
 PARAMS = CrazyflieParams()
 HOVER = [PARAMS.hover_rotor_speed] * 4
-DEFAULT_WORLD = pathlib.Path(__file__).parents[2] / 'config' / 'worlds' / 'default.json'
 # A 4 x 4 x 3 m room with its floor at z = 0.5 and one block across x in [2, 2.5].
 ROOM = World.from_dict({'bounds': {'extents': [0, 4, 0, 4, 0.5, 3.5]},
                         'blocks': [{'extents': [0, 4, 3.5, 4, 0.5, 1]},
@@ -97,8 +96,8 @@ def test_without_a_world_the_floor_is_z_zero():
     assert not sim.crashed
 
 
-def test_geometry_agrees_with_the_planner_world_on_the_default_world():
-    world = load_world(DEFAULT_WORLD)
+def test_geometry_agrees_with_the_planner_world_on_a_block_field():
+    world = load_world(BLOCK_FIELD)
     geometry = WorldGeometry.from_world(world)
     rng = np.random.default_rng(0)
     low, high = world.bounds[0::2], world.bounds[1::2]

@@ -9,6 +9,7 @@ from quad_sim.loop import SimLoop, SimMode, SimPhase
 from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator
 from quad_sim.state import VehicleState
+from tests.fixtures import BLOCK_FIELD
 
 ROOT = pathlib.Path(__file__).parents[2]
 PARAMS = CrazyflieParams()
@@ -79,7 +80,7 @@ def test_the_shipped_parameter_file_holds_the_defaults():
 
 
 def test_start_comes_from_the_parameter_the_world_or_the_floor():
-    world = load_world_file(str(ROOT / 'config' / 'worlds' / 'default.json'))
+    world = load_world_file(str(BLOCK_FIELD))
     from_world = initial_state(SimNodeConfig(), PARAMS, world)
     assert from_world.position.tolist() == world.start.tolist()
     assert from_world.rotor_speeds.tolist() == list(HOVER)
@@ -97,7 +98,7 @@ def test_start_comes_from_the_parameter_the_world_or_the_floor():
     (dict(world_file='/nonexistent/world.json'), 'world.json'),
     (dict(vehicle_file='/nonexistent/vehicle.yaml'), 'vehicle.yaml'),
     (dict(motor_lag=True), 'motor_time_constant'),
-    (dict(world_file=str(ROOT / 'config' / 'worlds' / 'default.json'),
+    (dict(world_file=str(BLOCK_FIELD),
           initial_position=(1.0, 1.2, 1.0)), 'inside obstacle block 0'),
 ])
 def test_unusable_configurations_are_config_errors(overrides, match):

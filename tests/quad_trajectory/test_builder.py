@@ -14,9 +14,9 @@ from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import Envelope, FlightSamples
 from quad_trajectory.minsnap import snap_cost_by_quadrature
+from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
-DEFAULT_WORLD = REPOSITORY / 'config/worlds/default.json'
 # quad_planner's pruned A* path from the default world's start to its goal.
 DEFAULT_WAYPOINTS = np.array([[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45],
                               [3.35, 2.45, 2.45], [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]])
@@ -27,7 +27,7 @@ VEHICLE = CrazyflieParams()
 
 @pytest.fixture(scope='module')
 def default_map():
-    return load_occupancy_map(str(DEFAULT_WORLD), 0.0, -1.0)
+    return load_occupancy_map(str(BLOCK_FIELD), 0.0, -1.0)
 
 
 @pytest.fixture(scope='module')

@@ -9,9 +9,10 @@ import pytest
 
 from quad_trajectory.cli import main
 from quad_trajectory.trajectory_io import read_json, read_uav_csv
+from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
-WORLD = str(REPOSITORY / 'config/worlds/default.json')
+WORLD = str(BLOCK_FIELD)
 WAYPOINTS = [[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45], [3.35, 2.45, 2.45],
              [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]]
 

@@ -18,11 +18,12 @@ from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
 from quad_trajectory.conversions import trajectory_from_msg
 from quad_trajectory.node import TrajectoryNode
 from tests.ros_helpers import spin_until
+from tests.fixtures import BLOCK_FIELD
 
 pytestmark = pytest.mark.ros
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
-WORLD = str(REPOSITORY / 'config/worlds/default.json')
+WORLD = str(BLOCK_FIELD)
 ANSWERS = (TrajectoryStatus.SUCCEEDED, TrajectoryStatus.FAILED)
 WAYPOINTS = [(0.4, 0.4, 1.0), (1.25, 0.65, 1.25), (2.75, 1.95, 2.45), (3.35, 2.45, 2.45),
              (4.55, 3.65, 2.55), (4.6, 4.6, 2.5)]
