@@ -90,8 +90,14 @@ def _progress_line(monitor: FlightMonitor) -> str:
 
 def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
     """From the goal to a finished monitor; FlightError on a node death or timeout."""
-    monitor.send_goal()
-    print(f'quad-fly: goal {np.round(mission.goal, 3).tolist()} sent', flush=True)
+    if mission.goal is not None:
+        monitor.send_goal()
+    else:
+        print(f'quad-fly: waiting for a goal on {names.GOAL_POSE} (RViz 2D Goal Pose, '
+              'quad-topic pub)', flush=True)
+        _spin_until(executor, graph, lambda: monitor.goal is None,
+                    mission.timeouts.flight_wall_s, 'no goal came')
+    print(f'quad-fly: goal {np.round(monitor.goal, 3).tolist()} sent', flush=True)
     _spin_until(executor, graph, lambda: monitor.trajectory is None and not monitor.finished,
                 mission.timeouts.planning_wall_s, 'no trajectory came')
     deadline = time.monotonic() + mission.timeouts.flight_wall_s
@@ -123,7 +129,7 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         start_ns = stamp_to_nanoseconds(monitor.trajectory.header.stamp)
     return FlightRecord(
         world=mission.world, world_file=str(mission.world_file), start=mission.start,
-        goal=mission.goal, mode=mission.mode, odom=samples(monitor.odom),
+        goal=monitor.goal, mode=mission.mode, odom=samples(monitor.odom),
         reference=samples(monitor.reference),
         planner_status=status.get(names.PLANNER_STATUS),
         trajectory_status=status.get(names.TRAJECTORY_STATUS),
@@ -137,30 +143,31 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
 
 def _summary(report: dict, out_dir) -> str:
     timings = report['stage_timings_s']
-    total = timings.get('total')
 
     def ms(value):
-        return 'n/a' if value is None else f'{1e3 * value:.1f} ms'
+        return 'n/a' if not value else f'{1e3 * value:.1f} ms'
 
     def cm(value):
         return 'n/a' if value is None else f'{100 * value:.2f} cm'
-    lines = [
+
+    def number(value, unit, digits=2):
+        return 'n/a' if value is None else f'{value:.{digits}f} {unit}'
+    stages = ', '.join(f'{name.replace("_", " ")} {ms(timings[name])}' for name in (
+        'map', 'search', 'pruning', 'min_snap', 'time_optimization', 'feasibility', 'repair'))
+    return '\n'.join([
         f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
         + (f': {report["failure"]}' if report['failure'] else ''),
-        f'  planning chain {ms(total)} (map {ms(timings["map"])}, search '
-        f'{ms(timings["search"])}, pruning {ms(timings["pruning"])}, min-snap '
-        f'{ms(timings["min_snap"])}, time optimisation {ms(timings["time_optimization"])}, '
-        f'feasibility {ms(timings["feasibility"])}, repair {ms(timings["repair"])})',
-        f'  path {report["path_length_m"]} m, {report["num_waypoints"]} waypoints, trajectory '
-        f'{report["trajectory_duration_s"]} s',
+        f'  planning chain {ms(timings.get("total"))} ({stages})',
+        f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '
+        f'trajectory {number(report["trajectory_duration_s"], "s")}',
         f'  tracking error RMS {cm(report["tracking_error_rms_m"])}, max '
         f'{cm(report["tracking_error_max_m"])}; min clearance {cm(report["min_clearance_m"])}',
-        f'  flight: {report["flight_sim_time_s"]} s sim in {report["flight_wall_time_s"]:.2f} s '
-        f'wall (real-time factor {report["real_time_factor"]}), final position '
+        f'  flight: {number(report["flight_sim_time_s"], "s")} sim in '
+        f'{number(report["flight_wall_time_s"], "s")} wall (real-time factor '
+        f'{number(report["real_time_factor"], "", 1).strip()}), final position '
         f'{report["final_position"]}',
         f'  report: {out_dir}/report.json',
-    ]
-    return '\n'.join(lines)
+    ])
 
 
 @contextlib.contextmanager
@@ -189,16 +196,16 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         monitor = FlightMonitor(mission.goal, mission.criteria, context=context)
         executor.add_node(monitor)
         graph.add_to(executor)
+        for name, pid in graph.pids().items():
+            print(f'quad-fly: started {name} (pid {pid})', flush=True)
         print(f'quad-fly: {mission.mode}; waiting for the nodes', flush=True)
         code = EXIT_FAILED
-        wall_start = None
         try:
             _spin_until(executor, graph, lambda: _missing_connections(monitor, mission),
                         mission.timeouts.startup_wall_s, 'the graph did not come up')
             ready_ns = monitor.latest_time_ns() + round(SETTLE_BEFORE_GOAL_S * 1e9)
             _spin_until(executor, graph, lambda: monitor.latest_time_ns() < ready_ns,
                         mission.timeouts.startup_wall_s, 'the sim did not advance')
-            wall_start = time.monotonic()
             _fly(monitor, executor, graph, mission)
             code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
         except FlightError as error:
@@ -206,8 +213,11 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         except (interrupted_type, KeyboardInterrupt, ExternalShutdownException):
             monitor.phase, monitor.failure = Phase.FAILED, 'interrupted'
             code = EXIT_INTERRUPTED
-        wall_time = time.monotonic() - wall_start if wall_start is not None else 0.0
-        processes = graph.stop()
+        wall_time = (time.monotonic() - monitor.goal_wall_time
+                     if monitor.goal_wall_time is not None else 0.0)
+        pids = graph.pids()
+        processes = {name: {'pid': pids.get(name), 'ended': ended}
+                     for name, ended in graph.stop().items()}
         record = _flight_record(monitor, mission, wall_time, processes)
         executor.remove_node(monitor)
         monitor.destroy_node()

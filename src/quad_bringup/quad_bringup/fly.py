@@ -1,7 +1,8 @@
 """`quad-fly`: start the graph, fly from start to goal, record, and report.
 
-    quad-fly [--world WORLD.json] [--start X Y Z] [--goal X Y Z] [--total-time T] [--out DIR]
-             [--record] [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
+    quad-fly [--world WORLD.json] [--start X Y Z] [--goal X Y Z | --wait-for-goal]
+             [--total-time T] [--out DIR] [--record] [--in-process] [--realtime [FACTOR]]
+             [--params FILE.yaml]
 
 Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
 (the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
@@ -30,12 +31,15 @@ def _interrupt(signum, frame):
 def parse_arguments(argv):
     parser = argparse.ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog='\n'.join(__doc__.splitlines()[5:]))
+                                     epilog='\n'.join(__doc__.splitlines()[6:]))
     parser.add_argument('--world', help='world JSON (default config/worlds/default.json)')
     parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='[m] start (default: the world file\'s)')
     parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='[m] goal (default: the world file\'s)')
+    parser.add_argument('--wait-for-goal', action='store_true',
+                        help='send no goal: fly the first one another node publishes on '
+                        '/goal_pose (RViz\'s 2D Goal Pose tool, quad-topic pub, ros2 topic pub)')
     parser.add_argument('--total-time', type=float, metavar='T',
                         help='[s] trajectory duration (default: the world file\'s total_time, '
                         'else from the speed limits)')
@@ -56,7 +60,8 @@ def main(argv=None) -> int:
     args = parse_arguments(sys.argv[1:] if argv is None else argv)
     try:
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
-                                args.record, args.in_process, args.realtime, args.params)
+                                args.record, args.in_process, args.realtime, args.params,
+                                args.wait_for_goal)
     except MissionError as error:
         print(f'quad-fly: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT

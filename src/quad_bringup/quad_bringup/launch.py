@@ -58,8 +58,9 @@ class ProcessGraph:
                         f'{process.log_path}:\n{process.log_tail()}')
         return None
 
-    def pids(self) -> list:
-        return [p.pid for p in self.nodes + ([self.recorder] if self.recorder else [])]
+    def pids(self) -> dict:
+        """Node name -> process id."""
+        return {p.name: p.pid for p in self.nodes + ([self.recorder] if self.recorder else [])}
 
     def stop(self, timeouts: StopTimeouts = StopTimeouts()) -> dict:
         """Nodes first, then the recorder, so the bag sees the end; name -> how it ended."""
@@ -108,8 +109,8 @@ class InProcessGraph:
     def failure(self):
         return None
 
-    def pids(self) -> list:
-        return []
+    def pids(self) -> dict:
+        return {}
 
     def stop(self, timeouts: StopTimeouts = StopTimeouts()) -> dict:
         if self.recorder is not None:

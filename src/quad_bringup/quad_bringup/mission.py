@@ -55,7 +55,8 @@ class Mission:
     world: World
     world_file: pathlib.Path
     start: np.ndarray
-    goal: np.ndarray
+    goal: typing.Optional[np.ndarray]
+    """None: wait for a goal on /goal_pose from another node (RViz, quad-topic pub)"""
     total_time_s: typing.Optional[float]
     out_dir: pathlib.Path
     record: bool = False
@@ -112,8 +113,10 @@ def _out_dir(path: pathlib.Path, record: bool) -> pathlib.Path:
 
 def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
-                  params_file=None) -> Mission:
+                  params_file=None, wait_for_goal=False) -> Mission:
     """A checked Mission, or MissionError saying what is wrong."""
+    if wait_for_goal and goal is not None:
+        raise MissionError('give either --goal or --wait-for-goal, not both')
     world_path = pathlib.Path(world_file) if world_file else DEFAULT_WORLD
     try:
         world = load_world(world_path)
@@ -140,7 +143,8 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
     return Mission(
         world=world, world_file=world_path.resolve(),
         start=_point('start', start if start is not None else world.start, world, source),
-        goal=_point('goal', goal if goal is not None else world.goal, world, source),
+        goal=None if wait_for_goal else _point(
+            'goal', goal if goal is not None else world.goal, world, source),
         total_time_s=total_time_s, out_dir=_out_dir(pathlib.Path(out_dir), record),
         record=record, in_process=in_process, real_time_factor=real_time_factor,
         params_file=params_file)

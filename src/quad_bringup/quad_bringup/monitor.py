@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import math
+import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -58,8 +59,10 @@ class FlightMonitor(Node):
     (in-process) or with its own (separate processes)."""
 
     def __init__(self, goal, criteria: SettleCriteria = SettleCriteria(), **node_kwargs):
+        """goal: (3,) [m] to send, or None to wait for one on /goal_pose from another node
+        (RViz's goal tool, quad-topic pub, ros2 topic pub)."""
         super().__init__(MONITOR_NODE, **node_kwargs)
-        self.goal = np.asarray(goal, dtype=np.float64)
+        self.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
         self.criteria = criteria
         self.phase = Phase.STARTING
         self.failure = ''
@@ -68,8 +71,10 @@ class FlightMonitor(Node):
         self.odom, self.reference = Samples(), Samples()
         self.planned_path = self.grid_path = self.trajectory = None
         self.goal_sent_ns = None
+        self.goal_wall_time = None  # [s] time.monotonic() when the goal was sent or seen
         self.settled_since_ns = None
         self._goal_publisher = self.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
+        self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
         for topic, msg_type in ((names.PLANNER_STATUS, PlannerStatus),
                                 (names.TRAJECTORY_STATUS, TrajectoryStatus),
                                 (names.SIM_STATUS, SimStatus),
@@ -94,8 +99,23 @@ class FlightMonitor(Node):
         msg.header.frame_id = names.MAP_FRAME
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, self.goal)
-        self.goal_sent_ns = self.latest_time_ns()
+        self._new_goal(self.goal)
         self._goal_publisher.publish(msg)
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        """Every goal on /goal_pose: the planner plans each one, so the flight follows the
+        newest. Our own comes back too, and changes nothing."""
+        position = msg.pose.position
+        goal = np.array([position.x, position.y, position.z])
+        if not self.finished and (self.goal is None or not np.array_equal(goal, self.goal)):
+            self._new_goal(goal)
+
+    def _new_goal(self, goal) -> None:
+        self.goal = goal
+        self.goal_sent_ns = self.latest_time_ns()
+        self.goal_wall_time = time.monotonic()
+        self.trajectory = None
+        self.settled_since_ns = None
         self.phase = Phase.PLANNING
 
     # -- what the graph says ----------------------------------------------------------------
@@ -179,7 +199,9 @@ class FlightMonitor(Node):
 
     def distance_to_goal(self) -> float:
         position = self.latest_position()
-        return math.inf if position is None else float(np.linalg.norm(position - self.goal))
+        if position is None or self.goal is None:
+            return math.inf
+        return float(np.linalg.norm(position - self.goal))
 
     @property
     def finished(self) -> bool:

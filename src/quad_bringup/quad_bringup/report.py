@@ -45,7 +45,8 @@ class FlightRecord:
     world: World
     world_file: str
     start: np.ndarray
-    goal: np.ndarray
+    goal: typing.Optional[np.ndarray]
+    """None when no goal came (quad-fly --wait-for-goal)"""
     mode: str
     """'separate processes' or 'in-process', and 'lock-step' or 'real-time xF'"""
     odom: StreamSamples
@@ -63,7 +64,7 @@ class FlightRecord:
     crashed: bool = False
     failure: str = ''
     processes: dict = dataclasses.field(default_factory=dict)
-    """node name -> how its process ended (separate processes only)"""
+    """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
 
 
 def paired_tracking_errors(odom: StreamSamples, reference: StreamSamples):
@@ -105,11 +106,11 @@ def build_report(record: FlightRecord) -> dict:
     """The report.json content."""
     planner, trajectory = record.planner_status or {}, record.trajectory_status or {}
     duration = record.trajectory.duration if record.trajectory is not None else None
-    window = record.odom
+    errors = np.zeros(0)
     if record.trajectory_start_ns is not None and duration is not None:
         window = record.odom.between(record.trajectory_start_ns,
                                      record.trajectory_start_ns + round(duration * 1e9))
-    stamps, errors = paired_tracking_errors(window, record.reference)
+        _, errors = paired_tracking_errors(window, record.reference)
     flown = record.odom.positions
     if record.goal_sent_ns is not None:
         flown = record.odom.between(record.goal_sent_ns, record.end_ns or 2 ** 63 - 1).positions
@@ -121,12 +122,12 @@ def build_report(record: FlightRecord) -> dict:
         'world': record.world_file,
         'mode': record.mode,
         'start': _rounded(record.start),
-        'goal': _rounded(record.goal),
+        'goal': None if record.goal is None else _rounded(record.goal),
         'reached_goal': bool(record.reached_goal),
         'crashed': bool(record.crashed),
         'failure': record.failure,
         'final_position': None if final is None else _rounded(final),
-        'final_distance_to_goal_m': (None if final is None
+        'final_distance_to_goal_m': (None if final is None or record.goal is None
                                      else float(np.linalg.norm(final - record.goal))),
         'stage_timings_s': _stage_timings(record.planner_status, record.trajectory_status),
         'path_length_m': planner.get('path_length_m'),
@@ -203,7 +204,8 @@ def plot_flight_3d(record: FlightRecord, path) -> None:
     if len(record.odom.positions):
         axes.plot(*record.odom.positions.T, '--', color='tab:red', linewidth=1, label='flown')
     axes.scatter(*record.start, color='green', s=40, label='start')
-    axes.scatter(*record.goal, color='black', marker='*', s=80, label='goal')
+    if record.goal is not None:
+        axes.scatter(*record.goal, color='black', marker='*', s=80, label='goal')
     axes.legend(loc='upper left')
     axes.set_title('quadflight: planned, smoothed and flown')
     figure.savefig(path, dpi=110, bbox_inches='tight')
