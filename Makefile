@@ -1,7 +1,8 @@
 # One set-up path for quadflight. Every target is idempotent: stamps in .venv record what was
 # done, and make redoes a step only when its inputs changed.
 #   make setup   create .venv, install the packages and dependencies, build quad_msgs
-#   make demo    set up if needed, then fly the default world and write the report
+#   make demo    set up if needed, then fly the default world, record it and write the report
+#                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
 #   make test    set up if needed, then run the whole test suite
 #   make bench   set up if needed, then run the benchmarks (figures go to benchmarks/results/)
 
@@ -12,7 +13,7 @@ PIP := $(PY) -m pip --disable-pip-version-check --quiet
 DEPS_STAMP := $(VENV)/.stamp-deps
 MSGS_STAMP := $(VENV)/.stamp-quad-msgs
 MSG_SOURCES := $(wildcard src/quad_msgs/msg/*.msg) src/quad_msgs/CMakeLists.txt src/quad_msgs/package.xml
-DEMO_OUT ?= out/demo
+DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
 
 .PHONY: setup demo test bench lint clean
@@ -31,7 +32,7 @@ $(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SOURCES) tools/build_msgs.sh tools/patch_cmak
 	touch $@
 
 demo: setup
-	$(VENV)/bin/quad-fly --out $(DEMO_OUT)
+	$(VENV)/bin/quad-fly $(DEMO_ARGS)
 
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -1,0 +1,118 @@
+"""quad-fly with every node in its own process: the exit code, the report, the bag, no orphans,
+and the failure paths ending cleanly with a report saying why."""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Reader
+
+from quad_common.stamps import stamp_to_nanoseconds
+from quad_trajectory.conversions import trajectory_from_msg
+from tests.fixtures import SEALED_GOAL
+from tests.graph.flights import (GRAPH_TOPICS, assert_no_survivors, bag_messages, read_until,
+                                 report_of, start_quad_fly)
+
+pytestmark = [pytest.mark.ros, pytest.mark.graph]
+FLIGHT_TIMEOUT_S = 240
+
+
+def test_separate_processes_fly_record_and_leave_no_orphans(tmp_path):
+    process = start_quad_fly('--record', '--out', tmp_path)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    assert process.returncode == 0, output
+    report = report_of(tmp_path)
+    assert report['reached_goal'] and report['mode'] == 'separate processes, lock-step'
+    assert set(report['processes']) == {'quad_planner', 'quad_trajectory', 'quad_control',
+                                        'quad_sim', 'quad_recorder'}
+    assert_no_survivors(report)
+    messages = bag_messages(tmp_path / 'bag')
+    assert not [topic for topic in GRAPH_TOPICS if not messages.get(topic)]
+    trajectory = messages['/trajectory'][-1][1]
+    assert trajectory_from_msg(trajectory).duration == pytest.approx(
+        report['trajectory_duration_s'])
+    assert len(messages['/planned_path'][-1][1].poses) == report['num_waypoints']
+    # Every command answers an odometry stamp (lock-step), and the bag kept their order.
+    odom_stamps = {stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/odom']}
+    commands = [stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/cmd_rotor_speeds']]
+    assert set(commands) <= odom_stamps and commands == sorted(commands)
+    with Reader(tmp_path / 'bag') as reader:
+        assert reader.message_count == sum(len(v) for v in messages.values())
+
+
+def test_goal_from_quad_topic_is_flown(tmp_path):
+    process = start_quad_fly('--in-process', '--wait-for-goal', '--out', tmp_path)
+    lines = []
+    read_until(process, 'waiting for a goal', lines)
+    sent = subprocess.run(
+        [str(pathlib.Path(sys.prefix) / 'bin' / 'quad-topic'), 'pub', '--once', '/goal_pose',
+         'geometry_msgs/msg/PoseStamped',
+         '{header: {frame_id: map}, pose: {position: {x: 4.0, y: 4.0, z: 2.0}}}'],
+        capture_output=True, text=True, timeout=60)
+    assert sent.returncode == 0, sent.stderr
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    assert process.returncode == 0, ''.join(lines) + output
+    report = report_of(tmp_path)
+    assert report['goal'] == [4.0, 4.0, 2.0] and report['reached_goal']
+    assert report['final_distance_to_goal_m'] <= 0.05
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--goal', '1.6', '1.5', '1.0'], 'inside an obstacle'),
+    (['--world', SEALED_GOAL], 'no collision-free path'),
+], ids=['goal-in-obstacle', 'unreachable-goal'])
+def test_planning_failures_end_with_exit_1_and_say_why(tmp_path, args, words):
+    process = start_quad_fly('--in-process', '--out', tmp_path, *args)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    assert process.returncode == 1, output
+    report = report_of(tmp_path)
+    assert not report['reached_goal'] and words in report['failure']
+    assert 'Traceback' not in output
+
+
+def test_a_node_killed_mid_flight_stops_the_rest_and_closes_the_bag(tmp_path):
+    process = start_quad_fly('--record', '--out', tmp_path)
+    lines = []
+    controller = read_until(process, 'started quad_control', lines)
+    pid = int(controller.split('(pid ')[1].rstrip(')\n'))
+    read_until(process, '[flying]', lines)
+    os.kill(pid, signal.SIGKILL)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    assert process.returncode == 1, ''.join(lines) + output
+    report = report_of(tmp_path)
+    assert 'quad_control exited' in report['failure']
+    assert report['processes']['quad_control']['ended'] == 'exited'
+    assert_no_survivors(report)
+    messages = bag_messages(tmp_path / 'bag')
+    assert messages['/odom'] and messages['/trajectory'], 'the bag was closed with the flight'
+
+
+def test_ctrl_c_ends_everything_and_keeps_what_was_recorded(tmp_path):
+    process = start_quad_fly('--record', '--out', tmp_path)
+    lines = []
+    read_until(process, '[flying]', lines)
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    assert process.returncode == 130, ''.join(lines) + output
+    report = report_of(tmp_path)
+    assert report['failure'] == 'interrupted' and not report['reached_goal']
+    assert_no_survivors(report)
+    stamps = [m.header.stamp.sec for _, m in bag_messages(tmp_path / 'bag')['/odom']]
+    assert stamps and np.all(np.diff(stamps) >= 0)
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--goal', '9', '9', '9'], 'outside the world bounds'),
+    (['--world', '/nonexistent/world.json'], 'world.json'),
+    (['--total-time', '-1'], 'total-time'),
+    (['--params', '/nonexistent/params.yaml'], 'params.yaml'),
+])
+def test_bad_missions_exit_2_before_starting_anything(tmp_path, args, words):
+    process = start_quad_fly('--out', tmp_path / 'out', *args)
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 2, output
+    assert words in output and 'Traceback' not in output
+    assert not (tmp_path / 'out').exists(), 'nothing is started or written'
