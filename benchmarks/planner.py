@@ -7,11 +7,11 @@ Scenes (seeded, built here):
 
 Per scene: map build time, the compiled A* and Dijkstra (best of several runs after the kernels
 are loaded), the baseline measured in the same run (a textbook A* with heapq, dicts and the
-same 26-neighbourhood, Euclidean costs and heuristic), expanded nodes, path costs (must be
-equal) and the speed-up ratio; line-of-sight pruning time. On dense5 also scipy.sparse.csgraph's
-compiled Dijkstra including building the 26-connected graph (the alternative the issue names;
-too big to build at 100^3). Kernel compile time is measured cold in a subprocess with an empty
-numba cache, and warm (loading the cache).
+same graph: 26 neighbours without corner cutting, Euclidean costs and heuristic), expanded
+nodes, path costs (must be equal) and the speed-up ratio; line-of-sight pruning time. On dense5
+also scipy.sparse.csgraph's compiled Dijkstra including building the same graph explicitly (the
+alternative the issue names; too big to build at 100^3). Kernel compile time is measured cold
+in a subprocess with an empty numba cache, and warm (loading the cache).
 
     .venv/bin/python benchmarks/planner.py [--quick]
 
@@ -90,13 +90,21 @@ def scenes(quick: bool):
 
 # -- baselines ------------------------------------------------------------------------------------
 
-STEPS = [(di, dj, dk, math.sqrt(di * di + dj * dj + dk * dk))
+def move_box(di: int, dj: int, dk: int) -> tuple:
+    """The voxels besides the start the move (di, dj, dk) touches: every corner of the box it
+    spans. The search allows no corner cutting, so a move needs all of them free."""
+    box = itertools.product(*[(0, d) if d else (0,) for d in (di, dj, dk)])
+    return tuple(offset for offset in box if offset != (0, 0, 0))
+
+
+STEPS = [(di, dj, dk, math.sqrt(di * di + dj * dj + dk * dk), move_box(di, dj, dk))
          for di, dj, dk in itertools.product((-1, 0, 1), repeat=3) if (di, dj, dk) != (0, 0, 0)]
 
 
 def heapq_astar(occupied: np.ndarray, start: tuple, goal: tuple):
-    """A textbook A*: heapq open list, dict costs and parents, a closed set. Returns (cost in
-    voxel edges or None, expanded nodes, path)."""
+    """A textbook A*: heapq open list, dict costs and parents, a closed set; the same graph as
+    the search (26 neighbours, no corner cutting). Returns (cost in voxel edges or None,
+    expanded nodes, path)."""
     nx, ny, nz = occupied.shape
     free = (~occupied).ravel().tolist()
     gi, gj, gk = goal
@@ -117,12 +125,13 @@ def heapq_astar(occupied: np.ndarray, start: tuple, goal: tuple):
                 path.append(parent[path[-1]])
             return g, expanded, path[::-1]
         i, j, k = node
-        for di, dj, dk, step in STEPS:
+        for di, dj, dk, step, box in STEPS:
             a, b, c = i + di, j + dj, k + dk
             if not (0 <= a < nx and 0 <= b < ny and 0 <= c < nz):
                 continue
             neighbour = (a, b, c)
-            if not free[(a * ny + b) * nz + c] or neighbour in closed:
+            if neighbour in closed or not all(free[((i + oi) * ny + j + oj) * nz + k + ok]
+                                              for oi, oj, ok in box):
                 continue
             new_cost = g + step
             if new_cost < cost.get(neighbour, math.inf):
@@ -134,8 +143,8 @@ def heapq_astar(occupied: np.ndarray, start: tuple, goal: tuple):
 
 
 def csgraph_dijkstra(grid: OccupancyMap, start_cell, goal_cell):
-    """scipy's compiled Dijkstra on the explicit 26-connected graph: (cost [voxel edges],
-    graph build time [s], solve time [s], edges)."""
+    """scipy's compiled Dijkstra on the explicit graph of the search (26-connected, no corner
+    cutting): (cost [voxel edges], graph build time [s], solve time [s], edges)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
     began = time.perf_counter()
@@ -143,11 +152,13 @@ def csgraph_dijkstra(grid: OccupancyMap, start_cell, goal_cell):
     shape = np.array(grid.shape)
     cells = np.argwhere(free)
     rows, cols, weights = [], [], []
-    for di, dj, dk, step in STEPS:
+    for di, dj, dk, step, box in STEPS:
         target = cells + (di, dj, dk)
         inside = np.all((target >= 0) & (target < shape), axis=1)
         source, target = cells[inside], target[inside]
-        ok = free[tuple(target.T)]
+        ok = np.ones(len(source), dtype=bool)
+        for offset in box:
+            ok &= free[tuple((source + offset).T)]
         rows.append(np.ravel_multi_index(tuple(source[ok].T), grid.shape))
         cols.append(np.ravel_multi_index(tuple(target[ok].T), grid.shape))
         weights.append(np.full(int(ok.sum()), step))

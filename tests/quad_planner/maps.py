@@ -10,6 +10,12 @@ from quad_planner.occupancy import OccupancyMap
 STEPS = np.array([s for s in itertools.product((-1, 0, 1), repeat=3) if any(s)])
 
 
+def move_box(step) -> np.ndarray:
+    """(k, 3) the offsets of every voxel of the box the move `step` spans, the start's (0, 0, 0)
+    included: the move is an edge of the graph only when all of them are free."""
+    return np.array(list(itertools.product(*[(0, s) if s else (0,) for s in step])))
+
+
 def random_map(seed: int, shape=(14, 11, 8), fill: float = 0.3,
                resolution: float = 0.1) -> OccupancyMap:
     """A map with voxels occupied independently with probability `fill`."""
@@ -28,7 +34,8 @@ def free_cells(grid: OccupancyMap, rng, count: int) -> np.ndarray:
 
 def reference_costs(grid: OccupancyMap, source) -> np.ndarray:
     """Cheapest 26-connected centre-to-centre cost [m] from `source` (3,) to every voxel
-    (inf where unreachable), from scipy's compiled Dijkstra on the explicit graph."""
+    (inf where unreachable), from scipy's compiled Dijkstra on the explicit graph. No corner
+    cutting, as the planner: a move is an edge only when its whole move_box is free."""
     shape = np.array(grid.shape)
     free = ~grid.occupied
     rows, cols, weights = [], [], []
@@ -37,7 +44,9 @@ def reference_costs(grid: OccupancyMap, source) -> np.ndarray:
         target = cells + step
         inside = np.all((target >= 0) & (target < shape), axis=1)
         source_cells, target = cells[inside], target[inside]
-        ok = free[tuple(target.T)]
+        ok = np.ones(len(source_cells), dtype=bool)
+        for offset in move_box(step):
+            ok &= free[tuple((source_cells + offset).T)]
         rows.append(np.ravel_multi_index(tuple(source_cells[ok].T), grid.shape))
         cols.append(np.ravel_multi_index(tuple(target[ok].T), grid.shape))
         weights.append(np.full(int(ok.sum()), np.linalg.norm(step) * grid.resolution))

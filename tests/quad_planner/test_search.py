@@ -7,7 +7,7 @@ from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_planner.occupancy import OccupancyMap
 from quad_planner.search import plan, polyline_length
 from quad_planner.world import Block, World
-from tests.quad_planner.maps import free_cells, random_map, reference_costs
+from tests.quad_planner.maps import free_cells, move_box, random_map, reference_costs
 
 # (seed, fraction of occupied voxels): the dense maps are fragmented, some pairs unreachable.
 MAPS = [(seed, 0.3) for seed in range(8)] + [(seed, 0.8) for seed in range(8, 14)]
@@ -18,6 +18,9 @@ def check_path(grid, result, start, goal):
     assert not grid.occupied[tuple(cells.T)].any(), 'a path cell is occupied'
     steps = np.abs(np.diff(cells, axis=0))
     assert np.all(steps.max(axis=1) == 1), 'consecutive cells must be 26-adjacent'
+    for cell, step in zip(cells[:-1], np.diff(cells, axis=0)):
+        box = cell + move_box(step)
+        assert not grid.occupied[tuple(box.T)].any(), f'the move {step} from {cell} cuts a corner'
     assert cells[0].tolist() == grid.index_of(start)[0].tolist()
     assert cells[-1].tolist() == grid.index_of(goal)[0].tolist()
     np.testing.assert_allclose(result.points[0], start)
@@ -56,6 +59,35 @@ def test_astar_expands_fewer_nodes_than_dijkstra_in_open_space():
     assert astar.cost_m == pytest.approx(dijkstra.cost_m) == pytest.approx(29 * np.sqrt(3) * 0.1)
     assert astar.expanded_nodes < dijkstra.expanded_nodes / 10
     assert len(astar.cells) == 30
+
+
+def occupied_map(shape, cells) -> OccupancyMap:
+    occupied = np.zeros(shape, dtype=bool)
+    occupied[tuple(np.array(cells).T)] = True
+    occupied.flags.writeable = False
+    bounds = np.zeros(6)
+    bounds[1::2] = np.array(shape) * 0.1
+    return OccupancyMap(resolution=0.1, margin=0.0, bounds=bounds, occupied=occupied)
+
+
+@pytest.mark.parametrize('algorithm', ['astar', 'dijkstra'])
+def test_no_corner_cutting(algorithm):
+    # An edge diagonal past one occupied voxel would touch it along their shared edge.
+    flat = occupied_map((2, 2, 1), [[1, 0, 0]])
+    result = plan(flat, flat.center_of([0, 0, 0])[0], flat.center_of([1, 1, 0])[0], algorithm)
+    assert result.cells.tolist() == [[0, 0, 0], [0, 1, 0], [1, 1, 0]]
+    assert result.cost_m == pytest.approx(0.2)
+    # A corner diagonal touches all 8 voxels of its box: one occupied forbids it, and the
+    # cheapest path is a face move then an edge diagonal whose box is free.
+    cube = occupied_map((2, 2, 2), [[1, 1, 0]])
+    result = plan(cube, cube.center_of([0, 0, 0])[0], cube.center_of([1, 1, 1])[0], algorithm)
+    assert result.cost_m == pytest.approx(0.1 * (1 + np.sqrt(2)))
+    # Squeezing between two occupied side neighbours is no way through at all.
+    squeeze = occupied_map((2, 2, 1), [[1, 0, 0], [0, 1, 0]])
+    with pytest.raises(PlanningError) as error:
+        plan(squeeze, squeeze.center_of([0, 0, 0])[0], squeeze.center_of([1, 1, 0])[0],
+             algorithm)
+    assert error.value.code == PlanningErrorCode.UNREACHABLE
 
 
 def test_same_cell_start_and_goal():

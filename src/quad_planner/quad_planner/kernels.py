@@ -1,10 +1,11 @@
 """The compiled inner loops of the planner (numba, cached on disk; no rclpy).
 
 They work on the free-space grid padded by one occupied voxel on every side, flattened in C
-order, so that the 26 neighbours of any inner voxel are a fixed set of index offsets and the
-search needs no bounds checks. Coordinates passed in are grid units u = (p - low) / resolution
-of the unpadded grid. Keep this module to plain loops over arrays: the readable definitions are
-in search.py, pruning.py and occupancy.py, and the tests compare against them.
+order, so that the 26 neighbours of any inner voxel (and the voxels a move to one of them
+touches) are a fixed set of index offsets and the search needs no bounds checks. Coordinates
+passed in are grid units u = (p - low) / resolution of the unpadded grid. Keep this module to
+plain loops over arrays: the readable definitions are in search.py, pruning.py and
+occupancy.py, and the tests compare against them.
 """
 import time
 
@@ -33,6 +34,48 @@ def neighbour_offsets(padded_shape):
                 steps[count, 0], steps[count, 1], steps[count, 2] = di, dj, dk
                 count += 1
     return offsets, costs, steps
+
+
+MOVE_BOX_CELLS = 7
+"""Voxels of the 2 x 2 x 2 box a 3-D diagonal move spans, besides the one it starts from."""
+
+
+@numba.njit(cache=True)
+def move_boxes(padded_shape, steps):
+    """For each of the 26 `steps` (26, 3), the flat offsets of the voxels the straight move
+    from a voxel centre to that neighbour's centre touches besides its own: every voxel of the
+    box spanned by the move (1 for a face move, 3 for an edge diagonal, 7 for a corner
+    diagonal; the target first). A move is allowed only when all of them are free: no corner
+    cutting, so the centre-to-centre segment never touches an occupied voxel, not even at an
+    edge or a corner. Returns (offsets (26, MOVE_BOX_CELLS), counts (26,))."""
+    ny, nz = padded_shape[1], padded_shape[2]
+    offsets = np.zeros((26, MOVE_BOX_CELLS), dtype=np.int64)
+    counts = np.zeros(26, dtype=np.int64)
+    for d in range(26):
+        di, dj, dk = steps[d, 0], steps[d, 1], steps[d, 2]
+        offsets[d, 0] = (di * ny + dj) * nz + dk
+        count = 1
+        # The other corners of the box: each axis either moved (d) or not (0).
+        for mi in range(2):
+            for mj in range(2):
+                for mk in range(2):
+                    ci, cj, ck = mi * di, mj * dj, mk * dk
+                    if (ci == 0 and cj == 0 and ck == 0) or (ci == di and cj == dj and ck == dk):
+                        continue
+                    if (mi and di == 0) or (mj and dj == 0) or (mk and dk == 0):
+                        continue  # the same corner as with that factor 0
+                    offsets[d, count] = (ci * ny + cj) * nz + ck
+                    count += 1
+        counts[d] = count
+    return offsets, counts
+
+
+@numba.njit(cache=True, inline='always')
+def _move_is_free(free, node, box_offsets, box_counts, d):
+    for c in range(box_counts[d]):
+        if free[node + box_offsets[d, c]] == 0:
+            return False
+    return True
 
 
 @numba.njit(cache=True, inline='always')
@@ -106,6 +149,7 @@ def _trace_back(start, goal, offsets, came_by):
 def grid_search(free, padded_shape, start, goal, heuristic_weight):
     """Best-first search on the padded flat grid `free` (uint8, 1 = free) from `start` to `goal`
     (flat padded indices); heuristic_weight 1 is A* with the Euclidean heuristic, 0 Dijkstra.
+    The graph: 26-connected without corner cutting (see move_boxes).
 
     A binary heap with decrease-key (each open node once, `slot` = its heap position) keeps the
     heap small. Memory per voxel: 8 B cost, 4 B slot, 1 B entry direction.
@@ -117,6 +161,7 @@ def grid_search(free, padded_shape, start, goal, heuristic_weight):
     goal_j = (goal - goal_i * ny * nz) // nz
     goal_k = goal - goal_i * ny * nz - goal_j * nz
     offsets, costs, steps = neighbour_offsets(padded_shape)
+    box_offsets, box_counts = move_boxes(padded_shape, steps)
     cost_to = np.full(free.size, np.inf)
     slot = np.full(free.size, _UNSEEN, dtype=np.int32)
     came_by = np.zeros(free.size, dtype=np.uint8)
@@ -141,7 +186,8 @@ def grid_search(free, padded_shape, start, goal, heuristic_weight):
         dk = node % nz - goal_k
         for d in range(26):
             neighbour = node + offsets[d]
-            if free[neighbour] == 0 or slot[neighbour] == _CLOSED:
+            if slot[neighbour] == _CLOSED or not _move_is_free(free, node, box_offsets,
+                                                               box_counts, d):
                 continue
             cost = base + costs[d]
             if cost >= cost_to[neighbour]:
@@ -237,6 +283,17 @@ def line_of_sight_pass(free, padded_shape, shape, points, keep):
     return dropped
 
 
+@numba.njit(cache=True)
+def blocked_chords(free, padded_shape, shape, points, blocked):
+    """For each chord points[i] -> points[i + 1] (grid units, inside the closed bounds), set
+    blocked[i] when it is not free (the exact test of segment_is_free); returns the count."""
+    count = 0
+    for i in range(points.shape[0] - 1):
+        blocked[i] = not segment_is_free(free, padded_shape, shape, points[i], points[i + 1])
+        count += blocked[i]
+    return count
+
+
 def warm_up() -> float:
     """Compile (or load from the on-disk cache) every kernel; return the seconds it took."""
     began = time.perf_counter()
@@ -251,4 +308,5 @@ def warm_up() -> float:
     points = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [1.5, 1.5, 1.5]])
     line_of_sight_pass(free, padded_shape, shape, points, np.ones(3, dtype=np.bool_))
     segment_is_free(free, padded_shape, shape, points[0], points[2])
+    blocked_chords(free, padded_shape, shape, points, np.zeros(2, dtype=np.bool_))
     return time.perf_counter() - began

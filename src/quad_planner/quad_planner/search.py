@@ -1,9 +1,16 @@
 """A* and Dijkstra on the 26-connected voxel grid of an OccupancyMap (no rclpy).
 
+No corner cutting: a move to one of the 26 neighbours is an edge of the graph only when every
+voxel of the box it spans is free (the target for a face move; the two side neighbours too for
+an edge diagonal; all seven others of the 2 x 2 x 2 box for a corner diagonal). The straight
+centre-to-centre move then touches no occupied voxel, not even at an edge or corner, so the grid
+path is free under OccupancyMap.is_segment_free and line-of-sight pruning starts from a path
+that keeps off every occupied voxel (a smooth curve through waypoints on a diagonal grazing an
+obstacle's edge would dip into it by a fraction of a millimetre and no repair could fix it).
 Edge costs are the Euclidean distances between voxel centres (1, sqrt 2, sqrt 3 voxel edges);
 A* uses the Euclidean distance to the goal centre as its heuristic, which is consistent for these
-costs, so both algorithms return a cheapest grid path (they may pick different ones among equals).
-Start and goal are checked first; every failure is a PlanningError with its code.
+costs, so both algorithms return a cheapest path of the same graph (they may pick different ones
+among equals). Start and goal are checked first; every failure is a PlanningError with its code.
 """
 import dataclasses
 import time
@@ -25,7 +32,7 @@ class SearchResult:
 
     cells: np.ndarray
     """(k, 3) int voxel indices from the start's voxel to the goal's, each 26-adjacent to the
-    next."""
+    next with the whole box of the move free."""
     points: np.ndarray
     """(m, 3) [m] the metric path: the exact start, the centres of `cells`, the exact goal
     (an end equal to its voxel centre appears once)."""
@@ -84,8 +91,9 @@ def _metric_points(grid: OccupancyMap, cells: np.ndarray, start, goal) -> np.nda
 
 
 def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> SearchResult:
-    """The cheapest 26-connected grid path from `start` to `goal` [m] (3,), or PlanningError
-    (out of bounds, occupied, unreachable); ValueError for an unknown algorithm."""
+    """The cheapest grid path (26-connected, no corner cutting) from `start` to `goal` [m] (3,),
+    or PlanningError (out of bounds, occupied, unreachable); ValueError for an unknown
+    algorithm."""
     if algorithm not in HEURISTIC_WEIGHTS:
         raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {algorithm!r}')
     start, goal = check_endpoints(occupancy_map, start, goal)
