@@ -119,9 +119,94 @@ def test_cells_on_segment_is_an_exact_traversal():
     grid = OccupancyMap.from_world(World(bounds=[0, 1, 0, 1, 0, 1]), 0.1, 0.0)
     cells = grid.cells_on_segment([0.05, 0.05, 0.05], [0.35, 0.25, 0.05])
     assert cells.tolist() == [[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 0], [2, 2, 0], [3, 2, 0]]
-    # Through a voxel corner: the two voxels touched at a point only are not entered.
+    # Through two voxel corners: all eight voxels around each corner are touched.
     diagonal = grid.cells_on_segment([0.05, 0.05, 0.05], [0.25, 0.25, 0.25])
-    assert diagonal.tolist() == [[0, 0, 0], [1, 1, 1], [2, 2, 2]]
+    around = {cell for corner in (1, 2)
+              for cell in itertools.product((corner - 1, corner), repeat=3)}
+    assert {tuple(c) for c in diagonal} == around and len(diagonal) == len(around)
+    assert diagonal[0].tolist() == [0, 0, 0] and diagonal[-1].tolist() == [2, 2, 2]
+
+
+def grid_with(shape, occupied_cells, resolution=0.1) -> OccupancyMap:
+    occupied = np.zeros(shape, dtype=bool)
+    occupied[tuple(np.array(occupied_cells).T)] = True
+    occupied.flags.writeable = False
+    bounds = np.zeros(6)
+    bounds[1::2] = np.array(shape) * resolution
+    return OccupancyMap(resolution=resolution, margin=0.0, bounds=bounds, occupied=occupied)
+
+
+def test_segment_through_an_occupied_voxel_edge_is_not_free():
+    # The planner's old staircase diagonal, grazing voxel (11, 18, 10) along its edge at
+    # x = 1.1, y = 1.9: before, it counted as free and the curve through it dipped inside.
+    grid = grid_with((20, 25, 20), [[11, 18, 10]])
+    a, b = [1.05, 1.85, 1.05], [1.25, 2.05, 1.05]
+    assert [11, 18, 10] in grid.cells_on_segment(a, b).tolist()
+    assert not grid.is_segment_free(a, b)
+    # A micrometre to the free side it is free; one to the occupied side it enters the voxel.
+    assert grid.is_segment_free([1.05 - 1e-6, 1.85 + 1e-6, 1.05], [1.25 - 1e-6, 2.05 + 1e-6, 1.05])
+    assert not grid.is_segment_free([1.05 + 1e-6, 1.85 - 1e-6, 1.05],
+                                    [1.25 + 1e-6, 2.05 - 1e-6, 1.05])
+
+
+def test_segment_through_an_occupied_voxel_corner_is_not_free():
+    grid = grid_with((4, 4, 4), [[1, 1, 2]], resolution=0.5)
+    # Centre of (0, 0, 0) to centre of (2, 2, 2) passes through the corner (1, 1, 1) [m] that
+    # voxel (1, 1, 2) shares with the voxels the segment enters.
+    assert not grid.is_segment_free([0.25, 0.25, 0.25], [1.25, 1.25, 1.25])
+    assert grid.is_segment_free([0.25, 0.25, 0.25], [1.25, 1.25, 1.2])
+
+
+def touches_closed_box(a, b, lows, highs) -> np.ndarray:
+    """bool (n,): whether the segment a -> b meets each closed box lows[i]..highs[i] (slab
+    clipping, an independent reference)."""
+    a, b = np.asarray(a), np.asarray(b)
+    direction = b - a
+    enter, leave = np.zeros(len(lows)), np.ones(len(lows))
+    hit = np.ones(len(lows), dtype=bool)
+    for axis in range(3):
+        if direction[axis] == 0:
+            hit &= (lows[:, axis] <= a[axis]) & (a[axis] <= highs[:, axis])
+            continue
+        t0 = (lows[:, axis] - a[axis]) / direction[axis]
+        t1 = (highs[:, axis] - a[axis]) / direction[axis]
+        enter = np.maximum(enter, np.minimum(t0, t1))
+        leave = np.minimum(leave, np.maximum(t0, t1))
+    return hit & (enter <= leave)
+
+
+def test_segment_is_free_when_it_meets_no_closed_occupied_voxel():
+    # Centre to centre on a dyadic grid (exact arithmetic), small offsets: many of these
+    # segments pass exactly through voxel edges and corners.
+    rng = np.random.default_rng(8)
+    occupied = rng.random((10, 10, 10)) < 0.12
+    grid = grid_with(occupied.shape, np.argwhere(occupied), resolution=0.5)
+    lows = np.argwhere(occupied) * 0.5
+    highs = lows + 0.5
+    starts = rng.integers(0, 10, size=(600, 3))
+    ends = np.clip(starts + rng.integers(-3, 4, size=(600, 3)), 0, 9)
+    grazing = 0
+    for first, last in zip(starts, ends):
+        if occupied[tuple(first)] or occupied[tuple(last)]:
+            continue
+        a, b = grid.center_of(first)[0], grid.center_of(last)[0]
+        expected = not touches_closed_box(a, b, lows, highs).any()
+        assert grid.is_segment_free(a, b) == expected, (first, last)
+        dense = a + np.linspace(0, 1, 2001)[:, None] * (b - a)
+        grazing += not expected and grid.are_points_free(dense)
+    assert grazing > 10, 'the cases must include segments touching occupied voxels only at edges'
+
+
+def test_segment_lying_in_a_face_touches_both_sides_but_its_ends_are_points():
+    grid = grid_with((4, 4, 1), [[0, 1, 0]], resolution=0.5)
+    # Along the plane x = 0.5 m, beside the occupied voxel (0, 1, 0) on its x side.
+    assert not grid.is_segment_free([0.5, 0.25, 0.25], [0.5, 1.75, 0.25])
+    assert grid.is_segment_free([0.75, 0.25, 0.25], [0.75, 1.75, 0.25])
+    # An end on that face is a point of the free voxel behind it; the segment leaves it.
+    assert grid.is_segment_free([0.5, 0.75, 0.25], [1.25, 0.75, 0.25])
+    assert grid.is_segment_free([0.5, 0.75, 0.25], [0.5, 0.75, 0.25])
+    # Lying in a face of the bounds: the outside counts as occupied.
+    assert not grid.is_segment_free([1.25, 0.0, 0.25], [1.75, 0.0, 0.25])
 
 
 def test_segment_clipping_one_voxel_corner_is_caught():
@@ -144,6 +229,25 @@ def test_segment_with_an_end_outside_is_not_free():
     assert not grid.is_segment_free([0.1, 0.1, 0.1], [1.1, 0.9, 0.9])
     assert not grid.is_segment_free([0.1, 0.1, 0.1], [np.inf, 0.9, 0.9])
     assert grid.is_polyline_free([[0.1, 0.1, 0.1], [0.9, 0.1, 0.1], [0.9, 0.9, 0.9]])
+
+
+def test_blocked_chords_is_the_segment_test_on_each_chord():
+    world = World(bounds=[0, 1, 0, 1, 0, 1], blocks=(Block([0.5, 0.6, 0.5, 0.6, 0, 1]),))
+    grid = OccupancyMap.from_world(world, 0.1, 0.0)
+    rng = np.random.default_rng(4)
+    points = np.concatenate([rng.uniform(-0.05, 1.05, (300, 3)), [[np.nan, 0.5, 0.5]],
+                             [[0.35, 0.65, 0.5], [0.65, 0.35, 0.5], [0.3, 0.3, 0.3]],
+                             [[0.3, 0.3, 0.3]]])
+    blocked = grid.blocked_chords(points)
+    expected = [not grid.is_segment_free(a, b) for a, b in zip(points[:-1], points[1:])]
+    assert blocked.tolist() == expected
+    assert {True, False} == set(expected)
+    assert blocked[299] and blocked[300]  # the chords to and from the NaN point
+    # Along the block's edge at (0.5, 0.5): touching only, yet blocked; a repeated point is not.
+    graze = points[-4] + np.linspace(0, 1, 3000)[:, None] * (points[-3] - points[-4])
+    assert grid.are_points_free(graze) and blocked[-3]
+    assert not blocked[-1]
+    assert grid.blocked_chords(points[:1]).shape == (0,)
 
 
 @pytest.mark.parametrize('resolution, margin, words', [

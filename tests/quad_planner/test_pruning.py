@@ -30,6 +30,16 @@ def test_compiled_segment_test_agrees_with_the_reference():
     cases += [np.array([[0.05, 0.05, 0.05], [0.05 + 0.1 * k, 0.05 + 0.1 * k, 0.05]])
               for k in range(1, 11)]
     cases += [np.array([[0.0, 0.0, 0.0], [1.2, 1.2, 1.2]]), np.array([[0.3, 0.3, 0.3]] * 2)]
+    # Short centre-to-centre moves (through voxel edges and corners), segments lying in grid
+    # planes and in the faces of the bounds, ends on grid planes.
+    near = rng.integers(0, 12, size=(800, 3))
+    far = np.clip(near + rng.integers(-3, 4, size=(800, 3)), 0, 11)
+    cases += [grid.center_of(np.stack([c, d])) for c, d in zip(near, far)]
+    planes = rng.integers(0, 13, size=(300, 3)) * grid.resolution
+    cases += [np.array([p, p + [0.0, q, 0.0]]) for p, q in zip(
+        planes, rng.uniform(-0.6, 0.6, 300)) if 0 <= p[1] + q <= 1.2]
+    cases += [np.array([p, p + d]) for p, d in zip(planes, rng.uniform(-0.3, 0.3, (300, 3)))
+              if np.all((p + d >= 0) & (p + d <= 1.2))]
     disagreements = [(a, b) for a, b in cases
                      if compiled_segment_is_free(grid, a, b) != grid.is_segment_free(a, b)]
     assert not disagreements

@@ -15,6 +15,7 @@ diagonal, so only voxels within that band of the margin need the exact point-to-
 """
 import dataclasses
 import functools
+import itertools
 import math
 
 import numpy as np
@@ -222,26 +223,61 @@ class OccupancyMap:
         return not bool(self.is_occupied(points).any())
 
     def cells_on_segment(self, a, b) -> np.ndarray:
-        """(k, 3) int: the voxels the segment a -> b [m] passes through, in order.
+        """(k, 3) int: the voxels the segment a -> b [m] touches, in the order it reaches them.
 
-        Exact traversal: the segment is cut where it crosses voxel faces and each piece is
-        looked up by its midpoint, so no voxel it enters is skipped. Voxels it only touches
-        at a point or along an edge (passing exactly through a voxel corner) are not listed.
+        Exact traversal with closed voxels: the segment is cut where it crosses voxel faces;
+        each piece is looked up by its midpoint, and wherever it passes exactly through a voxel
+        edge or corner (crossing two or three grid planes at once) every voxel sharing that
+        edge or corner is listed too (in index order), as is the voxel on each side of a face
+        the segment lies in. Conservative there on purpose: a smooth curve following such a
+        segment leans a fraction of a millimetre into whichever voxel its curvature points at.
+        The two ends are looked up as points (index_of), so a start on a voxel face is not
+        refused for the voxel behind it. Indices outside the grid (a segment lying in a face
+        of the bounds) may appear; they count as occupied.
         """
         a = np.asarray(a, dtype=np.float64).reshape(3)
         b = np.asarray(b, dtype=np.float64).reshape(3)
-        cells = self.index_of(_segment_samples(self, a, b))
-        repeated = np.concatenate(([False], np.all(cells[1:] == cells[:-1], axis=1)))
-        return cells[~repeated]
+        cells = []
+        for low, high in _segment_boxes(self, a, b):
+            cells.extend(itertools.product(*(range(lo, hi + 1) for lo, hi in zip(low, high))))
+        # A convex segment never comes back to a voxel: repeats are neighbouring lookups.
+        return np.array(list(dict.fromkeys(cells)), dtype=np.int64).reshape(-1, 3)
 
     def is_segment_free(self, a, b) -> bool:
-        """Whether the straight segment a -> b [m] lies in free voxels only (see
-        cells_on_segment); False when an end is outside the bounds or not finite."""
+        """Whether the straight segment a -> b [m] touches free voxels only (see
+        cells_on_segment: passing through an occupied voxel's edge or corner is not free);
+        False when an end is outside the bounds or not finite."""
         a = np.asarray(a, dtype=np.float64).reshape(3)
         b = np.asarray(b, dtype=np.float64).reshape(3)
         if not self.in_bounds(np.stack([a, b])).all():
             return False
-        return self.are_points_free(_segment_samples(self, a, b))
+        cells = self.cells_on_segment(a, b)
+        if not np.all((cells >= 0) & (cells < np.array(self.shape))):
+            return False
+        return not self.occupied[tuple(cells.T)].any()
+
+    def blocked_chords(self, points) -> np.ndarray:
+        """bool (n - 1,): which straight chords between consecutive `points` (n, 3) [m] are not
+        free (the test of is_segment_free, compiled: touching an occupied voxel, even at an
+        edge or corner; a chord with an end outside the bounds counts as blocked). Many short
+        chords at once: the trajectory's collision check walks a sampled curve with it, and
+        checks a waypoint polyline in one call."""
+        from quad_planner import kernels  # numba loads on first use; the map needs none of it
+        points = as_points(points)
+        blocked = np.ones(max(points.shape[0] - 1, 0), dtype=np.bool_)
+        inside = self.in_bounds(points)
+        chord_inside = inside[:-1] & inside[1:]
+        if chord_inside.any():
+            padded = self.padded_free
+            units = np.ascontiguousarray(self.grid_units(points))
+            # The kernel reads the grid without bounds checks: points outside (or NaN) become
+            # a harmless corner, and the chords they end are blocked anyway below.
+            units[~inside] = 0.0
+            result = np.zeros_like(blocked)
+            kernels.blocked_chords(padded.ravel(), np.array(padded.shape, dtype=np.int64),
+                                   np.array(self.shape, dtype=np.int64), units, result)
+            blocked = np.where(chord_inside, result, True)
+        return blocked
 
     def is_polyline_free(self, points) -> bool:
         """Whether every segment joining consecutive `points` (n, 3) [m] is free."""
@@ -251,19 +287,48 @@ class OccupancyMap:
         return all(self.is_segment_free(p, q) for p, q in zip(points[:-1], points[1:]))
 
 
-def _segment_samples(grid: OccupancyMap, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The ends of a -> b and one point inside each piece between voxel-face crossings."""
+def _touched_range(u: float) -> tuple:
+    """The voxel indices (first, last) a point at grid coordinate `u` touches on one axis:
+    both neighbours when it lies on a grid plane, else the one it is in."""
+    index = math.floor(u)
+    return (index - 1, index) if u == index else (index, index)
+
+
+def _piece_box(u_a: np.ndarray, u_b: np.ndarray, s: float, crossed: dict) -> tuple:
+    """(low, high) inclusive voxel indices touched at parameter `s` of u_a -> u_b; `crossed`
+    maps an axis to the grid plane it crosses there (both its neighbours are touched)."""
+    point = u_a + s * (u_b - u_a)
+    ranges = [(crossed[axis] - 1, crossed[axis]) if axis in crossed
+              else _touched_range(point[axis]) for axis in range(3)]
+    return tuple(r[0] for r in ranges), tuple(r[1] for r in ranges)
+
+
+def _segment_boxes(grid: OccupancyMap, a: np.ndarray, b: np.ndarray) -> list:
+    """The index boxes (low, high) the segment a -> b [m] touches (see cells_on_segment): its
+    two ends as points, every piece between consecutive face crossings by its midpoint, and
+    every crossing (a cluster of near-equal ones: an edge or a corner) with both sides of each
+    plane crossed there. The compiled kernels.segment_is_free walks the same boxes."""
     u_a = (a - grid.low) / grid.resolution
     u_b = (b - grid.low) / grid.resolution
-    crossings = [np.zeros(1), np.ones(1)]
+    first, last = (tuple(int(i) for i in grid.index_of(p)[0]) for p in (a, b))
+    boxes = [(first, first)]
+    if np.array_equal(u_a, u_b):
+        return boxes  # a point: no interior
+    crossings = []  # (t, axis, plane)
     for axis in range(3):
         lo, hi = sorted((u_a[axis], u_b[axis]))
-        planes = np.arange(math.floor(lo) + 1, math.ceil(hi))
-        if planes.size:
-            crossings.append((planes - u_a[axis]) / (u_b[axis] - u_a[axis]))
-    t = np.sort(np.concatenate(crossings))
-    # Keep the last of each cluster of near-equal parameters, so t still ends at 1.
-    t = t[np.concatenate((np.diff(t) > _CROSSING_MERGE, [True]))]
-    middles = 0.5 * (t[:-1] + t[1:])
-    samples = np.concatenate(([0.0], middles, [1.0]))
-    return a + samples[:, np.newaxis] * (b - a)
+        for plane in range(math.floor(lo) + 1, math.ceil(hi)):
+            crossings.append(((plane - u_a[axis]) / (u_b[axis] - u_a[axis]), axis, plane))
+    crossings.sort()
+    previous, crossed = 0.0, {}
+    for m, (t, axis, plane) in enumerate(crossings):
+        crossed[axis] = plane
+        # The last of each cluster of near-equal crossings stands for the cluster.
+        if m + 1 < len(crossings) and crossings[m + 1][0] - t <= _CROSSING_MERGE:
+            continue
+        boxes.append(_piece_box(u_a, u_b, 0.5 * (previous + t), {}))
+        boxes.append(_piece_box(u_a, u_b, t, crossed))
+        previous, crossed = t, {}
+    boxes.append(_piece_box(u_a, u_b, 0.5 * (previous + 1.0), {}))
+    boxes.append((last, last))
+    return boxes

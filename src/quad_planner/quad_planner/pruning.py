@@ -2,7 +2,8 @@
 
 - 'line-of-sight' (default): a waypoint is dropped whenever the straight segment joining the
   waypoints before and after it is collision-free in the inflated map (exact voxel traversal, as
-  OccupancyMap.is_segment_free), sweeping until nothing more can be dropped.
+  OccupancyMap.is_segment_free: passing exactly through an occupied voxel's edge or corner is
+  not free, so no kept segment grazes an obstacle), sweeping until nothing more can be dropped.
 - 'every-third': the seed paper's rule, every third grid point plus the ends. Where the segment
   between two kept points would cut through an occupied voxel, the points between them are kept
   too, so the result is collision-free like the others.
