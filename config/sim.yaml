@@ -6,6 +6,7 @@ quad_sim:
   ros__parameters:
     control_rate_hz: 500.0     # [Hz] /odom rate; one lock-step round trip per period
     physics_rate_hz: 1000.0    # [Hz] RK4 sub-steps (the seed: 1 kHz)
+    clock_rate_hz: 100.0       # [Hz of sim time] /clock rate; >= control_rate_hz: every period
     mode: lock_step            # lock_step (deterministic, as fast as the graph allows) | real_time
     real_time_factor: 1.0      # [-] real_time mode: sim seconds per wall second
     command_timeout_s: 0.5     # [s] wall time to wait for the command before holding the last

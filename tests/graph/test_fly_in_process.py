@@ -38,7 +38,9 @@ def test_report_agrees_with_the_recorded_odometry(flight):
     stamps, positions = odometry_arrays(messages['/odom'])
     np.testing.assert_allclose(positions[-1], report['final_position'], atol=1e-6)
     trajectory_msg = messages['/trajectory'][-1][1]
-    start = stamp_to_nanoseconds(trajectory_msg.header.stamp)
+    # The controller starts a trajectory at its stamp, or on arrival if it came late.
+    start = round(report['trajectory_start_time_s'] * 1e9)
+    assert start >= stamp_to_nanoseconds(trajectory_msg.header.stamp)
     end = start + round(trajectory_from_msg(trajectory_msg).duration * 1e9)
     ref_stamps, ref_positions = odometry_arrays(messages['/reference'])
     zeros = np.zeros_like(positions)

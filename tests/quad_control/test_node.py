@@ -132,6 +132,24 @@ def test_trajectory_starts_at_its_stamp_and_ends_holding(rig):
     assert status.position_error_rms == pytest.approx(np.sqrt(0.6 ** 2 / 2))
 
 
+def test_a_late_trajectory_starts_on_arrival_from_its_beginning(rig):
+    controller, sim = rig
+    sim.step(0)
+    sim.step(50 * PERIOD_NS)  # t = 0.1 s
+    trajectory = line(START, (2.0, 2.0, 1.5), 0.01)
+    sim.trajectory_pub.publish(trajectory_to_msg(trajectory, seconds_to_stamp(0.004)))
+    assert sim.wait_for_status(lambda s: 'late' in s.message)
+    assert controller.late_trajectories == 1
+    sim.step(51 * PERIOD_NS)
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.TRACKING)
+    status = sim.statuses[-1]
+    assert status.trajectory_start_s == pytest.approx(0.1)
+    assert status.trajectory_end_s == pytest.approx(0.11)
+    assert spin_until(sim.executor, lambda: len(sim.references) >= 3)
+    # One period into the line, not 0.098 s past its end: x = 1.0 + 100 m/s * 0.002 s.
+    assert sim.references[-1].pose.pose.position.x == pytest.approx(1.2)
+
+
 def test_bad_trajectory_is_rejected_and_the_old_one_kept(rig):
     controller, sim = rig
     sim.step(0)

@@ -141,8 +141,9 @@ def test_odometry_in_another_frame_is_not_a_start(planner, ros_context, ros_exec
     probe = Probe(ros_context, ros_executor)
     probe.connect()
     probe.send_odometry(WORLD.start, frame='odom')
-    probe.spin_until(lambda: planner._odometry_frame == 'odom')
+    probe.spin_until(lambda: planner._latest_odometry is not None)
     assert probe.request(WORLD.goal).error_code == PlannerStatus.ERROR_NO_ODOMETRY
+    assert planner._odometry_frame == 'odom', 'the frame is read when a goal comes'
 
 
 def test_get_plan_service(planner, ros_context, ros_executor):

@@ -163,3 +163,20 @@ def test_console_script_rejects_bad_parameters_with_exit_code_2():
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and 'mode' in lines[0], done.stderr
+
+
+@pytest.mark.parametrize('clock_rate_hz, period_ns', [(100.0, 10_000_000), (500.0, 2_000_000),
+                                                      (2000.0, 2_000_000)])
+def test_clock_runs_at_its_rate_on_odometry_stamps(ros_context, ros_executor, clock_rate_hz,
+                                                   period_ns):
+    from rosgraph_msgs.msg import Clock
+    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    controller = FakeController(ros_context, ros_executor, hover)
+    clocks = []
+    controller.node.create_subscription(Clock, names.CLOCK, clocks.append, 10)
+    make_sim(ros_context, ros_executor, clock_rate_hz=clock_rate_hz)
+    assert spin_until(ros_executor, lambda: len(clocks) >= 20, timeout_s=20)
+    clock_ns = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
+    odom_ns = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in controller.odometry}
+    assert clock_ns[0] == 0 and set(clock_ns) <= odom_ns | {max(clock_ns)}
+    assert {b - a for a, b in zip(clock_ns, clock_ns[1:])} == {period_ns}

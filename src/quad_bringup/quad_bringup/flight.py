@@ -19,13 +19,13 @@ from quad_bringup.report import (FlightRecord, StreamSamples, build_report, writ
                                  write_report)
 from quad_common import names
 from quad_common.ros_env import configure_ros_environment
-from quad_common.stamps import stamp_to_nanoseconds
 from quad_planner.conversions import path_from_msg
 from quad_trajectory.conversions import trajectory_from_msg
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
 SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
+CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the timeouts
 
 # Who must subscribe to what before the goal is sent: the graph of DESIGN.md.
 REQUIRED_SUBSCRIPTIONS = (
@@ -67,7 +67,15 @@ def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
     return missing
 
 
-def _spin_until(executor, graph, condition, timeout_s: float, what: str) -> None:
+def _spin_for(executor, monitor: FlightMonitor, seconds: float) -> None:
+    """Spin for `seconds` of wall time, judging the flight between callbacks."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        monitor.update()
+
+
+def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str) -> None:
     """Spin until condition() is empty/false; FlightError naming what never came."""
     deadline = time.monotonic() + timeout_s
     while True:
@@ -80,7 +88,7 @@ def _spin_until(executor, graph, condition, timeout_s: float, what: str) -> None
         if time.monotonic() > deadline:
             detail = '; '.join(pending) if isinstance(pending, list) else str(pending)
             raise FlightError(f'{what} within {timeout_s:g} s: {detail}')
-        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        _spin_for(executor, monitor, CHECK_PERIOD_S)
 
 
 def _progress_line(monitor: FlightMonitor) -> str:
@@ -95,24 +103,26 @@ def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
     else:
         print(f'quad-fly: waiting for a goal on {names.GOAL_POSE} (RViz 2D Goal Pose, '
               'quad-topic pub)', flush=True)
-        _spin_until(executor, graph, lambda: monitor.goal is None,
+        _spin_until(executor, monitor, graph, lambda: monitor.goal is None,
                     mission.timeouts.flight_wall_s, 'no goal came')
     print(f'quad-fly: goal {np.round(monitor.goal, 3).tolist()} sent', flush=True)
-    _spin_until(executor, graph, lambda: monitor.trajectory is None and not monitor.finished,
+    _spin_until(executor, monitor, graph,
+                lambda: monitor.trajectory is None and not monitor.finished,
                 mission.timeouts.planning_wall_s, 'no trajectory came')
     deadline = time.monotonic() + mission.timeouts.flight_wall_s
     next_progress = time.monotonic()
     while not monitor.finished:
-        if time.monotonic() >= next_progress:
+        _spin_for(executor, monitor, CHECK_PERIOD_S)
+        now = time.monotonic()
+        if now >= next_progress and not monitor.finished:
             print(_progress_line(monitor), flush=True)
             next_progress += PROGRESS_PERIOD_S
         failure = graph.failure()
         if failure:
             raise FlightError(failure)
-        if time.monotonic() > deadline:
+        if now > deadline:
             raise FlightError(f'the flight took longer than {mission.timeouts.flight_wall_s:g} '
                               f's of wall time ({monitor.phase.value})')
-        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
 
 
 def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
@@ -126,7 +136,7 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
     trajectory = start_ns = None
     if monitor.trajectory is not None:
         trajectory = trajectory_from_msg(monitor.trajectory)
-        start_ns = stamp_to_nanoseconds(monitor.trajectory.header.stamp)
+        start_ns, _ = monitor.trajectory_window_ns()
     return FlightRecord(
         world=mission.world, world_file=str(mission.world_file), start=mission.start,
         goal=monitor.goal, mode=mission.mode, odom=samples(monitor.odom),
@@ -201,10 +211,10 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         print(f'quad-fly: {mission.mode}; waiting for the nodes', flush=True)
         code = EXIT_FAILED
         try:
-            _spin_until(executor, graph, lambda: _missing_connections(monitor, mission),
+            _spin_until(executor, monitor, graph, lambda: _missing_connections(monitor, mission),
                         mission.timeouts.startup_wall_s, 'the graph did not come up')
             ready_ns = monitor.latest_time_ns() + round(SETTLE_BEFORE_GOAL_S * 1e9)
-            _spin_until(executor, graph, lambda: monitor.latest_time_ns() < ready_ns,
+            _spin_until(executor, monitor, graph, lambda: monitor.latest_time_ns() < ready_ns,
                         mission.timeouts.startup_wall_s, 'the sim did not advance')
             _fly(monitor, executor, graph, mission)
             code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED

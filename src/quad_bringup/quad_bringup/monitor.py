@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import math
+import struct
 import time
 
 import numpy as np
@@ -12,6 +13,7 @@ from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
                            TrajectoryStatus)
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
@@ -20,6 +22,8 @@ from quad_common.stamps import stamp_to_nanoseconds
 from quad_control.conversions import motion_from_odometry
 
 MONITOR_NODE = 'quad_fly'
+# [ns] sim time between two judgements of the flight: each decodes the newest /odom.
+JUDGE_PERIOD_NS = 10_000_000
 
 
 class Phase(enum.Enum):
@@ -33,30 +37,54 @@ class Phase(enum.Enum):
     FAILED = 'failed'
 
 
-class Samples:
-    """Growing columns of one stream: stamps [ns], positions [m], velocities [m/s] (world)."""
+class OdometryStream:
+    """The serialized nav_msgs/Odometry messages of one topic, decoded only when asked.
+
+    /odom and /reference run at the control rate; decoding each on arrival cost the lock-step
+    graph a measurable share of its CPU, so the callback keeps the bytes and reads only the
+    stamp (the first field, at a fixed offset of the CDR encoding).
+    """
 
     def __init__(self):
-        self.stamps, self.positions, self.velocities = [], [], []
+        self.data = []
+        self.latest_ns = None
 
-    def add(self, stamp_ns: int, position, velocity) -> None:
-        self.stamps.append(stamp_ns)
-        self.positions.append(position)
-        self.velocities.append(velocity)
+    def add(self, data: bytes) -> None:
+        self.data.append(data)
+        self.latest_ns = header_stamp_ns(data)
 
     def __len__(self) -> int:
-        return len(self.stamps)
+        return len(self.data)
+
+    def latest(self):
+        """The newest message as quad_control's OdometryMotion, or None."""
+        if not self.data:
+            return None
+        return motion_from_odometry(deserialize_message(self.data[-1], Odometry))
 
     def arrays(self):
-        """(stamps (n,) int64, positions (n, 3), velocities (n, 3))."""
-        return (np.array(self.stamps, dtype=np.int64), np.array(self.positions).reshape(-1, 3),
-                np.array(self.velocities).reshape(-1, 3))
+        """(stamps (n,) int64 [ns], positions (n, 3) [m], velocities (n, 3) [m/s], world)."""
+        motions = [motion_from_odometry(deserialize_message(d, Odometry)) for d in self.data]
+        return (np.array([m.stamp_ns for m in motions], dtype=np.int64),
+                np.array([m.position for m in motions]).reshape(-1, 3),
+                np.array([m.velocity for m in motions]).reshape(-1, 3))
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """[ns] header.stamp of a serialized message whose first field is a std_msgs/Header.
+
+    CDR: a 4-byte encapsulation header (byte 1 odd: little endian), then int32 sec and uint32
+    nanosec.
+    """
+    order = '<' if data[1] & 1 else '>'
+    seconds, nanoseconds = struct.unpack_from(order + 'iI', data, 4)
+    return seconds * 1_000_000_000 + nanoseconds
 
 
 class FlightMonitor(Node):
     """Publishes the goal, watches the graph, keeps the data; `phase` and `failure` say how the
-    flight goes. Everything happens in callbacks: spin it with the executor that runs the graph
-    (in-process) or with its own (separate processes)."""
+    flight goes. Spin it with the executor that runs the graph (in-process) or with its own
+    (separate processes), and call update() between spins."""
 
     def __init__(self, goal, criteria: SettleCriteria = SettleCriteria(), **node_kwargs):
         """goal: (3,) [m] to send, or None to wait for one on /goal_pose from another node
@@ -68,11 +96,12 @@ class FlightMonitor(Node):
         self.failure = ''
         self.crashed = False
         self.status = {}
-        self.odom, self.reference = Samples(), Samples()
+        self.odom, self.reference = OdometryStream(), OdometryStream()
         self.planned_path = self.grid_path = self.trajectory = None
         self.goal_sent_ns = None
         self.goal_wall_time = None  # [s] time.monotonic() when the goal was sent or seen
         self.settled_since_ns = None
+        self._judged_ns = -JUDGE_PERIOD_NS
         self._goal_publisher = self.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
         self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
         for topic, msg_type in ((names.PLANNER_STATUS, PlannerStatus),
@@ -86,8 +115,8 @@ class FlightMonitor(Node):
         self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
-        self.create_subscription(Odometry, names.ODOM, self._on_odom, STREAM)
-        self.create_subscription(Odometry, names.REFERENCE, self._on_reference, STREAM)
+        self.create_subscription(Odometry, names.ODOM, self.odom.add, STREAM, raw=True)
+        self.create_subscription(Odometry, names.REFERENCE, self.reference.add, STREAM, raw=True)
 
     # -- the goal ---------------------------------------------------------------------------
 
@@ -150,15 +179,15 @@ class FlightMonitor(Node):
         if self.phase in (Phase.SMOOTHING, Phase.PLANNING):
             self.phase = Phase.WAITING_FOR_START
 
-    def _on_reference(self, msg: Odometry) -> None:
-        motion = motion_from_odometry(msg)
-        self.reference.add(motion.stamp_ns, motion.position, motion.velocity)
-
-    def _on_odom(self, msg: Odometry) -> None:
-        motion = motion_from_odometry(msg)
-        self.odom.add(motion.stamp_ns, motion.position, motion.velocity)
-        if self.trajectory is not None and self.phase not in (Phase.SUCCEEDED, Phase.FAILED):
-            self._follow(motion)
+    def update(self) -> None:
+        """Judge the newest odometry against the trajectory and the goal; call it often (the
+        orchestrator's loop does, a few times per wall second at least)."""
+        latest_ns = self.odom.latest_ns
+        if (self.trajectory is None or self.finished or latest_ns is None
+                or latest_ns - self._judged_ns < JUDGE_PERIOD_NS):
+            return
+        self._judged_ns = latest_ns
+        self._follow(self.odom.latest())
 
     def _follow(self, motion) -> None:
         start_ns, end_ns = self.trajectory_window_ns()
@@ -186,22 +215,23 @@ class FlightMonitor(Node):
     # -- summaries --------------------------------------------------------------------------
 
     def trajectory_window_ns(self):
-        """(start, end) [ns] sim time of the current trajectory."""
+        """(start, end) [ns] sim time of the current trajectory: from its stamp, or later when
+        the controller received it late and started it on arrival (its status says so)."""
         start = stamp_to_nanoseconds(self.trajectory.header.stamp)
+        control = self.status.get(names.CONTROL_STATUS)
+        if control is not None and control.trajectory_start_s * 1e9 > start:
+            start = round(control.trajectory_start_s * 1e9)
         return start, start + round(sum(self.trajectory.segment_durations) * 1e9)
 
     def latest_time_ns(self) -> int:
         """[ns] the newest sim time seen on /odom (0 before any)."""
-        return self.odom.stamps[-1] if self.odom.stamps else 0
-
-    def latest_position(self):
-        return np.array(self.odom.positions[-1]) if self.odom.positions else None
+        return self.odom.latest_ns or 0
 
     def distance_to_goal(self) -> float:
-        position = self.latest_position()
-        if position is None or self.goal is None:
+        motion = self.odom.latest()
+        if motion is None or self.goal is None:
             return math.inf
-        return float(np.linalg.norm(position - self.goal))
+        return math.dist(motion.position, self.goal)
 
     @property
     def finished(self) -> bool:

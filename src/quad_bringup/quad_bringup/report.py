@@ -142,6 +142,7 @@ def build_report(record: FlightRecord) -> dict:
         'time_scale': trajectory.get('time_scale'),
         'binding_limit': trajectory.get('binding_limit'),
         'trajectory_duration_s': duration,
+        'trajectory_start_time_s': _seconds(record.trajectory_start_ns),
         'trajectory_max_speed_mps': trajectory.get('max_speed_mps'),
         'tracking_error_rms_m': float(np.sqrt(np.mean(errors ** 2))) if errors.size else None,
         'tracking_error_max_m': float(errors.max()) if errors.size else None,

@@ -107,15 +107,19 @@ class ControllerNode(Node):
             self._message = f'rejected a trajectory, keeping the previous one: {error}'
             self.get_logger().warning(self._message)
         else:
-            scheduled = self.schedule.submit(
-                trajectory, stamp_to_nanoseconds(msg.header.stamp) * 1e-9)
+            start = stamp_to_nanoseconds(msg.header.stamp) * 1e-9
+            late = self._time_ns * 1e-9 - start
+            if self.commands and late > 0.0:
+                # Joining part-way would make the reference jump to where the trajectory is by
+                # now; it starts from its beginning at the newest odometry time instead (the
+                # status reports the start actually used).
+                start = self._time_ns * 1e-9
+            scheduled = self.schedule.submit(trajectory, start)
             self._message = (f'trajectory received: {trajectory.num_segments} segments, '
                              f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
-            late = self._time_ns * 1e-9 - scheduled.start_time
             if self.commands and late > 0.0:
-                # Its stamp is absolute: the reference jumps to where it is by now.
                 self.late_trajectories += 1
-                self._message += f', {late:.3f} s late: joining it part-way'
+                self._message += f' ({late:.3f} s late: started on arrival)'
                 self.get_logger().warning(self._message)
         self._publish_status()
 

@@ -15,6 +15,7 @@ from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
 from quad_msgs.msg import PlannerStatus
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
 from quad_common import names
@@ -39,14 +40,15 @@ class PlannerNode(Node):
         super().__init__(names.PLANNER_NODE, **node_kwargs)
         self.config = declare_parameters(self, PlannerConfig)
         self.planner = self._build_planner(self.config)
-        self._start = None
+        self._latest_odometry = None   # serialized: decoded only when a goal needs the start
         self._odometry_frame = None
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
         self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
         self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
                                                        LATCHED)
         self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
-        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM)
+        # /odom runs at the control rate; only the newest matters, and only when a goal comes.
+        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM, raw=True)
         self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
         self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
         stamp = self._now()
@@ -77,29 +79,36 @@ class PlannerNode(Node):
     def _now(self):
         return self.get_clock().now().to_msg()
 
-    def _on_odometry(self, msg: Odometry) -> None:
+    def _on_odometry(self, data: bytes) -> None:
+        self._latest_odometry = data
+
+    @property
+    def _start(self):
+        """(3,) [m] the position of the newest usable /odom, or None."""
+        if self._latest_odometry is None:
+            return None
+        msg = deserialize_message(self._latest_odometry, Odometry)
         position = conversions.position_from_odometry(msg, self.config.frame_id)
-        if position is None:
-            if self._odometry_frame != msg.header.frame_id:
-                self.get_logger().warning(
-                    f"ignoring /odom in frame '{msg.header.frame_id}' or with non-finite "
-                    f"position: the planner plans in '{self.config.frame_id}'")
-            self._odometry_frame = msg.header.frame_id
-            return
-        self._start = position
+        if position is None and self._odometry_frame != msg.header.frame_id:
+            self.get_logger().warning(
+                f"ignoring /odom in frame '{msg.header.frame_id}' or with non-finite "
+                f"position: the planner plans in '{self.config.frame_id}'")
+        self._odometry_frame = msg.header.frame_id
+        return position
 
     def _on_goal(self, msg: PoseStamped) -> None:
         goal = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
+        start = self._start
         try:
             goal = conversions.position_from_pose(msg, self.config.frame_id, 'goal')
-            if self._start is None:
+            if start is None:
                 raise PlanningError(PlanningErrorCode.NO_ODOMETRY,
                                     f'no usable {names.ODOM} yet: the start of a plan is the '
                                     'latest odometry position')
         except PlanningError as error:
-            self._fail(error.code, error.message, self._start, goal)
+            self._fail(error.code, error.message, start, goal)
             return
-        result = self._plan(self._start, goal)
+        result = self._plan(start, goal)
         if result is not None:
             stamp = self._now()
             self._grid_path_publisher.publish(

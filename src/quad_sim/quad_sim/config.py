@@ -23,6 +23,10 @@ class SimNodeConfig:
     control_rate_hz: float = documented(
         500.0, '[Hz] rate of /odom and of the commands (one control period per lock-step)')
     physics_rate_hz: float = documented(1000.0, '[Hz] RK4 sub-step rate of the dynamics')
+    clock_rate_hz: float = documented(
+        100.0, '[Hz of sim time] rate of /clock: every use_sim_time node pays a callback per '
+               '/clock message, so it runs below the control rate (every /odom still carries '
+               'its exact stamp); at or above control_rate_hz: one per control period')
     mode: str = documented(
         SimMode.LOCK_STEP.value, "'lock_step': step when the command for the published state "
         "arrived (deterministic, as fast as the graph allows); 'real_time': paced by the wall "
@@ -53,7 +57,8 @@ class SimNodeConfig:
         1.0, '[s] wall period of /sim/status besides publishing on every change')
 
     def __post_init__(self):
-        require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'real_time_factor',
+        require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
+                         'real_time_factor',
                          'command_timeout_s', 'status_period_s')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
         require(len(self.initial_position) in (0, 3),

@@ -1,6 +1,7 @@
 """The quad_sim node: the simulator core on the ROS graph (console script quad-sim-node).
 
-Publishes /clock and /odom (stamped with the sim time, STREAM QoS) once per control period and
+Publishes /odom (stamped with the sim time, STREAM QoS) once per control period, /clock at
+clock_rate_hz of sim time (the state it goes with is published in the same period), and
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s);
 subscribes /cmd_rotor_speeds; service ~/reset (std_srvs/Trigger) puts the vehicle back at its
 start without turning the clock back.
@@ -72,6 +73,8 @@ class SimulatorNode(Node):
         self._published_at = 0.0       # wall time of the last published state
         self._newest_command = None    # real-time: newest valid command not applied yet
         self._status_at = -math.inf
+        self._clock_period_ns = round(1e9 / self.config.clock_rate_hz)
+        self._next_clock_ns = 0        # sim time [ns] at or after which /clock is due
         self._pacer = None
         watch_period = min(self.config.command_timeout_s / 4, self.config.status_period_s)
         self._watchdog = self.create_timer(watch_period, self._on_watchdog, clock=self._steady)
@@ -98,8 +101,10 @@ class SimulatorNode(Node):
 
     def _publish_state(self) -> None:
         now_ns = self.loop.time_ns
-        fill_clock(self._clock_msg, now_ns)
-        self._clock_pub.publish(self._clock_msg)
+        if now_ns >= self._next_clock_ns:
+            fill_clock(self._clock_msg, now_ns)
+            self._clock_pub.publish(self._clock_msg)
+            self._next_clock_ns = now_ns + self._clock_period_ns
         fill_odometry(self._odom_msg, self.loop.simulator.rigid_body, now_ns)
         self._odom_pub.publish(self._odom_msg)
         self._awaiting_ns = now_ns
