@@ -1,0 +1,33 @@
+"""Every world shipped in config/worlds/ is a mission quad-fly can fly: it loads, its start and
+goal are free, the planner finds a path and the trajectory server smooths it collision-free."""
+import pathlib
+
+import pytest
+
+from quad_bringup.mission import CONFIG_DIR, DEFAULT_WORLD, build_mission
+from quad_planner.planner import Planner
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.config import TrajectoryConfig
+
+WORLDS = sorted((CONFIG_DIR / 'worlds').glob('*.json'))
+
+
+def test_the_default_and_the_promised_worlds_ship():
+    assert DEFAULT_WORLD in WORLDS
+    assert {'default', 'maze', 'forest', 'window'} <= {path.stem for path in WORLDS}
+
+
+@pytest.mark.parametrize('path', WORLDS, ids=lambda path: path.stem)
+def test_world_is_flyable(path: pathlib.Path, tmp_path):
+    mission = build_mission(path, out_dir=tmp_path / 'out')
+    planner = Planner(mission.world)
+    plan = planner.plan(mission.start, mission.goal)
+    assert plan.num_waypoints >= 3, 'the straight line must be blocked: a world to plan in'
+    result = build_trajectory(plan.waypoints, TrajectoryConfig(time_budget_s=1e9),
+                              occupancy_map=planner.map)
+    samples = result.trajectory.sample(0.01)[1][:, :3]
+    assert not planner.map.is_occupied(samples).any()
+
+
+def test_default_world_keeps_the_seed_total_time(tmp_path):
+    assert build_mission(out_dir=tmp_path).total_time_s == 14.0
