@@ -36,6 +36,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
 
+from common import rotorpy_python, write_results  # noqa: E402
 from quad_control.closed_loop import fly  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
@@ -46,8 +47,6 @@ from quad_sim.state import VehicleState  # noqa: E402
 from tests.quad_control.references import (rotorpy_vehicle_and_gains,  # noqa: E402
                                            square_trajectory)
 
-RESULTS = ROOT / 'benchmarks' / 'results' / 'closed_loop.json'
-DEFAULT_ROTORPY_PYTHON = '/work/rotorpy-venv/bin/python'
 BIN = pathlib.Path(sys.executable).parent
 CONTROL_RATE_HZ = 500.0
 ROTORPY_RATE_HZ = 100.0
@@ -437,8 +436,8 @@ WORKERS = {
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--rotorpy-python', default=DEFAULT_ROTORPY_PYTHON,
-                        help='interpreter with rotorpy installed (skipped if missing)')
+    parser.add_argument('--rotorpy-python',
+                        help='interpreter with rotorpy installed (default $ROTORPY_PYTHON)')
     parser.add_argument('--ros-seconds', type=float, default=8.0,
                         help='wall seconds measured per ROS run')
     parser.add_argument('--skip-ros', action='store_true', help='only the pure-Python parts')
@@ -453,15 +452,12 @@ def main(argv=None) -> int:
     results = {'machine': platform.processor() or platform.machine(),
                'python': platform.python_version(), 'cpus': os.cpu_count(),
                'control_rate_hz': CONTROL_RATE_HZ, 'core': core_benchmark()}
-    if pathlib.Path(args.rotorpy_python).exists():
-        results['rotorpy'] = rotorpy_benchmark(args.rotorpy_python)
-    else:
-        print(f'rotorpy not found at {args.rotorpy_python}: side-by-side skipped')
+    rotorpy = rotorpy_python(args.rotorpy_python)
+    if rotorpy:
+        results['rotorpy'] = rotorpy_benchmark(rotorpy)
     if not args.skip_ros:
         results['ros'] = ros_benchmark(args.ros_seconds)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {RESULTS.relative_to(ROOT)}')
+    write_results('closed_loop', results)
     return 0
 
 

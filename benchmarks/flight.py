@@ -22,12 +22,9 @@ import subprocess
 import sys
 import tempfile
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'benchmarks'))
+import closed_loop  # its ping-pong baseline and ROS environment (benchmarks/ is on sys.path)
+from common import write_results
 
-import closed_loop  # noqa: E402  (its ping-pong baseline and ROS environment)
-
-RESULTS = ROOT / 'benchmarks' / 'results' / 'flight.json'
 QUAD_FLY = pathlib.Path(sys.executable).parent / 'quad-fly'
 CONTROL_RATE_HZ = 500.0
 FLIGHT_TIMEOUT_S = 600
@@ -85,9 +82,7 @@ def main(argv=None) -> int:
     stages = results['modes']['separate processes']['stage_timings_s']
     print('planning chain stages (median, separate processes): ' + ', '.join(
         f'{stage} {1e3 * stages[stage]:.1f} ms' for stage in STAGES))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {RESULTS.relative_to(ROOT)}')
+    write_results('flight', results)
     return 0
 
 

@@ -33,14 +33,13 @@ import time
 
 import numpy as np
 
+from common import rotorpy_python, write_results
 from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
 from quad_sim.state import VehicleState
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-RESULTS = ROOT / 'benchmarks' / 'results' / 'sim.json'
 VEHICLE = ROOT / 'config' / 'vehicles' / 'crazyflie_rotorpy.yaml'
-DEFAULT_ROTORPY_PYTHON = '/work/rotorpy-venv/bin/python'
 FLIGHT_S = 10.0
 START = (0.0, 0.0, 1.0)
 # Relative rotor speed changes [-]: a constant climb, a common heave sinusoid (amplitude, Hz) and
@@ -117,14 +116,14 @@ def fly_rotorpy(python, params, commands, period, aero, tight):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--rotorpy-python', default=DEFAULT_ROTORPY_PYTHON,
-                        help='interpreter with rotorpy installed (skipped if missing)')
+    parser.add_argument('--rotorpy-python',
+                        help='interpreter with rotorpy installed (default $ROTORPY_PYTHON)')
     parser.add_argument('--skip-ros', action='store_true', help='only the core benchmark')
     parser.add_argument('--ros-seconds', type=float, default=5.0,
                         help='[s] wall time of each lock-step measurement')
     args = parser.parse_args(argv)
     params = CrazyflieParams.from_yaml(VEHICLE)
-    have_rotorpy = pathlib.Path(args.rotorpy_python).exists()
+    rotorpy = rotorpy_python(args.rotorpy_python)
     results = {'flight_s': FLIGHT_S, 'vehicle': str(VEHICLE.relative_to(ROOT)),
                'machine': platform.processor() or platform.machine(),
                'python': platform.python_version(), 'cases': []}
@@ -144,17 +143,13 @@ def main(argv=None) -> int:
         print(f'{rate:5.0f} Hz commands: quad_sim {ours_s * 1e3:7.1f} ms for {FLIGHT_S:.0f} s '
               f'(RTF {FLIGHT_S / ours_s:6.1f}, {substeps / ours_s:8.0f} RK4 sub-steps/s; '
               f'with drag {ours_drag_s * 1e3:.1f} ms)')
-        if have_rotorpy:
-            case.update(compare_with_rotorpy(args.rotorpy_python, params, commands, period,
+        if rotorpy:
+            case.update(compare_with_rotorpy(rotorpy, params, commands, period,
                                              ours_s, ours_drag_s, ours_positions))
         results['cases'].append(case)
-    if not have_rotorpy:
-        print(f'rotorpy not found at {args.rotorpy_python}: no ratio')
     if not args.skip_ros:
         results['lock_step'] = measure_lock_step(args.ros_seconds)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {RESULTS.relative_to(ROOT)}')
+    write_results('sim', results)
     return 0
 
 
