@@ -18,8 +18,9 @@ from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 # quad_planner's pruned A* path from the default world's start to its goal.
-DEFAULT_WAYPOINTS = np.array([[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45],
-                              [3.35, 2.45, 2.45], [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]])
+DEFAULT_WAYPOINTS = np.array([[0.4, 0.4, 1.0], [1.35, 0.65, 1.25], [2.75, 1.95, 2.45],
+                              [3.65, 2.65, 2.45], [4.25, 3.35, 2.45], [4.55, 3.55, 2.55],
+                              [4.6, 4.6, 2.5]])
 # No wall-time limit: results must not depend on the machine's load.
 CONFIG = TrajectoryConfig(time_budget_s=1e9)
 VEHICLE = CrazyflieParams()
@@ -102,9 +103,18 @@ def test_the_corner_overshoot_is_repaired_by_midpoint_insertion(corner_map):
 
 
 def test_a_path_through_an_obstacle_is_a_collision_error(default_map):
-    with pytest.raises(TrajectoryError, match='crosses the inflated map') as error:
+    with pytest.raises(TrajectoryError, match='touches the inflated map') as error:
         build_trajectory([[0.4, 0.4, 1.0], [4.6, 4.6, 2.5]], CONFIG, default_map)
     assert error.value.code == TrajectoryErrorCode.COLLISION
+
+
+def test_a_path_grazing_an_obstacle_edge_is_a_collision_error(default_map):
+    # The old planner's path (corner cutting): its segment 3 -> 4 passes exactly through the
+    # edge of an occupied voxel, which no smooth curve through it can keep clear of.
+    grazing = np.array([[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45],
+                        [3.35, 2.45, 2.45], [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]])
+    with pytest.raises(TrajectoryError, match='waypoint 3 .* touches the inflated map'):
+        build_trajectory(grazing, CONFIG, default_map)
 
 
 def test_total_time_is_kept_without_feasibility_scaling():
@@ -167,7 +177,7 @@ def test_free_end_keeps_moving_at_the_goal():
 
 
 def test_yaw_waypoints_give_a_yaw_axis():
-    waypoints = np.column_stack([DEFAULT_WAYPOINTS, np.linspace(0.0, 1.0, 6)])
+    waypoints = np.column_stack([DEFAULT_WAYPOINTS, np.linspace(0.0, 1.0, len(DEFAULT_WAYPOINTS))])
     result = build_trajectory(waypoints, CONFIG)
     assert result.trajectory.num_axes == 4 and result.costs.shape == (4,)
     np.testing.assert_allclose(result.trajectory.evaluate(result.trajectory.breakpoints)[:, 3],

@@ -13,8 +13,9 @@ from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 WORLD = str(BLOCK_FIELD)
-WAYPOINTS = [[0.4, 0.4, 1.0], [1.25, 0.65, 1.25], [2.75, 1.95, 2.45], [3.35, 2.45, 2.45],
-             [4.55, 3.65, 2.55], [4.6, 4.6, 2.5]]
+# quad_planner's pruned A* path from the fixture world's start to its goal.
+WAYPOINTS = [[0.4, 0.4, 1.0], [1.35, 0.65, 1.25], [2.75, 1.95, 2.45], [3.65, 2.65, 2.45],
+             [4.25, 3.35, 2.45], [4.55, 3.55, 2.55], [4.6, 4.6, 2.5]]
 
 
 @pytest.fixture
@@ -79,7 +80,7 @@ def test_config_file_sets_defaults_and_flags_override(capsys, tmp_path, waypoint
     (WAYPOINTS, ['--max-speed', '-1'], 'max_speed_mps'),
     (WAYPOINTS, ['--gradient', 'secant'], 'invalid choice'),
     (WAYPOINTS, ['--world', '/nonexistent/world.json'], 'world.json'),
-    ([[0.4, 0.4, 1.0], [4.6, 4.6, 2.5]], ['--world', WORLD], 'crosses the inflated map'),
+    ([[0.4, 0.4, 1.0], [4.6, 4.6, 2.5]], ['--world', WORLD], 'touches the inflated map'),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, content, extra, message):
     path = tmp_path / 'waypoints.json'

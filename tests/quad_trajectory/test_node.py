@@ -25,8 +25,9 @@ pytestmark = pytest.mark.ros
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 WORLD = str(BLOCK_FIELD)
 ANSWERS = (TrajectoryStatus.SUCCEEDED, TrajectoryStatus.FAILED)
-WAYPOINTS = [(0.4, 0.4, 1.0), (1.25, 0.65, 1.25), (2.75, 1.95, 2.45), (3.35, 2.45, 2.45),
-             (4.55, 3.65, 2.55), (4.6, 4.6, 2.5)]
+# quad_planner's pruned A* path from the fixture world's start to its goal.
+WAYPOINTS = [(0.4, 0.4, 1.0), (1.35, 0.65, 1.25), (2.75, 1.95, 2.45), (3.65, 2.65, 2.45),
+             (4.25, 3.35, 2.45), (4.55, 3.55, 2.55), (4.6, 4.6, 2.5)]
 
 
 def path_msg(points, frame_id='map'):
