@@ -1,5 +1,6 @@
 """Benchmark of quad_trajectory: min-snap solve time against segment count, the segment-time
-optimisation, the whole planning chain on the default world, and rotorpy's MinSnap.
+optimisation, the whole planning chain on the default world, the collision repair on every
+shipped world, and rotorpy's MinSnap.
 
 Baselines measured in the same run, reported as ratios:
 - the seed's sparse QP solved by OSQP (quad_trajectory.minsnap OSQP) for the direct banded solve;
@@ -197,6 +198,26 @@ def chain(config: TrajectoryConfig, repeats: int) -> dict:
     return summary
 
 
+def shipped_worlds(config: TrajectoryConfig) -> dict:
+    """Every world in config/worlds/ from its start to its goal: the pruned waypoints, the
+    collision-repair rounds and the build time (warm, one run each)."""
+    rows = {}
+    for path in sorted(WORLD.parent.glob('*.json')):
+        world = load_world(path)
+        planner = Planner(world)
+        planned = planner.plan(world.start, world.goal)
+        result = build_trajectory(planned.waypoints, config, planner.map)
+        rows[path.stem] = {'waypoints': planned.num_waypoints,
+                           'trajectory_waypoints': result.num_waypoints,
+                           'repair_rounds': result.repair_rounds,
+                           'plan_s': planned.planning_time_s, 'build_s': result.solve_time_s}
+        print(f'  {path.stem:>10}: {planned.num_waypoints:3d} waypoints -> '
+              f'{result.num_waypoints:3d} after {result.repair_rounds} repair round(s); plan '
+              f'{1e3 * planned.planning_time_s:5.1f} ms, build '
+              f'{1e3 * result.solve_time_s:5.1f} ms')
+    return rows
+
+
 def rotorpy_python(argument):
     if importlib.util.find_spec('rotorpy') is not None:
         return sys.executable
@@ -271,6 +292,8 @@ def main(argv=None) -> int:
     results['time_optimization'] = time_optimisation(cases, config)
     print('whole planning chain on config/worlds/default.json (warm):')
     results['chain'] = chain(config, repeats=3 if args.quick else 7)
+    print('shipped worlds, start to goal (collision repair rounds):')
+    results['worlds'] = shipped_worlds(config)
     python = rotorpy_python(args.rotorpy_python)
     if python is None:
         print('rotorpy: skipped (not importable here; give --rotorpy-python PATH or set '

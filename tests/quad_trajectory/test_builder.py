@@ -8,7 +8,7 @@ import pytest
 from quad_planner.occupancy import OccupancyMap
 from quad_planner.world import World
 from quad_sim.params import CrazyflieParams
-from quad_trajectory.builder import build_trajectory
+from quad_trajectory.builder import build_trajectory, warm_up
 from quad_trajectory.collision import load_occupancy_map
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
@@ -212,3 +212,7 @@ def test_a_stretched_moving_start_is_checked_for_collisions_again(default_map):
     np.testing.assert_allclose(result.trajectory.evaluate(0.0, 1)[:3], velocity, atol=1e-9)
     assert_collision_free(result.trajectory, default_map)
     assert_within_limits(result, config)
+
+
+def test_warm_up_with_a_map_loads_the_collision_check(default_map):
+    assert warm_up(CONFIG, default_map) > 0.0

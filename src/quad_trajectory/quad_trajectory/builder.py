@@ -296,10 +296,14 @@ def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
 WARM_UP_WAYPOINTS = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0))
 
 
-def warm_up(config: TrajectoryConfig = TrajectoryConfig()) -> float:
+def warm_up(config: TrajectoryConfig = TrajectoryConfig(), occupancy_map=None) -> float:
     """[s] Build a tiny trajectory once, so that the first real build does not pay one-off
     costs (first LAPACK and OSQP calls, index caches; about 4 ms measured): the node calls this
-    at start-up, the orchestrator may before it times a build."""
+    at start-up, the orchestrator may before it times a build. With the `occupancy_map` the
+    builds will check against, also load its compiled collision check (quad_planner's numba
+    kernels: a few hundred ms from their disk cache, seconds when they compile)."""
     began = time.perf_counter()
     build_trajectory(WARM_UP_WAYPOINTS, config)
+    if occupancy_map is not None:
+        occupancy_map.blocked_chords(np.repeat(occupancy_map.low[np.newaxis], 2, axis=0))
     return time.perf_counter() - began

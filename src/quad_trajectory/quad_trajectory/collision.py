@@ -10,9 +10,18 @@ What is left is the curve's departure from its chords: on a chord of duration dt
 dt^2 / 8 * max|acceleration| (the error bound of linear interpolation), and the samples are
 dense enough that this stays below CHORD_DEVIATION_VOXELS voxel edges, with max|acceleration|
 bounded rigorously per segment (Bernstein coefficients), as is the speed that keeps samples at
-most `spacing_fraction` voxel edges apart. Repair (Richter, Bry & Roy 2013): insert the midpoint
-of the straight segment between the two waypoints of each offending trajectory segment (free,
-as the waypoints come from a pruned grid path with line of sight) and re-solve.
+most `spacing_fraction` voxel edges apart.
+
+Repair (Richter, Bry & Roy 2013): insert the midpoint of the straight segment between the two
+waypoints of each offending trajectory segment and re-solve; the curve is pulled ever closer to
+the straight segments. That works because they keep a positive clearance: quad_planner's grid
+path never cuts a corner and its line-of-sight pruning refuses a segment through an occupied
+voxel's edge or corner, so no segment touches an occupied voxel (with the old corner-cutting
+path some did, at zero clearance, and no number of rounds sufficed). Measured on 6000 random
+missions in the shipped worlds (1500 free start/goal pairs each): at most 6 rounds, 89 % need
+none or one. Replacing a segment's points by its grid path after two failed rounds (the
+textbook fallback) was tried and made the tail longer: the many new waypoints move the curve
+of the neighbouring segments, which then collide in turn.
 """
 from __future__ import annotations
 

@@ -43,7 +43,7 @@ class TrajectoryNode(Node):
         self._path_publisher = self.create_publisher(Path, names.TRAJECTORY_PATH, LATCHED)
         self._status_publisher = self.create_publisher(TrajectoryStatus,
                                                        names.TRAJECTORY_STATUS, LATCHED)
-        warm_up_s = warm_up(self.config)
+        warm_up_s = warm_up(self.config, self.occupancy_map)
         self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
         self._status_publisher.publish(conversions.idle_status(self._now()))
         check = ('collision check on ' + self.config.world_file if self.occupancy_map
