@@ -29,16 +29,22 @@ def test_separate_processes_fly_record_and_leave_no_orphans(tmp_path):
     assert set(report['processes']) == {'quad_planner', 'quad_trajectory', 'quad_control',
                                         'quad_sim', 'quad_recorder'}
     assert_no_survivors(report)
+    assert report['bag']['lost_messages'] == {}, 'the recorder lost messages'
     messages = bag_messages(tmp_path / 'bag')
     assert not [topic for topic in GRAPH_TOPICS if not messages.get(topic)]
     trajectory = messages['/trajectory'][-1][1]
     assert trajectory_from_msg(trajectory).duration == pytest.approx(
         report['trajectory_duration_s'])
     assert len(messages['/planned_path'][-1][1].poses) == report['num_waypoints']
-    # Every command answers an odometry stamp (lock-step), and the bag kept their order.
-    odom_stamps = {stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/odom']}
+    # Lock-step: one command per odometry stamp, none lost while both were recorded (each topic
+    # is recorded from the moment its subscription matched), in order.
+    odom = [stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/odom']]
     commands = [stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/cmd_rotor_speeds']]
-    assert set(commands) <= odom_stamps and commands == sorted(commands)
+    assert odom == sorted(odom) and commands == sorted(commands)
+    assert set(np.diff(odom)) == {2_000_000}, 'an /odom message is missing from the bag'
+    first, last = max(odom[0], commands[0]), min(odom[-1], commands[-1])
+    assert last - first > 10e9
+    assert [c for c in commands if first <= c <= last] == [o for o in odom if first <= o <= last]
     with Reader(tmp_path / 'bag') as reader:
         assert reader.message_count == sum(len(v) for v in messages.values())
 

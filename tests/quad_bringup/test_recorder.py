@@ -12,7 +12,7 @@ from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader
 
 from quad_bringup import bagtypes
-from quad_bringup.recorder import BagRecorder, RecorderError
+from quad_bringup.recorder import BagRecorder, RecorderError, lost_messages
 from quad_common.qos import LATCHED, STREAM
 from tests.foundation.msg_samples import sample
 from tests.ros_helpers import spin_until
@@ -59,6 +59,7 @@ def record_graph(context, executor, path, prefix):
         executor.spin_once(timeout_sec=0.001)
     spin_until(executor, lambda: recorder.counts().get(f'{prefix}/odom') == 50, 10.0)
     recorder.close()
+    assert lost_messages(path) == {}
     return status, sent
 
 
@@ -95,6 +96,23 @@ def test_bag_holds_what_was_sent(ros_context, ros_executor, tmp_path):
     assert 'MSG: geometry_msgs/Point' in definition, 'dependencies are included'
     independent = bagtypes.typestore().deserialize_cdr(data, connection.msgtype)
     assert independent.error_code == status.error_code
+
+
+def test_lost_messages_are_kept_with_the_bag(ros_context, ros_executor, tmp_path):
+    """What the middleware reports lost (message_lost events) ends up in custom_data."""
+    import types
+    node = rclpy.create_node('recorder', context=ros_context)
+    talker = rclpy.create_node('talker', context=ros_context)
+    ros_executor.add_node(talker)
+    ros_executor.add_node(node)
+    talker.create_publisher(Odometry, '/lost_test/odom', STREAM)
+    recorder = BagRecorder(node, tmp_path / 'bag', topics=['/lost_test/odom'])
+    assert spin_until(ros_executor, lambda: recorder.topics, 10.0)
+    topic = recorder.topics['/lost_test/odom']
+    recorder._lost(topic, types.SimpleNamespace(total_count=7, total_count_change=7))
+    assert recorder.lost() == {'/lost_test/odom': 7}
+    recorder.close()
+    assert lost_messages(tmp_path / 'bag') == {'/lost_test/odom': 7}
 
 
 def test_existing_bag_is_never_overwritten(ros_context, tmp_path):

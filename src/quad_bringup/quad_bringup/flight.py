@@ -15,6 +15,7 @@ from quad_bringup.messages import message_to_dict
 from quad_bringup.mission import Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
+from quad_bringup.recorder import lost_messages
 from quad_bringup.report import (FlightRecord, StreamSamples, build_report, write_plots,
                                  write_report)
 from quad_common import names
@@ -151,6 +152,16 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         crashed=monitor.crashed, failure=monitor.failure, processes=processes)
 
 
+def _bag_summary(mission: Mission):
+    """The bag's path and what its recorder lost, once it is closed (None without one)."""
+    if not mission.record:
+        return None
+    if not (mission.bag_path / 'metadata.yaml').exists():
+        return {'path': str(mission.bag_path), 'lost_messages': None,
+                'error': 'the recorder did not close the bag'}
+    return {'path': str(mission.bag_path), 'lost_messages': lost_messages(mission.bag_path)}
+
+
 def _summary(report: dict, out_dir) -> str:
     timings = report['stage_timings_s']
 
@@ -176,6 +187,9 @@ def _summary(report: dict, out_dir) -> str:
         f'{number(report["flight_wall_time_s"], "s")} wall (real-time factor '
         f'{number(report["real_time_factor"], "", 1).strip()}), final position '
         f'{report["final_position"]}',
+        *([f'  bag: {report["bag"]["path"]}'
+           + (f' (lost before recording: {report["bag"]["lost_messages"]})'
+              if report['bag']['lost_messages'] else '')] if report['bag'] else []),
         f'  report: {out_dir}/report.json',
     ])
 
@@ -229,6 +243,7 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         processes = {name: {'pid': pids.get(name), 'ended': ended}
                      for name, ended in graph.stop().items()}
         record = _flight_record(monitor, mission, wall_time, processes)
+        record.bag = _bag_summary(mission)
         executor.remove_node(monitor)
         monitor.destroy_node()
         executor.shutdown()

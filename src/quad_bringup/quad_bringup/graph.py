@@ -9,22 +9,23 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-# A subscriber's queue for streams: deep enough for the bursts of a lock-step graph.
-STREAM_SUBSCRIPTION_DEPTH = 1000
 # A latched topic carries its last message; a few are kept in case several publishers offer one.
 LATCHED_SUBSCRIPTION_DEPTH = 10
+# A player's queue for a stream.
+STREAM_PUBLISHER_DEPTH = 1000
 
 
 def subscription_qos(publisher_profiles) -> QoSProfile:
     """The QoS that receives from every offered profile: transient-local only when all publishers
-    are (then their last messages arrive late too), reliable only when all are reliable."""
+    are (then their last messages arrive late too), reliable only when all are reliable. Streams
+    are kept whole (KEEP_ALL): a recorder that falls behind for a moment queues, not drops."""
     profiles = list(publisher_profiles)
     latched = bool(profiles) and all(
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
     reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=LATCHED_SUBSCRIPTION_DEPTH if latched else STREAM_SUBSCRIPTION_DEPTH,
+        history=HistoryPolicy.KEEP_LAST if latched else HistoryPolicy.KEEP_ALL,
+        depth=LATCHED_SUBSCRIPTION_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
@@ -38,7 +39,7 @@ def publisher_qos(bag_profiles) -> QoSProfile:
     reliable = all(p.reliability != QosReliability.BEST_EFFORT for p in profiles)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=1 if latched else STREAM_SUBSCRIPTION_DEPTH,
+        depth=1 if latched else STREAM_PUBLISHER_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

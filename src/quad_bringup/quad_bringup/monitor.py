@@ -17,7 +17,7 @@ from rclpy.serialization import deserialize_message
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
-from quad_common.qos import LATCHED, STREAM
+from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_control.conversions import motion_from_odometry
 
@@ -115,8 +115,9 @@ class FlightMonitor(Node):
         self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
-        self.create_subscription(Odometry, names.ODOM, self.odom.add, STREAM, raw=True)
-        self.create_subscription(Odometry, names.REFERENCE, self.reference.add, STREAM, raw=True)
+        self.create_subscription(Odometry, names.ODOM, self.odom.add, STREAM_LOSSLESS, raw=True)
+        self.create_subscription(Odometry, names.REFERENCE, self.reference.add, STREAM_LOSSLESS,
+                                 raw=True)
 
     # -- the goal ---------------------------------------------------------------------------
 

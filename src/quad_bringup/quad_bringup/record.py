@@ -29,6 +29,9 @@ class RecorderNode(Node):
         counts = self.recorder.counts()
         print(f'quad-record: closed {self.recorder.path}: {sum(counts.values())} messages on '
               f'{len(counts)} topics', file=sys.stderr)
+        for name, lost in sorted(self.recorder.lost().items()):
+            print(f'quad-record: {name}: {lost} messages lost before they were recorded',
+                  file=sys.stderr)
 
 
 def parse_arguments(argv):

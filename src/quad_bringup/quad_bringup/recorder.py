@@ -11,6 +11,7 @@ import os
 import pathlib
 
 import yaml
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from quad_bringup import bagtypes
@@ -21,6 +22,8 @@ from quad_bringup.messages import MessageTypeError, message_class
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
 # What Jazzy's rosbag2 writes as ros_distro (rosbags writes its own name).
 ROS_DISTRO = os.environ.get('ROS_DISTRO', 'jazzy')
+# custom_data key of the per-topic counts of messages lost before they were recorded.
+LOST_MESSAGES_KEY = 'quadflight.lost_messages'
 
 
 class RecorderError(RuntimeError):
@@ -36,6 +39,8 @@ class RecordedTopic:
     connection: object
     subscription: object
     count: int = 0
+    lost: int = 0
+    """messages the middleware reports lost before the recorder took them (message_lost)"""
 
 
 class BagRecorder:
@@ -100,7 +105,9 @@ class BagRecorder:
         topic = RecordedTopic(name, type_name, connection, None)
         topic.subscription = self._node.create_subscription(
             cls, name, lambda data, topic=topic: self._write(topic, data),
-            subscription_qos(offered), raw=True)
+            subscription_qos(offered), raw=True,
+            event_callbacks=SubscriptionEventCallbacks(
+                message_lost=lambda info, topic=topic: self._lost(topic, info)))
         self.topics[name] = topic
 
     def _write(self, topic: RecordedTopic, data: bytes) -> None:
@@ -108,6 +115,16 @@ class BagRecorder:
             return
         self._writer.write(topic.connection, self._node.get_clock().now().nanoseconds, data)
         topic.count += 1
+
+    def _lost(self, topic: RecordedTopic, info) -> None:
+        topic.lost = info.total_count
+        self._node.get_logger().warning(
+            f'{topic.name}: {info.total_count_change} message(s) lost before they could be '
+            f'recorded ({info.total_count} in all): the recorder is starved of CPU')
+
+    def lost(self) -> dict:
+        """Topic name -> messages lost so far, for the topics that lost any."""
+        return {name: topic.lost for name, topic in self.topics.items() if topic.lost}
 
     def counts(self) -> dict:
         """Topic name -> messages recorded so far."""
@@ -121,8 +138,22 @@ class BagRecorder:
         self._node.destroy_timer(self._timer)
         for topic in self.topics.values():
             self._node.destroy_subscription(topic.subscription)
+        lost = self.lost()
+        if lost:
+            # rosbag2's custom_data: a string map kept with the bag, so the gap is never silent.
+            self._writer.set_custom_data(LOST_MESSAGES_KEY, ', '.join(
+                f'{name}: {count}' for name, count in sorted(lost.items())))
         self._writer.close()
         _set_ros_distro(self.path / 'metadata.yaml', ROS_DISTRO)
+
+
+def lost_messages(bag_path) -> dict:
+    """Topic -> messages the recorder of a closed bag reported lost ({} when none)."""
+    metadata = yaml.safe_load((pathlib.Path(bag_path) / 'metadata.yaml').read_text())
+    text = (metadata['rosbag2_bagfile_information'].get('custom_data') or {}).get(
+        LOST_MESSAGES_KEY, '')
+    return {name: int(count) for name, count in
+            (item.rsplit(': ', 1) for item in text.split(', ') if item)}
 
 
 def _set_ros_distro(metadata_path: pathlib.Path, distro: str) -> None:

@@ -63,6 +63,8 @@ class FlightRecord:
     reached_goal: bool = False
     crashed: bool = False
     failure: str = ''
+    bag: typing.Optional[dict] = None
+    """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
 
@@ -153,6 +155,7 @@ def build_report(record: FlightRecord) -> dict:
         'flight_wall_time_s': record.flight_wall_time_s,
         'real_time_factor': (flight_sim_s / record.flight_wall_time_s
                              if flight_sim_s and record.flight_wall_time_s > 0 else None),
+        'bag': record.bag,
         'processes': record.processes,
     }
 

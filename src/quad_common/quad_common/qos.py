@@ -13,9 +13,22 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+# depth: a reliable KEEP_LAST writer drops its oldest samples that a reader has not
+# acknowledged yet once it holds `depth` of them, so the depth is how long (in messages) a
+# subscriber such as a recorder may be starved of CPU before it misses any: 1000 messages are
+# half a second of a 500 Hz stream at a real-time factor of 4 (about 0.7 MB of /odom).
 STREAM = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+# For subscribers that must see every message of a stream though they may fall behind for a
+# while (recorders, the orchestrator's log of /odom and /reference): a KEEP_ALL reader queues
+# what it has not taken yet instead of dropping the oldest.
+STREAM_LOSSLESS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
