@@ -81,3 +81,24 @@ def test_malformed_parameter_files_name_the_file(tmp_path, text, words):
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ConfigError, match='missing.yaml: cannot read'):
         read_ros_parameters(tmp_path / 'missing.yaml', 'planner')
+
+
+@pytest.mark.parametrize('content, words', [
+    (None, ['cannot read the thing']),
+    (b'\xff\xfe\x00', ['not a text']),
+    (b'{"a": [1, 2}', ['not valid JSON', 'line 1']),
+])
+def test_read_json_names_the_file_and_the_problem(tmp_path, content, words):
+    from quad_common.config import read_json
+
+    class ThingError(ValueError):
+        pass
+    path = tmp_path / 'thing.json'
+    if content is not None:
+        path.write_bytes(content)
+    with pytest.raises(ThingError) as error:
+        read_json(path, ThingError, 'thing')
+    for word in [str(path)] + words:
+        assert word in str(error.value)
+    path.write_text('{"a": [1, 2]}')
+    assert read_json(path, ThingError) == {'a': [1, 2]}

@@ -9,7 +9,6 @@ run can be repeated node by node.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import pathlib
@@ -20,7 +19,7 @@ import yaml
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
-from quad_common.config import ConfigError, read_yaml
+from quad_common.config import ConfigError, read_json, read_yaml
 from quad_planner.world import World, WorldFileError, load_world
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[3]
@@ -93,7 +92,7 @@ def _point(name: str, value, world: World, source: str) -> np.ndarray:
 
 def _world_total_time(path: pathlib.Path):
     """The optional "total_time" [s] of a world file (a mission default, not part of World)."""
-    value = json.loads(path.read_text()).get('total_time')
+    value = read_json(path, MissionError, 'world file').get('total_time')
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:

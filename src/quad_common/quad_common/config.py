@@ -7,6 +7,7 @@ the same YAML files in config/. Validation lives in each dataclass's __post_init
 ConfigError naming the field.
 """
 import dataclasses
+import json
 import math
 import pathlib
 import typing
@@ -114,6 +115,23 @@ def read_yaml(path) -> dict:
     if not isinstance(data, dict):
         raise ConfigError(f'{path}: expected a mapping at the top level')
     return data
+
+
+def read_json(path, error_type=ConfigError, what: str = 'file'):
+    """The JSON content of a file; `error_type` naming the file for an unreadable file, one
+    that is not text, or invalid JSON (with the line and column)."""
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise error_type(f'{path}: cannot read the {what}: {error.strerror}') from None
+    except UnicodeDecodeError:
+        raise error_type(f'{path}: not a text (JSON) file') from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise error_type(f'{path}: not valid JSON: {error.msg} at line {error.lineno}, '
+                         f'column {error.colno}') from None
 
 
 def read_ros_parameters(path, node_name: str) -> dict:

@@ -11,12 +11,12 @@ All lengths in metres, map frame (ENU). Unknown keys are ignored; anything malfo
 WorldFileError naming the file and the field.
 """
 import dataclasses
-import json
 import math
-import pathlib
 import typing
 
 import numpy as np
+
+from quad_common.config import read_json
 
 # RGB in [0, 1] of a block whose file gives no colour (the grey of the rotorpy renderer).
 DEFAULT_BLOCK_COLOR = (0.5, 0.5, 0.5)
@@ -166,18 +166,7 @@ class World:
 
 def load_world(path) -> World:
     """The world in the JSON file at `path`, or WorldFileError naming the file and the field."""
-    path = pathlib.Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise WorldFileError(f'{path}: cannot read the world file: {error.strerror}') from None
-    except UnicodeDecodeError:
-        raise WorldFileError(f'{path}: not a text (JSON) file') from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise WorldFileError(f'{path}: not valid JSON: {error.msg} at line {error.lineno}, '
-                             f'column {error.colno}') from None
+    data = read_json(path, WorldFileError, 'world file')
     return World.from_dict(data, str(path))
 
 

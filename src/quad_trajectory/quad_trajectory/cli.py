@@ -18,10 +18,9 @@ stderr.
 import argparse
 import json
 import math
-import pathlib
 import sys
 
-from quad_common.config import ConfigError, load_config
+from quad_common.config import ConfigError, load_config, read_json
 from quad_common.names import TRAJECTORY_NODE
 from quad_planner.occupancy import OccupancyMapError
 from quad_planner.world import WorldFileError
@@ -76,12 +75,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def read_waypoints(path) -> list:
     """The waypoint list of a JSON file (shape and values are checked by the builder)."""
-    try:
-        data = json.loads(pathlib.Path(path).read_text())
-    except OSError as error:
-        raise UsageError(f'{path}: cannot read: {error.strerror}') from None
-    except json.JSONDecodeError as error:
-        raise UsageError(f'{path}: not valid JSON: {error}') from None
+    data = read_json(path, UsageError, 'waypoints file')
     if not isinstance(data, list):
         raise UsageError(f'{path}: expected a JSON list of [x, y, z] waypoints')
     return data

@@ -18,6 +18,7 @@ import pathlib
 
 import numpy as np
 
+from quad_common.config import read_json as read_json_file
 from quad_common.names import MAP_FRAME
 from quad_trajectory.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
 
@@ -67,12 +68,7 @@ def write_json(path, trajectory: PiecewisePolynomial, frame_id: str = MAP_FRAME)
 
 
 def read_json(path) -> PiecewisePolynomial:
-    try:
-        data = json.loads(pathlib.Path(path).read_text())
-    except OSError as error:
-        raise TrajectoryFileError(f'{path}: cannot read: {error.strerror}') from None
-    except json.JSONDecodeError as error:
-        raise TrajectoryFileError(f'{path}: not valid JSON: {error}') from None
+    data = read_json_file(path, TrajectoryFileError, 'trajectory')
     return trajectory_from_dict(data, str(path))
 
 
