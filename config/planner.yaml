@@ -10,3 +10,4 @@ quad_planner:
     algorithm: astar        # astar (Euclidean heuristic) | dijkstra (zero heuristic), same cost
     pruning: line-of-sight  # line-of-sight | every-third (the seed paper's) | none
     frame_id: map           # frame of goals, odometry, /planned_path and /world_markers
+    odometry_timeout_s: 2.0 # [s] wall time a goal waits for the next /odom (its start)

@@ -50,15 +50,15 @@ class Probe:
 
     def connect(self):
         self.spin_until(lambda: self.goals.get_subscription_count() > 0
-                        and self.odometry.get_subscription_count() > 0
                         and self.statuses and self.markers)
 
-    def send_odometry(self, position, frame='map'):
+    def stream_odometry(self, position, frame='map'):
+        """Publish odometry at `position` at 100 Hz from now on, as a simulator would."""
         msg = Odometry()
         msg.header.frame_id = frame
         msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = position
         msg.pose.pose.orientation.w = 1.0
-        self.odometry.publish(msg)
+        self.node.create_timer(0.01, lambda: self.odometry.publish(msg))
 
     def request(self, goal, frame='map'):
         """Publish a goal; return the terminal status it got."""
@@ -76,7 +76,8 @@ class Probe:
 @pytest.fixture
 def planner(ros_context, ros_executor):
     node = PlannerNode(context=ros_context, parameter_overrides=[
-        Parameter('world_file', value=str(BLOCK_FIELD))])
+        Parameter('world_file', value=str(BLOCK_FIELD)),
+        Parameter('odometry_timeout_s', value=0.5)])
     ros_executor.add_node(node)
     return node
 
@@ -91,8 +92,8 @@ def test_goal_gives_a_latched_path_and_status(planner, ros_context, ros_executor
     failed = probe.request(WORLD.goal)
     assert failed.error_code == PlannerStatus.ERROR_NO_ODOMETRY and not probe.paths
 
-    probe.send_odometry(WORLD.start)
-    probe.spin_until(lambda: planner._start is not None)
+    assert 'no /odom within 0.5 s' in failed.message
+    probe.stream_odometry(WORLD.start)
     done = probe.request(WORLD.goal)
     assert done.state == PlannerStatus.SUCCEEDED, done.message
     assert done.error_code == PlannerStatus.ERROR_NONE
@@ -127,8 +128,7 @@ def test_bad_goal_fails_and_the_node_keeps_planning(planner, ros_context, ros_ex
                                                     frame, code):
     probe = Probe(ros_context, ros_executor)
     probe.connect()
-    probe.send_odometry(WORLD.start)
-    probe.spin_until(lambda: planner._start is not None)
+    probe.stream_odometry(WORLD.start)
     failed = probe.request(goal, frame)
     assert failed.state == PlannerStatus.FAILED and failed.error_code == code, failed.message
     assert failed.message
@@ -140,10 +140,19 @@ def test_bad_goal_fails_and_the_node_keeps_planning(planner, ros_context, ros_ex
 def test_odometry_in_another_frame_is_not_a_start(planner, ros_context, ros_executor):
     probe = Probe(ros_context, ros_executor)
     probe.connect()
-    probe.send_odometry(WORLD.start, frame='odom')
-    probe.spin_until(lambda: planner._latest_odometry is not None)
-    assert probe.request(WORLD.goal).error_code == PlannerStatus.ERROR_NO_ODOMETRY
-    assert planner._odometry_frame == 'odom', 'the frame is read when a goal comes'
+    probe.stream_odometry(WORLD.start, frame='odom')
+    failed = probe.request(WORLD.goal)
+    assert failed.error_code == PlannerStatus.ERROR_NO_ODOMETRY and "'odom'" in failed.message
+
+
+def test_odometry_is_listened_to_only_while_a_goal_waits(planner, ros_context, ros_executor):
+    probe = Probe(ros_context, ros_executor)
+    probe.connect()
+    probe.stream_odometry(WORLD.start)
+    probe.spin_until(lambda: True)
+    assert probe.odometry.get_subscription_count() == 0
+    assert probe.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    probe.spin_until(lambda: probe.odometry.get_subscription_count() == 0)
 
 
 def test_get_plan_service(planner, ros_context, ros_executor):
@@ -181,8 +190,7 @@ def test_path_is_stamped_with_sim_time(ros_context, ros_executor):
     probe.spin_until(lambda: clock.get_subscription_count() > 0)
     clock.publish(Clock(clock=rclpy.time.Time(seconds=42).to_msg()))
     probe.spin_until(lambda: planner.get_clock().now().nanoseconds == 42_000_000_000)
-    probe.send_odometry(WORLD.start)
-    probe.spin_until(lambda: planner._start is not None)
+    probe.stream_odometry(WORLD.start)
     assert probe.request(WORLD.goal).header.stamp.sec == 42
     probe.spin_until(lambda: probe.paths)
     assert probe.paths[-1].header.stamp.sec == 42

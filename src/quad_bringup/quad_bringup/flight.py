@@ -16,8 +16,8 @@ from quad_bringup.mission import Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
 from quad_bringup.recorder import lost_messages
-from quad_bringup.report import (FlightRecord, StreamSamples, build_report, write_plots,
-                                 write_report)
+from quad_bringup.report import (FlightRecord, StreamSamples, build_report,
+                                 reference_samples, write_plots, write_report)
 from quad_common import names
 from quad_common.ros_env import configure_ros_environment
 from quad_planner.conversions import path_from_msg
@@ -30,9 +30,9 @@ CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the
 
 # Who must subscribe to what before the goal is sent: the graph of DESIGN.md.
 REQUIRED_SUBSCRIPTIONS = (
-    (names.GOAL_POSE, names.PLANNER_NODE), (names.ODOM, names.PLANNER_NODE),
-    (names.PLANNED_PATH, names.TRAJECTORY_NODE), (names.TRAJECTORY, names.CONTROLLER_NODE),
-    (names.ODOM, names.CONTROLLER_NODE), (names.CMD_ROTOR_SPEEDS, names.SIM_NODE),
+    (names.GOAL_POSE, names.PLANNER_NODE), (names.PLANNED_PATH, names.TRAJECTORY_NODE),
+    (names.TRAJECTORY, names.CONTROLLER_NODE), (names.ODOM, names.CONTROLLER_NODE),
+    (names.CMD_ROTOR_SPEEDS, names.SIM_NODE),
 )
 # What the recorder must have subscribed to before the goal is sent (the rest of the graph's
 # topics appear later, when first published, and are picked up by its discovery).
@@ -41,8 +41,7 @@ RECORDED_BEFORE_GOAL = (
     names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
     names.SIM_STATUS, names.CONTROL_STATUS)
 # [s] sim time the graph runs after every connection is seen and before the goal is sent: the
-# graph view says a subscription exists, not that its first message arrived (the planner plans
-# from the latest /odom it received).
+# graph view says a subscription exists, not that its first message arrived (the recorder's).
 SETTLE_BEFORE_GOAL_S = 0.1
 STATUS_TOPICS = (names.PLANNER_STATUS, names.TRAJECTORY_STATUS, names.SIM_STATUS,
                  names.CONTROL_STATUS)
@@ -134,14 +133,16 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         return StreamSamples(*stream.arrays())
 
     status = {topic: message_to_dict(msg) for topic, msg in monitor.status.items()}
+    odom = samples(monitor.odom)
     trajectory = start_ns = None
+    reference = StreamSamples.empty()
     if monitor.trajectory is not None:
         trajectory = trajectory_from_msg(monitor.trajectory)
         start_ns, _ = monitor.trajectory_window_ns()
+        reference = reference_samples(trajectory, start_ns, odom.stamps_ns)
     return FlightRecord(
         world=mission.world, world_file=str(mission.world_file), start=mission.start,
-        goal=monitor.goal, mode=mission.mode, odom=samples(monitor.odom),
-        reference=samples(monitor.reference),
+        goal=monitor.goal, mode=mission.mode, odom=odom, reference=reference,
         planner_status=status.get(names.PLANNER_STATUS),
         trajectory_status=status.get(names.TRAJECTORY_STATUS),
         grid_path=path_from_msg(monitor.grid_path) if monitor.grid_path else None,

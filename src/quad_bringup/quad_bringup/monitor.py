@@ -1,5 +1,5 @@
 """The orchestrator's node: sends the goal, follows the status topics and records what the report
-needs (/odom, /reference, paths, the trajectory), then judges the flight."""
+needs (/odom, the paths, the trajectory), then judges the flight."""
 from __future__ import annotations
 
 import enum
@@ -96,7 +96,7 @@ class FlightMonitor(Node):
         self.failure = ''
         self.crashed = False
         self.status = {}
-        self.odom, self.reference = OdometryStream(), OdometryStream()
+        self.odom = OdometryStream()
         self.planned_path = self.grid_path = self.trajectory = None
         self.goal_sent_ns = None
         self.goal_wall_time = None  # [s] time.monotonic() when the goal was sent or seen
@@ -115,9 +115,10 @@ class FlightMonitor(Node):
         self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
+        # Only /odom: every subscriber of a control-rate stream costs the lock-step loop a
+        # delivery per step, and /reference is the trajectory the controller follows evaluated
+        # at the /odom stamps, which the report recomputes (report.reference_samples).
         self.create_subscription(Odometry, names.ODOM, self.odom.add, STREAM_LOSSLESS, raw=True)
-        self.create_subscription(Odometry, names.REFERENCE, self.reference.add, STREAM_LOSSLESS,
-                                 raw=True)
 
     # -- the goal ---------------------------------------------------------------------------
 

@@ -12,6 +12,7 @@ import pathlib
 
 import yaml
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import DurabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from quad_bringup import bagtypes
@@ -103,11 +104,15 @@ class BagRecorder:
                 type_name),
             offered_qos_profiles=[to_bag_qos(profile) for profile in offered])
         topic = RecordedTopic(name, type_name, connection, None)
+        qos = subscription_qos(offered)
+        # On a latched topic (depth 1) a newer message replacing one not yet delivered is the
+        # topic's meaning, not a loss; on a stream it is a hole in the recording.
+        events = None if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else \
+            SubscriptionEventCallbacks(
+                message_lost=lambda info, topic=topic: self._lost(topic, info))
         topic.subscription = self._node.create_subscription(
-            cls, name, lambda data, topic=topic: self._write(topic, data),
-            subscription_qos(offered), raw=True,
-            event_callbacks=SubscriptionEventCallbacks(
-                message_lost=lambda info, topic=topic: self._lost(topic, info)))
+            cls, name, lambda data, topic=topic: self._write(topic, data), qos, raw=True,
+            event_callbacks=events)
         self.topics[name] = topic
 
     def _write(self, topic: RecordedTopic, data: bytes) -> None:

@@ -1,8 +1,12 @@
 """The flight report: numbers (report.json) and pictures (PNG) of one mission (no rclpy).
 
-Tracking error pairs each /odom sample with the /reference sample of the same stamp (the
-controller stamps /reference with the odometry time it answers), so the error is exact, not
-interpolated. Clearance is measured to the true, uninflated obstacle boxes.
+Tracking error pairs each /odom sample with the reference of the same stamp. The controller
+publishes that reference on /reference, stamped with the odometry time it answers: the trajectory
+it follows (from the start it actually used) evaluated at that time, hovering at its start
+before and holding its end after. The orchestrator recomputes it from the trajectory rather than
+subscribing to /reference (a second control-rate stream would slow the lock-step loop); the
+whole-graph tests check the two agree against a recorded /reference. Clearance is measured to
+the true, uninflated obstacle boxes.
 """
 from __future__ import annotations
 
@@ -67,6 +71,16 @@ class FlightRecord:
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
+
+
+def reference_samples(trajectory: PiecewisePolynomial, start_ns: int,
+                      stamps_ns: np.ndarray) -> StreamSamples:
+    """The controller's reference at each of `stamps_ns`: `trajectory` from `start_ns`, at its
+    start before and at its end after (what /reference carries)."""
+    times = np.clip((np.asarray(stamps_ns, dtype=np.int64) - start_ns) * 1e-9, 0.0,
+                    trajectory.duration)
+    return StreamSamples(np.asarray(stamps_ns, dtype=np.int64),
+                         trajectory.evaluate(times)[:, :3], trajectory.evaluate(times, 1)[:, :3])
 
 
 def paired_tracking_errors(odom: StreamSamples, reference: StreamSamples):

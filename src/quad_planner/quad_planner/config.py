@@ -24,6 +24,9 @@ class PlannerConfig:
         "or 'none'")
     frame_id: str = documented(
         'map', 'frame of goals, odometry, the planned path and the markers')
+    odometry_timeout_s: float = documented(
+        2.0, '[s] wall time a goal waits for the next /odom (its start) before it fails with '
+        'ERROR_NO_ODOMETRY; the node listens to /odom only while a goal waits')
 
     def __post_init__(self):
         require(math.isfinite(self.resolution) and self.resolution >= 0,
@@ -35,3 +38,5 @@ class PlannerConfig:
         require_choice(self, 'algorithm', ALGORITHMS)
         require_choice(self, 'pruning', PRUNING_METHODS)
         require(bool(self.frame_id), 'frame_id must not be empty')
+        require(math.isfinite(self.odometry_timeout_s) and self.odometry_timeout_s > 0,
+                f'odometry_timeout_s must be a finite number > 0, got {self.odometry_timeout_s!r}')

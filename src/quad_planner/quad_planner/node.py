@@ -1,11 +1,12 @@
 """quad_planner node: goals in, a latched waypoint Path and a status for every request out.
 
-Subscribes /odom (nav_msgs/Odometry: the latest position is the start of the next plan) and
-/goal_pose (geometry_msgs/PoseStamped); serves nav_msgs/srv/GetPlan on ~/plan for an explicit
-start and goal (answered, not published on /planned_path). Publishes /planned_path (the pruned
-waypoints), /planner/grid_path (the full A* cell path, for RViz and the flight report),
-/planner/status and /world_markers, all latched. A bad goal gets a FAILED status with
-its code and the node waits for the next one. Parameters: PlannerConfig (config/planner.yaml).
+Subscribes /goal_pose (geometry_msgs/PoseStamped) and, while a goal waits for its start, /odom
+(nav_msgs/Odometry: the next position is the start of the plan); serves nav_msgs/srv/GetPlan
+on ~/plan for an explicit start and goal (answered, not published on /planned_path). Publishes
+/planned_path (the pruned waypoints), /planner/grid_path (the full A* cell path, for RViz and
+the flight report), /planner/status and /world_markers, all latched. A bad goal gets a FAILED
+status with its code and the node waits for the next one. Parameters: PlannerConfig
+(config/planner.yaml).
 """
 import traceback
 
@@ -14,6 +15,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
 from quad_msgs.msg import PlannerStatus
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
@@ -40,15 +42,15 @@ class PlannerNode(Node):
         super().__init__(names.PLANNER_NODE, **node_kwargs)
         self.config = declare_parameters(self, PlannerConfig)
         self.planner = self._build_planner(self.config)
-        self._latest_odometry = None   # serialized: decoded only when a goal needs the start
+        self._pending_goal = None      # (3,) [m] a goal waiting for its start from /odom
+        self._odometry = None          # the /odom subscription, only while a goal waits
+        self._odometry_deadline = None
         self._odometry_frame = None
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
         self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
         self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
                                                        LATCHED)
         self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
-        # /odom runs at the control rate; only the newest matters, and only when a goal comes.
-        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM, raw=True)
         self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
         self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
         stamp = self._now()
@@ -79,34 +81,45 @@ class PlannerNode(Node):
     def _now(self):
         return self.get_clock().now().to_msg()
 
-    def _on_odometry(self, data: bytes) -> None:
-        self._latest_odometry = data
-
-    @property
-    def _start(self):
-        """(3,) [m] the position of the newest usable /odom, or None."""
-        if self._latest_odometry is None:
-            return None
-        msg = deserialize_message(self._latest_odometry, Odometry)
-        position = conversions.position_from_odometry(msg, self.config.frame_id)
-        if position is None and self._odometry_frame != msg.header.frame_id:
-            self.get_logger().warning(
-                f"ignoring /odom in frame '{msg.header.frame_id}' or with non-finite "
-                f"position: the planner plans in '{self.config.frame_id}'")
-        self._odometry_frame = msg.header.frame_id
-        return position
+    # -- goals: the start is the next /odom ------------------------------------------------
+    #
+    # /odom runs at the control rate, and every subscriber of it costs the lock-step loop of sim
+    # and controller a delivery per step (measured: a real-time factor of 4.5 fell to 3.9 with one
+    # more). The planner needs it only for the start of a plan, so it subscribes when a goal comes
+    # and unsubscribes once the next odometry arrived (or did not within odometry_timeout_s).
 
     def _on_goal(self, msg: PoseStamped) -> None:
         goal = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
-        start = self._start
         try:
             goal = conversions.position_from_pose(msg, self.config.frame_id, 'goal')
-            if start is None:
-                raise PlanningError(PlanningErrorCode.NO_ODOMETRY,
-                                    f'no usable {names.ODOM} yet: the start of a plan is the '
-                                    'latest odometry position')
         except PlanningError as error:
-            self._fail(error.code, error.message, start, goal)
+            self._fail(error.code, error.message, None, goal)
+            return
+        self._pending_goal = goal
+        if self._odometry is None:
+            self._odometry = self.create_subscription(Odometry, names.ODOM, self._on_odometry,
+                                                      STREAM, raw=True)
+            self._odometry_deadline = self.create_timer(
+                self.config.odometry_timeout_s, self._on_odometry_timeout,
+                clock=RosClock(clock_type=ClockType.STEADY_TIME))
+
+    def _stop_listening(self) -> None:
+        self.destroy_subscription(self._odometry)
+        self.destroy_timer(self._odometry_deadline)
+        self._odometry = self._odometry_deadline = None
+
+    def _on_odometry(self, data: bytes) -> None:
+        if self._pending_goal is None:
+            return
+        goal, self._pending_goal = self._pending_goal, None
+        self._stop_listening()
+        msg = deserialize_message(data, Odometry)
+        start = conversions.position_from_odometry(msg, self.config.frame_id)
+        self._odometry_frame = msg.header.frame_id
+        if start is None:
+            self._fail(PlanningErrorCode.NO_ODOMETRY,
+                       f"{names.ODOM} is in frame '{msg.header.frame_id}' or not finite: the "
+                       f"planner plans in '{self.config.frame_id}'", None, goal)
             return
         result = self._plan(start, goal)
         if result is not None:
@@ -115,6 +128,13 @@ class PlannerNode(Node):
                 conversions.path_to_msg(result.path, stamp, self.config.frame_id))
             self._path_publisher.publish(
                 conversions.path_to_msg(result.waypoints, stamp, self.config.frame_id))
+
+    def _on_odometry_timeout(self) -> None:
+        goal, self._pending_goal = self._pending_goal, None
+        self._stop_listening()
+        self._fail(PlanningErrorCode.NO_ODOMETRY,
+                   f'no {names.ODOM} within {self.config.odometry_timeout_s:g} s: the start of '
+                   'a plan is the next odometry position', None, goal)
 
     def _on_plan_request(self, request, response):
         response.plan.header.frame_id = self.config.frame_id

@@ -27,7 +27,6 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from quad_msgs.msg import RotorSpeeds, SimStatus
 from std_srvs.srv import Trigger
@@ -41,9 +40,10 @@ from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
 from quad_sim.loop import SimMode
 from quad_sim.simulator import SimulatorError
 
-# /clock: ROS default QoS (reliable, volatile, depth 10); rclpy's TimeSource subscribes best
+# /clock: reliable and volatile like the ROS default, as deep as the other streams so that a
+# recorder that falls behind for a moment misses none; rclpy's TimeSource subscribes best
 # effort, which a reliable publisher serves.
-CLOCK_QOS = QoSProfile(depth=10)
+CLOCK_QOS = STREAM
 # Real-time mode never runs more than this many periods in one timer tick; when it falls further
 # behind it drops the backlog (and says so) instead of spiralling.
 MAX_CATCH_UP_PERIODS = 10
