@@ -444,10 +444,11 @@ def main(argv=None) -> int:
     parser.add_argument('--worker', choices=WORKERS, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
+        from rclpy.executors import ExternalShutdownException
         try:
             WORKERS[args.worker](args.ros_seconds)
-        except KeyboardInterrupt:
-            pass
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass  # terminated by the parent once its measurement is done
         return 0
     results = {'machine': platform.processor() or platform.machine(),
                'python': platform.python_version(), 'cpus': os.cpu_count(),
