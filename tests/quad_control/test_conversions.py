@@ -9,6 +9,7 @@ from quad_common.rotations import matrix_to_quaternion, quaternion_to_matrix
 from quad_common.stamps import seconds_to_stamp
 from quad_control.controller import SE3Controller
 from quad_control.conversions import (control_status_msg, motion_from_odometry,
+                                      motion_from_odometry_data,
                                       reference_odometry, tracking_error_msg)
 from quad_control.flat_outputs import FlatOutputs
 from quad_control.reference import ControlMode
@@ -56,6 +57,21 @@ def test_motion_from_odometry_normalises_and_rejects():
     o.x = o.y = o.z = o.w = 0.0
     with pytest.raises(MessageError, match='zero quaternion'):
         motion_from_odometry(msg)
+
+
+def test_motion_from_serialized_odometry_is_the_same():
+    from rclpy.serialization import serialize_message
+    msg = odometry()
+    assert motion_from_odometry_data(serialize_message(msg)) == motion_from_odometry(msg)
+    msg.header.frame_id = 'odom'
+    with pytest.raises(MessageError, match="'odom' is not 'map'"):
+        motion_from_odometry_data(serialize_message(msg))
+    with pytest.raises(MessageError, match='not a serialized nav_msgs/Odometry'):
+        motion_from_odometry_data(b'\x00\x01\x00\x00\x01')
+    msg = odometry()
+    msg.twist.twist.angular.z = math.inf
+    with pytest.raises(MessageError, match='non-finite'):
+        motion_from_odometry_data(serialize_message(msg))
 
 
 @pytest.fixture(scope='module')

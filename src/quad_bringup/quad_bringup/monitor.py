@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import enum
 import math
-import struct
 import time
 
 import numpy as np
@@ -13,13 +12,13 @@ from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
                            TrajectoryStatus)
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
+from quad_common.cdr import header_stamp_ns
 from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
 from quad_common.stamps import stamp_to_nanoseconds
-from quad_control.conversions import motion_from_odometry
+from quad_control.conversions import motion_from_odometry_data
 
 MONITOR_NODE = 'quad_fly'
 # [ns] sim time between two judgements of the flight: each decodes the newest /odom.
@@ -60,25 +59,14 @@ class OdometryStream:
         """The newest message as quad_control's OdometryMotion, or None."""
         if not self.data:
             return None
-        return motion_from_odometry(deserialize_message(self.data[-1], Odometry))
+        return motion_from_odometry_data(self.data[-1])
 
     def arrays(self):
         """(stamps (n,) int64 [ns], positions (n, 3) [m], velocities (n, 3) [m/s], world)."""
-        motions = [motion_from_odometry(deserialize_message(d, Odometry)) for d in self.data]
+        motions = [motion_from_odometry_data(d) for d in self.data]
         return (np.array([m.stamp_ns for m in motions], dtype=np.int64),
                 np.array([m.position for m in motions]).reshape(-1, 3),
                 np.array([m.velocity for m in motions]).reshape(-1, 3))
-
-
-def header_stamp_ns(data: bytes) -> int:
-    """[ns] header.stamp of a serialized message whose first field is a std_msgs/Header.
-
-    CDR: a 4-byte encapsulation header (byte 1 odd: little endian), then int32 sec and uint32
-    nanosec.
-    """
-    order = '<' if data[1] & 1 else '>'
-    seconds, nanoseconds = struct.unpack_from(order + 'iI', data, 4)
-    return seconds * 1_000_000_000 + nanoseconds
 
 
 class FlightMonitor(Node):

@@ -15,6 +15,7 @@ import typing
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import ControlStatus, TrackingError
 
+from quad_common.cdr import CdrError, odometry_fields
 from quad_common.names import BASE_FRAME, MAP_FRAME
 from quad_common.stamps import NANOSECONDS_PER_SECOND, nanoseconds_to_stamp
 from quad_control.controller import ControlOutput
@@ -60,20 +61,37 @@ def motion_from_odometry(msg: Odometry) -> OdometryMotion:
     pose, twist = msg.pose.pose, msg.twist.twist
     p, o = pose.position, pose.orientation
     linear, angular = twist.linear, twist.angular
-    values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w, linear.x, linear.y, linear.z,
-              angular.x, angular.y, angular.z)
+    stamp = msg.header.stamp
+    return _motion(stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec, (p.x, p.y, p.z),
+                   (o.x, o.y, o.z, o.w), (linear.x, linear.y, linear.z),
+                   (angular.x, angular.y, angular.z))
+
+
+def motion_from_odometry_data(data: bytes, frame_id: str = MAP_FRAME) -> OdometryMotion:
+    """motion_from_odometry of a serialized Odometry, read without deserializing it (2 us
+    instead of 37 us: quad_common.cdr); MessageError also for a frame other than `frame_id`."""
+    try:
+        fields = odometry_fields(data)
+    except CdrError as error:
+        raise MessageError(str(error)) from None
+    if fields.frame_id != frame_id:
+        raise MessageError(f'odometry frame {fields.frame_id!r} is not {frame_id!r}')
+    return _motion(fields.stamp_ns, fields.position, fields.orientation, fields.linear,
+                   fields.angular)
+
+
+def _motion(stamp_ns: int, position, orientation, linear, angular) -> OdometryMotion:
+    values = position + orientation + linear + angular
     if not all(map(math.isfinite, values)):
         raise MessageError(f'odometry has non-finite values: {values}')
-    quaternion_norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+    x, y, z, w = orientation
+    quaternion_norm = math.sqrt(x * x + y * y + z * z + w * w)
     if quaternion_norm < 1e-9:
         raise MessageError('odometry orientation is a zero quaternion')
     scale = 1.0 / quaternion_norm
-    orientation = (o.x * scale, o.y * scale, o.z * scale, o.w * scale)
-    velocity = rotate(rotation_from_quaternion(orientation), (linear.x, linear.y, linear.z))
-    stamp = msg.header.stamp
-    return OdometryMotion(stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec,
-                          (p.x, p.y, p.z), velocity, orientation,
-                          (angular.x, angular.y, angular.z))
+    unit = (x * scale, y * scale, z * scale, w * scale)
+    velocity = rotate(rotation_from_quaternion(unit), tuple(linear))
+    return OdometryMotion(stamp_ns, tuple(position), velocity, unit, tuple(angular))
 
 
 # -- /reference --------------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from quad_common.stamps import stamp_to_nanoseconds
 from quad_control.config import ControllerGains, ControllerNodeConfig
 from quad_control.controller import SE3Controller
 from quad_control.conversions import (control_status_msg, fill_reference_odometry,
-                                      fill_tracking_error, motion_from_odometry)
+                                      fill_tracking_error, motion_from_odometry_data, set_stamp)
 from quad_control.reference import ControlMode, ReferenceSchedule
 from quad_control.status import ControlStatusReport, TrackingStatistics
 from quad_sim.conversions import MessageError
@@ -81,7 +81,9 @@ class ControllerNode(Node):
         self._status_pub = self.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
-        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM)
+        # Raw: the fields are read from the bytes (motion_from_odometry_data, 2 us) instead of
+        # deserializing a whole Odometry (37 us) on the critical path of every step.
+        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM, raw=True)
         self._publish_status()
 
     def _build_messages(self) -> None:
@@ -123,23 +125,20 @@ class ControllerNode(Node):
                 self.get_logger().warning(self._message)
         self._publish_status()
 
-    def _on_odometry(self, msg: Odometry) -> None:
+    def _on_odometry(self, data: bytes) -> None:
         try:
-            self._control(msg)
+            self._control(data)
         except Exception:
             # SIGINT/SIGTERM can shut the context down in the middle of this callback; its next
             # publish then fails, which is the shutdown, not an error worth a traceback.
             if self.context.ok():
                 raise
 
-    def _control(self, msg: Odometry) -> None:
+    def _control(self, data: bytes) -> None:
         try:
-            if msg.header.frame_id != self.config.map_frame:
-                raise MessageError(f'odometry frame {msg.header.frame_id!r} is not '
-                                   f'{self.config.map_frame!r}')
-            motion = motion_from_odometry(msg)
+            motion = motion_from_odometry_data(data, self.config.map_frame)
         except MessageError as error:
-            self._reject_odometry(msg.header.stamp, str(error))
+            self._reject_odometry(str(error))
             return
         stamp_ns = motion.stamp_ns
         reference = self.schedule.reference_at(stamp_ns * 1e-9, motion.position,
@@ -148,7 +147,7 @@ class ControllerNode(Node):
                                                 motion.orientation, motion.angular_velocity,
                                                 reference)
         command = self._command_msg
-        command.header.stamp = msg.header.stamp
+        set_stamp(command.header, stamp_ns)
         command.rotor_speeds = output.rotor_speeds
         self._command_pub.publish(command)
         # The simulator can step now; the rest only reports.
@@ -181,12 +180,11 @@ class ControllerNode(Node):
         if changed or stamp_ns >= self._status_due_ns:
             self._publish_status()
 
-    def _reject_odometry(self, stamp, error: str) -> None:
+    def _reject_odometry(self, error: str) -> None:
         """Warn (log and status) when the reason changes, not for every bad message."""
         if error != self._odometry_error:
             self._odometry_error = error
-            self._message = (f'no command for the odometry at '
-                             f'{stamp_to_nanoseconds(stamp) * 1e-9:.3f} s: {error}')
+            self._message = f'no command for an odometry message: {error}'
             self.get_logger().warning(self._message)
             self._publish_status()
 
