@@ -21,10 +21,11 @@ from quad_bringup.graph import subscription_qos, topic_types, wait_for_publisher
 from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
                                    message_class, message_from_yaml, message_to_yaml)
 
-# [s] `list` listens for discovery at least DISCOVERY_MIN_S (no ros2 daemon keeps a graph cache
-# here), then until nothing new showed up for DISCOVERY_SETTLE_S.
+# [s] `list` listens for discovery (no ros2 daemon keeps a graph cache here) until another node
+# has shown up and nothing new for DISCOVERY_SETTLE_S, and at least DISCOVERY_MIN_S; at most
+# --spin-time (an empty graph waits that long).
 DISCOVERY_MIN_S = 1.5
-DISCOVERY_SETTLE_S = 0.5
+DISCOVERY_SETTLE_S = 1.0
 # [s] how long `pub` keeps its publisher alive after the last message so reliable delivery ends.
 DEFAULT_KEEP_ALIVE_S = 0.3
 
@@ -67,7 +68,8 @@ def discovered_topics(node, executor, max_wait_s: float) -> dict:
         spin_for(executor, 0.1)
         current = topic_types(node)
         now = time.monotonic()
-        if current != known:
+        others = len(node.get_node_names_and_namespaces()) > 1
+        if current != known or not others:
             known, quiet_since = current, now
         elif now - quiet_since >= DISCOVERY_SETTLE_S and now - start >= DISCOVERY_MIN_S:
             break

@@ -62,8 +62,8 @@ def header_stamp_ns(data) -> int:
 def odometry_fields(data) -> OdometryFields:
     """The stamp, frames, pose and twist of a serialized nav_msgs/Odometry; CdrError if the
     bytes are too short or malformed."""
-    stamp_ns = header_stamp_ns(data)
     try:
+        stamp_ns = header_stamp_ns(data)
         order = _byte_order(data)
         frame_id, offset = _string(data, order, ENCAPSULATION_SIZE + 8)
         child_frame_id, offset = _string(data, order, offset)
@@ -73,8 +73,8 @@ def odometry_fields(data) -> OdometryFields:
         twist = struct.unpack_from(order + '6d', data, offset)
         end = offset + 8 * (6 + COVARIANCE_SIZE)
         if len(data) < end:
-            raise CdrError(f'{len(data)} bytes, the twist covariance ends at byte {end}')
-    except (IndexError, struct.error, UnicodeDecodeError) as error:
+            raise CdrError(f'{len(data)} bytes, but the twist covariance ends at byte {end}')
+    except (CdrError, IndexError, struct.error, UnicodeDecodeError) as error:
         raise CdrError(f'not a serialized nav_msgs/Odometry: {error}') from None
     return OdometryFields(stamp_ns, frame_id, child_frame_id, pose[:3], pose[3:], twist[:3],
                           twist[3:])
