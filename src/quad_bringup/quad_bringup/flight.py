@@ -169,21 +169,22 @@ def _summary(report: dict, out_dir) -> str:
     def ms(value):
         return 'n/a' if not value else f'{1e3 * value:.1f} ms'
 
-    def cm(value):
-        return 'n/a' if value is None else f'{100 * value:.2f} cm'
+    def mm(value):
+        return 'n/a' if value is None else f'{1e3 * value:.3f} mm'
 
     def number(value, unit, digits=2):
         return 'n/a' if value is None else f'{value:.{digits}f} {unit}'
     stages = ', '.join(f'{name.replace("_", " ")} {ms(timings[name])}' for name in (
-        'map', 'search', 'pruning', 'min_snap', 'time_optimization', 'feasibility', 'repair'))
+        'search', 'pruning', 'min_snap', 'time_optimization', 'feasibility', 'repair'))
     return '\n'.join([
         f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
         + (f': {report["failure"]}' if report['failure'] else ''),
-        f'  planning chain {ms(timings.get("total"))} ({stages})',
+        f'  planning chain {ms(timings.get("total_without_map"))} for the goal ({stages}); '
+        f'map {ms(timings["map"])} at start-up',
         f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '
         f'trajectory {number(report["trajectory_duration_s"], "s")}',
-        f'  tracking error RMS {cm(report["tracking_error_rms_m"])}, max '
-        f'{cm(report["tracking_error_max_m"])}; min clearance {cm(report["min_clearance_m"])}',
+        f'  tracking error RMS {mm(report["tracking_error_rms_m"])}, max '
+        f'{mm(report["tracking_error_max_m"])}; min clearance {mm(report["min_clearance_m"])}',
         f'  flight: {number(report["flight_sim_time_s"], "s")} sim in '
         f'{number(report["flight_wall_time_s"], "s")} wall (real-time factor '
         f'{number(report["real_time_factor"], "", 1).strip()}), final position '
