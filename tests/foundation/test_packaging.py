@@ -51,3 +51,18 @@ def test_ci_runs_the_readme_test_command():
              if line.strip() and not line.startswith('#')]
     assert lines[-1] == 'make test'
     assert 'make test' in (REPOSITORY / 'README.md').read_text()
+
+
+TOOLS = sorted(name for name in SCRIPTS if not name.endswith('-node'))
+
+
+@pytest.mark.parametrize('script', TOOLS)
+def test_tool_usage_errors_are_one_line_with_exit_code_2(script):
+    import subprocess
+    executable = str(pathlib.Path(sys.prefix) / 'bin' / script)
+    bad = subprocess.run([executable, '--no-such-option'], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 2, bad.stderr
+    assert bad.stderr.startswith(f'{script}: ') and len(bad.stderr.strip().splitlines()) == 1
+    helped = subprocess.run([executable, '--help'], capture_output=True, text=True, timeout=60)
+    assert helped.returncode == 0 and 'usage:' in helped.stdout

@@ -30,6 +30,7 @@ def test_separate_processes_fly_record_and_leave_no_orphans(tmp_path):
                                         'quad_sim', 'quad_recorder'}
     assert_no_survivors(report)
     assert report['bag']['lost_messages'] == {}, 'the recorder lost messages'
+    assert report['odom_messages_lost'] == 0
     messages = bag_messages(tmp_path / 'bag')
     assert not [topic for topic in GRAPH_TOPICS if not messages.get(topic)]
     trajectory = messages['/trajectory'][-1][1]

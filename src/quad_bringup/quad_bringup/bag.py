@@ -6,7 +6,6 @@
 `play` republishes the recorded bytes with the recorded timing (scaled by --rate) and the QoS the
 recorded publishers offered, so a recorded flight replays into RViz, Foxglove or the nodes.
 """
-import argparse
 import dataclasses
 import pathlib
 import sys
@@ -17,6 +16,7 @@ from rosbags.rosbag2 import Reader, ReaderError
 
 from quad_bringup.graph import publisher_qos
 from quad_bringup.messages import MessageTypeError, message_class
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 
 class BagError(ValueError):
@@ -158,7 +158,7 @@ def _replay(reader, connections, publishers, rate, should_stop) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='quad-bag', description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog='quad-bag', description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest='command', required=True)
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag')
@@ -168,15 +168,14 @@ def main(argv=None) -> int:
     player.add_argument('--topics', nargs='+', help='play only these topics')
     player.add_argument('--wait-s', type=float, default=1.0,
                         help='[s] discovery time before the first message')
-    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
+        args = parser.parse_args(sys.argv[1:] if argv is None else argv)
         if args.command == 'info':
             print(format_summary(summarize(args.bag)))
             return 0
         return _play_main(args)
-    except BagError as error:
-        print(f'quad-bag: {error}', file=sys.stderr)
-        return 2
+    except (UsageError, BagError) as error:
+        return bad_input('quad-bag', error)
 
 
 def _play_main(args) -> int:

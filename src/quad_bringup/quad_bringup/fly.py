@@ -16,8 +16,7 @@ import signal
 import sys
 
 from quad_bringup.mission import MissionError, build_mission, write_parameters
-
-EXIT_BAD_INPUT = 2
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 
 class Interrupted(BaseException):
@@ -29,9 +28,9 @@ def _interrupt(signum, frame):
 
 
 def parse_arguments(argv):
-    parser = argparse.ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog='\n'.join(__doc__.splitlines()[6:]))
+    parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
+                            formatter_class=argparse.RawDescriptionHelpFormatter,
+                            epilog='\n'.join(__doc__.splitlines()[6:]))
     parser.add_argument('--world', help='world JSON (default config/worlds/default.json)')
     parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='[m] start (default: the world file\'s)')
@@ -57,14 +56,13 @@ def parse_arguments(argv):
 
 
 def main(argv=None) -> int:
-    args = parse_arguments(sys.argv[1:] if argv is None else argv)
     try:
+        args = parse_arguments(sys.argv[1:] if argv is None else argv)
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
                                 args.record, args.in_process, args.realtime, args.params,
                                 args.wait_for_goal)
-    except MissionError as error:
-        print(f'quad-fly: {error}', file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except (UsageError, MissionError) as error:
+        return bad_input('quad-fly', error)
     from quad_bringup.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

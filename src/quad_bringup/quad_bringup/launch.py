@@ -2,7 +2,6 @@
 script with --ros-args --params-file, or all in this process on the orchestrator's executor."""
 from __future__ import annotations
 
-import os
 import pathlib
 
 from quad_bringup.mission import Mission, NODE_NAMES, parameter_files
@@ -13,13 +12,6 @@ from quad_common import names
 SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
            names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
 LOG_DIR = 'logs'
-# The lock-step loop is the sim and the controller answering each other; every other process of
-# the graph (planner, trajectory server, recorder, the orchestrator) works off its critical path.
-# On a machine with few cores they run at a lower priority so that they take idle time rather than
-# delay a step: measured on 2 cores, the separate-process graph's real-time factor rose from 2.95
-# to 3.48 with the others at nice 10.
-LOCK_STEP_NODES = (names.SIM_NODE, names.CONTROLLER_NODE)
-OFF_PATH_NICENESS = 10
 
 
 class GraphStartError(RuntimeError):
@@ -44,21 +36,18 @@ class ProcessGraph:
             for node_name in NODE_NAMES:
                 self.nodes.append(NodeProcess(
                     node_name, SCRIPTS[node_name], ros_arguments(mission, node_name, generated),
-                    log_dir / f'{node_name}.log', env,
-                    0 if node_name in LOCK_STEP_NODES else OFF_PATH_NICENESS))
+                    log_dir / f'{node_name}.log', env))
             if mission.record:
                 self.recorder = NodeProcess(
                     RECORDER_NODE, 'quad-record',
                     ['-o', mission.bag_path, '--use-sim-time'],
-                    log_dir / f'{RECORDER_NODE}.log', env, OFF_PATH_NICENESS)
+                    log_dir / f'{RECORDER_NODE}.log', env)
         except FileNotFoundError as error:
             self.stop()
             raise GraphStartError(str(error)) from None
 
     def add_to(self, executor) -> None:
-        """No node runs in this process; the orchestrator itself steps off the critical path
-        now that every child is started (with the priority it needs)."""
-        os.nice(OFF_PATH_NICENESS)
+        """Nothing runs in this process."""
 
     def failure(self):
         """Why the graph is broken (a process has exited), or None."""

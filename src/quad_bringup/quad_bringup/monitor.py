@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
                            TrajectoryStatus)
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from quad_bringup.monitor_criteria import SettleCriteria
@@ -47,6 +48,10 @@ class OdometryStream:
     def __init__(self):
         self.data = []
         self.latest_ns = None
+        self.lost = 0  # messages the middleware reports lost before they were taken
+
+    def note_lost(self, info) -> None:
+        self.lost = info.total_count
 
     def add(self, data: bytes) -> None:
         self.data.append(data)
@@ -106,7 +111,9 @@ class FlightMonitor(Node):
         # Only /odom: every subscriber of a control-rate stream costs the lock-step loop a
         # delivery per step, and /reference is the trajectory the controller follows evaluated
         # at the /odom stamps, which the report recomputes (report.reference_samples).
-        self.create_subscription(Odometry, names.ODOM, self.odom.add, STREAM_LOSSLESS, raw=True)
+        self.create_subscription(
+            Odometry, names.ODOM, self.odom.add, STREAM_LOSSLESS, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
 
     # -- the goal ---------------------------------------------------------------------------
 

@@ -18,13 +18,8 @@ import time
 PR_SET_PDEATHSIG = 1
 
 
-def _child_setup(niceness: int):
-    """What runs in the child between fork and exec: die with the parent, lower the priority."""
-    def setup():  # pragma: no cover - runs in the child
-        ctypes.CDLL('libc.so.6', use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-        if niceness:
-            os.nice(niceness)
-    return setup
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    ctypes.CDLL('libc.so.6', use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,9 +34,7 @@ class StopTimeouts:
 class NodeProcess:
     """One console script of the venv, started with `arguments`, output into `log_path`."""
 
-    def __init__(self, name: str, script: str, arguments, log_path: pathlib.Path, env=None,
-                 niceness: int = 0):
-        """niceness: added to the child's nice value (lower priority), 0 keeps the parent's."""
+    def __init__(self, name: str, script: str, arguments, log_path: pathlib.Path, env=None):
         self.name = name
         executable = pathlib.Path(sys.prefix) / 'bin' / script
         if not executable.exists():
@@ -52,7 +45,7 @@ class NodeProcess:
         self._log = open(log_path, 'wb')
         self.process = subprocess.Popen(
             self.command, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            env=env, start_new_session=True, preexec_fn=_child_setup(niceness))
+            env=env, start_new_session=True, preexec_fn=_die_with_parent)
 
     @property
     def pid(self) -> int:

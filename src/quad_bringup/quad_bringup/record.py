@@ -4,13 +4,13 @@
 
 Stops on Ctrl-C or SIGTERM and then closes the bag (a bag exists only once closed).
 """
-import argparse
 import datetime
 import sys
 
 from rclpy.node import Node
 
 from quad_bringup.recorder import BagRecorder, RecorderError
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.node_main import run_node
 
 RECORDER_NODE = 'quad_recorder'
@@ -35,7 +35,7 @@ class RecorderNode(Node):
 
 
 def parse_arguments(argv):
-    parser = argparse.ArgumentParser(prog='quad-record', description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog='quad-record', description=__doc__.splitlines()[0])
     stamp = datetime.datetime.now().strftime('%Y_%m_%d-%H_%M_%S')
     parser.add_argument('-o', '--output', default=f'rosbag2_{stamp}',
                         help='bag directory to create (must not exist)')
@@ -47,7 +47,10 @@ def parse_arguments(argv):
 
 
 def main(argv=None) -> int:
-    args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    try:
+        args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    except UsageError as error:
+        return bad_input('quad-record', error)
     ros_args = ['quad-record']
     if args.use_sim_time:
         ros_args += ['--ros-args', '-p', 'use_sim_time:=true']

@@ -67,6 +67,8 @@ class FlightRecord:
     reached_goal: bool = False
     crashed: bool = False
     failure: str = ''
+    odom_lost: int = 0
+    """/odom messages lost before the orchestrator took them (a starved orchestrator)"""
     bag: typing.Optional[dict] = None
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
@@ -165,6 +167,7 @@ def build_report(record: FlightRecord) -> dict:
         'tracking_samples': int(errors.size),
         'min_clearance_m': float(clearance.min()) if clearance.size else None,
         'odom_samples': int(len(record.odom.stamps_ns)),
+        'odom_messages_lost': record.odom_lost,
         'flight_sim_time_s': flight_sim_s,
         'flight_wall_time_s': record.flight_wall_time_s,
         'real_time_factor': (flight_sim_s / record.flight_wall_time_s

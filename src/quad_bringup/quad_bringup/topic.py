@@ -18,6 +18,7 @@ import sys
 import time
 
 from quad_bringup.graph import subscription_qos, topic_types, wait_for_publishers
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
                                    message_class, message_from_yaml, message_to_yaml)
 
@@ -180,10 +181,10 @@ def command_pub(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog='quad-topic', description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog='\n'.join(__doc__.splitlines()[2:]))
+def build_parser() -> ArgumentParser:
+    parser = ArgumentParser(prog='quad-topic', description=__doc__.splitlines()[0],
+                            formatter_class=argparse.RawDescriptionHelpFormatter,
+                            epilog='\n'.join(__doc__.splitlines()[2:]))
     commands = parser.add_subparsers(dest='command', required=True)
     listing = commands.add_parser('list', help='topics of the running graph')
     listing.add_argument('-t', '--show-types', action='store_true')
@@ -226,18 +227,13 @@ COMMANDS = {'list': command_list, 'echo': command_echo, 'hz': command_hz, 'pub':
 
 def main(argv=None) -> int:
     from rclpy.executors import ExternalShutdownException
-    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
-    if getattr(args, 'type', None):
-        try:
-            args.type = canonical_type_name(args.type)
-        except MessageTypeError as error:
-            print(f'quad-topic: {error}', file=sys.stderr)
-            return 2
     try:
+        args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+        if getattr(args, 'type', None):
+            args.type = canonical_type_name(args.type)
         return COMMANDS[args.command](args)
-    except (TopicToolError, MessageTypeError, MessageFieldError) as error:
-        print(f'quad-topic: {error}', file=sys.stderr)
-        return 2
+    except (UsageError, TopicToolError, MessageTypeError, MessageFieldError) as error:
+        return bad_input('quad-topic', error)
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
 

@@ -14,6 +14,7 @@ import json
 import math
 import sys
 
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_planner.errors import PlanningError
 from quad_planner.occupancy import OccupancyMapError
 from quad_planner.planner import Planner
@@ -22,24 +23,14 @@ from quad_planner.search import ALGORITHMS
 from quad_planner.world import WorldFileError, load_world
 
 PROGRAM = 'quad-plan'
-EXIT_ERROR = 2
 DECIMALS = 9
 """Coordinates are printed to the nanometre: voxel centres such as 0.1 * 11.5 print as 1.15."""
 
 
-class UsageError(Exception):
-    """Bad command-line input; the message is the one line printed."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROGRAM, description='Plan a collision-free path through a world '
-                     'file (A*/Dijkstra on the inflated voxel grid, then waypoint pruning) and '
-                     'print it as JSON.')
+    parser = ArgumentParser(
+        prog=PROGRAM, description='Plan a collision-free path through a world file (A*/Dijkstra '
+        'on the inflated voxel grid, then waypoint pruning) and print it as JSON.')
     parser.add_argument('world', metavar='WORLD.json', help='world file (MEAM 620 format)')
     parser.add_argument('--start', nargs=3, type=float, metavar=('X', 'Y', 'Z'),
                         help="[m] start position (default: the world file's)")
@@ -114,8 +105,7 @@ def main(argv=None) -> int:
     try:
         document = run(sys.argv[1:] if argv is None else argv)
     except (UsageError, WorldFileError, OccupancyMapError, PlanningError) as error:
-        print(f'{PROGRAM}: {error}', file=sys.stderr)
-        return EXIT_ERROR
+        return bad_input(PROGRAM, error)
     print(json.dumps(document))
     return 0
 

@@ -20,6 +20,7 @@ import json
 import math
 import sys
 
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.config import ConfigError, load_config, read_json
 from quad_common.names import TRAJECTORY_NODE
 from quad_planner.occupancy import OccupancyMapError
@@ -34,22 +35,13 @@ from quad_trajectory.trajectory_io import (TrajectoryFileError, result_summary, 
                                            write_uav_csv)
 
 PROGRAM = 'quad-traj'
-EXIT_ERROR = 2
-
-
-class UsageError(Exception):
-    """Bad command-line input; the message is the one line printed."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROGRAM, description='Build a minimum-snap trajectory through '
-                     'waypoints (optionally with optimised segment times and a collision '
-                     'check) and print its figures as JSON.')
+    parser = ArgumentParser(
+        prog=PROGRAM, description='Build a minimum-snap trajectory through waypoints '
+        '(optionally with optimised segment times and a collision check) and print its figures '
+        'as JSON.')
     parser.add_argument('--waypoints', required=True, metavar='FILE.json',
                         help='JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]')
     parser.add_argument('--total-time', type=float, metavar='T',
@@ -124,8 +116,7 @@ def main(argv=None) -> int:
         summary = run(sys.argv[1:] if argv is None else argv)
     except (UsageError, ConfigError, TrajectoryError, TrajectoryFileError, WorldFileError,
             OccupancyMapError) as error:
-        print(f'{PROGRAM}: {error}', file=sys.stderr)
-        return EXIT_ERROR
+        return bad_input(PROGRAM, error)
     print(json.dumps(summary))
     return 0
 
