@@ -57,7 +57,10 @@ def record_graph(context, executor, path, prefix):
         stream.publish(msg)
         sent.append(msg)
         executor.spin_once(timeout_sec=0.001)
-    spin_until(executor, lambda: recorder.counts().get(f'{prefix}/odom') == 50, 10.0)
+    # The latched status arrives by its own (transient-local) path: wait for it too.
+    assert spin_until(executor, lambda: recorder.counts() == {f'{prefix}/odom': 50,
+                                                              f'{prefix}/status': 1}, 20.0), \
+        recorder.counts()
     recorder.close()
     assert lost_messages(path) == {}
     return status, sent
