@@ -4,9 +4,12 @@ rotorpy is not a dependency of the project (its MinSnap and simulator are the ba
 benchmarks compare against); install it in a venv of its own and name its interpreter with
 --rotorpy-python or ROTORPY_PYTHON.
 """
+import importlib.util
 import json
 import os
 import pathlib
+import subprocess
+import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS_DIR = ROOT / 'benchmarks' / 'results'
@@ -22,11 +25,17 @@ def write_results(name: str, results: dict) -> pathlib.Path:
 
 
 def rotorpy_python(argument=None):
-    """The interpreter with rotorpy: --rotorpy-python, else $ROTORPY_PYTHON; None (and a line
-    saying the comparison is skipped) when neither names an existing file."""
+    """An interpreter that imports rotorpy: this one if it does, else --rotorpy-python, else
+    $ROTORPY_PYTHON; None (and a line saying the comparison is skipped) otherwise."""
+    if importlib.util.find_spec('rotorpy') is not None:
+        return sys.executable
     for candidate in (argument, os.environ.get('ROTORPY_PYTHON')):
         if candidate and pathlib.Path(candidate).exists():
-            return candidate
-    print('rotorpy: no interpreter given (--rotorpy-python or ROTORPY_PYTHON): comparison '
+            env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+            probe = subprocess.run([candidate, '-c', 'import rotorpy'], capture_output=True,
+                                   env=env, timeout=120)
+            if probe.returncode == 0:
+                return candidate
+    print('rotorpy: no interpreter with it (--rotorpy-python or ROTORPY_PYTHON): comparison '
           'skipped')
     return None

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import heapq
 import itertools
-import json
 import math
 import os
 import pathlib
@@ -36,7 +35,6 @@ import time
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-RESULTS = ROOT / 'benchmarks' / 'results' / 'planner.json'
 DEFAULT_WORLD = ROOT / 'config' / 'worlds' / 'default.json'
 RESOLUTION_M = 0.1
 MARGIN_M = 0.2
@@ -46,6 +44,7 @@ COST_TOLERANCE = 1e-9  # relative: equal path costs
 SPEEDUP_TARGET = 20.0  # the requirement on the 100^3 grid
 SEARCH_BYTES_PER_VOXEL = 8 + 4 + 1 + 1  # cost, heap slot, entry direction, padded free grid
 
+from common import write_results  # noqa: E402
 from quad_planner import kernels  # noqa: E402
 from quad_planner.occupancy import OccupancyMap  # noqa: E402
 from quad_planner.pruning import prune  # noqa: E402
@@ -287,9 +286,8 @@ def main(argv=None) -> int:
         repeats = 1 if name == 'grid100' else BASELINE_REPEATS
         results['scenes'][name] = measure_scene(name, world, start, goal, repeats)
         report(name, results['scenes'][name])
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'\nwrote {RESULTS.relative_to(ROOT)}')
+    print()
+    write_results('planner', results)
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
     if 'grid100' in results['scenes'] and \
             results['scenes']['grid100']['speedup_astar'] < SPEEDUP_TARGET:

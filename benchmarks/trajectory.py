@@ -7,7 +7,7 @@ Baselines measured in the same run, reported as ratios:
 - the seed's finite-difference gradient for the analytic one in the time optimisation;
 - rotorpy's MinSnap (dense cvxopt QPs, in its own interpreter, on the same waypoints and segment
   times; its trajectory is compared with ours too), when `import rotorpy` works here or
-  --rotorpy-python / $ROTORPY_PYTHON / /work/rotorpy-venv/bin/python has it; else skipped.
+  --rotorpy-python / $ROTORPY_PYTHON names an interpreter with it; else skipped.
 
     .venv/bin/python benchmarks/trajectory.py [--rotorpy-python PATH] [--quick]
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.util
 import json
 import os
 import pathlib
@@ -29,6 +28,7 @@ import time
 
 import numpy as np
 
+from common import rotorpy_python, write_results
 from quad_planner.planner import Planner
 from quad_planner.world import load_world
 from quad_trajectory.builder import build_trajectory, initial_segment_times, warm_up
@@ -37,9 +37,7 @@ from quad_trajectory.minsnap import OSQP, MinSnapProblem, min_snap_cost, solve_m
 from quad_trajectory.time_optimization import optimize_segment_times
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-RESULTS = ROOT / 'benchmarks' / 'results' / 'trajectory.json'
 WORLD = ROOT / 'config' / 'worlds' / 'default.json'
-DEFAULT_ROTORPY_PYTHON = '/work/rotorpy-venv/bin/python'
 WAYPOINT_COUNTS = (10, 30, 100, 300, 1000)
 ROTORPY_COUNTS = (10, 30, 100)  # cvxopt's dense QPs: 100 waypoints take seconds already
 QUICK_COUNTS = (10, 30, 100)
@@ -218,19 +216,6 @@ def shipped_worlds(config: TrajectoryConfig) -> dict:
     return rows
 
 
-def rotorpy_python(argument):
-    if importlib.util.find_spec('rotorpy') is not None:
-        return sys.executable
-    for candidate in (argument, os.environ.get('ROTORPY_PYTHON'), DEFAULT_ROTORPY_PYTHON):
-        if candidate and pathlib.Path(candidate).exists():
-            env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
-            probe = subprocess.run([candidate, '-c', 'import rotorpy'], capture_output=True,
-                                   env=env, timeout=120)
-            if probe.returncode == 0:
-                return candidate
-    return None
-
-
 def compare_with_rotorpy(python: str, counts, rng) -> list:
     rows = []
     env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
@@ -302,9 +287,7 @@ def main(argv=None) -> int:
     else:
         print(f'rotorpy MinSnap ({python}; same waypoints and segment times, 4 axes each):')
         results['rotorpy'] = compare_with_rotorpy(python, ROTORPY_COUNTS, rng)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {RESULTS.relative_to(ROOT)}')
+    write_results('trajectory', results)
     return 0
 
 
