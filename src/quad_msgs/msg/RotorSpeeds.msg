@@ -11,6 +11,9 @@
 #   rotor_speeds[2]  rotor 3, on -x (back),  spins clockwise
 #   rotor_speeds[3]  rotor 4, on -y (right), spins counter-clockwise
 # so that the yaw moment is k_M * (w1^2 - w2^2 + w3^2 - w4^2) about +z.
+# For the X layout (rotor_layout 'x', rotorpy's Crazyflie numbering): [0] front-left (+x, +y),
+# [1] front-right (+x, -y), [2] back-right (-x, -y), [3] back-left (-x, +y), spinning
+# clockwise, counter-clockwise, clockwise, counter-clockwise seen from above.
 
 std_msgs/Header header
 
