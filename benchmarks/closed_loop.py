@@ -36,7 +36,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
 
-from common import rotorpy_python, write_results  # noqa: E402
+from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
 from quad_control.closed_loop import fly  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
@@ -170,12 +170,7 @@ def rotorpy_benchmark(python: str) -> dict:
                       'x_dddot': f.jerk, 'x_ddddot': f.snap, 'yaw': f.yaw,
                       'yaw_dot': f.yaw_rate})
     job = {'flats': flats, 'period': period, 'hover': params.hover_rotor_speed}
-    env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
-    done = subprocess.run([python, '-c', ROTORPY_RUNNER], input=json.dumps(job), text=True,
-                          capture_output=True, env=env, timeout=900)
-    if done.returncode != 0:
-        raise RuntimeError(f'rotorpy run failed: {done.stderr.strip().splitlines()[-1:]}')
-    theirs = json.loads(done.stdout)
+    theirs = run_rotorpy(python, ROTORPY_RUNNER, job, timeout_s=900)
     errors = np.array(theirs['errors'])
     result = {'rate_hz': ROTORPY_RATE_HZ, 'quad_wall_s': wall, 'rotorpy_wall_s':
               theirs['elapsed_s'], 'speedup': theirs['elapsed_s'] / wall,

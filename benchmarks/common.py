@@ -24,6 +24,25 @@ def write_results(name: str, results: dict) -> pathlib.Path:
     return path
 
 
+class RotorpyError(RuntimeError):
+    """A script run in rotorpy's interpreter failed; the message is its last stderr line."""
+
+
+def _foreign_environment() -> dict:
+    """This environment without PYTHONPATH, so another venv's interpreter sees only its own."""
+    return {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+
+
+def run_rotorpy(python: str, script: str, job: dict, timeout_s: float) -> dict:
+    """Run `script` with `python` (an interpreter that has rotorpy), `job` as JSON on stdin;
+    the JSON it prints, or RotorpyError."""
+    done = subprocess.run([python, '-c', script], input=json.dumps(job), text=True,
+                          capture_output=True, env=_foreign_environment(), timeout=timeout_s)
+    if done.returncode != 0:
+        raise RotorpyError(f'rotorpy run failed: {done.stderr.strip().splitlines()[-1:]}')
+    return json.loads(done.stdout)
+
+
 def rotorpy_python(argument=None):
     """An interpreter that imports rotorpy: this one if it does, else --rotorpy-python, else
     $ROTORPY_PYTHON; None (and a line saying the comparison is skipped) otherwise."""
@@ -31,9 +50,8 @@ def rotorpy_python(argument=None):
         return sys.executable
     for candidate in (argument, os.environ.get('ROTORPY_PYTHON')):
         if candidate and pathlib.Path(candidate).exists():
-            env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
             probe = subprocess.run([candidate, '-c', 'import rotorpy'], capture_output=True,
-                                   env=env, timeout=120)
+                                   env=_foreign_environment(), timeout=120)
             if probe.returncode == 0:
                 return candidate
     print('rotorpy: no interpreter with it (--rotorpy-python or ROTORPY_PYTHON): comparison '

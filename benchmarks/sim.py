@@ -22,7 +22,6 @@ Prints the figures and writes benchmarks/results/sim.json.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import pathlib
@@ -33,7 +32,7 @@ import time
 
 import numpy as np
 
-from common import rotorpy_python, write_results
+from common import rotorpy_python, run_rotorpy, write_results
 from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
 from quad_sim.state import VehicleState
@@ -105,12 +104,7 @@ def fly_quad_sim(params, commands, period, config):
 def fly_rotorpy(python, params, commands, period, aero, tight):
     job = dict(commands=commands.tolist(), period=period, aero=aero, tight=tight,
                start=list(START), hover=params.hover_rotor_speed)
-    env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
-    done = subprocess.run([python, '-c', ROTORPY_RUNNER], input=json.dumps(job), text=True,
-                          capture_output=True, env=env, timeout=600)
-    if done.returncode != 0:
-        raise RuntimeError(f'rotorpy run failed: {done.stderr.strip().splitlines()[-1:]}')
-    result = json.loads(done.stdout)
+    result = run_rotorpy(python, ROTORPY_RUNNER, job, timeout_s=600)
     return result['elapsed_s'], np.array(result['positions']), np.array(result['orientation'])
 
 

@@ -17,18 +17,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import pathlib
 import platform
 import statistics
-import subprocess
 import sys
 import time
 
 import numpy as np
 
-from common import rotorpy_python, write_results
+from common import RotorpyError, rotorpy_python, run_rotorpy, write_results
 from quad_planner.planner import Planner
 from quad_planner.world import load_world
 from quad_trajectory.builder import build_trajectory, initial_segment_times, warm_up
@@ -218,7 +216,6 @@ def shipped_worlds(config: TrajectoryConfig) -> dict:
 
 def compare_with_rotorpy(python: str, counts, rng) -> list:
     rows = []
-    env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
     for count in counts:
         waypoints = random_walk(count, rng)
         times = times_at_speed(waypoints)
@@ -231,12 +228,11 @@ def compare_with_rotorpy(python: str, counts, rng) -> list:
         # solve the same problem (rotorpy imposes C4, our optimum is C6).
         job = {'points': waypoints.tolist(), 'v_avg': AVERAGE_SPEED, 'v_max': 1e3,
                'repeats': 1 if count >= 100 else 3, 'times': sample_times.tolist()}
-        done = subprocess.run([python, '-c', ROTORPY_RUNNER], input=json.dumps(job), text=True,
-                              capture_output=True, env=env, timeout=1800)
-        if done.returncode != 0:
-            print(f'  rotorpy failed: {done.stderr.strip().splitlines()[-1:]}')
+        try:
+            answer = run_rotorpy(python, ROTORPY_RUNNER, job, timeout_s=1800)
+        except RotorpyError as error:
+            print(f'  {error}')
             return rows
-        answer = json.loads(done.stdout)
         theirs = min(answer['elapsed_s'])
         difference = float(np.abs(np.array(answer['positions'])
                                   - trajectory.evaluate(sample_times)[:, :3]).max())
