@@ -19,11 +19,12 @@ from quad_bringup.recorder import lost_messages
 from quad_bringup.report import (FlightRecord, StreamSamples, build_report,
                                  reference_samples, write_plots, write_report)
 from quad_common import names
+from quad_common.cli import bad_input
 from quad_common.ros_env import configure_ros_environment
 from quad_planner.conversions import path_from_msg
 from quad_trajectory.conversions import trajectory_from_msg
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
 SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
 CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the timeouts
@@ -217,8 +218,7 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
             graph = (InProcessGraph(mission, generated_params, context) if mission.in_process
                      else ProcessGraph(mission, generated_params))
         except GraphStartError as error:
-            print(f'quad-fly: {error}', flush=True)
-            return EXIT_BAD_INPUT
+            return bad_input('quad-fly', error)
         monitor = FlightMonitor(mission.goal, mission.criteria, context=context)
         executor.add_node(monitor)
         graph.add_to(executor)
