@@ -37,15 +37,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
 
 from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
-from quad_control.closed_loop import fly  # noqa: E402
+from quad_bringup.closed_loop import fly  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
-from quad_control.flat_outputs import TrajectoryEvaluator  # noqa: E402
-from quad_sim.params import CrazyflieParams  # noqa: E402
+from quad_model.flat_outputs import TrajectoryEvaluator  # noqa: E402
+from quad_model.vehicle import load_vehicle  # noqa: E402
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig  # noqa: E402
-from quad_sim.state import VehicleState  # noqa: E402
-from tests.quad_control.references import (rotorpy_vehicle_and_gains,  # noqa: E402
+from quad_model.state import VehicleState  # noqa: E402
+from tests.quad_control.references import (crazyflie_vehicle_and_gains,  # noqa: E402
                                            square_trajectory)
+
+MEAM620 = load_vehicle('meam620')
 
 BIN = pathlib.Path(sys.executable).parent
 CONTROL_RATE_HZ = 500.0
@@ -114,7 +116,7 @@ def per_call_us(function, count=5000) -> float:
 
 
 def core_benchmark() -> dict:
-    params = CrazyflieParams()
+    params = MEAM620
     config = SimulatorConfig(physics_rate_hz=1000.0, ground=False)
     result = {}
     for law in ('geometric', 'seed'):
@@ -158,7 +160,7 @@ def step_parts(params, config) -> dict:
 # -- 2. rotorpy side by side -------------------------------------------------------------------
 
 def rotorpy_benchmark(python: str) -> dict:
-    params, gains = rotorpy_vehicle_and_gains()  # config/controller_rotorpy.yaml
+    params, gains = crazyflie_vehicle_and_gains()  # config/controller_rotorpy.yaml
     config = SimulatorConfig(physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=True)
     wall, log = timed_flight(params, gains, config, ROTORPY_RATE_HZ)
     evaluator = TrajectoryEvaluator(square_trajectory())
@@ -321,8 +323,8 @@ def ping_pong(seconds: float, env: dict) -> float:
 def square_message(start_s: float):
     """The square 1 m up (ROS_START) as a PolynomialTrajectory starting at `start_s`."""
     from quad_common.stamps import seconds_to_stamp
-    from quad_trajectory.conversions import trajectory_to_msg
-    from quad_trajectory.polynomial import PiecewisePolynomial
+    from quad_common.trajectories import trajectory_to_msg
+    from quad_model.polynomial import PiecewisePolynomial
     trajectory = square_trajectory()
     coefficients = trajectory.coefficients.copy()
     coefficients[:, :3, 0] += ROS_START

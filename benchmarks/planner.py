@@ -46,10 +46,10 @@ SEARCH_BYTES_PER_VOXEL = 8 + 4 + 1 + 1  # cost, heap slot, entry direction, padd
 
 from common import write_results  # noqa: E402
 from quad_planner import kernels  # noqa: E402
-from quad_planner.occupancy import OccupancyMap  # noqa: E402
+from quad_world.occupancy import OccupancyMap  # noqa: E402
 from quad_planner.pruning import prune  # noqa: E402
 from quad_planner.search import plan  # noqa: E402
-from quad_planner.world import Block, World, load_world  # noqa: E402
+from quad_world.world import Block, World, load_world  # noqa: E402
 
 
 # -- scenes ---------------------------------------------------------------------------------------

@@ -33,12 +33,13 @@ import time
 import numpy as np
 
 from common import rotorpy_python, run_rotorpy, write_results
-from quad_sim.params import CrazyflieParams
+from quad_model.vehicle import load_vehicle
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
-from quad_sim.state import VehicleState
+from quad_model.state import VehicleState
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-VEHICLE = ROOT / 'config' / 'vehicles' / 'crazyflie_rotorpy.yaml'
+MEAM620 = load_vehicle('meam620')
+
+VEHICLE = 'crazyflie'
 FLIGHT_S = 10.0
 START = (0.0, 0.0, 1.0)
 # Relative rotor speed changes [-]: a constant climb, a common heave sinusoid (amplitude, Hz) and
@@ -75,7 +76,7 @@ json.dump({'elapsed_s': elapsed, 'positions': positions,
 '''
 
 
-def command_sequence(params: CrazyflieParams, rate_hz: float) -> np.ndarray:
+def command_sequence(params, rate_hz: float) -> np.ndarray:
     """(n, 4) rotor speeds [rad/s] of the flight at `rate_hz`, zero-order held."""
     times = np.arange(round(FLIGHT_S * rate_hz)) / rate_hz
     phases = 2 * math.pi * np.outer(times, FREQUENCIES)
@@ -116,12 +117,12 @@ def main(argv=None) -> int:
     parser.add_argument('--ros-seconds', type=float, default=5.0,
                         help='[s] wall time of each lock-step measurement')
     args = parser.parse_args(argv)
-    params = CrazyflieParams.from_yaml(VEHICLE)
+    params = load_vehicle(VEHICLE)
     rotorpy = rotorpy_python(args.rotorpy_python)
-    results = {'flight_s': FLIGHT_S, 'vehicle': str(VEHICLE.relative_to(ROOT)),
+    results = {'flight_s': FLIGHT_S, 'vehicle': VEHICLE,
                'machine': platform.processor() or platform.machine(),
                'python': platform.python_version(), 'cases': []}
-    lag = SimulatorConfig(motor_lag=True, ground=False)
+    lag = SimulatorConfig(motor_lag=True, drag=False, ground=False)
     lag_drag = SimulatorConfig(motor_lag=True, drag=True, ground=False)
     for rate in (100.0, 500.0):
         commands = command_sequence(params, rate)
@@ -254,7 +255,7 @@ def _echo_against(command, seconds: float):
     try:
         answer = RotorSpeeds()
         answer.header.frame_id = 'base_link'
-        answer.rotor_speeds = [CrazyflieParams().hover_rotor_speed] * 4
+        answer.rotor_speeds = [MEAM620.hover_rotor_speed] * 4
         publisher = node.create_publisher(RotorSpeeds, names.CMD_ROTOR_SPEEDS, STREAM)
         count, statuses = [0], []
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from common import RotorpyError, rotorpy_python, run_rotorpy, write_results
 from quad_planner.planner import Planner
-from quad_planner.world import load_world
+from quad_world.world import load_world
 from quad_trajectory.builder import build_trajectory, initial_segment_times, warm_up
 from quad_trajectory.config import FINITE_DIFFERENCE, TrajectoryConfig
 from quad_trajectory.minsnap import OSQP, MinSnapProblem, min_snap_cost, solve_min_snap

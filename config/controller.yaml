@@ -3,9 +3,10 @@
 # Every key is a field of quad_control.config.ControllerGains or ControllerNodeConfig (units and
 # meaning there); per-axis lists are x, y, z (world frame for position, body frame for attitude).
 # Gains: translational poles ~4 rad/s (x, y) and ~5.5 rad/s (z), attitude 25 rad/s (roll, pitch)
-# and 10 rad/s (yaw), damping 0.9, for the lag-free MEAM 620 vehicle. For rotorpy's vehicle with
-# its 72 ms motor lag use config/controller_rotorpy.yaml (see quad_control/config.py);
-# tests/quad_control/test_stability.py checks both.
+# and 10 rad/s (yaw), damping 0.9, for the lag-free 'meam620' vehicle. For the 'crazyflie' preset
+# with its 72 ms motor lag, config/controller_crazyflie.yaml holds the gains (quad-fly --vehicle
+# crazyflie applies it; see quad_control/config.py); tests/quad_control/test_stability.py checks
+# both.
 quad_control:
   ros__parameters:
     law: geometric                   # 'geometric' (Lee 2010 + feed-forward) or 'seed' (eq. (15))
@@ -18,7 +19,8 @@ quad_control:
     max_tilt: 1.0472           # [rad] (60 deg) largest tilt of the desired thrust axis
     min_force_norm: 1.0e-3     # [m/s^2] below: keep the current thrust axis (free fall)
     min_heading_norm: 1.0e-3   # [-] below |b3_d x c1|: heading from the current body x axis
-    vehicle_file: ''           # YAML of CrazyflieParams; '' = built-in MEAM 620 Crazyflie
+    vehicle: meam620           # preset (config/vehicles/) or vehicle file; = the simulated one
+    require_vehicle_description: true  # command only once /vehicle_description came and matches
     map_frame: map
     base_frame: base_link
     status_period_s: 1.0       # [s] sim time between periodic /control/status messages

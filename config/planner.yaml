@@ -1,10 +1,12 @@
 # Parameters of the quad_planner node (quad-planner-node), ROS 2 --params-file format:
 #   quad-planner-node --ros-args --params-file config/planner.yaml
 # Every key is a field of quad_planner.config.PlannerConfig (units and meaning there). The CLI
-# quad-plan takes the same options as flags. Relative paths are from the working directory.
+# quad-plan takes the same options as flags. Relative paths are from the working directory. The
+# planner is the one home of the map's resolution and margin: it shares the inflated map on
+# /occupancy_map, and the trajectory server checks against that.
 quad_planner:
   ros__parameters:
-    world_file: config/worlds/default.json  # world JSON (MEAM 620 / rotorpy format); required
+    world_file: default     # world JSON file, or a shipped world's name (config/worlds/)
     resolution: 0.0         # [m] voxel edge; 0 = the world file's "resolution", else 0.1
     margin: -1.0            # [m] obstacle inflation; negative = the world file's "margin", else 0.2
     algorithm: astar        # astar (Euclidean heuristic) | dijkstra (zero heuristic), same cost

@@ -1,7 +1,8 @@
 # Parameters of the quad_sim node (quad-sim-node), ROS 2 --params-file format:
 #   quad-sim-node --ros-args --params-file config/sim.yaml
 # Every key is a field of quad_sim.config.SimNodeConfig (units and meaning there); the values
-# below are its defaults. The vehicle constants are not here but in config/vehicles/*.yaml.
+# below are its defaults. The vehicle constants are not here but in config/vehicles/*.yaml; the sim
+# publishes its vehicle on /vehicle_description for the other nodes to check against.
 quad_sim:
   ros__parameters:
     control_rate_hz: 500.0     # [Hz] /odom rate; one lock-step round trip per period
@@ -14,9 +15,9 @@ quad_sim:
     initial_position: []       # [m] x, y, z; [] = the world file's start (else origin, floor)
     initial_yaw: 0.0           # [rad]
     start_hovering: true       # rotors start at the hover speed when airborne (motor lag)
-    world_file: ''             # world JSON, e.g. config/worlds/default.json; '' = floor z = 0 only
-    vehicle_file: ''           # '' = built-in MEAM 620 values (= vehicles/crazyflie_meam620.yaml)
-    motor_lag: false           # first-order motor lag (vehicle motor_time_constant > 0)
-    drag: false                # linear body drag (vehicle drag_coefficient_xy/z)
+    world_file: ''             # world JSON file or shipped name (default, ...); '' = floor z = 0 only
+    vehicle: meam620           # preset (config/vehicles/: meam620, crazyflie) or vehicle file
+    motor_lag: true            # model the vehicle's motor lag, if it has one
+    drag: true                 # model the vehicle's drag, if it has one
     ground: true               # the floor stops a descent
     status_period_s: 1.0       # [s] /sim/status period besides every change

@@ -1,7 +1,7 @@
 # Parameters of the quad_trajectory node (quad-trajectory-node), ROS 2 --params-file format:
 #   quad-trajectory-node --ros-args --params-file config/trajectory.yaml
 # Every key is a field of quad_trajectory.config.TrajectoryConfig (units and meaning there); the
-# values are its defaults except world_file. The CLI reads the same section with
+# values are its defaults. The CLI reads the same section with
 # `quad-traj --config config/trajectory.yaml`. Relative paths are from the working directory.
 quad_trajectory:
   ros__parameters:
@@ -35,10 +35,8 @@ quad_trajectory:
     # Collision check and repair against the inflated map
     collision_sample_fraction: 0.25  # [voxels] sample spacing along the path
     max_repair_rounds: 8         # midpoint-insertion rounds before reporting ERROR_COLLISION
-    world_file: config/worlds/default.json  # '' = no collision check
-    map_resolution_m: 0.0        # [m] 0 = the world file's, else 0.1 (as quad_planner)
-    map_margin_m: -1.0           # [m] negative = the world file's, else 0.2 (as quad_planner)
-    vehicle_file: ''             # '' = quad_sim's built-in Crazyflie (config/vehicles/*.yaml)
+    collision_check: true        # against the planner's /occupancy_map (its resolution, margin)
+    vehicle: meam620             # preset or vehicle file for the limits; = the simulated one
     # Node
     start_delay_s: 0.5           # [s] /trajectory starts this long after it is published
     path_sample_step_s: 0.05     # [s] time step of the /trajectory_path samples

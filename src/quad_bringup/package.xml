@@ -9,17 +9,22 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>quad_common</exec_depend>
+  <exec_depend>quad_config</exec_depend>
+  <exec_depend>quad_control</exec_depend>
+  <exec_depend>quad_model</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
   <exec_depend>quad_planner</exec_depend>
-  <exec_depend>quad_trajectory</exec_depend>
-  <exec_depend>quad_control</exec_depend>
   <exec_depend>quad_sim</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>quad_trajectory</exec_depend>
+  <exec_depend>quad_world</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -8,7 +8,13 @@
   <license>MIT</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>quad_config</exec_depend>
+  <exec_depend>quad_model</exec_depend>
+  <exec_depend>quad_msgs</exec_depend>
+  <exec_depend>quad_world</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

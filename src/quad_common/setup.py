@@ -1,8 +1,26 @@
-"""colcon/ament_python entry point of quad_common; shared logic in src/colcon_setup.py."""
-import pathlib
-import sys
+"""colcon / ament_python build of quad_common; reads nothing outside this folder.
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from colcon_setup import setup_package  # noqa: E402
+The console scripts are also listed in the repository's pyproject.toml for pip users
+(tests/foundation/test_packaging.py checks that both offer the same ones).
+"""
+from setuptools import find_packages, setup
 
-setup_package('quad_common')
+PACKAGE = 'quad_common'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='quadflight developers',
+    maintainer_email='dev@quadflight.example.org',
+    description=('Shared ROS helpers of quadflight: QoS profiles, typed parameters, stamps, DDS '
+                 'set-up.'),
+    license='MIT',
+    entry_points={'console_scripts': []},
+)

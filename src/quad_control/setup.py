@@ -1,8 +1,27 @@
-"""colcon/ament_python entry point of quad_control; shared logic in src/colcon_setup.py."""
-import pathlib
-import sys
+"""colcon / ament_python build of quad_control; reads nothing outside this folder.
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from colcon_setup import setup_package  # noqa: E402
+The console scripts are also listed in the repository's pyproject.toml for pip users
+(tests/foundation/test_packaging.py checks that both offer the same ones).
+"""
+from setuptools import find_packages, setup
 
-setup_package('quad_control')
+PACKAGE = 'quad_control'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='quadflight developers',
+    maintainer_email='dev@quadflight.example.org',
+    description=('Geometric SE(3) controller and rotor mixer for a Crazyflie, controller node.'),
+    license='MIT',
+    entry_points={'console_scripts': [
+        'quad-controller-node = quad_control.node:main',
+    ]},
+)

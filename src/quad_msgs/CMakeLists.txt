@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrajectoryStatus.msg"
   "msg/SimStatus.msg"
   "msg/ControlStatus.msg"
+  "msg/OccupancyMap.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -9,13 +9,16 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>quad_common</exec_depend>
+  <exec_depend>quad_config</exec_depend>
+  <exec_depend>quad_model</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
-  <exec_depend>quad_planner</exec_depend>
-  <exec_depend>quad_sim</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>quad_world</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-osqp</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -2,9 +2,8 @@
 cross-process tests."""
 import array
 
-from builtin_interfaces.msg import Time
-
 import quad_msgs.msg as quad_msgs
+from builtin_interfaces.msg import Time
 
 MESSAGE_TYPES = ('PolynomialTrajectory', 'RotorSpeeds', 'TrackingError', 'PlannerStatus',
                  'TrajectoryStatus', 'SimStatus', 'ControlStatus')

@@ -7,7 +7,7 @@ from quad_bringup.flight import EXIT_OK, run_flight
 from quad_bringup.mission import build_mission, write_parameters
 from quad_bringup.report import StreamSamples, paired_tracking_errors
 from quad_common.stamps import stamp_to_nanoseconds
-from quad_trajectory.conversions import trajectory_from_msg
+from quad_common.trajectories import trajectory_from_msg
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]

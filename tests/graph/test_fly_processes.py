@@ -11,7 +11,7 @@ import pytest
 from rosbags.rosbag2 import Reader
 
 from quad_common.stamps import stamp_to_nanoseconds
-from quad_trajectory.conversions import trajectory_from_msg
+from quad_common.trajectories import trajectory_from_msg
 from tests.fixtures import SEALED_GOAL
 from tests.graph.flights import (GRAPH_TOPICS, assert_no_survivors, bag_messages, read_until,
                                  report_of, start_quad_fly)

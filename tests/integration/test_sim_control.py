@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 import rclpy
 from nav_msgs.msg import Odometry
+from quad_msgs.msg import ControlStatus, PolynomialTrajectory, SimStatus, TrackingError
 from rclpy.parameter import Parameter
 
 from quad_common import names
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamps import seconds_to_stamp
+from quad_common.trajectories import trajectory_to_msg
 from quad_control.node import ControllerNode
-from quad_msgs.msg import ControlStatus, PolynomialTrajectory, SimStatus, TrackingError
 from quad_sim.node import SimulatorNode
-from quad_trajectory.conversions import trajectory_to_msg
 from tests.quad_control.references import min_snap_through
 from tests.ros_helpers import spin_until
 

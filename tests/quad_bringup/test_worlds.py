@@ -4,16 +4,18 @@ import pathlib
 
 import pytest
 
-from quad_bringup.mission import CONFIG_DIR, DEFAULT_WORLD, build_mission
+from quad_bringup.mission import DEFAULT_WORLD, build_mission
+from quad_config.paths import WORLDS as WORLDS_KIND
+from quad_config.paths import config_dir
 from quad_planner.planner import Planner
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
 
-WORLDS = sorted((CONFIG_DIR / 'worlds').glob('*.json'))
+WORLDS = sorted((config_dir() / WORLDS_KIND).glob('*.json'))
 
 
 def test_the_default_and_the_promised_worlds_ship():
-    assert DEFAULT_WORLD in WORLDS
+    assert DEFAULT_WORLD in {path.stem for path in WORLDS}
     assert {'default', 'maze', 'forest', 'window'} <= {path.stem for path in WORLDS}
 
 

@@ -5,8 +5,8 @@ import pytest
 import rclpy
 from rcl_interfaces.msg import ParameterType
 
-from quad_common.config import documented, require_positive
 from quad_common.parameters import ParameterError, declare_parameters
+from quad_config.fields import documented, require_positive
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,20 +1,20 @@
 """Reference trajectories of the closed-loop tests and the benchmark (the issue's flights)."""
 import functools
 import math
-import pathlib
 
 import numpy as np
 
+from quad_config.paths import config_file
 from quad_control.attitude import desired_attitude
 from quad_control.config import ControllerGains, load_controller_config
-from quad_control.flat_outputs import FlatOutputs
-from quad_control.vector3 import quaternion_from_rotation
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.rotations import quaternion_from_rotation
+from quad_model.state import VehicleState
+from quad_model.vehicle import VehicleParams, load_vehicle
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
-from quad_trajectory.polynomial import PiecewisePolynomial
 
 # The issue's flight: (0,0,0) -> (2.5,0,0) -> (2.5,5,0) -> (0,5,0) in 8 s, built by the
 # trajectory server's own pipeline (min-snap, segment times optimised at the fixed total time:
@@ -35,14 +35,13 @@ def min_snap_through(waypoints, durations) -> PiecewisePolynomial:
     return solve_min_snap(MinSnapProblem(np.asarray(waypoints, float)), durations).trajectory
 
 
-CONFIG_DIR = pathlib.Path(__file__).resolve().parents[2] / 'config'
-# rotorpy's Crazyflie with motor lag, and the gains shipped for it.
-ROTORPY_CONTROLLER = CONFIG_DIR / 'controller_rotorpy.yaml'
+# The 'crazyflie' preset (rotorpy's Crazyflie, with motor lag), and the gains shipped for it.
+CRAZYFLIE_CONTROLLER = config_file('controller_crazyflie.yaml')
 
 
-def rotorpy_vehicle_and_gains() -> tuple[CrazyflieParams, ControllerGains]:
-    gains, node = load_controller_config(ROTORPY_CONTROLLER)
-    return CrazyflieParams.from_yaml(CONFIG_DIR.parent / node.vehicle_file), gains
+def crazyflie_vehicle_and_gains() -> tuple[VehicleParams, ControllerGains]:
+    gains, node = load_controller_config(CRAZYFLIE_CONTROLLER)
+    return load_vehicle(node.vehicle), gains
 
 
 class Helix:
@@ -63,7 +62,7 @@ class Helix:
             yaw=self.yaw_rate * t, yaw_rate=self.yaw_rate)
 
 
-def state_on(reference: FlatOutputs, params: CrazyflieParams) -> VehicleState:
+def state_on(reference: FlatOutputs, params: VehicleParams) -> VehicleState:
     """The vehicle state exactly on a flat reference: position, velocity, the attitude of the
     required thrust and the body rates of its feed-forward."""
     force = tuple(a + g for a, g in zip(reference.acceleration, (0.0, 0.0, params.gravity)))
@@ -78,5 +77,5 @@ def state_on(reference: FlatOutputs, params: CrazyflieParams) -> VehicleState:
                         rotor_speeds=[params.hover_rotor_speed] * 4)
 
 
-__all__ = ['Helix', 'ROTORPY_CONTROLLER', 'SQUARE_TIME_S', 'SQUARE_WAYPOINTS',
-           'min_snap_through', 'rotorpy_vehicle_and_gains', 'square_trajectory', 'state_on']
+__all__ = ['Helix', 'CRAZYFLIE_CONTROLLER', 'SQUARE_TIME_S', 'SQUARE_WAYPOINTS',
+           'min_snap_through', 'crazyflie_vehicle_and_gains', 'square_trajectory', 'state_on']

@@ -3,9 +3,10 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from quad_common import rotations
-from quad_control.attitude import desired_attitude
+from quad_control.attitude import attitude_error, desired_attitude
+from quad_model import rotations
 
 IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 EPS = 1e-3
@@ -82,3 +83,17 @@ def test_thrust_along_the_heading_takes_the_heading_from_the_body():
     assert np.all(np.isfinite(r))
     np.testing.assert_allclose(r[:, 2], [1.0, 0.0, 0.0])
     np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+
+
+def test_attitude_error_is_the_sine_of_the_angle_about_the_axis():
+    axis = np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5])
+    angle = 0.7
+    actual = Rotation.from_rotvec(angle * axis).as_matrix()
+    identity = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    error = attitude_error(identity, tuple(map(tuple, actual.T)))
+    np.testing.assert_allclose(error, math.sin(angle) * axis, atol=1e-14)
+    # Matches the definition vee(R_d^T R - R^T R_d) / 2 for two arbitrary rotations.
+    ra, rb = Rotation.random(2, random_state=5).as_matrix()
+    expected = rotations.vee(ra.T @ rb - rb.T @ ra) / 2
+    np.testing.assert_allclose(attitude_error(tuple(map(tuple, ra.T)), tuple(map(tuple, rb.T))),
+                               expected, atol=1e-14)

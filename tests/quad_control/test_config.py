@@ -4,7 +4,7 @@ import pathlib
 
 import pytest
 
-from quad_common.config import ConfigError, from_mapping
+from quad_config.fields import ConfigError, from_mapping
 from quad_control.config import ControllerGains, ControllerNodeConfig, load_controller_config
 
 CONFIG = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'controller.yaml'

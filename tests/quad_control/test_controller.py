@@ -4,15 +4,17 @@ import math
 import numpy as np
 import pytest
 
-from quad_common.rotations import quaternion_to_matrix
 from quad_control.config import ControllerGains
 from quad_control.controller import SE3Controller
-from quad_control.flat_outputs import FlatOutputs
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.rotations import quaternion_to_matrix
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from tests.quad_control.references import Helix, state_on
 
-PARAMS = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+PARAMS = MEAM620
 GAINS = ControllerGains()
 SEED = ControllerGains(law='seed')
 INERTIA = np.diag([PARAMS.inertia_xx, PARAMS.inertia_yy, PARAMS.inertia_zz])

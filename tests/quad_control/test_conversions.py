@@ -1,22 +1,18 @@
-"""quad_control.conversions: odometry in; /reference, /tracking_error, /control/status out."""
-import math
-
+"""quad_control.conversions: /reference, /tracking_error, /control/status out."""
 import numpy as np
 import pytest
 from quad_msgs.msg import ControlStatus
+from scipy.spatial.transform import Rotation
 
-from quad_common.rotations import matrix_to_quaternion, quaternion_to_matrix
-from quad_common.stamps import seconds_to_stamp
 from quad_control.controller import SE3Controller
-from quad_control.conversions import (control_status_msg, motion_from_odometry,
-                                      motion_from_odometry_data,
-                                      reference_odometry, tracking_error_msg)
-from quad_control.flat_outputs import FlatOutputs
+from quad_control.conversions import control_status_msg, reference_odometry, tracking_error_msg
 from quad_control.reference import ControlMode
 from quad_control.status import ControlStatusReport
-from quad_sim.conversions import MessageError, odometry_from_state, state_from_odometry
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
+
+MEAM620 = load_vehicle('meam620')
 
 STAMP_NS = 12_345_678_901
 STATE = VehicleState(position=[1.0, -2.0, 3.0], velocity=[0.5, 0.2, -0.1],
@@ -28,55 +24,9 @@ REFERENCE = FlatOutputs(position=(1.1, -2.0, 3.2), velocity=(1.0, 0.5, 0.0),
                         yaw_rate=0.2)
 
 
-def odometry():
-    return odometry_from_state(STATE, seconds_to_stamp(STAMP_NS * 1e-9))
-
-
-def test_motion_from_odometry_matches_the_sims_state_from_odometry():
-    msg = odometry()
-    motion = motion_from_odometry(msg)
-    state = state_from_odometry(msg)
-    assert motion.stamp_ns == STAMP_NS
-    np.testing.assert_allclose(motion.position, state.position, atol=1e-15)
-    np.testing.assert_allclose(motion.velocity, state.velocity, atol=1e-14)
-    np.testing.assert_allclose(motion.velocity, STATE.velocity, atol=1e-14)  # world frame
-    np.testing.assert_allclose(motion.orientation, state.orientation, atol=1e-15)
-    np.testing.assert_allclose(motion.angular_velocity, state.angular_velocity)
-    assert all(isinstance(v, float) for v in motion.position + motion.velocity)
-
-
-def test_motion_from_odometry_normalises_and_rejects():
-    msg = odometry()
-    msg.pose.pose.orientation.w *= 2.0
-    assert np.linalg.norm(motion_from_odometry(msg).orientation) == pytest.approx(1.0)
-    msg.twist.twist.linear.y = math.nan
-    with pytest.raises(MessageError, match='non-finite'):
-        motion_from_odometry(msg)
-    msg = odometry()
-    o = msg.pose.pose.orientation
-    o.x = o.y = o.z = o.w = 0.0
-    with pytest.raises(MessageError, match='zero quaternion'):
-        motion_from_odometry(msg)
-
-
-def test_motion_from_serialized_odometry_is_the_same():
-    from rclpy.serialization import serialize_message
-    msg = odometry()
-    assert motion_from_odometry_data(serialize_message(msg)) == motion_from_odometry(msg)
-    msg.header.frame_id = 'odom'
-    with pytest.raises(MessageError, match="'odom' is not 'map'"):
-        motion_from_odometry_data(serialize_message(msg))
-    with pytest.raises(MessageError, match='not a serialized nav_msgs/Odometry'):
-        motion_from_odometry_data(b'\x00\x01\x00\x00\x01')
-    msg = odometry()
-    msg.twist.twist.angular.z = math.inf
-    with pytest.raises(MessageError, match='non-finite'):
-        motion_from_odometry_data(serialize_message(msg))
-
-
 @pytest.fixture(scope='module')
 def output():
-    return SE3Controller(CrazyflieParams()).compute(STATE, REFERENCE)
+    return SE3Controller(MEAM620).compute(STATE, REFERENCE)
 
 
 def test_reference_odometry_is_the_desired_state(output):
@@ -86,9 +36,9 @@ def test_reference_odometry_is_the_desired_state(output):
     p, o = msg.pose.pose.position, msg.pose.pose.orientation
     assert (p.x, p.y, p.z) == REFERENCE.position
     rotation = np.array(output.desired_rotation).T
-    # Quaternion in ROS order x, y, z, w, of R_d.
-    np.testing.assert_allclose([o.x, o.y, o.z, o.w], matrix_to_quaternion(rotation), atol=1e-12)
-    np.testing.assert_allclose(quaternion_to_matrix([o.x, o.y, o.z, o.w]), rotation, atol=1e-12)
+    # Quaternion in ROS order x, y, z, w, of R_d (scipy: an independent implementation).
+    np.testing.assert_allclose([o.x, o.y, o.z, o.w],
+                               Rotation.from_matrix(rotation).as_quat(canonical=True), atol=1e-12)
     # Twist in the (desired) body frame, like /odom.
     t = msg.twist.twist
     np.testing.assert_allclose([t.linear.x, t.linear.y, t.linear.z],

@@ -1,13 +1,17 @@
 """Rotor allocation: exact inverse of the mixer inside the limits, priorities when saturated."""
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quad_control.mixer import RotorMixer
-from quad_sim.params import CrazyflieParams
+from quad_model.vehicle import load_vehicle
 
-PARAMS = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+PARAMS = MEAM620
 MIXER = RotorMixer(PARAMS)
 # A demand with a thrust near hover and small moments (well inside the limits).
 MODERATE = (0.35, (1e-3, -5e-4, 1e-4))
@@ -20,7 +24,7 @@ def produced(speeds, params=PARAMS):
 
 @pytest.mark.parametrize('layout', ['plus', 'x'])
 def test_inside_the_limits_the_mixer_is_inverted_exactly(layout):
-    params = CrazyflieParams(rotor_layout=layout)
+    params = dataclasses.replace(MEAM620, rotor_layout=layout)
     speeds, saturated = RotorMixer(params).mix(*MODERATE)
     assert not saturated
     np.testing.assert_allclose(produced(speeds, params), [MODERATE[0], *MODERATE[1]],
@@ -90,7 +94,7 @@ def test_thrust_beyond_the_rotors_is_clipped():
 @given(thrust=st.floats(-1.0, 1.0), tau=st.tuples(*[st.floats(-0.05, 0.05)] * 3),
        layout=st.sampled_from(['plus', 'x']))
 def test_limits_priorities_and_directions_hold_for_any_demand(thrust, tau, layout):
-    params = CrazyflieParams(rotor_layout=layout)
+    params = dataclasses.replace(MEAM620, rotor_layout=layout)
     mixer = RotorMixer(params)
     speeds, saturated = mixer.mix(thrust, tau)
     speeds = np.asarray(speeds)

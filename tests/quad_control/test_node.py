@@ -4,22 +4,25 @@ import numpy as np
 import pytest
 import rclpy
 from nav_msgs.msg import Odometry
+from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
 from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
 from quad_common import names
-from quad_common.config import ConfigError
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
-from quad_common.rotations import quaternion_to_matrix
 from quad_common.stamps import nanoseconds_to_stamp, seconds_to_stamp
+from quad_common.trajectories import trajectory_to_msg
+from quad_config.fields import ConfigError
 from quad_control.node import ControllerNode
-from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
+from quad_model.rotations import quaternion_to_matrix
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from quad_sim.conversions import odometry_from_state
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
-from quad_trajectory.conversions import trajectory_to_msg
 from tests.quad_control.test_reference import line
 from tests.ros_helpers import spin_until
+
+MEAM620 = load_vehicle('meam620')
 
 pytestmark = pytest.mark.ros
 
@@ -28,12 +31,17 @@ PERIOD_NS = 2_000_000
 
 
 class FakeSimulator:
-    """Publishes /odom of a fixed state on demand and records everything the controller sends."""
+    """Publishes /odom of a fixed state on demand and records everything the controller sends;
+    describes `vehicle` on /vehicle_description (None: publishes no description)."""
 
-    def __init__(self, ros_context, ros_executor):
+    def __init__(self, ros_context, ros_executor, vehicle=MEAM620):
         self.node = rclpy.create_node('fake_sim', context=ros_context)
         self.executor = ros_executor
         self.commands, self.references, self.errors, self.statuses = [], [], [], []
+        self.description_pub = self.node.create_publisher(String, names.VEHICLE_DESCRIPTION,
+                                                          LATCHED)
+        if vehicle is not None:
+            self.description_pub.publish(String(data=vehicle.description))
         self.odom_pub = self.node.create_publisher(Odometry, names.ODOM, STREAM)
         self.trajectory_pub = self.node.create_publisher(PolynomialTrajectory, names.TRAJECTORY,
                                                          LATCHED)
@@ -45,12 +53,12 @@ class FakeSimulator:
             self.node.create_subscription(msg_type, topic, sink.append, qos)
         ros_executor.add_node(self.node)
 
-    def connected(self, controller):
+    def connected(self, controller, described=True):
         return spin_until(self.executor, lambda: (
             self.odom_pub.get_subscription_count() > 0
             and controller.count_subscribers(names.TRAJECTORY) > 0
-            and self.node.count_publishers(names.CMD_ROTOR_SPEEDS) > 0 and self.statuses),
-            timeout_s=10)
+            and self.node.count_publishers(names.CMD_ROTOR_SPEEDS) > 0 and self.statuses
+            and (controller.vehicle_check.received or not described)), timeout_s=10)
 
     def step(self, stamp_ns, state=VehicleState(position=START), frame_id='map'):
         """Publish one odometry and wait for its command."""
@@ -87,7 +95,7 @@ def test_waiting_at_start_then_hovering_at_the_first_position(rig):
     assert [stamp_ns(m) for m in sim.commands] == [k * PERIOD_NS for k in range(5)]
     command = sim.commands[-1]
     assert command.header.frame_id == 'base_link'
-    np.testing.assert_allclose(command.rotor_speeds, CrazyflieParams().hover_rotor_speed,
+    np.testing.assert_allclose(command.rotor_speeds, MEAM620.hover_rotor_speed,
                                rtol=1e-9)
     reference = sim.references[-1]
     assert stamp_ns(reference) == 4 * PERIOD_NS
@@ -185,4 +193,39 @@ def test_bad_parameters_are_named(ros_context):
         ControllerNode(context=ros_context, parameter_overrides=[Parameter('law', value='pid')])
     with pytest.raises(ConfigError, match='missing.yaml'):
         ControllerNode(context=ros_context, parameter_overrides=[
-            Parameter('vehicle_file', value='/nonexistent/missing.yaml')])
+            Parameter('vehicle', value='/nonexistent/missing.yaml')])
+    with pytest.raises(ConfigError, match="'falcon' is not a file and not a shipped vehicle"):
+        ControllerNode(context=ros_context, parameter_overrides=[
+            Parameter('vehicle', value='falcon')])
+
+
+def test_a_simulator_flying_another_vehicle_gets_no_command_and_a_fault_naming_it(
+        ros_context, ros_executor):
+    controller = ControllerNode(context=ros_context)
+    ros_executor.add_node(controller)
+    sim = FakeSimulator(ros_context, ros_executor, vehicle=load_vehicle('crazyflie'))
+    assert sim.connected(controller)
+    assert not sim.step(0)
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.FAULT)
+    message = sim.statuses[-1].message
+    assert 'vehicle mismatch' in message and 'meam620' in message and 'crazyflie' in message
+    assert 'arm_length: 0.046 vs 0.043' in message and 'mass' not in message
+    assert not sim.commands
+
+
+@pytest.mark.parametrize('required', [True, False])
+def test_without_a_description_the_controller_flies_only_when_told_to(
+        ros_context, ros_executor, required):
+    controller = ControllerNode(context=ros_context, parameter_overrides=[
+        Parameter('require_vehicle_description', value=required)])
+    ros_executor.add_node(controller)
+    sim = FakeSimulator(ros_context, ros_executor, vehicle=None)
+    assert sim.connected(controller, described=False)
+    assert sim.step(0) is not required
+    if required:
+        assert sim.wait_for_status(lambda s: s.state == ControlStatus.WAITING
+                                   and names.VEHICLE_DESCRIPTION in s.message)
+        # It comes late: the controller flies from then on.
+        sim.description_pub.publish(String(data=MEAM620.description))
+        assert spin_until(ros_executor, lambda: controller.vehicle_check.received)
+        assert sim.step(PERIOD_NS)

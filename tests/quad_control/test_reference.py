@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_common.rotations import quaternion_from_yaw
 from quad_control.reference import ControlMode, ReferenceSchedule, heading_of
-from quad_trajectory.polynomial import PiecewisePolynomial
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.rotations import quaternion_from_yaw
 
 
 def line(start, end, duration, yaw=0.0):

@@ -14,12 +14,14 @@ from scipy.spatial.transform import Rotation
 
 from quad_control.config import ControllerGains, load_controller_config
 from quad_control.controller import SE3Controller
-from quad_control.flat_outputs import FlatOutputs
-from quad_sim.params import CrazyflieParams
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
-from quad_sim.state import VehicleState
-from tests.quad_control.references import rotorpy_vehicle_and_gains
+from tests.quad_control.references import crazyflie_vehicle_and_gains
 from tests.quad_control.test_config import CONFIG
+
+MEAM620 = load_vehicle('meam620')
 
 DT = 1.0 / 500.0
 EPS = 1e-6
@@ -30,7 +32,7 @@ def period_map(params, gains, config=SimulatorConfig(ground=False)):
     controller = SE3Controller(params, gains)
     simulator = QuadrotorSimulator(params, config)
     reference = FlatOutputs.hover(HOVER_POINT)
-    lag = config.motor_lag
+    lag = simulator.models_motor_lag
 
     def step(x):
         rotor_offsets = x[12:16] if lag else np.zeros(4)
@@ -69,7 +71,7 @@ def poles(params, gains, config=SimulatorConfig(ground=False)):
 @pytest.mark.parametrize('law', ['geometric', 'seed'])
 def test_shipped_gains_are_stable_around_hover(law):
     gains, _ = load_controller_config(CONFIG)
-    eigenvalues, continuous = poles(CrazyflieParams(), dataclasses.replace(gains, law=law))
+    eigenvalues, continuous = poles(MEAM620, dataclasses.replace(gains, law=law))
     assert np.abs(eigenvalues).max() < 1.0
     # Margin: the slowest pole decays at least as fast as exp(-2 t).
     assert continuous.real.max() < -2.0
@@ -78,19 +80,19 @@ def test_shipped_gains_are_stable_around_hover(law):
 def test_poles_are_well_damped():
     # The loops are coupled (the attitude lags the desired thrust direction) and sampled, so the
     # poles are not the per-loop design values; they must be well damped and not slow.
-    _, continuous = poles(CrazyflieParams(), ControllerGains())
+    _, continuous = poles(MEAM620, ControllerGains())
     damping = -continuous.real / np.abs(continuous)
     assert damping.min() > 0.6
     assert continuous.real.max() < -3.0
 
 
-ROTORPY_VEHICLE, LAG_TOLERANT = rotorpy_vehicle_and_gains()
-WITH_LAG = SimulatorConfig(ground=False, motor_lag=True)
+CRAZYFLIE, LAG_TOLERANT = crazyflie_vehicle_and_gains()
+WITH_LAG = SimulatorConfig(ground=False, motor_lag=True, drag=False)
 
 
 def test_rotorpy_files_differ_from_the_defaults_where_expected():
-    assert ROTORPY_VEHICLE.motor_time_constant == pytest.approx(0.072)
-    assert ROTORPY_VEHICLE.rotor_layout == 'x'
+    assert CRAZYFLIE.motor_time_constant == pytest.approx(0.072)
+    assert CRAZYFLIE.rotor_layout == 'x'
     assert LAG_TOLERANT.attitude_gain != ControllerGains().attitude_gain
     assert LAG_TOLERANT.position_gain == ControllerGains().position_gain
 
@@ -98,15 +100,15 @@ def test_rotorpy_files_differ_from_the_defaults_where_expected():
 def test_motor_lag_needs_the_slower_attitude_gains():
     # The default 25 rad/s attitude loop is unstable with a 72 ms motor lag; the gains of
     # config/controller_rotorpy.yaml are stable.
-    shipped, _ = poles(ROTORPY_VEHICLE, ControllerGains(), WITH_LAG)
-    tolerant, _ = poles(ROTORPY_VEHICLE, LAG_TOLERANT, WITH_LAG)
+    shipped, _ = poles(CRAZYFLIE, ControllerGains(), WITH_LAG)
+    tolerant, _ = poles(CRAZYFLIE, LAG_TOLERANT, WITH_LAG)
     assert np.abs(tolerant).max() < 1.0 < np.abs(shipped).max()
-    lag_free, _ = poles(CrazyflieParams(), LAG_TOLERANT)
+    lag_free, _ = poles(MEAM620, LAG_TOLERANT)
     assert np.abs(lag_free).max() < 1.0
 
 
 def test_too_aggressive_attitude_gains_are_detected_as_unstable():
     # The check can fail: attitude poles far beyond what the 500 Hz sampling supports.
     gains = ControllerGains(attitude_gain=(4e5, 4e5, 1e5), angular_rate_gain=(1500.0,) * 3)
-    eigenvalues, _ = poles(CrazyflieParams(), gains)
+    eigenvalues, _ = poles(MEAM620, gains)
     assert np.abs(eigenvalues).max() > 1.0

@@ -71,8 +71,8 @@ def test_world_without_start_needs_the_flag(capsys, tmp_path):
     ([WORLD, '--goal', '1', '1'], 'expected 3 arguments'),
     ([WORLD, '--goal', '1', 'x', '1'], 'invalid float'),
     ([WORLD, '--algorithm', 'bfs'], 'invalid choice'),
-    ([WORLD, '--resolution', '0'], '--resolution must be'),
-    ([WORLD, '--margin', '-0.1'], '--margin must be'),
+    ([WORLD, '--resolution', '0'], 'resolution must be a finite number > 0'),
+    ([WORLD, '--margin', '-0.1'], 'margin must be a finite number >= 0'),
     ([WORLD, '--resolution', '0.0001'], 'voxels'),
     ([WORLD, '--output', '/nonexistent/dir/out.json'], 'cannot write'),
 ])

@@ -6,14 +6,13 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
 from quad_msgs.msg import PlannerStatus
 from visualization_msgs.msg import Marker
 
 from quad_planner import conversions
 from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_planner.planner import Planner
-from quad_planner.world import Block, World
+from quad_world.world import Block, World
 
 STAMP = Time(sec=12, nanosec=345)
 
@@ -42,18 +41,6 @@ def test_position_from_pose_checks_frame_and_finiteness():
         assert error.value.code == PlanningErrorCode.INVALID_GOAL
     with pytest.raises(PlanningError, match='^start'):
         conversions.position_from_pose(pose(1, 2, 3, 'odom'), 'map', 'start')
-
-
-def test_position_from_odometry_ignores_other_frames_and_nan():
-    msg = Odometry()
-    msg.header.frame_id = 'map'
-    msg.pose.pose.position.x, msg.pose.pose.position.z = 1.5, 2.0
-    assert conversions.position_from_odometry(msg).tolist() == [1.5, 0, 2.0]
-    msg.header.frame_id = 'odom'
-    assert conversions.position_from_odometry(msg) is None
-    msg.header.frame_id = 'map'
-    msg.pose.pose.position.y = math.nan
-    assert conversions.position_from_odometry(msg) is None
 
 
 def test_path_round_trip_with_frame_stamp_and_identity_orientation():

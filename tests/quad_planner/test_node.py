@@ -14,12 +14,12 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
 from quad_common import names
-from quad_common.config import ConfigError
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
+from quad_config.fields import ConfigError
 from quad_planner.conversions import path_from_msg
 from quad_planner.node import PlannerNode
-from quad_planner.world import load_world
+from quad_world.world import load_world
 from tests.fixtures import BLOCK_FIELD
 from tests.ros_helpers import spin_until
 

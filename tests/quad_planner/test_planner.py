@@ -1,13 +1,15 @@
 """quad_planner.planner: the map is built once, requests carry everything PlannerStatus holds,
 and the default world is a sensible planning problem."""
+import pathlib
+
 import numpy as np
 import pytest
 
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.occupancy import OccupancyMapError
 from quad_planner.planner import Planner
-from quad_planner.world import World, load_world
+from quad_world.occupancy import OccupancyMapError
+from quad_world.world import World, load_world
 from tests.fixtures import BLOCK_FIELD
 
 
@@ -76,18 +78,19 @@ def test_from_config():
     ({'algorithm': 'bfs'}, 'algorithm'), ({'pruning': 'x'}, 'pruning'),
     ({'frame_id': ''}, 'frame_id')])
 def test_config_validation(fields, words):
-    from quad_common.config import ConfigError
+    from quad_config.fields import ConfigError
     with pytest.raises(ConfigError, match=words):
         PlannerConfig(**fields)
 
 
 def test_parameter_file_documents_every_field_with_valid_values():
     import dataclasses
-    from quad_common.config import load_config, read_ros_parameters
+
+    from quad_config.files import load_config, read_ros_parameters
     repository = BLOCK_FIELD.parents[2]
     path = repository / 'config' / 'planner.yaml'
     keys = set(read_ros_parameters(path, 'quad_planner'))
     assert keys == {f.name for f in dataclasses.fields(PlannerConfig)}
     config = load_config(PlannerConfig, path, 'quad_planner')
     shipped = repository / 'config' / 'worlds' / 'default.json'
-    assert (repository / config.world_file).resolve() == shipped.resolve()
+    assert pathlib.Path(load_world(config.world_file).source).resolve() == shipped.resolve()

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from quad_planner import kernels
-from quad_planner.occupancy import OccupancyMap
 from quad_planner.pruning import PRUNING_METHODS, every_third, line_of_sight, prune
 from quad_planner.search import plan, polyline_length
-from quad_planner.world import Block, World
-from tests.quad_planner.maps import free_cells, random_map
+from quad_world.occupancy import OccupancyMap
+from quad_world.world import Block, World
+from tests.quad_world.maps import free_cells, random_map
 
 
 def compiled_segment_is_free(grid, a, b):

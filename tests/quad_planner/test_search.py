@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.occupancy import OccupancyMap
 from quad_planner.search import plan, polyline_length
-from quad_planner.world import Block, World
-from tests.quad_planner.maps import free_cells, move_box, random_map, reference_costs
+from quad_world.occupancy import OccupancyMap
+from quad_world.world import Block, World
+from tests.quad_world.maps import free_cells, move_box, random_map, reference_costs
 
 # (seed, fraction of occupied voxels): the dense maps are fragmented, some pairs unreachable.
 MAPS = [(seed, 0.3) for seed in range(8)] + [(seed, 0.8) for seed in range(8, 14)]

@@ -3,15 +3,16 @@
 import numpy as np
 import pytest
 
-from quad_planner.world import World
-from quad_planner.world import load_world
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from quad_sim.contact import Contact, WorldGeometry
-from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
-from quad_sim.state import VehicleState
+from quad_world.world import World, load_world
 from tests.fixtures import BLOCK_FIELD
 
-PARAMS = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+PARAMS = MEAM620
 HOVER = [PARAMS.hover_rotor_speed] * 4
 # A 4 x 4 x 3 m room with its floor at z = 0.5 and one block across x in [2, 2.5].
 ROOM = World.from_dict({'bounds': {'extents': [0, 4, 0, 4, 0.5, 3.5]},

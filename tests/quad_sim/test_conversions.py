@@ -5,14 +5,15 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from quad_msgs.msg import RotorSpeeds, SimStatus
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
+from scipy.spatial.transform import Rotation
 
-from quad_common.rotations import quaternion_to_matrix
-from quad_sim.conversions import (MessageError, clock_msg, fill_clock, fill_odometry,
-                                  odometry_from_state, rotor_speeds_from_msg,
-                                  rotor_speeds_to_msg, sim_status_msg, state_from_odometry)
+from quad_common.odometry import decode_odometry
+from quad_model.state import VehicleState
+from quad_sim.conversions import (clock_msg, fill_clock, fill_odometry, odometry_from_state,
+                                  rotor_speeds_to_msg, sim_status_msg)
 from quad_sim.loop import SimMode, SimPhase, SimReport
-from quad_sim.state import VehicleState
 
 
 def random_state(seed):
@@ -45,17 +46,16 @@ def test_twist_is_in_the_body_frame():
     assert (twist.angular.x, twist.angular.y, twist.angular.z) == (0.1, 0.2, 0.3)
     general = random_state(3)
     twist = odometry_from_state(general, Time()).twist.twist
-    expected = quaternion_to_matrix(general.orientation).T @ general.velocity
+    expected = Rotation.from_quat(general.orientation).inv().apply(general.velocity)
     assert [twist.linear.x, twist.linear.y, twist.linear.z] == pytest.approx(expected)
 
 
 @pytest.mark.parametrize('seed', range(5))
-def test_state_from_odometry_inverts_odometry_from_state(seed):
+def test_the_graphs_odometry_decoder_reads_back_the_state(seed):
     state = random_state(seed)
-    back = state_from_odometry(odometry_from_state(state, Time()))
+    back = decode_odometry(serialize_message(odometry_from_state(state, Time())))
     for name in ('position', 'velocity', 'orientation', 'angular_velocity'):
         assert getattr(back, name) == pytest.approx(getattr(state, name), abs=1e-12)
-    assert back.rotor_speeds.tolist() == [0, 0, 0, 0]
 
 
 def test_fill_odometry_reuses_the_message_and_sets_the_stamp():
@@ -68,30 +68,13 @@ def test_fill_odometry_reuses_the_message_and_sets_the_stamp():
     assert msg == reference
 
 
-def test_state_from_odometry_rejects_unusable_messages():
-    msg = odometry_from_state(VehicleState(), Time())
-    msg.pose.pose.orientation.w = 0.0
-    with pytest.raises(MessageError, match='quaternion'):
-        state_from_odometry(msg)
-    msg = odometry_from_state(VehicleState(), Time())
-    msg.pose.pose.position.x = math.nan
-    with pytest.raises(MessageError, match='position'):
-        state_from_odometry(msg)
-
-
-def test_rotor_speeds_round_trip():
+def test_rotor_speeds_message():
     msg = rotor_speeds_to_msg([1.0, 2.0, 3.0, 4.0], Time(sec=1, nanosec=2))
     assert isinstance(msg, RotorSpeeds) and msg.header.frame_id == 'base_link'
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1, 2)
-    speeds = rotor_speeds_from_msg(msg)
-    assert speeds.tolist() == [1.0, 2.0, 3.0, 4.0]
-    speeds[0] = 9.0
-    assert msg.rotor_speeds[0] == 1.0  # a copy
+    assert msg.rotor_speeds.tolist() == [1.0, 2.0, 3.0, 4.0]
     with pytest.raises(ValueError, match='4 entries'):
         rotor_speeds_to_msg([1.0, 2.0], Time())
-    msg.rotor_speeds[2] = math.inf
-    with pytest.raises(MessageError, match='finite'):
-        rotor_speeds_from_msg(msg)
 
 
 def test_clock():

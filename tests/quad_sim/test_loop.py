@@ -3,16 +3,19 @@ import pathlib
 
 import pytest
 
-from quad_common.config import ConfigError, load_config
+from quad_config.fields import ConfigError
+from quad_config.files import load_config
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from quad_sim.config import SimNodeConfig, build_loop, initial_state, load_world_file
 from quad_sim.loop import SimLoop, SimMode, SimPhase
-from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator
-from quad_sim.state import VehicleState
 from tests.fixtures import BLOCK_FIELD
 
+MEAM620 = load_vehicle('meam620')
+
 ROOT = pathlib.Path(__file__).parents[2]
-PARAMS = CrazyflieParams()
+PARAMS = MEAM620
 HOVER = (PARAMS.hover_rotor_speed,) * 4
 
 
@@ -96,8 +99,8 @@ def test_start_comes_from_the_parameter_the_world_or_the_floor():
     (dict(control_rate_hz=0.0), 'control_rate_hz'),
     (dict(initial_position=(1.0, 2.0)), 'initial_position'),
     (dict(world_file='/nonexistent/world.json'), 'world.json'),
-    (dict(vehicle_file='/nonexistent/vehicle.yaml'), 'vehicle.yaml'),
-    (dict(motor_lag=True), 'motor_time_constant'),
+    (dict(vehicle='/nonexistent/vehicle.yaml'), 'vehicle.yaml'),
+    (dict(vehicle='falcon'), 'not a shipped vehicle'),
     (dict(world_file=str(BLOCK_FIELD),
           initial_position=(1.0, 1.2, 1.0)), 'inside obstacle block 0'),
 ])
@@ -106,10 +109,9 @@ def test_unusable_configurations_are_config_errors(overrides, match):
         build_loop(SimNodeConfig(**overrides))
 
 
-def test_rotorpy_vehicle_with_motor_lag_builds():
-    loop = build_loop(SimNodeConfig(
-        vehicle_file=str(ROOT / 'config' / 'vehicles' / 'crazyflie_rotorpy.yaml'),
-        motor_lag=True, drag=True, initial_position=(0.0, 0.0, 1.0)))
+def test_the_crazyflie_preset_builds_with_its_motor_lag_and_drag():
+    loop = build_loop(SimNodeConfig(vehicle='crazyflie', initial_position=(0.0, 0.0, 1.0)))
+    assert loop.simulator.models_motor_lag
     for _ in range(100):
         loop.advance(None)
     assert loop.simulator.state.position[2] == pytest.approx(1.0, abs=1e-6)

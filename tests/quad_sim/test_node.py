@@ -2,16 +2,20 @@
 import pytest
 import rclpy
 from nav_msgs.msg import Odometry
+from quad_msgs.msg import RotorSpeeds, SimStatus
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from std_srvs.srv import Trigger
 
 from quad_common import names
+from quad_common.odometry import decode_odometry
 from quad_common.qos import LATCHED, STREAM
-from quad_msgs.msg import RotorSpeeds, SimStatus
-from quad_sim.conversions import rotor_speeds_to_msg, state_from_odometry
+from quad_model.vehicle import load_vehicle
+from quad_sim.conversions import rotor_speeds_to_msg
 from quad_sim.node import SimulatorNode
-from quad_sim.params import CrazyflieParams
 from tests.ros_helpers import spin_until
+
+MEAM620 = load_vehicle('meam620')
 
 pytestmark = pytest.mark.ros
 
@@ -53,7 +57,7 @@ class FakeController:
 
 
 def test_lock_step_hover_advances_one_period_per_command(ros_context, ros_executor):
-    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    hover = [MEAM620.hover_rotor_speed] * 4
     controller = FakeController(ros_context, ros_executor, hover)
     make_sim(ros_context, ros_executor)
     assert spin_until(ros_executor, lambda: len(controller.odometry) >= 300, timeout_s=20)
@@ -62,8 +66,7 @@ def test_lock_step_hover_advances_one_period_per_command(ros_context, ros_execut
     assert all(b - a == 2_000_000 for a, b in zip(stamps, stamps[1:]))
     last = controller.odometry[-1]
     assert last.header.frame_id == 'map' and last.child_frame_id == 'base_link'
-    state = state_from_odometry(last)
-    assert state.position == pytest.approx(START, abs=1e-9)
+    assert decode_odometry(serialize_message(last)).position == pytest.approx(START, abs=1e-9)
     assert spin_until(ros_executor, lambda: any(
         s.state == SimStatus.RUNNING for s in controller.statuses), timeout_s=5)
     assert controller.statuses[0].state in (SimStatus.IDLE, SimStatus.RUNNING)
@@ -100,7 +103,7 @@ def test_does_not_start_without_a_controller(ros_context, ros_executor):
 
 
 def test_reset_service_returns_the_vehicle_to_its_start(ros_context, ros_executor):
-    climb = [CrazyflieParams().hover_rotor_speed * 1.05] * 4
+    climb = [MEAM620.hover_rotor_speed * 1.05] * 4
     controller = FakeController(ros_context, ros_executor, climb)
     make_sim(ros_context, ros_executor)
     assert spin_until(ros_executor, lambda: controller.odometry and
@@ -118,7 +121,7 @@ def test_reset_service_returns_the_vehicle_to_its_start(ros_context, ros_executo
 
 
 def test_real_time_mode_paces_by_the_wall_clock(ros_context, ros_executor):
-    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    hover = [MEAM620.hover_rotor_speed] * 4
     controller = FakeController(ros_context, ros_executor, hover)
     make_sim(ros_context, ros_executor, mode='real_time', real_time_factor=2.0,
              control_rate_hz=100.0)
@@ -141,7 +144,7 @@ def test_a_crash_is_reported_in_the_status(ros_context, ros_executor, tmp_path):
     world = tmp_path / 'room.json'
     world.write_text('{"bounds": {"extents": [0, 3, 0, 3, 0, 3]}, '
                      '"blocks": [{"extents": [0, 3, 0, 3, 2.5, 3]}]}')
-    climb = [CrazyflieParams().hover_rotor_speed * 1.3] * 4
+    climb = [MEAM620.hover_rotor_speed * 1.3] * 4
     controller = FakeController(ros_context, ros_executor, climb)
     make_sim(ros_context, ros_executor, world_file=str(world))
     assert spin_until(ros_executor, lambda: controller.statuses and
@@ -170,7 +173,7 @@ def test_console_script_rejects_bad_parameters_with_exit_code_2():
 def test_clock_runs_at_its_rate_on_odometry_stamps(ros_context, ros_executor, clock_rate_hz,
                                                    period_ns):
     from rosgraph_msgs.msg import Clock
-    hover = [CrazyflieParams().hover_rotor_speed] * 4
+    hover = [MEAM620.hover_rotor_speed] * 4
     controller = FakeController(ros_context, ros_executor, hover)
     clocks = []
     controller.node.create_subscription(Clock, names.CLOCK, clocks.append, 10)

@@ -1,14 +1,19 @@
 """Property tests (hypothesis, derandomized) of the simulator and the odometry conversions."""
 import numpy as np
 from builtin_interfaces.msg import Time
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import serialize_message
 
-from quad_sim.conversions import odometry_from_state, state_from_odometry
-from quad_sim.params import CrazyflieParams
+from quad_common.odometry import decode_odometry
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
+from quad_sim.conversions import odometry_from_state
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
-from quad_sim.state import VehicleState
 
-PARAMS = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+PARAMS = MEAM620
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 vectors = st.lists(finite, min_size=3, max_size=3)
 quaternions = st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(
@@ -22,7 +27,7 @@ PROPERTIES = settings(derandomize=True, max_examples=60, deadline=None)
 def test_odometry_round_trip(position, velocity, orientation, angular_velocity):
     state = VehicleState(position, velocity, np.array(orientation) / np.linalg.norm(orientation),
                          angular_velocity)
-    back = state_from_odometry(odometry_from_state(state, Time()))
+    back = decode_odometry(serialize_message(odometry_from_state(state, Time())))
     for name in ('position', 'velocity', 'orientation', 'angular_velocity'):
         assert np.allclose(getattr(back, name), getattr(state, name), atol=1e-9)
 

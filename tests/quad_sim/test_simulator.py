@@ -4,13 +4,15 @@ import math
 import numpy as np
 import pytest
 
-from quad_common.config import ConfigError
-from quad_common.rotations import quaternion_to_matrix
-from quad_sim.params import CrazyflieParams
+from quad_config.fields import ConfigError
+from quad_model.rotations import quaternion_to_matrix
+from quad_model.state import VehicleState
+from quad_model.vehicle import load_vehicle
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
-from quad_sim.state import VehicleState
 
-PARAMS = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+PARAMS = MEAM620
 FREE = SimulatorConfig(ground=False)
 
 
@@ -190,7 +192,9 @@ def test_motor_lag_delays_the_climb():
     climb = [1.2 * params.hover_rotor_speed] * 4
     lagged = simulator(params, SimulatorConfig(ground=False, motor_lag=True),
                        position=[0, 0, 2], rotor_speeds=hover)
-    instant = simulator(params, position=[0, 0, 2], rotor_speeds=hover)
+    instant = simulator(params, SimulatorConfig(ground=False, motor_lag=False),
+                        position=[0, 0, 2], rotor_speeds=hover)
+    assert lagged.models_motor_lag and not instant.models_motor_lag
     assert run(lagged, climb, 0.2).position[2] < run(instant, climb, 0.2).position[2]
 
 
@@ -207,11 +211,19 @@ def test_linear_drag_decays_horizontal_speed_exponentially():
     assert state.velocity[2] == pytest.approx(-params.weight / 0.02, rel=1e-8)
 
 
-def test_options_without_vehicle_constants_are_configuration_errors():
-    with pytest.raises(ConfigError, match='motor_time_constant'):
-        QuadrotorSimulator(PARAMS, SimulatorConfig(motor_lag=True))
-    with pytest.raises(ConfigError, match='drag'):
-        QuadrotorSimulator(PARAMS, SimulatorConfig(drag=True))
+def test_a_vehicle_without_lag_or_drag_flies_the_same_with_the_options_on_or_off():
+    # The options model what the vehicle has: the ideal meam620 has neither.
+    flights = []
+    for lag, drag in ((False, False), (True, True)):
+        sim = simulator(PARAMS, SimulatorConfig(ground=False, motor_lag=lag, drag=drag),
+                        position=[0, 0, 2], velocity=[1.0, 0.5, 0.0])
+        run(sim, [1.1 * PARAMS.hover_rotor_speed] * 4, 0.5)
+        flights.append(sim.rigid_body)
+        assert not sim.models_motor_lag
+    assert flights[0] == flights[1]
+
+
+def test_a_physics_rate_that_is_not_positive_is_a_configuration_error():
     with pytest.raises(ConfigError, match='physics_rate_hz'):
         SimulatorConfig(physics_rate_hz=0.0)
 

@@ -5,16 +5,17 @@ import pathlib
 import numpy as np
 import pytest
 
-from quad_planner.occupancy import OccupancyMap
-from quad_planner.world import World
-from quad_sim.params import CrazyflieParams
-from quad_trajectory.builder import build_trajectory, warm_up
-from quad_trajectory.collision import load_occupancy_map
+from quad_model.vehicle import load_vehicle
+from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import Envelope, FlightSamples
 from quad_trajectory.minsnap import snap_cost_by_quadrature
+from quad_world.occupancy import OccupancyMap, load_occupancy_map
+from quad_world.world import World
 from tests.fixtures import BLOCK_FIELD
+
+MEAM620 = load_vehicle('meam620')
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 # quad_planner's pruned A* path from the default world's start to its goal.
@@ -23,12 +24,12 @@ DEFAULT_WAYPOINTS = np.array([[0.4, 0.4, 1.0], [1.35, 0.65, 1.25], [2.75, 1.95, 
                               [4.6, 4.6, 2.5]])
 # No wall-time limit: results must not depend on the machine's load.
 CONFIG = TrajectoryConfig(time_budget_s=1e9)
-VEHICLE = CrazyflieParams()
+VEHICLE = MEAM620
 
 
 @pytest.fixture(scope='module')
 def default_map():
-    return load_occupancy_map(str(BLOCK_FIELD), 0.0, -1.0)
+    return load_occupancy_map(BLOCK_FIELD)
 
 
 @pytest.fixture(scope='module')
@@ -214,5 +215,21 @@ def test_a_stretched_moving_start_is_checked_for_collisions_again(default_map):
     assert_within_limits(result, config)
 
 
-def test_warm_up_with_a_map_loads_the_collision_check(default_map):
-    assert warm_up(CONFIG, default_map) > 0.0
+WARM_UP_PROBE = """
+import sys
+from quad_world import kernels
+from quad_trajectory.builder import warm_up
+warm_up(with_collision_check=sys.argv[1] == 'on')
+print(len(kernels.segment_is_free.signatures), len(kernels.blocked_chords.signatures))
+"""
+
+
+@pytest.mark.parametrize('check, compiled', [('off', '0 0'), ('on', '1 1')])
+def test_warm_up_loads_the_collision_check_only_when_it_is_on(check, compiled):
+    # In a fresh interpreter: in this one other tests have compiled the kernels already.
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, '-c', WARM_UP_PROBE, check], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == compiled.split()

@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from quad_planner.occupancy import OccupancyMap
-from quad_planner.world import World
 from quad_trajectory.collision import (CHORD_DEVIATION_VOXELS, check_waypoint_path,
-                                       collision_sample_times, colliding_segments,
+                                       colliding_segments, collision_sample_times,
                                        derivative_bounds, insert_midpoints)
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
+from quad_world.occupancy import OccupancyMap
+from quad_world.world import World
 
 
 @pytest.fixture(scope='module')

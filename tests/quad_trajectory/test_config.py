@@ -4,8 +4,9 @@ import pathlib
 
 import pytest
 
-from quad_common.config import ConfigError, field_docs, load_config, read_ros_parameters
 from quad_common.names import TRAJECTORY_NODE
+from quad_config.fields import ConfigError, field_docs
+from quad_config.files import load_config, read_ros_parameters
 from quad_trajectory.config import TrajectoryConfig
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
@@ -16,9 +17,7 @@ def test_yaml_documents_every_field_with_the_defaults():
     parameters = read_ros_parameters(YAML, TRAJECTORY_NODE)
     fields = {f.name: f.default for f in dataclasses.fields(TrajectoryConfig)}
     assert set(parameters) == set(fields)
-    different = {k for k in fields if parameters[k] != fields[k]}
-    assert different == {'world_file'}
-    assert (REPOSITORY / parameters['world_file']).is_file()
+    assert parameters == fields
     load_config(TrajectoryConfig, YAML, TRAJECTORY_NODE)
 
 
@@ -37,7 +36,6 @@ def test_every_field_has_a_doc():
     ({'max_iterations': -1}, 'max_iterations'),
     ({'feasibility_samples_per_segment': 1}, 'feasibility_samples_per_segment'),
     ({'max_time_scale': 0.5}, 'max_time_scale'),
-    ({'map_margin_m': float('inf')}, 'map_margin_m'),
     ({'path_sample_step_s': 0.0}, 'path_sample_step_s'),
 ])
 def test_bad_values_name_the_field(overrides, message):

@@ -6,16 +6,16 @@ import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
-
 from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+
+from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg, trajectory_to_msg
+from quad_model.polynomial import PiecewisePolynomial
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
-from quad_trajectory.conversions import (TrajectoryMessageError, building_status, idle_status,
-                                         path_from_trajectory, status_from_error,
-                                         status_from_result, trajectory_from_msg,
-                                         trajectory_to_msg, waypoints_from_path)
+from quad_trajectory.conversions import (building_status, idle_status, path_from_trajectory,
+                                         status_from_error, status_from_result,
+                                         waypoints_from_path)
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.polynomial import PiecewisePolynomial
 
 
 def four_axis_trajectory(num_segments: int = 3, order: int = 7) -> PiecewisePolynomial:

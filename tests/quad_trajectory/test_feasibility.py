@@ -4,8 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from quad_common.rotations import vee
-from quad_sim.params import CrazyflieParams
+from quad_model.rotations import vee
+from quad_model.vehicle import load_vehicle
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import (ACCELERATION, ROTOR_SPEED, SPEED, THRUST, Envelope,
@@ -13,7 +13,9 @@ from quad_trajectory.feasibility import (ACCELERATION, ROTOR_SPEED, SPEED, THRUS
                                          rotor_speeds_squared)
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
 
-VEHICLE = CrazyflieParams()
+MEAM620 = load_vehicle('meam620')
+
+VEHICLE = MEAM620
 SAMPLES = 64
 
 

@@ -6,24 +6,29 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 
 from quad_common import names
-from quad_common.config import ConfigError
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED
 from quad_common.stamps import stamp_to_seconds
-from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
-from quad_trajectory.conversions import trajectory_from_msg
+from quad_common.occupancy_maps import occupancy_map_to_msg
+from quad_common.trajectories import trajectory_from_msg
+from quad_config.fields import ConfigError
+from quad_model.vehicle import load_vehicle
 from quad_trajectory.node import TrajectoryNode
-from tests.ros_helpers import spin_until
+from quad_world.occupancy import load_occupancy_map
 from tests.fixtures import BLOCK_FIELD
+from tests.ros_helpers import spin_until
 
 pytestmark = pytest.mark.ros
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
-WORLD = str(BLOCK_FIELD)
+MAP = load_occupancy_map(BLOCK_FIELD)
 ANSWERS = (TrajectoryStatus.SUCCEEDED, TrajectoryStatus.FAILED)
 # quad_planner's pruned A* path from the fixture world's start to its goal.
 WAYPOINTS = [(0.4, 0.4, 1.0), (1.35, 0.65, 1.25), (2.75, 1.95, 2.45), (3.65, 2.65, 2.45),
@@ -43,11 +48,16 @@ def path_msg(points, frame_id='map'):
 
 
 class FakePlanner:
-    """Publishes /planned_path and records what the trajectory node publishes."""
+    """Publishes /planned_path and the fixture world's /occupancy_map (unless `with_map` is
+    false), and records what the trajectory node publishes."""
 
-    def __init__(self, ros_context, ros_executor):
+    def __init__(self, ros_context, ros_executor, with_map=True):
         self.node = rclpy.create_node('fake_planner', context=ros_context)
         self.executor = ros_executor
+        self.map_pub = self.node.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
+        if with_map:
+            self.map_pub.publish(occupancy_map_to_msg(MAP, 0, source=str(BLOCK_FIELD)))
+        self.vehicle_pub = self.node.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
         self.path_pub = self.node.create_publisher(Path, names.PLANNED_PATH, LATCHED)
         self.clock_pub = self.node.create_publisher(Clock, names.CLOCK, 10)
         self.trajectories, self.paths, self.statuses = [], [], []
@@ -72,8 +82,7 @@ class FakePlanner:
 
 
 def start_node(ros_context, ros_executor, *parameters):
-    node = TrajectoryNode(context=ros_context, parameter_overrides=[
-        Parameter('world_file', value=WORLD), *parameters])
+    node = TrajectoryNode(context=ros_context, parameter_overrides=list(parameters))
     ros_executor.add_node(node)
     return node
 
@@ -87,6 +96,8 @@ def test_idle_then_a_trajectory_for_a_path(ros_context, ros_executor, planner):
     node = start_node(ros_context, ros_executor)
     assert planner.wait(lambda: planner.statuses)
     assert planner.statuses[0].state == TrajectoryStatus.IDLE
+    assert planner.wait(lambda: node.occupancy_map is not None)
+    assert node.occupancy_map.occupied.tolist() == MAP.occupied.tolist()
     assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
     before = stamp_to_seconds(node.get_clock().now().to_msg())
     status = planner.send(path_msg(WAYPOINTS))
@@ -122,8 +133,9 @@ def test_idle_then_a_trajectory_for_a_path(ros_context, ros_executor, planner):
 ])
 def test_a_bad_path_fails_publishes_nothing_and_the_node_lives_on(
         ros_context, ros_executor, planner, msg, code):
-    start_node(ros_context, ros_executor)
-    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0
+                        and node.occupancy_map is not None)
     status = planner.send(msg)
     assert (status.state, status.error_code) == (TrajectoryStatus.FAILED, code)
     assert status.message
@@ -136,7 +148,8 @@ def test_the_start_stamp_is_sim_time(ros_context, ros_executor, planner):
     node = start_node(ros_context, ros_executor, Parameter('use_sim_time', value=True),
                       Parameter('start_delay_s', value=1.25))
     assert planner.wait(lambda: node.count_publishers(names.CLOCK) > 0
-                        and planner.path_pub.get_subscription_count() > 0)
+                        and planner.path_pub.get_subscription_count() > 0
+                        and node.occupancy_map is not None)
     clock = Clock()
     clock.clock.sec = 100
     assert planner.wait(lambda: (planner.clock_pub.publish(clock)
@@ -147,8 +160,9 @@ def test_the_start_stamp_is_sim_time(ros_context, ros_executor, planner):
 
 
 def test_a_late_subscriber_gets_the_latched_results(ros_context, ros_executor, planner):
-    start_node(ros_context, ros_executor)
-    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0
+                        and node.occupancy_map is not None)
     assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
     late = rclpy.create_node('late_listener', context=ros_context)
     received = []
@@ -161,9 +175,43 @@ def test_bad_parameters_are_refused_at_start_up(ros_context):
     with pytest.raises(ParameterError, match='solver'):
         TrajectoryNode(context=ros_context,
                        parameter_overrides=[Parameter('solver', value='cvxopt')])
-    with pytest.raises(ConfigError, match='world_file'):
+    with pytest.raises(ConfigError, match='vehicle.yaml'):
         TrajectoryNode(context=ros_context,
-                       parameter_overrides=[Parameter('world_file', value='/no/world.json')])
-    with pytest.raises(ConfigError, match='vehicle_file'):
-        TrajectoryNode(context=ros_context,
-                       parameter_overrides=[Parameter('vehicle_file', value='/no/vehicle.yaml')])
+                       parameter_overrides=[Parameter('vehicle', value='/no/vehicle.yaml')])
+
+
+def test_without_the_planners_map_a_path_fails_until_the_map_comes(ros_context, ros_executor):
+    planner = FakePlanner(ros_context, ros_executor, with_map=False)
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    status = planner.send(path_msg(WAYPOINTS))
+    assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
+                                                 TrajectoryStatus.ERROR_NO_MAP)
+    assert names.OCCUPANCY_MAP in status.message and not planner.trajectories
+    planner.map_pub.publish(occupancy_map_to_msg(MAP, 0))
+    assert planner.wait(lambda: node.occupancy_map is not None)
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+
+
+def test_without_the_collision_check_no_map_is_needed(ros_context, ros_executor):
+    planner = FakePlanner(ros_context, ros_executor, with_map=False)
+    node = start_node(ros_context, ros_executor, Parameter('collision_check', value=False))
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    # The straight line crosses blocks: unchecked, it is smoothed anyway.
+    assert planner.send(path_msg([WAYPOINTS[0], WAYPOINTS[-1]])).state == \
+        TrajectoryStatus.SUCCEEDED
+    assert node.occupancy_map is None
+
+
+def test_a_simulator_flying_another_vehicle_fails_every_build(ros_context, ros_executor,
+                                                              planner):
+    node = start_node(ros_context, ros_executor)
+    planner.vehicle_pub.publish(String(data=load_vehicle('crazyflie').description))
+    assert planner.wait(lambda: node.vehicle_check.received and node.occupancy_map is not None)
+    status = planner.send(path_msg(WAYPOINTS))
+    assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
+                                                 TrajectoryStatus.ERROR_VEHICLE_MISMATCH)
+    assert 'rotor_layout' in status.message and not planner.trajectories
+    planner.vehicle_pub.publish(String(data=load_vehicle('meam620').description))
+    assert planner.wait(lambda: not node.vehicle_check.problem)
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED

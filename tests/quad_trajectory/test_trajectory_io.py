@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
+from quad_model.polynomial import PiecewisePolynomial
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
-from quad_trajectory.polynomial import PiecewisePolynomial
 from quad_trajectory.trajectory_io import (TrajectoryFileError, csv_header, read_json,
                                            read_uav_csv, result_summary, trajectory_from_dict,
                                            write_json, write_uav_csv)

@@ -17,6 +17,7 @@ from rosbags.rosbag2 import Reader, ReaderError
 from quad_bringup.graph import publisher_qos
 from quad_bringup.messages import MessageTypeError, message_class
 from quad_common.cli import ArgumentParser, UsageError, bad_input
+from quad_common.stamps import NANOSECONDS_PER_SECOND
 
 
 class BagError(ValueError):
@@ -83,7 +84,7 @@ def summarize(path) -> BagSummary:
 
 
 def _seconds_text(nanoseconds: int) -> str:
-    seconds, remainder = divmod(nanoseconds, 1_000_000_000)
+    seconds, remainder = divmod(nanoseconds, NANOSECONDS_PER_SECOND)
     return f'{seconds}.{remainder:09d}'
 
 

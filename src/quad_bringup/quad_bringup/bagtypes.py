@@ -10,7 +10,7 @@ import os
 import pathlib
 import sys
 
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 PROJECT_INTERFACE_PACKAGES = ('quad_msgs',)
 

@@ -16,20 +16,20 @@ from quad_bringup.mission import Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
 from quad_bringup.recorder import lost_messages
-from quad_bringup.report import (FlightRecord, StreamSamples, build_report,
-                                 reference_samples, write_plots, write_report)
+from quad_bringup.report import (FlightRecord, StreamSamples, build_report, reference_samples,
+                                 write_plots, write_report)
 from quad_common import names
 from quad_common.cli import bad_input
 from quad_common.ros_env import configure_ros_environment
+from quad_common.trajectories import trajectory_from_msg
 from quad_planner.conversions import path_from_msg
-from quad_trajectory.conversions import trajectory_from_msg
 
 EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
 SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
 CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the timeouts
 
-# Who must subscribe to what before the goal is sent: the graph of DESIGN.md.
+# Who must subscribe to what before the goal is sent: the graph of docs/architecture.md.
 REQUIRED_SUBSCRIPTIONS = (
     (names.GOAL_POSE, names.PLANNER_NODE), (names.PLANNED_PATH, names.TRAJECTORY_NODE),
     (names.TRAJECTORY, names.CONTROLLER_NODE), (names.ODOM, names.CONTROLLER_NODE),
@@ -53,7 +53,10 @@ class FlightError(RuntimeError):
 
 
 def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
-    """What is not up yet, in words, for the start-up wait and its timeout message."""
+    """What is not up yet, in words, for the start-up wait and its timeout message; FlightError
+    when a node already reported a failure (a controller refusing a mismatched vehicle)."""
+    if monitor.phase is Phase.FAILED:
+        raise FlightError(monitor.failure)
     missing = [f'{topic} (no status from its node)' for topic in STATUS_TOPICS
                if topic not in monitor.status]
     wanted = list(REQUIRED_SUBSCRIPTIONS)
@@ -142,7 +145,8 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         start_ns, _ = monitor.trajectory_window_ns()
         reference = reference_samples(trajectory, start_ns, odom.stamps_ns)
     return FlightRecord(
-        world=mission.world, world_file=str(mission.world_file), start=mission.start,
+        world=mission.world, world_file=str(mission.world_file),
+        vehicle=mission.vehicle.name, start=mission.start,
         goal=monitor.goal, mode=mission.mode, odom=odom, reference=reference,
         planner_status=status.get(names.PLANNER_STATUS),
         trajectory_status=status.get(names.TRAJECTORY_STATUS),

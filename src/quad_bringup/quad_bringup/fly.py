@@ -1,8 +1,8 @@
 """`quad-fly`: start the graph, fly from start to goal, record, and report.
 
-    quad-fly [--world WORLD.json] [--start X Y Z] [--goal X Y Z | --wait-for-goal]
-             [--total-time T] [--out DIR] [--record] [--in-process] [--realtime [FACTOR]]
-             [--params FILE.yaml]
+    quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z]
+             [--goal X Y Z | --wait-for-goal] [--total-time T] [--out DIR] [--record]
+             [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
 
 Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
 (the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
@@ -31,7 +31,11 @@ def parse_arguments(argv):
     parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                             formatter_class=argparse.RawDescriptionHelpFormatter,
                             epilog='\n'.join(__doc__.splitlines()[6:]))
-    parser.add_argument('--world', help='world JSON (default config/worlds/default.json)')
+    parser.add_argument('--world', help='world JSON file or the name of a shipped world '
+                        '(config/worlds/: default, maze, forest, window; default: default)')
+    parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
+                        help='the vehicle of every node: a preset (config/vehicles/: meam620, '
+                        'crazyflie) or a vehicle file (default: meam620)')
     parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='[m] start (default: the world file\'s)')
     parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
@@ -60,7 +64,7 @@ def main(argv=None) -> int:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
                                 args.record, args.in_process, args.realtime, args.params,
-                                args.wait_for_goal)
+                                args.wait_for_goal, args.vehicle)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
     from quad_bringup.flight import run_flight

@@ -9,6 +9,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
+from quad_common.stamps import NANOSECONDS_PER_SECOND
+
 # A latched topic carries its last message; a few are kept in case several publishers offer one.
 LATCHED_SUBSCRIPTION_DEPTH = 10
 # A player's queue for a stream.
@@ -46,7 +48,7 @@ def publisher_qos(bag_profiles) -> QoSProfile:
 
 
 def _bag_time(duration: Duration) -> QosTime:
-    seconds, nanoseconds = divmod(duration.nanoseconds, 1_000_000_000)
+    seconds, nanoseconds = divmod(duration.nanoseconds, NANOSECONDS_PER_SECOND)
     return QosTime(seconds, nanoseconds)
 
 

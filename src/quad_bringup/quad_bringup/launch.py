@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import pathlib
 
-from quad_bringup.mission import Mission, NODE_NAMES, parameter_files
+from quad_bringup.mission import NODE_NAMES, Mission, parameter_files
 from quad_bringup.processes import NodeProcess, StopTimeouts, stop_all
 from quad_bringup.record import RECORDER_NODE
 from quad_common import names
 
+# Node name (also the name of its package) -> its console script.
 SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
            names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
+BRINGUP_PACKAGE = 'quad_bringup'
+
 LOG_DIR = 'logs'
 
 
@@ -35,11 +38,12 @@ class ProcessGraph:
         try:
             for node_name in NODE_NAMES:
                 self.nodes.append(NodeProcess(
-                    node_name, SCRIPTS[node_name], ros_arguments(mission, node_name, generated),
-                    log_dir / f'{node_name}.log', env))
+                    node_name, node_name, SCRIPTS[node_name],
+                    ros_arguments(mission, node_name, generated), log_dir / f'{node_name}.log',
+                    env))
             if mission.record:
                 self.recorder = NodeProcess(
-                    RECORDER_NODE, 'quad-record',
+                    RECORDER_NODE, BRINGUP_PACKAGE, 'quad-record',
                     ['-o', mission.bag_path, '--use-sim-time'],
                     log_dir / f'{RECORDER_NODE}.log', env)
         except FileNotFoundError as error:
@@ -77,8 +81,8 @@ class InProcessGraph:
         from rclpy.node import Node
 
         from quad_bringup.recorder import BagRecorder
-        from quad_common.config import ConfigError
         from quad_common.parameters import ParameterError
+        from quad_config.fields import ConfigError
         from quad_control.node import ControllerNode
         from quad_planner.node import PlannerNode
         from quad_sim.node import SimulatorNode

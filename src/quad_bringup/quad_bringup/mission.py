@@ -2,15 +2,16 @@
 
 The mission's world, start, goal and total time come from the command line, else from the world
 file (MEAM 620 JSON with the optional "start", "goal" and "total_time" [s] keys). Node parameters
-come from config/<node>.yaml, then the user's --params file, then the mission's own overrides
-(world file, start position, mode), which the orchestrator writes to DIR/params.yaml so that a
-run can be repeated node by node.
+come from config/<node>.yaml, then, for the controller, the gains shipped for the vehicle
+(config/controller_<vehicle>.yaml, when there is one), then the user's --params file, then the
+mission's own overrides (world file, vehicle, start position, mode), which the orchestrator writes
+to DIR/params.yaml so that a run can be repeated node by node. The world and the vehicle are set
+once here for every node that needs them.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import pathlib
 import typing
 
@@ -19,12 +20,13 @@ import yaml
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
-from quad_common.config import ConfigError, read_json, read_yaml
-from quad_planner.world import World, WorldFileError, load_world
+from quad_config.fields import ConfigError
+from quad_config.files import read_json, read_yaml
+from quad_config.paths import config_file
+from quad_model.vehicle import DEFAULT_VEHICLE, VehicleParams, load_vehicle
+from quad_world.world import World, WorldFileError, load_world
 
-REPOSITORY = pathlib.Path(__file__).resolve().parents[3]
-CONFIG_DIR = pathlib.Path(os.environ.get('QUADFLIGHT_CONFIG_DIR', REPOSITORY / 'config'))
-DEFAULT_WORLD = CONFIG_DIR / 'worlds' / 'default.json'
+DEFAULT_WORLD = 'default'
 NODE_NAMES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE, names.SIM_NODE)
 CONFIG_FILES = {names.PLANNER_NODE: 'planner.yaml', names.TRAJECTORY_NODE: 'trajectory.yaml',
                 names.CONTROLLER_NODE: 'controller.yaml', names.SIM_NODE: 'sim.yaml'}
@@ -53,6 +55,9 @@ class Timeouts:
 class Mission:
     world: World
     world_file: pathlib.Path
+    vehicle: VehicleParams
+    vehicle_spec: str
+    """the preset name or file the vehicle came from, as given"""
     start: np.ndarray
     goal: typing.Optional[np.ndarray]
     """None: wait for a goal on /goal_pose from another node (RViz, quad-topic pub)"""
@@ -112,15 +117,16 @@ def _out_dir(path: pathlib.Path, record: bool) -> pathlib.Path:
 
 def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
-                  params_file=None, wait_for_goal=False) -> Mission:
+                  params_file=None, wait_for_goal=False, vehicle=None) -> Mission:
     """A checked Mission, or MissionError saying what is wrong."""
     if wait_for_goal and goal is not None:
         raise MissionError('give either --goal or --wait-for-goal, not both')
-    world_path = pathlib.Path(world_file) if world_file else DEFAULT_WORLD
     try:
-        world = load_world(world_path)
-    except WorldFileError as error:
+        world = load_world(world_file or DEFAULT_WORLD)
+        vehicle_params = load_vehicle(vehicle or DEFAULT_VEHICLE)
+    except (WorldFileError, ConfigError) as error:
         raise MissionError(str(error)) from None
+    world_path = pathlib.Path(world.source)
     if total_time_s is None:
         total_time_s = _world_total_time(world_path)
     elif not (math.isfinite(total_time_s) and total_time_s > 0):
@@ -140,7 +146,8 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
                                f'are {", ".join(NODE_NAMES)}')
     source = str(world_path)
     return Mission(
-        world=world, world_file=world_path.resolve(),
+        world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
+        vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE),
         start=_point('start', start if start is not None else world.start, world, source),
         goal=None if wait_for_goal else _point(
             'goal', goal if goal is not None else world.goal, world, source),
@@ -149,19 +156,27 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
         params_file=params_file)
 
 
+def _vehicle_spec(spec: str) -> str:
+    """A vehicle file as an absolute path (the nodes may run elsewhere); a preset name as is."""
+    path = pathlib.Path(spec)
+    return str(path.resolve()) if path.exists() else spec
+
+
 def mission_parameters(mission: Mission) -> dict:
     """The orchestrator's parameter overrides per node, in --params-file layout."""
     world = str(mission.world_file)
-    sim = {'world_file': world, 'initial_position': [float(v) for v in mission.start]}
+    vehicle = mission.vehicle_spec
+    sim = {'world_file': world, 'vehicle': vehicle,
+           'initial_position': [float(v) for v in mission.start]}
     if mission.real_time_factor is not None:
         sim.update(mode='real_time', real_time_factor=float(mission.real_time_factor))
-    trajectory = {'world_file': world}
+    trajectory = {'vehicle': vehicle}
     if mission.total_time_s is not None:
         trajectory['total_time_s'] = float(mission.total_time_s)
     overrides = {
         names.PLANNER_NODE: {'world_file': world},
         names.TRAJECTORY_NODE: trajectory,
-        names.CONTROLLER_NODE: {},
+        names.CONTROLLER_NODE: {'vehicle': vehicle},
         names.SIM_NODE: sim,
     }
     return {node: {'ros__parameters': {'use_sim_time': True, **values}}
@@ -177,9 +192,20 @@ def write_parameters(mission: Mission) -> pathlib.Path:
     return path
 
 
+def vehicle_gains_file(vehicle_spec: str):
+    """config/controller_<preset>.yaml, the gains shipped for a vehicle preset, or None."""
+    if pathlib.Path(vehicle_spec).exists():
+        return None
+    path = config_file(f'controller_{vehicle_spec}.yaml')
+    return path if path.exists() else None
+
+
 def parameter_files(mission: Mission, node_name: str, generated: pathlib.Path) -> list:
     """The --params-file list of one node, lowest precedence first."""
-    files = [CONFIG_DIR / CONFIG_FILES[node_name]]
+    files = [config_file(CONFIG_FILES[node_name])]
+    gains = vehicle_gains_file(mission.vehicle_spec)
+    if node_name == names.CONTROLLER_NODE and gains is not None:
+        files.append(gains)
     if mission.params_file is not None:
         files.append(mission.params_file)
     return files + [generated]

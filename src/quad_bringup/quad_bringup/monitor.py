@@ -17,9 +17,9 @@ from rclpy.node import Node
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
+from quad_common.odometry import decode_odometry
 from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
 from quad_common.stamps import stamp_to_nanoseconds
-from quad_control.conversions import motion_from_odometry_data
 
 MONITOR_NODE = 'quad_fly'
 # [ns] sim time between two judgements of the flight: each decodes the newest /odom.
@@ -61,14 +61,14 @@ class OdometryStream:
         return len(self.data)
 
     def latest(self):
-        """The newest message as quad_control's OdometryMotion, or None."""
+        """The newest message as an OdometryMotion, or None."""
         if not self.data:
             return None
-        return motion_from_odometry_data(self.data[-1])
+        return decode_odometry(self.data[-1])
 
     def arrays(self):
         """(stamps (n,) int64 [ns], positions (n, 3) [m], velocities (n, 3) [m/s], world)."""
-        motions = [motion_from_odometry_data(d) for d in self.data]
+        motions = [decode_odometry(d) for d in self.data]
         return (np.array([m.stamp_ns for m in motions], dtype=np.int64),
                 np.array([m.position for m in motions]).reshape(-1, 3),
                 np.array([m.velocity for m in motions]).reshape(-1, 3))
@@ -153,6 +153,8 @@ class FlightMonitor(Node):
         if topic == names.SIM_STATUS and msg.state == SimStatus.CRASHED:
             self.crashed = True
             self._fail(f'the vehicle crashed: {msg.message}')
+        elif topic == names.CONTROL_STATUS and msg.state == ControlStatus.FAULT:
+            self._fail(f'the controller refuses to fly: {msg.message}')
         elif self.phase is Phase.PLANNING and topic == names.PLANNER_STATUS:
             if msg.state == PlannerStatus.FAILED:
                 self._fail(f'planning failed: {msg.message}')

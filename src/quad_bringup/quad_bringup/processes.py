@@ -31,15 +31,30 @@ class StopTimeouts:
     sigkill_s: float = 5.0
 
 
-class NodeProcess:
-    """One console script of the venv, started with `arguments`, output into `log_path`."""
+def console_script(package: str, script: str) -> pathlib.Path:
+    """Where `script` of `package` is installed: <prefix>/lib/<package>/ for colcon (ros2 run's
+    layout, found through the ament index), else this interpreter's bin/ (pip, the venv)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        candidate = pathlib.Path(get_package_prefix(package)) / 'lib' / package / script
+        if candidate.exists():
+            return candidate
+    except PackageNotFoundError:
+        pass
+    candidate = pathlib.Path(sys.prefix) / 'bin' / script
+    if not candidate.exists():
+        raise FileNotFoundError(f'{script} of {package} is installed neither under the ament '
+                                f'index (lib/{package}/) nor in {sys.prefix}/bin')
+    return candidate
 
-    def __init__(self, name: str, script: str, arguments, log_path: pathlib.Path, env=None):
+
+class NodeProcess:
+    """One console script of a package, started with `arguments`, output into `log_path`."""
+
+    def __init__(self, name: str, package: str, script: str, arguments, log_path: pathlib.Path,
+                 env=None):
         self.name = name
-        executable = pathlib.Path(sys.prefix) / 'bin' / script
-        if not executable.exists():
-            raise FileNotFoundError(f'{script} is not installed in {sys.prefix}/bin')
-        self.command = [str(executable), *map(str, arguments)]
+        self.command = [str(console_script(package, script)), *map(str, arguments)]
         self.log_path = log_path
         log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(log_path, 'wb')

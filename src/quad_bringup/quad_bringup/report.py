@@ -17,8 +17,8 @@ import typing
 
 import numpy as np
 
-from quad_planner.world import World
-from quad_trajectory.polynomial import PiecewisePolynomial
+from quad_model.polynomial import PiecewisePolynomial
+from quad_world.world import World
 
 REPORT_FILE = 'report.json'
 # [s] time step of the smoothed trajectory drawn in the plots
@@ -48,6 +48,8 @@ class FlightRecord:
 
     world: World
     world_file: str
+    vehicle: str
+    """the vehicle preset or file every node flew"""
     start: np.ndarray
     goal: typing.Optional[np.ndarray]
     """None when no goal came (quad-fly --wait-for-goal)"""
@@ -138,6 +140,7 @@ def build_report(record: FlightRecord) -> dict:
     final = record.odom.positions[-1] if len(record.odom.positions) else None
     return {
         'world': record.world_file,
+        'vehicle': record.vehicle,
         'mode': record.mode,
         'start': _rounded(record.start),
         'goal': None if record.goal is None else _rounded(record.goal),

@@ -18,9 +18,9 @@ import sys
 import time
 
 from quad_bringup.graph import subscription_qos, topic_types, wait_for_publishers
-from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
                                    message_class, message_from_yaml, message_to_yaml)
+from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 # [s] `list` listens for discovery (no ros2 daemon keeps a graph cache here) until another node
 # has shown up and nothing new for DISCOVERY_SETTLE_S, and at least DISCOVERY_MIN_S; at most

@@ -10,6 +10,8 @@ relative to the end of that header).
 import struct
 import typing
 
+from quad_common.stamps import NANOSECONDS_PER_SECOND
+
 ENCAPSULATION_SIZE = 4
 COVARIANCE_SIZE = 36
 
@@ -56,7 +58,7 @@ def header_stamp_ns(data) -> int:
                                                   ENCAPSULATION_SIZE)
     except (IndexError, struct.error) as error:
         raise CdrError(f'no header stamp: {error}') from None
-    return seconds * 1_000_000_000 + nanoseconds
+    return seconds * NANOSECONDS_PER_SECOND + nanoseconds
 
 
 def odometry_fields(data) -> OdometryFields:

@@ -1,4 +1,5 @@
-"""Topic, service and frame names of the node graph: the one home of DESIGN.md's table."""
+"""Topic, service and frame names of the node graph: the one home of the README's topic table
+(docs/architecture.md draws the graph)."""
 
 # Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU).
 MAP_FRAME = 'map'
@@ -8,6 +9,8 @@ GOAL_POSE = '/goal_pose'
 PLANNED_PATH = '/planned_path'
 GRID_PATH = '/planner/grid_path'  # the full A* cell path, for RViz and the report
 WORLD_MARKERS = '/world_markers'
+OCCUPANCY_MAP = '/occupancy_map'  # the planner's inflated map, shared (quad_msgs/OccupancyMap)
+VEHICLE_DESCRIPTION = '/vehicle_description'  # YAML of the simulated VehicleParams
 TRAJECTORY = '/trajectory'
 TRAJECTORY_PATH = '/trajectory_path'
 ODOM = '/odom'

@@ -8,9 +8,9 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from quad_common.config import ConfigError
 from quad_common.parameters import ParameterError
 from quad_common.ros_env import configure_ros_environment
+from quad_config.fields import ConfigError
 
 # [s] longest wait of one spin_once: bounds how late a stop request is noticed.
 SPIN_PERIOD_S = 0.1

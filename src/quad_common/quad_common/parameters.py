@@ -12,7 +12,7 @@ from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from quad_common.config import ConfigError
+from quad_config.fields import ConfigError
 
 _ROS_TYPES = {
     float: ParameterType.PARAMETER_DOUBLE,

@@ -1,4 +1,4 @@
-"""QoS profiles of the node graph (see DESIGN.md).
+"""QoS profiles of the node graph (docs/architecture.md).
 
 Latched data (maps, paths, trajectories, status) is reliable and transient-local so that late
 joiners and recorders receive the last message; streams (odometry, commands) are reliable and

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import typing
 
-from quad_control.vector3 import Rotation, Vector3, add, cross, dot, norm, scale, sub
+from quad_model.vector3 import Rotation, Vector3, add, cross, dot, norm, scale, sub
 
 _ZERO: Vector3 = (0.0, 0.0, 0.0)
 
@@ -89,3 +89,12 @@ def desired_attitude(force: Vector3, force_rate: Vector3, force_acceleration: Ve
                             0.5 * (dot(b1, b3_ddot) - dot(b3, b1_ddot)),
                             0.5 * (dot(b2, b1_ddot) - dot(b1, b2_ddot)))
     return DesiredAttitude((b1, b2, b3), angular_velocity, angular_acceleration)
+
+
+def attitude_error(desired: Rotation, actual: Rotation) -> Vector3:
+    """e_R = vee(R_d^T R - R^T R_d) / 2 (Lee et al. 2010), body frame; |e_R| = sin(angle)."""
+    d1, d2, d3 = desired
+    b1, b2, b3 = actual
+    return (0.5 * (dot(d3, b2) - dot(b3, d2)),
+            0.5 * (dot(d1, b3) - dot(b1, d3)),
+            0.5 * (dot(d2, b1) - dot(b2, d1)))

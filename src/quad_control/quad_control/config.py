@@ -19,8 +19,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from quad_common.config import (ConfigError, documented, from_mapping, read_ros_parameters,
-                                require, require_choice, require_non_negative, require_positive)
+from quad_config.fields import (ConfigError, documented, from_mapping, require, require_choice,
+                                require_non_negative, require_positive)
+from quad_config.files import read_ros_parameters
+from quad_model.vehicle import vehicle_field
 
 GEOMETRIC_LAW = 'geometric'
 SEED_LAW = 'seed'
@@ -87,9 +89,11 @@ class ControllerGains:
 class ControllerNodeConfig:
     """Options of the quad_control node beyond the gains."""
 
-    vehicle_file: str = documented(
-        '', 'YAML of quad_sim CrazyflieParams (e.g. config/vehicles/crazyflie_meam620.yaml); '
-        "'' uses the built-in MEAM 620 defaults. Must match the simulated vehicle")
+    vehicle: str = vehicle_field()
+    require_vehicle_description: bool = documented(
+        True, 'command the rotors only once /vehicle_description has come and matches the '
+        "vehicle (a mismatch is refused either way); false: fly unchecked until one comes, for "
+        'a simulator or vehicle that publishes none')
     map_frame: str = documented('map', 'world frame of /odom, /reference and /tracking_error')
     base_frame: str = documented('base_link', 'body frame, child frame of /reference')
     status_period_s: float = documented(

@@ -27,14 +27,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from quad_control.attitude import desired_attitude
+from quad_control.attitude import attitude_error, desired_attitude
 from quad_control.config import GEOMETRIC_LAW, ControllerGains
-from quad_control.flat_outputs import FlatOutputs
 from quad_control.mixer import RotorMixer
-from quad_control.vector3 import (Rotation, Vector3, attitude_error, cross, dot, multiply,
-                                  rotate, rotate_inverse, rotation_from_quaternion, sub)
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.rotations import rotation_from_quaternion
+from quad_model.state import VehicleState
+from quad_model.vector3 import Rotation, Vector3, cross, dot, multiply, rotate, rotate_inverse, sub
+from quad_model.vehicle import VehicleParams
 
 _ZERO: Vector3 = (0.0, 0.0, 0.0)
 
@@ -76,7 +76,7 @@ class ControlOutput:
 class SE3Controller:
     """Stateless geometric controller for one vehicle: `compute(state, reference)`."""
 
-    def __init__(self, params: CrazyflieParams, gains: ControllerGains = ControllerGains()):
+    def __init__(self, params: VehicleParams, gains: ControllerGains = ControllerGains()):
         self.params = params
         self.gains = gains
         self.mixer = RotorMixer(params)

@@ -1,6 +1,6 @@
 """Rotor allocation: collective thrust and body moments to the four rotor speeds.
 
-The inverse of the seed's mixer, eq. (10) (quad_sim CrazyflieParams.mixer_inverse), gives the
+The inverse of the seed's mixer, eq. (10) (quad_sim VehicleParams.mixer_inverse), gives the
 squared rotor speeds, w^2 = M^-1 [u1, tau_x, tau_y, tau_z]. When that asks for speeds outside
 [rotor_speed_min, rotor_speed_max], authority is given up in order of importance for staying
 upright and in the air, yaw (the weakest axis and the least urgent) always last:
@@ -20,11 +20,11 @@ from __future__ import annotations
 import math
 import typing
 
-from quad_sim.params import CrazyflieParams
+from quad_model.vehicle import VehicleParams
 
 
 class MixerResult(typing.NamedTuple):
-    rotor_speeds: tuple[float, float, float, float]  # [rad/s], rotor order of CrazyflieParams
+    rotor_speeds: tuple[float, float, float, float]  # [rad/s], rotor order of VehicleParams
     saturated: bool  # the demand was outside the rotor limits and was changed
 
 
@@ -42,7 +42,7 @@ def _max_scale(base, step, low: float, high: float) -> float:
 class RotorMixer:
     """Allocation of (u1 [N], tau [N m]) to rotor speeds [rad/s] for one vehicle."""
 
-    def __init__(self, params: CrazyflieParams):
+    def __init__(self, params: VehicleParams):
         inverse = params.mixer_inverse.tolist()
         thrust_column = [row[0] for row in inverse]
         if max(thrust_column) - min(thrust_column) > 1e-9 * max(map(abs, thrust_column)):

@@ -18,27 +18,33 @@ odometry message, at its stamp t (sim time):
 A malformed trajectory is rejected with a warning in the status and the previous one is kept; a
 malformed odometry message gets no command (the simulator's timeout then reports it) and a
 warning in the status. Per-message work reuses prebuilt messages and logs nothing.
+
+The vehicle: the rotors are commanded only once /vehicle_description (the simulator's vehicle,
+latched) has come and equals this node's `vehicle`; on a mismatch the node commands nothing,
+its status is FAULT and names every field that differs.
 """
 from __future__ import annotations
 
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
+from rclpy.node import Node
+from std_msgs.msg import String
 
 from quad_common import names
 from quad_common.node_main import run_node
+from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import stamp_to_nanoseconds
+from quad_common.stamps import set_stamp, stamp_to_nanoseconds
+from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
+from quad_common.vehicle_description import VehicleCheck
 from quad_control.config import ControllerGains, ControllerNodeConfig
 from quad_control.controller import SE3Controller
 from quad_control.conversions import (control_status_msg, fill_reference_odometry,
-                                      fill_tracking_error, motion_from_odometry_data, set_stamp)
+                                      fill_tracking_error)
 from quad_control.reference import ControlMode, ReferenceSchedule
 from quad_control.status import ControlStatusReport, TrackingStatistics
-from quad_sim.conversions import MessageError
-from quad_sim.params import CrazyflieParams
-from quad_trajectory.conversions import TrajectoryMessageError, trajectory_from_msg
+from quad_model.vehicle import load_vehicle
 
 _MODE_TEXT = {
     ControlMode.WAITING: 'waiting for odometry',
@@ -46,11 +52,8 @@ _MODE_TEXT = {
     ControlMode.TRACKING: 'tracking the trajectory',
     ControlMode.HOLDING: 'trajectory ended: holding its final point',
 }
-
-
-def load_vehicle(path: str) -> CrazyflieParams:
-    """The vehicle of `vehicle_file` ('' = the built-in MEAM 620 Crazyflie); ConfigError."""
-    return CrazyflieParams.from_yaml(path) if path else CrazyflieParams()
+_AWAITING_VEHICLE = (f'waiting for {names.VEHICLE_DESCRIPTION} (the simulated vehicle) before '
+                     'commanding the rotors')
 
 
 class ControllerNode(Node):
@@ -60,7 +63,8 @@ class ControllerNode(Node):
         super().__init__(names.CONTROLLER_NODE, **node_kwargs)
         self.gains = declare_parameters(self, ControllerGains)
         self.config = declare_parameters(self, ControllerNodeConfig)
-        self.controller = SE3Controller(load_vehicle(self.config.vehicle_file), self.gains)
+        self.controller = SE3Controller(load_vehicle(self.config.vehicle), self.gains)
+        self.vehicle_check = VehicleCheck(self.controller.params)
         self.schedule = ReferenceSchedule()
         self.statistics = TrackingStatistics()
         self.commands = 0
@@ -81,7 +85,8 @@ class ControllerNode(Node):
         self._status_pub = self.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
-        # Raw: the fields are read from the bytes (motion_from_odometry_data, 2 us) instead of
+        self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
+        # Raw: the fields are read from the bytes (quad_common.odometry, 2 us) instead of
         # deserializing a whole Odometry (37 us) on the critical path of every step.
         self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM, raw=True)
         self._publish_status()
@@ -125,6 +130,28 @@ class ControllerNode(Node):
                 self.get_logger().warning(self._message)
         self._publish_status()
 
+    def _on_vehicle(self, msg: String) -> None:
+        problem = self.vehicle_check.update(msg.data)
+        if problem:
+            self.get_logger().error(f'refusing to fly: {problem}')
+            self._hold_off(ControlMode.FAULT, f'refusing to fly: {problem}')
+
+    def _cleared_to_fly(self) -> bool:
+        """Whether the rotors may be commanded: the simulated vehicle is this one."""
+        check = self.vehicle_check
+        if check.problem:
+            return False
+        if not check.received and self.config.require_vehicle_description:
+            self._hold_off(ControlMode.WAITING, _AWAITING_VEHICLE)
+            return False
+        return True
+
+    def _hold_off(self, mode: ControlMode, message: str) -> None:
+        """Command nothing and say why (a status when the reason changes)."""
+        if (mode, message) != (self._mode, self._message):
+            self._mode, self._message = mode, message
+            self._publish_status()
+
     def _on_odometry(self, data: bytes) -> None:
         try:
             self._control(data)
@@ -135,9 +162,11 @@ class ControllerNode(Node):
                 raise
 
     def _control(self, data: bytes) -> None:
+        if not self._cleared_to_fly():
+            return
         try:
-            motion = motion_from_odometry_data(data, self.config.map_frame)
-        except MessageError as error:
+            motion = decode_odometry(data, self.config.map_frame)
+        except OdometryError as error:
             self._reject_odometry(str(error))
             return
         stamp_ns = motion.stamp_ns
@@ -147,7 +176,7 @@ class ControllerNode(Node):
                                                 motion.orientation, motion.angular_velocity,
                                                 reference)
         command = self._command_msg
-        set_stamp(command.header, stamp_ns)
+        set_stamp(command.header.stamp, stamp_ns)
         command.rotor_speeds = output.rotor_speeds
         self._command_pub.publish(command)
         # The simulator can step now; the rest only reports.

@@ -11,8 +11,9 @@ from __future__ import annotations
 import enum
 import math
 
-from quad_control.flat_outputs import FlatOutputs, TrajectoryEvaluator
-from quad_trajectory.polynomial import PiecewisePolynomial
+from quad_model.flat_outputs import FlatOutputs, TrajectoryEvaluator
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.rotations import heading_of
 
 
 class ControlMode(enum.IntEnum):
@@ -22,13 +23,7 @@ class ControlMode(enum.IntEnum):
     HOVERING = 1  # no trajectory: holding the first position seen
     TRACKING = 2  # following the trajectory
     HOLDING = 3   # the trajectory has ended: holding its final reference
-
-
-def heading_of(orientation) -> float:
-    """[rad] yaw of the body x axis of a unit quaternion (x, y, z, w) projected on the world
-    xy plane."""
-    x, y, z, w = orientation
-    return math.atan2(2.0 * (x * y + z * w), 1.0 - 2.0 * (y * y + z * z))
+    FAULT = 4     # refusing to fly: no commands (a vehicle mismatch)
 
 
 class ScheduledTrajectory:

@@ -8,6 +8,7 @@ uint8 WAITING=0     # no odometry yet
 uint8 HOVERING=1    # no trajectory: holding the first position seen
 uint8 TRACKING=2    # following the trajectory
 uint8 HOLDING=3     # the trajectory has ended: holding its final reference
+uint8 FAULT=4       # refuses to fly (no commands): the message says why, e.g. a vehicle mismatch
 uint8 state
 
 string message

@@ -16,6 +16,8 @@ uint8 ERROR_SOLVER=2         # the min-snap problem could not be solved
 uint8 ERROR_INFEASIBLE=3     # no time scaling meets the vehicle limits
 uint8 ERROR_COLLISION=4      # still in collision after the allowed repair rounds
 uint8 ERROR_INTERNAL=5
+uint8 ERROR_NO_MAP=6         # collision checking is on, but no /occupancy_map has come yet
+uint8 ERROR_VEHICLE_MISMATCH=7  # this node's vehicle differs from /vehicle_description
 uint8 error_code
 
 string message

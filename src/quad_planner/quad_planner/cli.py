@@ -11,16 +11,15 @@ on stderr.
 """
 import argparse
 import json
-import math
 import sys
 
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_planner.errors import PlanningError
-from quad_planner.occupancy import OccupancyMapError
 from quad_planner.planner import Planner
 from quad_planner.pruning import PRUNING_METHODS
 from quad_planner.search import ALGORITHMS
-from quad_planner.world import WorldFileError, load_world
+from quad_world.occupancy import OccupancyMapError
+from quad_world.world import WorldFileError, load_world
 
 PROGRAM = 'quad-plan'
 DECIMALS = 9
@@ -44,14 +43,6 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--pruning', choices=PRUNING_METHODS, default='line-of-sight')
     parser.add_argument('--output', metavar='FILE', help='also write the JSON to FILE')
     return parser
-
-
-def _check_settings(args) -> None:
-    if args.resolution is not None and not (math.isfinite(args.resolution)
-                                            and args.resolution > 0):
-        raise UsageError(f'--resolution must be a finite number > 0, got {args.resolution}')
-    if args.margin is not None and not (math.isfinite(args.margin) and args.margin >= 0):
-        raise UsageError(f'--margin must be a finite number >= 0, got {args.margin}')
 
 
 def _endpoint(world, name: str, given):
@@ -86,7 +77,6 @@ def result_document(result, compile_time_s: float) -> dict:
 def run(argv) -> dict:
     """Parse `argv`, plan, write --output; the printed document, or UsageError/ValueError."""
     args = _parser().parse_args(argv)
-    _check_settings(args)
     world = load_world(args.world)
     start, goal = _endpoint(world, 'start', args.start), _endpoint(world, 'goal', args.goal)
     planner = Planner(world, args.resolution, args.margin, args.algorithm, args.pruning)

@@ -3,7 +3,7 @@
 import dataclasses
 import math
 
-from quad_common.config import documented, require, require_choice
+from quad_config.fields import documented, require, require_choice
 from quad_planner.pruning import PRUNING_METHODS
 from quad_planner.search import ALGORITHMS
 
@@ -40,3 +40,13 @@ class PlannerConfig:
         require(bool(self.frame_id), 'frame_id must not be empty')
         require(math.isfinite(self.odometry_timeout_s) and self.odometry_timeout_s > 0,
                 f'odometry_timeout_s must be a finite number > 0, got {self.odometry_timeout_s!r}')
+
+    @property
+    def map_resolution(self):
+        """[m] the resolution to build with, None for the world file's (the parameter's 0)."""
+        return self.resolution if self.resolution > 0 else None
+
+    @property
+    def map_margin(self):
+        """[m] the margin to build with, None for the world file's (a negative parameter)."""
+        return self.margin if self.margin >= 0 else None

@@ -1,5 +1,5 @@
-"""Every message conversion of quad_planner: goals and odometry in; Path, MarkerArray and
-PlannerStatus out.
+"""Every message conversion of quad_planner: goals in (odometry through quad_common.odometry);
+Path, MarkerArray and PlannerStatus out.
 
 Paths hold one PoseStamped per waypoint, all with the path's header (frame, node-clock stamp)
 and the identity orientation (quaternion x, y, z, w = 0, 0, 0, 1): the planner says where to go,
@@ -10,14 +10,14 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
-from nav_msgs.msg import Odometry, Path
+from nav_msgs.msg import Path
 from quad_msgs.msg import PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 from quad_common.names import MAP_FRAME
 from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_planner.planner import PlanResult
-from quad_planner.world import World
+from quad_world.world import World
 
 BLOCK_NAMESPACE = 'blocks'
 BOUNDS_NAMESPACE = 'bounds'
@@ -52,16 +52,6 @@ def position_from_pose(msg: PoseStamped, frame_id: str = MAP_FRAME,
     a frame other than `frame_id` or a non-finite coordinate."""
     _check_frame(msg.header.frame_id, frame_id, name)
     return _finite_point(msg.pose.position, name)
-
-
-def position_from_odometry(msg: Odometry, frame_id: str = MAP_FRAME):
-    """(3,) [m] the vehicle position of an Odometry, or None when it is not in `frame_id` or not
-    finite (the node then keeps waiting for a usable one)."""
-    if msg.header.frame_id not in ('', frame_id):
-        return None
-    p = msg.pose.pose.position
-    values = np.array([p.x, p.y, p.z], dtype=np.float64)
-    return values if np.all(np.isfinite(values)) else None
 
 
 # -- out: path ------------------------------------------------------------------------------------

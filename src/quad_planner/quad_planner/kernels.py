@@ -4,16 +4,18 @@ They work on the free-space grid padded by one occupied voxel on every side, fla
 order, so that the 26 neighbours of any inner voxel (and the voxels a move to one of them
 touches) are a fixed set of index offsets and the search needs no bounds checks. Coordinates
 passed in are grid units u = (p - low) / resolution of the unpadded grid. Keep this module to
-plain loops over arrays: the readable definitions are in search.py, pruning.py and
-occupancy.py, and the tests compare against them.
+plain loops over arrays: the readable definitions are in search.py and pruning.py, and the tests
+compare against them. The segment test is quad_world's (quad_world.kernels).
 """
 import time
 
 import numba
 import numpy as np
 
+from quad_world import kernels as segment_kernels
+from quad_world.kernels import segment_is_free
+
 _INITIAL_HEAP = 4096
-_CROSSING_MERGE = 1e-9  # as occupancy._CROSSING_MERGE: near-equal face crossings are one
 
 
 @numba.njit(cache=True)
@@ -213,103 +215,6 @@ def grid_search(free, padded_shape, start, goal, heuristic_weight):
 
 
 @numba.njit(cache=True)
-def _is_free_at(free, padded_shape, shape, u0, u1, u2):
-    """Whether the point u (grid units, inside the closed bounds) is in a free voxel."""
-    i = min(int(np.floor(u0)), shape[0] - 1) + 1
-    j = min(int(np.floor(u1)), shape[1] - 1) + 1
-    k = min(int(np.floor(u2)), shape[2] - 1) + 1
-    return free[(i * padded_shape[1] + j) * padded_shape[2] + k] != 0
-
-
-_NO_PLANE = np.iinfo(np.int64).min
-"""Marks an axis that crosses no grid plane at a point of a segment."""
-
-
-@numba.njit(cache=True, inline='always')
-def _touched_range(u):
-    """(first, last) voxel index a grid coordinate touches: both neighbours on a plane."""
-    index = int(np.floor(u))
-    if u == index:
-        return index - 1, index
-    return index, index
-
-
-@numba.njit(cache=True)
-def _box_is_free(free, padded_shape, first, last):
-    """Whether voxels first..last (inclusive, unpadded indices; -1 and n are the occupied
-    border) are all free."""
-    for i in range(first[0] + 1, last[0] + 2):
-        for j in range(first[1] + 1, last[1] + 2):
-            for k in range(first[2] + 1, last[2] + 2):
-                if free[(i * padded_shape[1] + j) * padded_shape[2] + k] == 0:
-                    return False
-    return True
-
-
-@numba.njit(cache=True)
-def _touched_is_free(free, padded_shape, a, b, s, planes, first, last):
-    """Whether the voxels the segment a -> b touches at parameter s are free: on each axis both
-    neighbours of the grid plane planes[axis] it crosses there, or where planes[axis] is
-    _NO_PLANE those of its coordinate (see _touched_range). first, last: scratch (3,)."""
-    for axis in range(3):
-        if planes[axis] != _NO_PLANE:
-            first[axis], last[axis] = planes[axis] - 1, planes[axis]
-        else:
-            first[axis], last[axis] = _touched_range(a[axis] + s * (b[axis] - a[axis]))
-    return _box_is_free(free, padded_shape, first, last)
-
-
-@numba.njit(cache=True)
-def segment_is_free(free, padded_shape, shape, a, b):
-    """Whether the segment a -> b (grid units, both ends inside the closed bounds) touches
-    free voxels only, exactly as occupancy.OccupancyMap.is_segment_free: the ends looked up as
-    points, one point between each pair of consecutive voxel-face crossings, and at each
-    crossing (a cluster of near-equal ones: an edge or corner) the voxels on both sides of
-    every plane crossed there."""
-    for end in range(2):
-        p = a if end == 0 else b
-        if not _is_free_at(free, padded_shape, shape, p[0], p[1], p[2]):
-            return False
-    if a[0] == b[0] and a[1] == b[1] and a[2] == b[2]:
-        return True  # a point: no interior
-    count = 0
-    for axis in range(3):
-        lo, hi = min(a[axis], b[axis]), max(a[axis], b[axis])
-        count += max(0, int(np.ceil(hi)) - int(np.floor(lo)) - 1)
-    t = np.empty(count)
-    axes = np.empty(count, dtype=np.int64)
-    plane_of = np.empty(count, dtype=np.int64)
-    n = 0
-    for axis in range(3):
-        lo, hi = min(a[axis], b[axis]), max(a[axis], b[axis])
-        for plane in range(int(np.floor(lo)) + 1, int(np.ceil(hi))):
-            t[n] = (plane - a[axis]) / (b[axis] - a[axis])
-            axes[n], plane_of[n] = axis, plane
-            n += 1
-    order = np.argsort(t)
-    none = np.full(3, _NO_PLANE, dtype=np.int64)
-    planes = none.copy()
-    first = np.empty(3, dtype=np.int64)
-    last = np.empty(3, dtype=np.int64)
-    previous = 0.0
-    for m in range(count):
-        c = order[m]
-        planes[axes[c]] = plane_of[c]
-        # The last of each cluster of near-equal crossings stands for the cluster.
-        if m + 1 < count and t[order[m + 1]] - t[c] <= _CROSSING_MERGE:
-            continue
-        if not _touched_is_free(free, padded_shape, a, b, 0.5 * (previous + t[c]), none,
-                                first, last):
-            return False
-        if not _touched_is_free(free, padded_shape, a, b, t[c], planes, first, last):
-            return False
-        previous = t[c]
-        planes[:] = _NO_PLANE
-    return _touched_is_free(free, padded_shape, a, b, 0.5 * (previous + 1.0), none, first,
-                            last)
-
-
-@numba.njit(cache=True)
 def line_of_sight_pass(free, padded_shape, shape, points, keep):
     """One sweep of line-of-sight pruning over the kept `points` (grid units): a kept point is
     dropped when the segment from the last kept point before it to the next kept point after it
@@ -334,30 +239,13 @@ def line_of_sight_pass(free, padded_shape, shape, points, keep):
     return dropped
 
 
-@numba.njit(cache=True)
-def blocked_chords(free, padded_shape, shape, points, blocked):
-    """For each chord points[i] -> points[i + 1] (grid units, inside the closed bounds), set
-    blocked[i] when it is not free (the exact test of segment_is_free); returns the count."""
-    count = 0
-    for i in range(points.shape[0] - 1):
-        blocked[i] = not segment_is_free(free, padded_shape, shape, points[i], points[i + 1])
-        count += blocked[i]
-    return count
-
-
 def warm_up() -> float:
-    """Compile (or load from the on-disk cache) every kernel; return the seconds it took."""
+    """Compile (or load from the on-disk cache) every kernel of the search and the pruning, and
+    quad_world's segment tests; return the seconds it took."""
     began = time.perf_counter()
-    padded_shape = np.array([4, 4, 4], dtype=np.int64)
-    shape = np.array([2, 2, 2], dtype=np.int64)
-    free = np.zeros(64, dtype=np.uint8)
-    for i in (1, 2):
-        for j in (1, 2):
-            free[(i * 4 + j) * 4 + 1:(i * 4 + j) * 4 + 3] = 1
-    free.flags.writeable = False  # as OccupancyMap.padded_free, so the same compiled code
+    segment_kernels.warm_up()
+    free, padded_shape, shape = segment_kernels.warm_up_grid()
     grid_search(free, padded_shape, 21, 42, 1.0)
     points = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [1.5, 1.5, 1.5]])
     line_of_sight_pass(free, padded_shape, shape, points, np.ones(3, dtype=np.bool_))
-    segment_is_free(free, padded_shape, shape, points[0], points[2])
-    blocked_chords(free, padded_shape, shape, points, np.zeros(2, dtype=np.bool_))
     return time.perf_counter() - began

@@ -4,8 +4,9 @@ Subscribes /goal_pose (geometry_msgs/PoseStamped) and, while a goal waits for it
 (nav_msgs/Odometry: the next position is the start of the plan); serves nav_msgs/srv/GetPlan
 on ~/plan for an explicit start and goal (answered, not published on /planned_path). Publishes
 /planned_path (the pruned waypoints), /planner/grid_path (the full A* cell path, for RViz and
-the flight report), /planner/status and /world_markers, all latched. A bad goal gets a FAILED
-status with its code and the node waits for the next one. Parameters: PlannerConfig
+the flight report), /planner/status, /world_markers and /occupancy_map (the inflated map, built
+once here and shared with the trajectory server and the tools), all latched. A bad goal gets a
+FAILED status with its code and the node waits for the next one. Parameters: PlannerConfig
 (config/planner.yaml).
 """
 import traceback
@@ -14,23 +15,26 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
+from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
 from quad_msgs.msg import PlannerStatus
-from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
 
 from quad_common import names
-from quad_common.config import ConfigError
 from quad_common.node_main import run_node
+from quad_common.occupancy_maps import occupancy_map_to_msg
+from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_config.fields import ConfigError
 from quad_planner import conversions
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.occupancy import OccupancyMapError
 from quad_planner.planner import Planner
-from quad_planner.world import WorldFileError
+from quad_world.occupancy import OccupancyMapError
+from quad_world.world import WorldFileError
 
 PLAN_SERVICE = '~/plan'
 
@@ -45,18 +49,21 @@ class PlannerNode(Node):
         self._pending_goal = None      # (3,) [m] a goal waiting for its start from /odom
         self._odometry = None          # the /odom subscription, only while a goal waits
         self._odometry_deadline = None
-        self._odometry_frame = None
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
         self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
         self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
                                                        LATCHED)
         self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
+        self._map_publisher = self.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
         self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
         self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
         stamp = self._now()
         self._marker_publisher.publish(
             conversions.world_to_markers(self.planner.world, stamp, self.config.frame_id))
         grid = self.planner.map
+        self._map_publisher.publish(occupancy_map_to_msg(
+            grid, self.get_clock().now().nanoseconds, source=str(self.planner.world.source),
+            frame_id=self.config.frame_id))
         summary = (f'map {"x".join(map(str, grid.shape))} at {grid.resolution:g} m, margin '
                    f'{grid.margin:g} m, {100 * grid.occupied.mean():.1f}% occupied, built in '
                    f'{1e3 * self.planner.map_time_s:.1f} ms')
@@ -113,13 +120,11 @@ class PlannerNode(Node):
             return
         goal, self._pending_goal = self._pending_goal, None
         self._stop_listening()
-        msg = deserialize_message(data, Odometry)
-        start = conversions.position_from_odometry(msg, self.config.frame_id)
-        self._odometry_frame = msg.header.frame_id
-        if start is None:
+        try:
+            start = np.array(decode_odometry(data, self.config.frame_id).position)
+        except OdometryError as error:
             self._fail(PlanningErrorCode.NO_ODOMETRY,
-                       f"{names.ODOM} is in frame '{msg.header.frame_id}' or not finite: the "
-                       f"planner plans in '{self.config.frame_id}'", None, goal)
+                       f'{names.ODOM} cannot give the start: {error}', None, goal)
             return
         result = self._plan(start, goal)
         if result is not None:

@@ -15,10 +15,11 @@ import numpy as np
 from quad_planner import kernels
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.occupancy import OccupancyMap, resolve_map_settings
 from quad_planner.pruning import PRUNING_METHODS, prune
-from quad_planner.search import ALGORITHMS, plan as search_plan
-from quad_planner.world import World, load_world
+from quad_planner.search import ALGORITHMS
+from quad_planner.search import plan as search_plan
+from quad_world.occupancy import OccupancyMap, resolve_map_settings
+from quad_world.world import World, load_world
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,9 +72,8 @@ class Planner:
     def __init__(self, world: World, resolution: typing.Optional[float] = None,
                  margin: typing.Optional[float] = None, algorithm: str = 'astar',
                  pruning: str = 'line-of-sight'):
-        """Build the map of `world`; resolution/margin None (or <= 0 / < 0) take the world
-        file's values, else the defaults (0.1 m, 0.2 m). OccupancyMapError (a ValueError) for
-        unusable settings."""
+        """Build the map of `world`; resolution/margin None take the world file's values, else
+        the defaults (0.1 m, 0.2 m). OccupancyMapError (a ValueError) for unusable settings."""
         self.world = world
         self.algorithm = _require_choice('algorithm', algorithm, ALGORITHMS)
         self.pruning = _require_choice('pruning', pruning, PRUNING_METHODS)
@@ -92,7 +92,8 @@ class Planner:
         (WorldFileError naming the file)."""
         if world is None:
             world = load_world(config.world_file)
-        return cls(world, config.resolution, config.margin, config.algorithm, config.pruning)
+        return cls(world, config.map_resolution, config.map_margin, config.algorithm,
+                   config.pruning)
 
     def plan(self, start, goal, algorithm: typing.Optional[str] = None,
              pruning: typing.Optional[str] = None) -> PlanResult:

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from quad_planner import kernels
-from quad_planner.occupancy import OccupancyMap
+from quad_world.occupancy import OccupancyMap
 
 PRUNING_METHODS = ('line-of-sight', 'every-third', 'none')
 EVERY_THIRD_STRIDE = 3

@@ -19,7 +19,7 @@ import numpy as np
 
 from quad_planner import kernels
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.occupancy import OccupancyMap
+from quad_world.occupancy import OccupancyMap
 
 HEURISTIC_WEIGHTS = {'astar': 1.0, 'dijkstra': 0.0}
 """Factor of the Euclidean heuristic per algorithm: Dijkstra is A* with a zero heuristic."""

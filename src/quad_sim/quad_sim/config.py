@@ -7,13 +7,12 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from quad_common.config import (ConfigError, documented, require, require_choice,
-                                require_positive)
-from quad_common.rotations import quaternion_from_yaw
+from quad_config.fields import ConfigError, documented, require, require_choice, require_positive
+from quad_model.rotations import quaternion_from_yaw
+from quad_model.state import VehicleState
+from quad_model.vehicle import VehicleParams, load_vehicle, vehicle_field
 from quad_sim.loop import SimLoop, SimMode
-from quad_sim.params import CrazyflieParams
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
-from quad_sim.state import VehicleState
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,11 +46,10 @@ class SimNodeConfig:
     world_file: str = documented(
         '', 'world JSON (MEAM 620 format) for the floor and crash detection; empty: no world, '
             'floor at z = 0, no obstacles')
-    vehicle_file: str = documented(
-        '', 'vehicle YAML of CrazyflieParams fields (config/vehicles/); empty: the built-in '
-            'MEAM 620 values, as in config/vehicles/crazyflie_meam620.yaml')
-    motor_lag: bool = documented(False, 'first-order motor lag (needs motor_time_constant > 0)')
-    drag: bool = documented(False, 'linear body drag (needs a vehicle drag coefficient > 0)')
+    vehicle: str = vehicle_field()
+    motor_lag: bool = documented(
+        True, "model the vehicle's motor lag, if it has one (false: the rotors follow at once)")
+    drag: bool = documented(True, "model the vehicle's drag, if it has one (false: none)")
     ground: bool = documented(True, 'the floor stops a descent')
     status_period_s: float = documented(
         1.0, '[s] wall period of /sim/status besides publishing on every change')
@@ -76,22 +74,18 @@ class SimNodeConfig:
                                drag=self.drag, ground=self.ground)
 
 
-def load_vehicle(path: str) -> CrazyflieParams:
-    return CrazyflieParams.from_yaml(path) if path else CrazyflieParams()
-
-
 def load_world_file(path: str):
-    """The quad_planner World of `path`, None for ''; ConfigError naming the file otherwise."""
+    """The quad_world World of `path`, None for ''; ConfigError naming the file otherwise."""
     if not path:
         return None
-    from quad_planner.world import WorldFileError, load_world
+    from quad_world.world import WorldFileError, load_world
     try:
         return load_world(path)
     except WorldFileError as error:
         raise ConfigError(str(error)) from None
 
 
-def initial_state(config: SimNodeConfig, params: CrazyflieParams, world) -> VehicleState:
+def initial_state(config: SimNodeConfig, params: VehicleParams, world) -> VehicleState:
     """The start: initial_position, else the world's start, else the origin on the floor."""
     floor = float(world.bounds[4]) if world is not None else 0.0
     if config.initial_position:
@@ -108,7 +102,7 @@ def initial_state(config: SimNodeConfig, params: CrazyflieParams, world) -> Vehi
 
 def build_loop(config: SimNodeConfig) -> SimLoop:
     """Vehicle, world, simulator and loop of a node configuration; ConfigError if unusable."""
-    params = load_vehicle(config.vehicle_file)
+    params = load_vehicle(config.vehicle)
     world = load_world_file(config.world_file)
     start = initial_state(config, params, world)
     try:

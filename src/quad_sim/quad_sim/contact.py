@@ -1,6 +1,6 @@
 """The world as the simulator sees it: floor, bounds and obstacle boxes (pure, no rclpy).
 
-The world is quad_planner.world.World (`bounds` (6,) and `blocks`, each with `extents` (6,):
+The world is quad_world.world.World (`bounds` (6,) and `blocks`, each with `extents` (6,):
 xmin, xmax, ymin, ymax, zmin, zmax, in metres, map frame). The boxes are kept as float arrays for
 the compiled per-sub-step test (quad_sim.dynamics.classify), which `classify` here also uses.
 """
@@ -37,7 +37,7 @@ class WorldGeometry:
 
     @classmethod
     def from_world(cls, world) -> WorldGeometry:
-        """The geometry of a quad_planner World (or anything with `bounds` and `blocks`)."""
+        """The geometry of a quad_world World (or anything with `bounds` and `blocks`)."""
         bounds = _box(world.bounds, 'world bounds')
         return cls(floor=bounds[4], bounds=bounds,
                    blocks=[block.extents for block in world.blocks])

@@ -1,7 +1,7 @@
 """Equations of motion, RK4 and floor/crash tests of the simulator: compiled kernels (no rclpy).
 
 The seed's equations (7)-(10): rotor thrusts k_F w^2 along body z and reaction moments k_M w^2
-(CrazyflieParams.mixer), gravity along -z of the world, Newton for the centre of mass, Euler's
+(VehicleParams.mixer), gravity along -z of the world, Newton for the centre of mass, Euler's
 equation J dw/dt = tau - w x J w for the body rates (principal axes: diagonal inertia), and the
 quaternion kinematics dq/dt = q (x) (w, 0) / 2 in ROS order x, y, z, w; optional linear drag
 -R D R^T v (D = diag(c_xy, c_xy, c_z)) and first-order rotor lag, solved exactly over a sub-step
@@ -20,7 +20,8 @@ import math
 import numba
 import numpy as np
 
-from quad_sim.params import CrazyflieParams
+from quad_model.rotations import heading_of, rotation_from_quaternion
+from quad_model.vehicle import VehicleParams
 
 # Flat rigid-body state: position (3), world velocity (3), quaternion x y z w (4), body rates (3).
 RIGID_BODY_SIZE = 13
@@ -30,7 +31,7 @@ _INVERSE_MASS, _GRAVITY = 0, 1
 _INVERSE_J = 2            # 3 entries: 1 / J_xx, 1 / J_yy, 1 / J_zz
 _GYRO = 5                 # 3 entries: (J_z - J_y) / J_x, (J_x - J_z) / J_y, (J_y - J_x) / J_z
 _DRAG_XY, _DRAG_Z = 8, 9  # drag coefficients / mass [1/s]
-_MIXER = 10               # 16 entries: CrazyflieParams.mixer, row-major
+_MIXER = 10               # 16 entries: VehicleParams.mixer, row-major
 _FLOOR = 26               # [m]
 _MOTOR_TAU = 27           # [s]
 MODEL_SIZE = 28
@@ -41,8 +42,12 @@ LAG, DRAG, GROUND, BOUNDED = 1, 2, 4, 8
 # Contact codes returned by `classify` and `advance`.
 FREE, OBSTACLE, OUT_OF_BOUNDS = 0, 1, 2
 
+# quad_model's rotation formulas, compiled and inlined: LLVM drops the entries a caller ignores.
+_rotation = numba.njit(cache=True, inline='always')(rotation_from_quaternion)
+_heading = numba.njit(cache=True, inline='always')(heading_of)
 
-def model_vector(params: CrazyflieParams, floor: float) -> np.ndarray:
+
+def model_vector(params: VehicleParams, floor: float) -> np.ndarray:
     """The constants of `params` (and the floor height [m]) in the kernels' layout."""
     model = np.zeros(MODEL_SIZE)
     jx, jy, jz = params.inertia_xx, params.inertia_yy, params.inertia_zz
@@ -74,18 +79,12 @@ def rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force):
     """(dv/dt (3), dq/dt (4), dw/dt (3)) at one state under the wrench `force` (4-tuple)."""
     thrust, tau_x, tau_y, tau_z = force
     specific_thrust = thrust * model[_INVERSE_MASS]
-    # Third column of R(q): the body z axis in the world frame.
-    zx = 2.0 * (qx * qz + qy * qw)
-    zy = 2.0 * (qy * qz - qx * qw)
-    zz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    # The columns of R(q): the body axes in the world frame (thrust along the third).
+    (xx, xy, xz), (yx, yy, yz), (zx, zy, zz) = _rotation((qx, qy, qz, qw))
     ax = specific_thrust * zx
     ay = specific_thrust * zy
     az = specific_thrust * zz - model[_GRAVITY]
     if drag:
-        xx, xy, xz = (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qz * qw),
-                      2.0 * (qx * qz - qy * qw))
-        yx, yy, yz = (2.0 * (qx * qy - qz * qw), 1.0 - 2.0 * (qx * qx + qz * qz),
-                      2.0 * (qy * qz + qx * qw))
         # Body-frame velocity R^T v, scaled per axis, rotated back: -R D R^T v / m.
         bx = model[_DRAG_XY] * (xx * vx + xy * vy + xz * vz)
         by = model[_DRAG_XY] * (yx * vx + yy * vy + yz * vz)
@@ -168,8 +167,7 @@ def rest_on_floor(body, floor):
     body[2] = floor
     for i in (3, 4, 5, 10, 11, 12):
         body[i] = 0.0
-    qx, qy, qz, qw = body[6], body[7], body[8], body[9]
-    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    yaw = _heading((body[6], body[7], body[8], body[9]))
     body[6], body[7], body[8], body[9] = 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import dataclasses
 import enum
 
+from quad_model.state import VehicleState
 from quad_sim.simulator import QuadrotorSimulator, StepResult
-from quad_sim.state import VehicleState
 
 
 class SimPhase(str, enum.Enum):

@@ -2,7 +2,9 @@
 
 Publishes /odom (stamped with the sim time, STREAM QoS) once per control period, /clock at
 clock_rate_hz of sim time (the state it goes with is published in the same period), and
-/sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s);
+/sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
+/vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
+trajectory server check theirs against);
 subscribes /cmd_rotor_speeds; service ~/reset (std_srvs/Trigger) puts the vehicle back at its
 start without turning the clock back.
 
@@ -24,17 +26,20 @@ import math
 import time
 
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock as RosClock, ClockType
+from quad_msgs.msg import RotorSpeeds, SimStatus
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from quad_msgs.msg import RotorSpeeds, SimStatus
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from quad_common import names
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import stamp_to_nanoseconds
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
 from quad_sim.loop import SimMode
@@ -64,6 +69,8 @@ class SimulatorNode(Node):
         self._odom_pub = self.create_publisher(Odometry, names.ODOM, STREAM)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, CLOCK_QOS)
         self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
+        self._vehicle_pub = self.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
+        self._vehicle_pub.publish(String(data=self.loop.simulator.params.description))
         self._command_sub = self.create_subscription(
             RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -124,8 +131,7 @@ class SimulatorNode(Node):
                 raise
 
     def _on_command(self, msg: RotorSpeeds) -> None:
-        stamp = msg.header.stamp
-        stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
         command = msg.rotor_speeds.tolist()
         if not all(math.isfinite(v) for v in command):
             self.loop.reject(f'rotor speeds not finite: {command}')

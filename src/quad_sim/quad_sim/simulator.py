@@ -17,11 +17,11 @@ import math
 
 import numpy as np
 
-from quad_common.config import documented, require, require_positive
+from quad_config.fields import documented, require_positive
+from quad_model.state import VehicleState
+from quad_model.vehicle import VehicleParams
 from quad_sim import dynamics
 from quad_sim.contact import Contact, WorldGeometry
-from quad_sim.params import CrazyflieParams
-from quad_sim.state import VehicleState
 
 
 class SimulatorError(ValueError):
@@ -35,11 +35,11 @@ class SimulatorConfig:
     physics_rate_hz: float = documented(
         1000.0, '[Hz] rate of the fixed RK4 sub-steps (the seed: 1 kHz)')
     motor_lag: bool = documented(
-        False, 'first-order lag of the rotor speeds with the vehicle motor_time_constant '
-               '(which must then be > 0); off: the rotors reach the command at once')
+        True, "model the vehicle's first-order motor lag (its motor_time_constant; a vehicle "
+              'without one has none); off: the rotors reach the command at once')
     drag: bool = documented(
-        False, 'linear drag with the vehicle drag_coefficient_xy/z (one must be > 0); off as in '
-               'the seed')
+        True, "model the vehicle's linear drag (its drag_coefficient_xy/z; a vehicle without "
+              'drag has none); off: no drag')
     ground: bool = documented(
         True, 'the floor stops a descent (the world z minimum, z = 0 without a world); off: the '
               'vehicle falls through, which is out of bounds when there is a world')
@@ -47,14 +47,13 @@ class SimulatorConfig:
     def __post_init__(self):
         require_positive(self, 'physics_rate_hz')
 
-    def check_vehicle(self, params: CrazyflieParams) -> None:
-        """ConfigError if an option is on but the vehicle has no constant for it."""
-        require(not self.motor_lag or params.motor_time_constant > 0,
-                'motor_lag is on but the vehicle motor_time_constant is 0 (set it in the vehicle '
-                'file, e.g. config/vehicles/crazyflie_rotorpy.yaml)')
-        require(not self.drag or params.drag_coefficient_xy > 0 or params.drag_coefficient_z > 0,
-                'drag is on but the vehicle drag coefficients are 0 (set drag_coefficient_xy/z in '
-                'the vehicle file)')
+    def options(self, params: VehicleParams) -> int:
+        """The dynamics option bits of this configuration for a vehicle: an effect is modelled
+        when it is on here and the vehicle has it."""
+        has_drag = params.drag_coefficient_xy > 0 or params.drag_coefficient_z > 0
+        return ((dynamics.LAG if self.motor_lag and params.motor_time_constant > 0 else 0)
+                | (dynamics.DRAG if self.drag and has_drag else 0)
+                | (dynamics.GROUND if self.ground else 0))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,17 +72,13 @@ class StepResult:
 class QuadrotorSimulator:
     """Fixed-step RK4 simulator of one quadrotor, optionally in a world with floor and blocks."""
 
-    def __init__(self, params: CrazyflieParams, config: SimulatorConfig = SimulatorConfig(),
+    def __init__(self, params: VehicleParams, config: SimulatorConfig = SimulatorConfig(),
                  world=None, initial_state: VehicleState | None = None):
-        config.check_vehicle(params)
         self.params = params
         self.config = config
         self.geometry = WorldGeometry.from_world(world) if world is not None else WorldGeometry()
         self._model = dynamics.model_vector(params, self.geometry.floor)
-        self._options = (self.geometry.options
-                         | (dynamics.LAG if config.motor_lag else 0)
-                         | (dynamics.DRAG if config.drag else 0)
-                         | (dynamics.GROUND if config.ground else 0))
+        self._options = self.geometry.options | config.options(params)
         self._substep = 1.0 / config.physics_rate_hz
         self._limits = (float(params.rotor_speed_min), float(params.rotor_speed_max))
         # Preallocated flat state: the rigid body (dynamics layout) and the actual rotor speeds.
@@ -110,6 +105,11 @@ class QuadrotorSimulator:
         The allocation-light accessor for the node's per-step odometry (a new list).
         """
         return self._body.tolist()
+
+    @property
+    def models_motor_lag(self) -> bool:
+        """Whether the rotor speeds lag the command (the option is on, the vehicle has a lag)."""
+        return bool(self._options & dynamics.LAG)
 
     @property
     def rotor_speeds(self) -> tuple:

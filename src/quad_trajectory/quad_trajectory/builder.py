@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 
-from quad_sim.params import CrazyflieParams
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.vehicle import VehicleParams, load_vehicle
 from quad_trajectory.allocation import proportional_times, times_from_limits
 from quad_trajectory.collision import (check_waypoint_path, colliding_segments, insert_midpoints,
                                        rounds_needed_message)
@@ -24,9 +25,9 @@ from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import Envelope, FlightSamples, make_feasible
 from quad_trajectory.minsnap import SNAP, MinSnapError, MinSnapProblem, solve_min_snap
-from quad_trajectory.polynomial import PiecewisePolynomial
 from quad_trajectory.time_optimization import optimize_segment_times
 from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
+from quad_world import kernels as segment_kernels
 
 # A moving start cannot be stretched by time_scaled (it would slow the start state too): the
 # stretched times are re-solved with the given start state and checked again, this many times
@@ -140,13 +141,13 @@ def initial_segment_times(waypoints: np.ndarray, config: TrajectoryConfig) -> np
 
 
 def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
-                     occupancy_map=None, vehicle: CrazyflieParams | None = None,
+                     occupancy_map=None, vehicle: VehicleParams | None = None,
                      start_velocity=None, start_acceleration=None) -> TrajectoryResult:
     """The trajectory through `waypoints` ((m, 3) [m], or (m, 4) with yaw [rad]).
 
     occupancy_map  an inflated quad_planner OccupancyMap: turns on the collision check and
                    repair (None: no check)
-    vehicle        the limits' vehicle (None: quad_sim's default Crazyflie)
+    vehicle        the limits' vehicle (None: the default preset, quad_model.vehicle)
     start_velocity, start_acceleration  (3,) [m/s, m/s^2] to start from a moving state
                    (None: at rest)
     TrajectoryError with the failing stage's code otherwise.
@@ -177,7 +178,7 @@ def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
     if occupancy_map is not None:
         problem, solution, repair_rounds = _repair(problem, solution, occupancy_map, config)
     repair_time = watch.lap()
-    feasible = _make_feasible(problem, solution, config, vehicle or CrazyflieParams(),
+    feasible = _make_feasible(problem, solution, config, vehicle or load_vehicle(),
                               occupancy_map, repair_rounds)
     feasibility_time = watch.lap()
     trajectory = feasible.trajectory
@@ -229,7 +230,7 @@ class _Feasible:
 
 
 def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
-                   vehicle: CrazyflieParams, occupancy_map, repair_rounds: int) -> _Feasible:
+                   vehicle: VehicleParams, occupancy_map, repair_rounds: int) -> _Feasible:
     limits = config.feasibility_limits()
     trajectory = solution.trajectory
     if not config.check_feasibility:
@@ -296,14 +297,15 @@ def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
 WARM_UP_WAYPOINTS = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0))
 
 
-def warm_up(config: TrajectoryConfig = TrajectoryConfig(), occupancy_map=None) -> float:
+def warm_up(config: TrajectoryConfig = TrajectoryConfig(),
+            with_collision_check: bool = False) -> float:
     """[s] Build a tiny trajectory once, so that the first real build does not pay one-off
     costs (first LAPACK and OSQP calls, index caches; about 4 ms measured): the node calls this
-    at start-up, the orchestrator may before it times a build. With the `occupancy_map` the
-    builds will check against, also load its compiled collision check (quad_planner's numba
-    kernels: a few hundred ms from their disk cache, seconds when they compile)."""
+    at start-up, the orchestrator may before it times a build. With the collision check, also
+    load its compiled segment test (quad_world's numba kernels: a few hundred ms from their disk
+    cache, seconds when they compile)."""
     began = time.perf_counter()
     build_trajectory(WARM_UP_WAYPOINTS, config)
-    if occupancy_map is not None:
-        occupancy_map.blocked_chords(np.repeat(occupancy_map.low[np.newaxis], 2, axis=0))
+    if with_collision_check:
+        segment_kernels.warm_up()
     return time.perf_counter() - began

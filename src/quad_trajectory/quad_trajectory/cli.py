@@ -2,18 +2,20 @@
 
     quad-traj --waypoints FILE.json [--total-time T] [--optimize-times | --no-optimize-times]
               [--gradient analytic|finite-difference] [--solver direct|osqp]
-              [--max-speed V] [--max-acceleration A] [--world WORLD.json] [--vehicle FILE.yaml]
-              [--config config/trajectory.yaml] [--output FILE.json] [--csv FILE.csv]
+              [--max-speed V] [--max-acceleration A] [--world WORLD] [--resolution R]
+              [--margin M] [--vehicle NAME|FILE.yaml] [--config config/trajectory.yaml]
+              [--output FILE.json] [--csv FILE.csv]
 
 FILE.json is a JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]. Prints one JSON
 object: segment_times, total_time, cost (per axis and mean over x, y, z), iterations,
 solve_time_s and the rest of the build's figures. --output writes the trajectory (see
-quad_trajectory.trajectory_io), --csv the Crazyflie uav_trajectories CSV. --world turns on the
-collision check and repair against the world's inflated map (the world file's resolution and
-margin, else quad_planner's 0.1 m and 0.2 m). Options default to quad_trajectory.config's
-TrajectoryConfig, or to the quad_trajectory section of --config; the time optimisation is off
-unless --optimize-times (or the config file) turns it on. Any error: exit code 2 and one line on
-stderr.
+quad_trajectory.trajectory_io), --csv the Crazyflie uav_trajectories CSV. --world (a file or a
+shipped world's name) turns on the collision check and repair against the world's inflated map,
+built as the planner builds it (--resolution and --margin, else the world file's, else 0.1 m and
+0.2 m). --vehicle is a preset or a vehicle file (default meam620). Options default to
+quad_trajectory.config's TrajectoryConfig, or to the quad_trajectory section of --config; the time
+optimisation is off unless --optimize-times (or the config file) turns it on. Any error: exit code
+2 and one line on stderr.
 """
 import argparse
 import json
@@ -21,18 +23,18 @@ import math
 import sys
 
 from quad_common.cli import ArgumentParser, UsageError, bad_input
-from quad_common.config import ConfigError, load_config, read_json
 from quad_common.names import TRAJECTORY_NODE
-from quad_planner.occupancy import OccupancyMapError
-from quad_planner.world import WorldFileError
-from quad_sim.params import CrazyflieParams
+from quad_config.fields import ConfigError
+from quad_config.files import load_config, read_json
+from quad_model.vehicle import load_vehicle
 from quad_trajectory.builder import build_trajectory
-from quad_trajectory.collision import load_occupancy_map
 from quad_trajectory.config import GRADIENTS, TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError
 from quad_trajectory.minsnap import METHODS
 from quad_trajectory.trajectory_io import (TrajectoryFileError, result_summary, write_json,
                                            write_uav_csv)
+from quad_world.occupancy import OccupancyMapError, load_occupancy_map
+from quad_world.world import WorldFileError
 
 PROGRAM = 'quad-traj'
 
@@ -54,10 +56,15 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--max-speed', type=float, metavar='V', help='[m/s] speed limit')
     parser.add_argument('--max-acceleration', type=float, metavar='A',
                         help='[m/s^2] acceleration limit')
-    parser.add_argument('--world', metavar='WORLD.json',
-                        help='check and repair collisions against this world')
-    parser.add_argument('--vehicle', metavar='FILE.yaml',
-                        help="vehicle parameters for the limits (default: quad_sim's Crazyflie)")
+    parser.add_argument('--world', metavar='WORLD',
+                        help='check and repair collisions against this world (file or name)')
+    parser.add_argument('--resolution', type=float, metavar='R',
+                        help="[m] voxel edge of the collision map (default: the world file's, "
+                        'else 0.1)')
+    parser.add_argument('--margin', type=float, metavar='M',
+                        help="[m] obstacle inflation (default: the world file's, else 0.2)")
+    parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
+                        help='vehicle preset or file for the limits (default: meam620)')
     parser.add_argument('--config', metavar='FILE.yaml',
                         help='ROS parameter file whose quad_trajectory section sets the defaults')
     parser.add_argument('--output', metavar='FILE.json', help='write the trajectory as JSON')
@@ -84,7 +91,7 @@ def _config(args) -> TrajectoryConfig:
                        total_time_s=args.total_time, optimize_times=optimize,
                        gradient=args.gradient, solver=args.solver,
                        max_speed_mps=args.max_speed, max_acceleration_mps2=args.max_acceleration,
-                       world_file=args.world, vehicle_file=args.vehicle)
+                       vehicle=args.vehicle)
 
 
 def _write(path, writer, trajectory) -> None:
@@ -99,10 +106,9 @@ def run(argv) -> dict:
     args = _parser().parse_args(argv)
     config = _config(args)
     waypoints = read_waypoints(args.waypoints)
-    occupancy_map = (load_occupancy_map(config.world_file, config.map_resolution_m,
-                                        config.map_margin_m) if config.world_file else None)
-    vehicle = (CrazyflieParams.from_yaml(config.vehicle_file) if config.vehicle_file
-               else CrazyflieParams())
+    occupancy_map = (load_occupancy_map(args.world, args.resolution, args.margin)
+                     if args.world else None)
+    vehicle = load_vehicle(config.vehicle)
     result = build_trajectory(waypoints, config, occupancy_map, vehicle)
     if args.output:
         _write(args.output, write_json, result.trajectory)

@@ -1,5 +1,5 @@
 """Collision check of a trajectory against the inflated occupancy map, and the repair step
-(pure core; the map is quad_planner's OccupancyMap).
+(pure core; the map is quad_world's OccupancyMap, the planner's shared on /occupancy_map).
 
 A min-snap curve can leave the corridor of its waypoints' straight segments and cut through an
 obstacle although every waypoint and segment is free. The check samples every segment and walks
@@ -29,10 +29,8 @@ import math
 
 import numpy as np
 
-from quad_planner.occupancy import OccupancyMap, resolve_map_settings
-from quad_planner.world import load_world
+from quad_model.polynomial import PiecewisePolynomial, derivative_factors
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.polynomial import PiecewisePolynomial, derivative_factors
 from quad_trajectory.waypoints import POSITION_AXES
 
 CHORD_DEVIATION_VOXELS = 1e-4
@@ -56,14 +54,6 @@ def derivative_bounds(trajectory: PiecewisePolynomial, derivative: int) -> np.nd
                               for k in range(degree + 1)] for j in range(degree + 1)])
     bernstein = power @ to_bernstein.T
     return np.sqrt((np.abs(bernstein).max(axis=2) ** 2).sum(axis=1))
-
-
-def load_occupancy_map(world_file: str, resolution: float, margin: float) -> OccupancyMap:
-    """The inflated map of a world file; resolution <= 0 / margin < 0 take the world file's
-    values, else quad_planner's defaults (the same rule as the planner)."""
-    world = load_world(world_file)
-    resolution, margin = resolve_map_settings(world, resolution, margin)
-    return OccupancyMap.from_world(world, resolution, margin)
 
 
 def collision_sample_times(trajectory: PiecewisePolynomial, spacing: float,

@@ -6,10 +6,10 @@ The node declares one ROS parameter per field (config/trajectory.yaml documents 
 of the pipeline take the small typed settings built by the methods at the end.
 """
 import dataclasses
-import math
 
-from quad_common.config import (documented, require, require_choice, require_non_negative,
+from quad_config.fields import (documented, require, require_choice, require_non_negative,
                                 require_positive)
+from quad_model.vehicle import vehicle_field
 from quad_trajectory.minsnap import METHODS
 
 ANALYTIC = 'analytic'
@@ -112,17 +112,10 @@ class TrajectoryConfig:
         0.25, '[voxels] spacing of the collision samples along the path, in voxel edges')
     max_repair_rounds: int = documented(
         8, 'collision repair rounds (midpoint insertions) before giving up')
-    world_file: str = documented(
-        '', "world JSON for the collision check and repair; '' = no check")
-    map_resolution_m: float = documented(
-        0.0, "[m] voxel edge of the collision map; 0 = the world file's, else quad_planner's "
-        "default")
-    map_margin_m: float = documented(
-        -1.0, "[m] inflation of the collision map; negative = the world file's, else "
-        "quad_planner's default (use the planner's value)")
-    vehicle_file: str = documented(
-        '', "vehicle YAML (config/vehicles/) for the feasibility limits; '' = quad_sim's "
-        "built-in Crazyflie")
+    vehicle: str = vehicle_field()
+    collision_check: bool = documented(
+        True, "node: check and repair every trajectory against the planner's occupancy map "
+        '(/occupancy_map); a path that comes before the map fails')
     start_delay_s: float = documented(
         0.5, '[s] node: the trajectory starts this long after it is published (node clock), so '
         'that the controller holds it before t = 0')
@@ -130,8 +123,7 @@ class TrajectoryConfig:
         0.05, '[s] node: time step of the dense /trajectory_path samples')
 
     def __post_init__(self):
-        require_non_negative(self, 'total_time_s', 'merge_distance_m', 'map_resolution_m',
-                             'start_delay_s')
+        require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s')
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_time_s',
                          'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
                          'finite_difference_step', 'scale_tolerance', 'max_time_scale',
@@ -149,7 +141,6 @@ class TrajectoryConfig:
         require(self.feasibility_samples_per_segment >= 2,
                 'feasibility_samples_per_segment must be >= 2')
         require(self.max_time_scale >= 1.0, 'max_time_scale must be >= 1')
-        require(math.isfinite(self.map_margin_m), 'map_margin_m must be a finite number')
 
     def time_optimization(self) -> TimeOptimizationSettings:
         return TimeOptimizationSettings(

@@ -1,69 +1,24 @@
 """Conversions between the trajectory core types and ROS messages (the one module of
 quad_trajectory that knows them).
 
-quad_msgs/PolynomialTrajectory <-> PiecewisePolynomial (the layout the .msg documents:
-coefficients segment-major, lowest order first, one flat float64[] per axis x, y, z, yaw);
 nav_msgs/Path (the planner's waypoints) -> waypoints; PiecewisePolynomial -> nav_msgs/Path of
-dense samples for RViz; TrajectoryResult / TrajectoryError -> quad_msgs/TrajectoryStatus.
+dense samples for RViz; TrajectoryResult / TrajectoryError -> quad_msgs/TrajectoryStatus. The
+PolynomialTrajectory message itself is converted by quad_common.trajectories, which the
+controller and the tools share.
 """
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from quad_msgs.msg import TrajectoryStatus
 
 from quad_common.arrays import as_double_array
 from quad_common.names import MAP_FRAME, PLANNED_PATH
-from quad_common.rotations import quaternion_from_yaw
 from quad_common.stamps import NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, stamp_to_nanoseconds
-from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.rotations import quaternion_from_yaw
 from quad_trajectory.builder import TrajectoryResult
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
-
-
-class TrajectoryMessageError(ValueError):
-    """A PolynomialTrajectory message whose fields do not describe a valid trajectory."""
-
-
-def trajectory_to_msg(trajectory: PiecewisePolynomial, start: Time,
-                      frame_id: str = MAP_FRAME) -> PolynomialTrajectory:
-    """The message for `trajectory` starting at `start`; axes beyond x, y, z, yaw are dropped
-    and a missing yaw axis is sent as zeros."""
-    if trajectory.num_axes < 3:
-        raise ValueError('a PolynomialTrajectory needs at least the x, y and z axes')
-    msg = PolynomialTrajectory()
-    msg.header.stamp = start
-    msg.header.frame_id = frame_id
-    msg.order = trajectory.order
-    msg.segment_durations = as_double_array(trajectory.durations)
-    coefficients = trajectory.coefficients
-    for axis_index, axis in enumerate(AXES_XYZ_YAW):
-        if axis_index < trajectory.num_axes:
-            values = coefficients[:, axis_index, :]
-        else:
-            values = np.zeros(coefficients[:, 0, :].shape)
-        setattr(msg, axis, as_double_array(values))
-    return msg
-
-
-def trajectory_from_msg(msg: PolynomialTrajectory) -> PiecewisePolynomial:
-    """The four-axis (x, y, z, yaw) trajectory of a message, or TrajectoryMessageError."""
-    durations = np.asarray(msg.segment_durations, dtype=np.float64)
-    count = durations.size * (msg.order + 1)
-    if durations.size == 0:
-        raise TrajectoryMessageError('PolynomialTrajectory has no segments')
-    axes = []
-    for axis in AXES_XYZ_YAW:
-        values = np.asarray(getattr(msg, axis), dtype=np.float64)
-        if values.size != count:
-            raise TrajectoryMessageError(
-                f'PolynomialTrajectory.{axis} has {values.size} coefficients; '
-                f'{durations.size} segments of order {msg.order} need {count}')
-        axes.append(values.reshape(durations.size, msg.order + 1))
-    try:
-        return PiecewisePolynomial(durations, np.stack(axes, axis=1))
-    except ValueError as error:
-        raise TrajectoryMessageError(f'PolynomialTrajectory: {error}') from None
 
 
 # -- in: the planner's path -----------------------------------------------------------------------

@@ -15,6 +15,8 @@ class TrajectoryErrorCode(enum.IntEnum):
     INFEASIBLE = 3     # no time scaling meets the vehicle limits
     COLLISION = 4      # still in collision after the allowed repair rounds
     INTERNAL = 5
+    NO_MAP = 6              # collision checking is on, but no occupancy map has come yet
+    VEHICLE_MISMATCH = 7    # the node's vehicle differs from the simulated one
 
 
 class TrajectoryError(Exception):

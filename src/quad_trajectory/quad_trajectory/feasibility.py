@@ -21,10 +21,10 @@ import math
 
 import numpy as np
 
-from quad_sim.params import CrazyflieParams
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.vehicle import VehicleParams
 from quad_trajectory.config import FeasibilityLimits
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.polynomial import PiecewisePolynomial
 
 SPEED = 'speed'
 ACCELERATION = 'acceleration'
@@ -133,7 +133,7 @@ def flat_attitude(samples: FlightSamples, gravity: float) -> FlatAttitude:
     return FlatAttitude(u, rotation, angular_velocity, angular_acceleration)
 
 
-def rotor_speeds_squared(samples: FlightSamples, vehicle: CrazyflieParams
+def rotor_speeds_squared(samples: FlightSamples, vehicle: VehicleParams
                          ) -> tuple[np.ndarray, np.ndarray]:
     """(thrust [N] (k,), rotor speed squared [(rad/s)^2] (k, 4)) of the feed-forward: moments
     from Euler's equation tau = J alpha + omega x J omega, speeds from the mixer."""
@@ -158,7 +158,7 @@ class Envelope:
     min_rotor_speed_squared: float
 
     @classmethod
-    def of(cls, samples: FlightSamples, vehicle: CrazyflieParams) -> Envelope:
+    def of(cls, samples: FlightSamples, vehicle: VehicleParams) -> Envelope:
         thrust, squared = rotor_speeds_squared(samples, vehicle)
         finite = bool(np.all(np.isfinite(squared)))
         return cls(float(np.linalg.norm(samples.velocity, axis=1).max()),
@@ -167,7 +167,7 @@ class Envelope:
                    float(squared.max()) if finite else math.nan,
                    float(squared.min()) if finite else math.nan)
 
-    def violated(self, vehicle: CrazyflieParams, limits: FeasibilityLimits) -> str:
+    def violated(self, vehicle: VehicleParams, limits: FeasibilityLimits) -> str:
         """The first violated dynamic limit (THRUST, ROTOR_SPEED) or '' (NaN violates)."""
         if not self.max_thrust_n <= limits.thrust_fraction * vehicle.max_thrust:
             return THRUST
@@ -203,7 +203,7 @@ def _kinematic_scale(samples: FlightSamples, limits: FeasibilityLimits) -> tuple
     return (speed, SPEED) if speed >= acceleration else (acceleration, ACCELERATION)
 
 
-def make_feasible(trajectory: PiecewisePolynomial, vehicle: CrazyflieParams,
+def make_feasible(trajectory: PiecewisePolynomial, vehicle: VehicleParams,
                   limits: FeasibilityLimits) -> FeasibilityResult:
     """The smallest uniform stretch alpha >= 1 (to limits.scale_tolerance) meeting every limit.
 
@@ -222,7 +222,7 @@ def make_feasible(trajectory: PiecewisePolynomial, vehicle: CrazyflieParams,
                                                                  vehicle))
 
 
-def _bisect_dynamic_scale(samples: FlightSamples, vehicle: CrazyflieParams,
+def _bisect_dynamic_scale(samples: FlightSamples, vehicle: VehicleParams,
                           limits: FeasibilityLimits, infeasible: float) -> tuple[float, str]:
     """(a feasible stretch within scale_tolerance of an infeasible one below it, the limit that
     infeasible one violates: the binding limit); inf if none up to max_time_scale."""

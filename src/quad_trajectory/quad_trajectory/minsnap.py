@@ -45,7 +45,7 @@ import osqp
 import scipy.linalg.lapack
 import scipy.sparse as sparse
 
-from quad_trajectory.polynomial import PiecewisePolynomial, derivative_factors
+from quad_model.polynomial import PiecewisePolynomial, derivative_factors
 
 ORDER = 7
 NUM_COEFFICIENTS = ORDER + 1

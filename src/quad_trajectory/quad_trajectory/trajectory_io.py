@@ -18,9 +18,9 @@ import pathlib
 
 import numpy as np
 
-from quad_common.config import read_json as read_json_file
 from quad_common.names import MAP_FRAME
-from quad_trajectory.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
+from quad_config.files import read_json as read_json_file
+from quad_model.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
 
 JSON_FORMAT = 'quadflight-polynomial-trajectory'
 JSON_VERSION = 1

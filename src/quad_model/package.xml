@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>quad_model</name>
+  <version>0.1.0</version>
+  <description>The quadrotor model of quadflight: vehicle parameters and presets, vehicle state, flat outputs, piecewise polynomials, rotations (pure Python, no ROS).</description>
+  <maintainer email="dev@quadflight.example.org">quadflight developers</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>quad_config</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
