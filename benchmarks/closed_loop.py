@@ -328,7 +328,7 @@ def square_message(start_s: float):
     trajectory = square_trajectory()
     coefficients = trajectory.coefficients.copy()
     coefficients[:, :3, 0] += ROS_START
-    return trajectory_to_msg(PiecewisePolynomial(trajectory.durations, coefficients),
+    return trajectory_to_msg(PiecewisePolynomial(trajectory.segment_durations, coefficients),
                              seconds_to_stamp(start_s))
 
 

@@ -29,17 +29,17 @@ import numpy as np
 from common import RotorpyError, rotorpy_python, run_rotorpy, write_results
 from quad_planner.planner import Planner
 from quad_world.world import load_world
-from quad_trajectory.builder import build_trajectory, initial_segment_times, warm_up
+from quad_trajectory.builder import build_trajectory, initial_segment_durations, warm_up
 from quad_trajectory.config import FINITE_DIFFERENCE, TrajectoryConfig
 from quad_trajectory.minsnap import OSQP, MinSnapProblem, min_snap_cost, solve_min_snap
-from quad_trajectory.time_optimization import optimize_segment_times
+from quad_trajectory.time_optimization import optimize_segment_durations
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 WORLD = ROOT / 'config' / 'worlds' / 'default.json'
 WAYPOINT_COUNTS = (10, 30, 100, 300, 1000)
 ROTORPY_COUNTS = (10, 30, 100)  # cvxopt's dense QPs: 100 waypoints take seconds already
 QUICK_COUNTS = (10, 30, 100)
-AVERAGE_SPEED = 1.0  # [m/s] rotorpy's v_avg: segment times = length / speed, for both sides
+AVERAGE_SPEED = 1.0  # [m/s] rotorpy's v_avg: segment durations = length / speed, for both sides
 CHAIN_BUDGET_S = 0.1
 SEED = 20240605
 
@@ -124,13 +124,13 @@ def time_optimisation(cases, config: TrajectoryConfig) -> list:
     unlimited = dataclasses.replace(config, time_budget_s=1e9, max_iterations=1000)
     for name, waypoints in cases:
         problem = MinSnapProblem(waypoints)
-        initial = initial_segment_times(np.asarray(waypoints, dtype=float), config)
+        initial = initial_segment_durations(np.asarray(waypoints, dtype=float), config)
         row = {'case': name, 'waypoints': len(waypoints)}
         for label, settings in (('analytic', unlimited),
                                 ('finite_difference', dataclasses.replace(
                                     unlimited, gradient=FINITE_DIFFERENCE)),
                                 ('default_config', config)):
-            runs = [optimize_segment_times(problem, initial, settings.time_optimization())
+            runs = [optimize_segment_durations(problem, initial, settings.time_optimization())
                     for _ in range(5)]
             result = min(runs, key=lambda r: r.wall_time_s)
             row[label] = {'wall_time_s': result.wall_time_s, 'iterations': result.iterations,
@@ -281,7 +281,7 @@ def main(argv=None) -> int:
               'ROTORPY_PYTHON)')
         results['rotorpy'] = None
     else:
-        print(f'rotorpy MinSnap ({python}; same waypoints and segment times, 4 axes each):')
+        print(f'rotorpy MinSnap ({python}; same waypoints and segment durations, 4 axes each):')
         results['rotorpy'] = compare_with_rotorpy(python, ROTORPY_COUNTS, rng)
     write_results('trajectory', results)
     return 0

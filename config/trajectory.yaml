@@ -14,17 +14,17 @@ quad_trajectory:
     free_end: false              # true: velocity/acceleration/jerk free at the goal; false: stop
     merge_distance_m: 0.005      # [m] a waypoint closer than this to the previous one is merged
     # Segment-time optimisation at fixed total time (seed section 3.3)
-    optimize_times: true
+    optimize_durations: true
     gradient: analytic           # analytic (exact) | finite-difference (the seed's)
-    min_segment_time_s: 0.02     # [s] lower bound of every segment time
-    step_tolerance_s: 0.0001     # [s] stop when no segment time moves by more than this
+    min_segment_duration_s: 0.02     # [s] lower bound of every segment duration
+    step_tolerance_s: 0.0001     # [s] stop when no segment duration moves by more than this
     max_iterations: 100
     time_budget_s: 0.03          # [s] wall-time budget; the best times so far are kept
     initial_step_fraction: 0.1   # first trial step: at most this fraction of the mean time
     sufficient_decrease: 0.0001  # Armijo constant
     backtracking_factor: 0.5     # line-search step shrink factor
     max_backtracks: 30
-    finite_difference_step: 1.0e-05  # relative to the shortest segment time
+    finite_difference_step: 1.0e-05  # relative to the shortest segment duration
     # Feasibility (uniform time stretch until the limits hold)
     check_feasibility: true
     thrust_fraction: 0.8         # share of the maximum collective thrust for the feed-forward

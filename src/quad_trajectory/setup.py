@@ -19,7 +19,7 @@ setup(
     zip_safe=True,
     maintainer='quadflight developers',
     maintainer_email='dev@quadflight.example.org',
-    description=('Minimum-snap piecewise polynomials with optimised segment times, trajectory '
+    description=('Minimum-snap piecewise polynomials with optimised segment durations, trajectory '
                  'server node.'),
     license='MIT',
     entry_points={'console_scripts': [

@@ -17,7 +17,7 @@ from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
 
 # The flight: (0,0,0) -> (2.5,0,0) -> (2.5,5,0) -> (0,5,0) in 8 s, built by the
-# trajectory server's own pipeline (min-snap, segment times optimised at the fixed total time:
+# trajectory server's own pipeline (min-snap, segment durations optimised at the fixed total time:
 # 2.626, 2.748, 2.626 s). No feasibility stretch: the 8 s are the issue's.
 SQUARE_WAYPOINTS = ((0.0, 0.0, 0.0), (2.5, 0.0, 0.0), (2.5, 5.0, 0.0), (0.0, 5.0, 0.0))
 SQUARE_TIME_S = 8.0

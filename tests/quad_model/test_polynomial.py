@@ -48,7 +48,7 @@ def test_analytic_derivatives_match_finite_differences(seed, derivative):
     # Stay away from the joins: the finite difference must not straddle two segments.
     segment = rng.integers(trajectory.num_segments, size=20)
     fraction = rng.uniform(0.1, 0.9, 20)
-    t = trajectory.breakpoints[segment] + fraction * trajectory.durations[segment]
+    t = trajectory.breakpoints[segment] + fraction * trajectory.segment_durations[segment]
     h = 1e-5
     numeric = (trajectory.evaluate(t + h, derivative) - trajectory.evaluate(t - h, derivative)) / (
         2 * h)
@@ -157,6 +157,6 @@ def test_arrays_are_read_only_copies():
     durations = np.array([1.0, 2.0])
     trajectory = PiecewisePolynomial(durations, np.zeros((2, 3, 8)))
     durations[0] = 5.0
-    assert trajectory.durations[0] == 1.0
+    assert trajectory.segment_durations[0] == 1.0
     with pytest.raises(ValueError):
         trajectory.coefficients[0, 0, 0] = 1.0

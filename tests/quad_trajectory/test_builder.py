@@ -71,8 +71,8 @@ def test_default_world_end_to_end(default_map):
     assert_within_limits(result, CONFIG)
     np.testing.assert_allclose(trajectory.evaluate([0.0, trajectory.duration], 1), 0.0,
                                atol=1e-9)
-    assert result.total_time_s == pytest.approx(result.segment_times.sum())
-    assert result.num_waypoints == result.segment_times.size + 1
+    assert result.total_time_s == pytest.approx(result.segment_durations.sum())
+    assert result.num_waypoints == result.segment_durations.size + 1
     assert result.num_waypoints >= DEFAULT_WAYPOINTS.shape[0]
     np.testing.assert_allclose(snap_cost_by_quadrature(trajectory), result.costs, rtol=1e-8)
     assert result.cost_mean == pytest.approx(result.costs.mean())
@@ -123,7 +123,7 @@ def test_total_time_is_kept_without_feasibility_scaling():
     result = build_trajectory(DEFAULT_WAYPOINTS, config)
     assert result.total_time_s == pytest.approx(20.0)
     assert (result.time_scale, result.binding_limit) == (1.0, '')
-    assert result.initial_segment_times.sum() == pytest.approx(20.0)
+    assert result.initial_segment_durations.sum() == pytest.approx(20.0)
 
 
 def test_a_short_total_time_is_stretched_to_the_limits():
@@ -137,20 +137,20 @@ def test_a_short_total_time_is_stretched_to_the_limits():
 
 
 def test_without_optimisation_the_times_are_proportional():
-    config = dataclasses.replace(CONFIG, optimize_times=False, check_feasibility=False,
+    config = dataclasses.replace(CONFIG, optimize_durations=False, check_feasibility=False,
                                  total_time_s=10.0)
     result = build_trajectory(DEFAULT_WAYPOINTS, config)
     assert (result.iterations, result.optimization_stop) == (0, '')
-    np.testing.assert_allclose(result.segment_times, result.initial_segment_times)
+    np.testing.assert_allclose(result.segment_durations, result.initial_segment_durations)
     lengths = np.linalg.norm(np.diff(DEFAULT_WAYPOINTS, axis=0), axis=1)
-    np.testing.assert_allclose(result.segment_times, 10.0 * lengths / lengths.sum())
+    np.testing.assert_allclose(result.segment_durations, 10.0 * lengths / lengths.sum())
 
 
 def test_finite_difference_gradient_and_osqp_give_the_same_trajectory():
     reference = build_trajectory(DEFAULT_WAYPOINTS, CONFIG)
     other = build_trajectory(DEFAULT_WAYPOINTS, dataclasses.replace(
         CONFIG, gradient='finite-difference', solver='osqp'))
-    np.testing.assert_allclose(other.segment_times, reference.segment_times, rtol=1e-3)
+    np.testing.assert_allclose(other.segment_durations, reference.segment_durations, rtol=1e-3)
     np.testing.assert_allclose(other.costs, reference.costs, rtol=1e-3)
 
 

@@ -32,17 +32,17 @@ def run(capsys, *argv):
 
 
 def test_prints_the_figures_and_writes_both_files(capsys, tmp_path, waypoint_file):
-    code, out, err = run(capsys, '--waypoints', waypoint_file, '--optimize-times',
+    code, out, err = run(capsys, '--waypoints', waypoint_file, '--optimize-durations',
                          '--world', WORLD, '--output', str(tmp_path / 't.json'),
                          '--csv', str(tmp_path / 't.csv'))
     assert (code, err) == (0, '')
     summary = json.loads(out)
-    for key in ('segment_times', 'cost', 'total_time', 'iterations', 'solve_time_s'):
+    for key in ('segment_durations', 'cost', 'total_time', 'iterations', 'solve_time_s'):
         assert key in summary
     assert summary['iterations'] > 0
-    assert summary['total_time'] == pytest.approx(sum(summary['segment_times']))
+    assert summary['total_time'] == pytest.approx(sum(summary['segment_durations']))
     written = read_json(tmp_path / 't.json')
-    np.testing.assert_allclose(written.durations, summary['segment_times'])
+    np.testing.assert_allclose(written.segment_durations, summary['segment_durations'])
     np.testing.assert_array_equal(read_uav_csv(tmp_path / 't.csv').coefficients,
                                   written.coefficients)
 
@@ -58,14 +58,14 @@ def test_total_time_without_optimisation(capsys, waypoint_file):
 
 def test_config_file_sets_defaults_and_flags_override(capsys, tmp_path, waypoint_file):
     config = tmp_path / 'trajectory.yaml'
-    config.write_text('quad_trajectory:\n  ros__parameters:\n    optimize_times: true\n'
+    config.write_text('quad_trajectory:\n  ros__parameters:\n    optimize_durations: true\n'
                       '    max_speed_mps: 0.5\n')
     code, out, _ = run(capsys, '--waypoints', waypoint_file, '--config', str(config))
     summary = json.loads(out)
     assert code == 0 and summary['iterations'] > 0
     assert summary['max_speed_mps'] == pytest.approx(0.5)
     code, out, _ = run(capsys, '--waypoints', waypoint_file, '--config', str(config),
-                       '--no-optimize-times', '--max-speed', '1.0')
+                       '--no-optimize-durations', '--max-speed', '1.0')
     summary = json.loads(out)
     assert summary['iterations'] == 0 and summary['max_speed_mps'] == pytest.approx(1.0)
 

@@ -39,7 +39,8 @@ def dense_segment_maxima(trajectory, derivative):
     return np.array([np.linalg.norm(trajectory.evaluate(np.linspace(start, start + duration,
                                                                     4001), derivative)[:, :3],
                                     axis=1).max()
-                     for start, duration in zip(trajectory.breakpoints, trajectory.durations)])
+                     for start, duration in zip(trajectory.breakpoints,
+                                                trajectory.segment_durations)])
 
 
 @pytest.mark.parametrize('seed', range(4))

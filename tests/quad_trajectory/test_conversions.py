@@ -33,7 +33,7 @@ def test_coefficient_layout_is_segment_major_lowest_order_first():
         for i in range(trajectory.num_segments):
             for k in range(8):
                 assert values[i * 8 + k] == trajectory.coefficients[i, axis_index, k]
-    np.testing.assert_array_equal(msg.segment_durations, trajectory.durations)
+    np.testing.assert_array_equal(msg.segment_durations, trajectory.segment_durations)
 
 
 def test_round_trip_keeps_stamp_frame_and_values():
@@ -42,7 +42,7 @@ def test_round_trip_keeps_stamp_frame_and_values():
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 999_999_999)
     assert msg.header.frame_id == 'map'
     back = trajectory_from_msg(msg)
-    np.testing.assert_array_equal(back.durations, trajectory.durations)
+    np.testing.assert_array_equal(back.segment_durations, trajectory.segment_durations)
     np.testing.assert_array_equal(back.coefficients, trajectory.coefficients)
 
 
@@ -171,7 +171,7 @@ def test_status_from_result_carries_every_figure():
                                            TrajectoryStatus.ERROR_NONE)
     assert msg.header.frame_id == 'map' and msg.header.stamp.sec == 4
     assert msg.num_waypoints == 3 and msg.total_time_s == result.total_time_s
-    np.testing.assert_array_equal(msg.segment_times_s, result.segment_times)
+    np.testing.assert_array_equal(msg.segment_times_s, result.segment_durations)
     assert [msg.cost_x, msg.cost_y, msg.cost_z] == result.costs.tolist()
     assert msg.cost_mean == result.cost_mean
     assert msg.iterations == result.iterations

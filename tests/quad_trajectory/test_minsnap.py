@@ -1,5 +1,5 @@
 """Minimum-snap solver: constraints, optimality (C6 at the joins), cost, gradient, OSQP vs direct,
-conditioning with very different segment times, and errors."""
+conditioning with very different segment durations, and errors."""
 import math
 
 import numpy as np
@@ -34,7 +34,7 @@ def one_sided_derivatives(trajectory, derivative: int):
         return polynomial.polyval(tau, polynomial.polyder(trajectory.coefficients[segment].T,
                                                           derivative))
 
-    left = np.array([value(i, trajectory.durations[i]) for i in joins])
+    left = np.array([value(i, trajectory.segment_durations[i]) for i in joins])
     right = np.array([value(i + 1, 0.0) for i in joins])
     return left.reshape(-1, trajectory.num_axes), right.reshape(-1, trajectory.num_axes)
 
@@ -46,7 +46,7 @@ def evaluation_scale(trajectory, derivative: int) -> np.ndarray:
     j T^3); the d-th derivative is carried to ~1e-16 of their largest magnitude divided by T^d.
     """
     ends = []
-    for i, duration in enumerate(trajectory.durations):
+    for i, duration in enumerate(trajectory.segment_durations):
         axes = trajectory.coefficients[i].T
         start = [polynomial.polyval(0.0, polynomial.polyder(axes, d)) for d in range(4)]
         end = [polynomial.polyval(duration, polynomial.polyder(axes, d)) for d in range(4)]
@@ -220,7 +220,7 @@ def test_segments_of_0_05_s_and_20_s_with_arbitrary_waypoints_solve_accurately(t
 
 
 def test_osqp_either_agrees_or_raises_on_extreme_times():
-    # ADMM may not converge when segment times differ by 400x; it must then say so.
+    # ADMM may not converge when segment durations differ by 400x; it must then say so.
     rng = np.random.default_rng(1)
     problem = MinSnapProblem(rng.uniform(-2.0, 2.0, (4, 2)))
     times = [20.0, 0.05, 20.0]

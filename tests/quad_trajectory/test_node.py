@@ -115,7 +115,7 @@ def test_idle_then_a_trajectory_for_a_path(ros_context, ros_executor, planner):
         assert np.linalg.norm(positions - point, axis=1).min() < 1e-9
     assert status.num_waypoints == trajectory.num_segments + 1
     assert status.total_time_s == pytest.approx(trajectory.duration)
-    np.testing.assert_allclose(status.segment_times_s, trajectory.durations)
+    np.testing.assert_allclose(status.segment_times_s, trajectory.segment_durations)
     assert status.cost_mean > 0 and status.iterations > 0 and status.time_scale >= 1.0
     dense = planner.paths[-1]
     assert len(dense.poses) > 50 and stamp_to_seconds(dense.poses[0].header.stamp) == start

@@ -1,4 +1,4 @@
-"""Initial segment times and their optimisation at fixed total time."""
+"""Initial segment durations and their optimisation at fixed total time."""
 import dataclasses
 import math
 
@@ -8,12 +8,12 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quad_trajectory.allocation import (proportional_times, segment_lengths, times_from_limits,
-                                        trapezoid_time)
+from quad_trajectory.allocation import (durations_from_limits, proportional_durations,
+                                        segment_lengths, trapezoid_time)
 from quad_trajectory.config import FINITE_DIFFERENCE, TrajectoryConfig
 from quad_trajectory.minsnap import MinSnapProblem, min_snap_cost
 from quad_trajectory.time_optimization import (CONVERGED, MAX_ITERATIONS, NOTHING_TO_OPTIMISE,
-                                               TIME_BUDGET, _Objective, optimize_segment_times,
+                                               TIME_BUDGET, _Objective, optimize_segment_durations,
                                                project_onto_times, seed_directions)
 
 SEEDS = st.integers(0, 2**31 - 1)
@@ -41,12 +41,12 @@ def test_segment_lengths_use_positions_only():
 
 def test_proportional_times_sum_to_the_total():
     waypoints = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 3.0, 0.0]]
-    np.testing.assert_allclose(proportional_times(waypoints, 8.0), [2.0, 6.0])
+    np.testing.assert_allclose(proportional_durations(waypoints, 8.0), [2.0, 6.0])
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match='total time'):
-            proportional_times(waypoints, bad)
+            proportional_durations(waypoints, bad)
     with pytest.raises(ValueError, match='length'):
-        proportional_times([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 1.0)
+        proportional_durations([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 1.0)
 
 
 def test_trapezoid_time():
@@ -56,7 +56,7 @@ def test_trapezoid_time():
     assert trapezoid_time(1.0, 2.0, 1.0) == pytest.approx(2.0)
     # Continuous at the switch L = v^2 / a.
     assert trapezoid_time(4.0, 2.0, 1.0) == pytest.approx(4.0)
-    times = times_from_limits([[0.0, 0.0, 0.0], [6.0, 0.0, 0.0], [6.0, 4.0, 0.0]], 2.0, 1.0)
+    times = durations_from_limits([[0.0, 0.0, 0.0], [6.0, 0.0, 0.0], [6.0, 4.0, 0.0]], 2.0, 1.0)
     assert times.sum() == pytest.approx(7.0)
     np.testing.assert_allclose(times / times.sum(), [0.6, 0.4])
 
@@ -110,11 +110,13 @@ def test_optimisation_never_increases_the_cost_and_keeps_the_total(seed):
     problem = MinSnapProblem(random_path(seed))
     rng = np.random.default_rng(seed)
     initial = rng.uniform(0.3, 3.0, problem.num_segments)
-    result = optimize_segment_times(problem, initial, SETTINGS)
-    assert result.segment_times.sum() == pytest.approx(initial.sum(), rel=1e-12)
-    assert result.segment_times.min() >= min(SETTINGS.min_segment_time_s, initial.min()) - 1e-12
+    result = optimize_segment_durations(problem, initial, SETTINGS)
+    assert result.segment_durations.sum() == pytest.approx(initial.sum(), rel=1e-12)
+    lowest = min(SETTINGS.min_segment_duration_s, initial.min())
+    assert result.segment_durations.min() >= lowest - 1e-12
     assert result.initial_cost == pytest.approx(position_cost(problem, initial), rel=1e-12)
-    assert result.cost == pytest.approx(position_cost(problem, result.segment_times), rel=1e-12)
+    assert result.cost == pytest.approx(position_cost(problem, result.segment_durations),
+                                        rel=1e-12)
     assert result.cost <= result.initial_cost
     assert result.stop_reason == CONVERGED
 
@@ -131,22 +133,22 @@ def scipy_optimum(problem, initial, minimum):
 @pytest.mark.parametrize('seed', [0, 1, 2])
 def test_optimum_matches_an_independent_optimiser(seed):
     problem = MinSnapProblem(random_path(seed, num_waypoints=5))
-    initial = proportional_times(problem.waypoints, 6.0)
+    initial = proportional_durations(problem.waypoints, 6.0)
     tight = dataclasses.replace(SETTINGS, step_tolerance_s=1e-7)
-    result = optimize_segment_times(problem, initial, tight)
-    times, cost = scipy_optimum(problem, initial, tight.min_segment_time_s)
+    result = optimize_segment_durations(problem, initial, tight)
+    times, cost = scipy_optimum(problem, initial, tight.min_segment_duration_s)
     assert result.cost == pytest.approx(cost, rel=1e-6)
-    np.testing.assert_allclose(result.segment_times, times, rtol=1e-3)
+    np.testing.assert_allclose(result.segment_durations, times, rtol=1e-3)
     assert result.cost < 0.99 * result.initial_cost
 
 
 def test_both_gradients_reach_the_same_times():
     problem = MinSnapProblem(random_path(5, num_waypoints=6))
-    initial = proportional_times(problem.waypoints, 7.0)
-    analytic = optimize_segment_times(problem, initial, SETTINGS)
-    numeric = optimize_segment_times(problem, initial, dataclasses.replace(
+    initial = proportional_durations(problem.waypoints, 7.0)
+    analytic = optimize_segment_durations(problem, initial, SETTINGS)
+    numeric = optimize_segment_durations(problem, initial, dataclasses.replace(
         SETTINGS, gradient=FINITE_DIFFERENCE))
-    np.testing.assert_allclose(numeric.segment_times, analytic.segment_times, rtol=1e-3)
+    np.testing.assert_allclose(numeric.segment_durations, analytic.segment_durations, rtol=1e-3)
     assert numeric.cost == pytest.approx(analytic.cost, rel=1e-6)
     assert numeric.evaluations > analytic.evaluations
 
@@ -157,39 +159,39 @@ def test_a_symmetric_problem_gives_symmetric_times():
     problem = MinSnapProblem([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.5, 0.5, 1.0],
                               [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]])
     initial = np.array([2.5, 0.5, 1.0, 1.5])
-    result = optimize_segment_times(problem, initial,
-                                    dataclasses.replace(SETTINGS, step_tolerance_s=1e-8))
-    np.testing.assert_allclose(result.segment_times, result.segment_times[::-1], rtol=1e-5)
-    assert result.segment_times.sum() == pytest.approx(initial.sum())
+    result = optimize_segment_durations(problem, initial,
+                                        dataclasses.replace(SETTINGS, step_tolerance_s=1e-8))
+    np.testing.assert_allclose(result.segment_durations, result.segment_durations[::-1], rtol=1e-5)
+    assert result.segment_durations.sum() == pytest.approx(initial.sum())
 
 
 def test_the_minimum_segment_time_binds():
     # A 2 cm hop between two 2 m legs wants almost no time; the bound holds it at T_min.
     problem = MinSnapProblem([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 0.02, 0.0],
                               [4.0, 0.02, 0.0]])
-    bounded = dataclasses.replace(SETTINGS, min_segment_time_s=0.5)
-    result = optimize_segment_times(problem, [2.0, 1.0, 2.0], bounded)
-    assert result.segment_times[1] == pytest.approx(0.5, abs=1e-9)
+    bounded = dataclasses.replace(SETTINGS, min_segment_duration_s=0.5)
+    result = optimize_segment_durations(problem, [2.0, 1.0, 2.0], bounded)
+    assert result.segment_durations[1] == pytest.approx(0.5, abs=1e-9)
     times, cost = scipy_optimum(problem, np.array([2.0, 1.0, 2.0]), 0.5)
     assert result.cost == pytest.approx(cost, rel=1e-5)
 
 
 def test_budget_and_iteration_limits_stop_early_with_the_initial_times_kept():
     problem = MinSnapProblem(random_path(3, num_waypoints=5))
-    initial = proportional_times(problem.waypoints, 5.0)
-    result = optimize_segment_times(problem, initial,
-                                    dataclasses.replace(SETTINGS, time_budget_s=1e-12))
+    initial = proportional_durations(problem.waypoints, 5.0)
+    result = optimize_segment_durations(problem, initial,
+                                        dataclasses.replace(SETTINGS, time_budget_s=1e-12))
     assert (result.stop_reason, result.iterations) == (TIME_BUDGET, 0)
-    np.testing.assert_array_equal(result.segment_times, initial)
-    result = optimize_segment_times(problem, initial,
-                                    dataclasses.replace(SETTINGS, max_iterations=2))
+    np.testing.assert_array_equal(result.segment_durations, initial)
+    result = optimize_segment_durations(problem, initial,
+                                        dataclasses.replace(SETTINGS, max_iterations=2))
     assert (result.stop_reason, result.iterations) == (MAX_ITERATIONS, 2)
     assert result.cost < result.initial_cost
 
 
 def test_a_single_segment_has_nothing_to_optimise():
     problem = MinSnapProblem([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
-    result = optimize_segment_times(problem, [2.0], SETTINGS)
+    result = optimize_segment_durations(problem, [2.0], SETTINGS)
     assert result.stop_reason == NOTHING_TO_OPTIMISE
     assert result.cost == result.initial_cost
-    np.testing.assert_array_equal(result.segment_times, [2.0])
+    np.testing.assert_array_equal(result.segment_durations, [2.0])

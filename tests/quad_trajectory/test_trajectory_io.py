@@ -24,7 +24,7 @@ def test_json_round_trip_adds_a_zero_yaw(tmp_path):
     assert data['order'] == 7 and data['frame_id'] == 'map'
     assert np.array(data['coefficients']['x']).shape == (3, 8)
     back = read_json(tmp_path / 't.json')
-    np.testing.assert_array_equal(back.durations, original.durations)
+    np.testing.assert_array_equal(back.segment_durations, original.segment_durations)
     np.testing.assert_array_equal(back.coefficients[:, :3], original.coefficients)
     np.testing.assert_array_equal(back.coefficients[:, 3], 0.0)
 
@@ -68,7 +68,7 @@ def test_summary_is_json_and_carries_the_figures():
     waypoints = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.5]]
     result = build_trajectory(waypoints, TrajectoryConfig(time_budget_s=1e9))
     summary = json.loads(json.dumps(result_summary(result)))
-    assert summary['segment_times'] == result.segment_times.tolist()
+    assert summary['segment_durations'] == result.segment_durations.tolist()
     assert summary['cost']['mean'] == pytest.approx(result.cost_mean)
     assert set(summary['cost']) == {'x', 'y', 'z', 'mean'}
     assert summary['total_time'] == pytest.approx(result.total_time_s)

@@ -156,7 +156,7 @@ def build_report(record: FlightRecord) -> dict:
         'num_path_cells': planner.get('num_path_cells'),
         'num_waypoints': planner.get('num_waypoints'),
         'expanded_nodes': planner.get('expanded_nodes'),
-        'segment_times_s': trajectory.get('segment_times_s'),
+        'segment_durations': trajectory.get('segment_times_s'),
         'snap_cost': {axis: trajectory.get(f'cost_{axis}') for axis in ('x', 'y', 'z', 'mean')},
         'time_optimization_iterations': trajectory.get('iterations'),
         'repair_rounds': trajectory.get('repair_rounds'),

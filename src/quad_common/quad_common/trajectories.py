@@ -24,7 +24,7 @@ def trajectory_to_msg(trajectory: PiecewisePolynomial, start: Time,
     msg.header.stamp = start
     msg.header.frame_id = frame_id
     msg.order = trajectory.order
-    msg.segment_durations = as_double_array(trajectory.durations)
+    msg.segment_durations = as_double_array(trajectory.segment_durations)
     coefficients = trajectory.coefficients
     for axis_index, axis in enumerate(AXES_XYZ_YAW):
         if axis_index < trajectory.num_axes:

@@ -2,7 +2,7 @@
 controller and the tools.
 
 Coefficient convention (the one quad_msgs/PolynomialTrajectory carries): segment i covers
-[t_i, t_i + durations[i]], and within it, with tau = t - t_i in seconds,
+[t_i, t_i + segment_durations[i]], and within it, with tau = t - t_i in seconds,
 
     axis_a(tau) = sum_k coefficients[i, a, k] * tau^k      (lowest order first).
 """
@@ -33,19 +33,19 @@ def derivative_factors(order: int, derivative: int) -> np.ndarray:
 class PiecewisePolynomial:
     """A piecewise polynomial trajectory of several axes (typically x, y, z, yaw).
 
-    durations     [s] shape (num_segments,), every entry > 0
-    coefficients  shape (num_segments, num_axes, order + 1), lowest order first, SI units
-                  (coefficient k of a position axis is in m/s^k)
+    segment_durations  [s] shape (num_segments,), every entry > 0
+    coefficients       shape (num_segments, num_axes, order + 1), lowest order first, SI units
+                       (coefficient k of a position axis is in m/s^k)
     """
 
-    durations: np.ndarray
+    segment_durations: np.ndarray
     coefficients: np.ndarray
 
     def __post_init__(self):
-        durations = np.array(self.durations, dtype=np.float64)
+        durations = np.array(self.segment_durations, dtype=np.float64)
         coefficients = np.array(self.coefficients, dtype=np.float64)
         if durations.ndim != 1 or durations.size == 0:
-            raise ValueError('durations must be a non-empty 1-D array')
+            raise ValueError('segment_durations must be a non-empty 1-D array')
         if coefficients.ndim != 3 or coefficients.shape[0] != durations.size:
             raise ValueError(f'coefficients must have shape (num_segments={durations.size}, '
                              f'num_axes, order + 1), got {coefficients.shape}')
@@ -55,7 +55,7 @@ class PiecewisePolynomial:
             raise ValueError('coefficients must be finite')
         durations.setflags(write=False)
         coefficients.setflags(write=False)
-        object.__setattr__(self, 'durations', durations)
+        object.__setattr__(self, 'segment_durations', durations)
         object.__setattr__(self, 'coefficients', coefficients)
         starts = np.concatenate([[0.0], np.cumsum(durations)])
         starts.setflags(write=False)
@@ -63,7 +63,7 @@ class PiecewisePolynomial:
 
     @property
     def num_segments(self) -> int:
-        return self.durations.size
+        return self.segment_durations.size
 
     @property
     def num_axes(self) -> int:
@@ -134,7 +134,7 @@ class PiecewisePolynomial:
         if derivative <= self.order:
             shifted[..., :self.order + 1 - derivative] = (self.coefficients * factors)[
                 ..., derivative:]
-        return PiecewisePolynomial(self.durations, shifted)
+        return PiecewisePolynomial(self.segment_durations, shifted)
 
     def sample(self, time_step: float, derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(times, values) on a uniform grid of spacing `time_step` [s], both ends included."""
@@ -150,4 +150,4 @@ class PiecewisePolynomial:
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError('scale must be finite and > 0')
         powers = float(scale) ** -np.arange(self.order + 1)
-        return PiecewisePolynomial(self.durations * scale, self.coefficients * powers)
+        return PiecewisePolynomial(self.segment_durations * scale, self.coefficients * powers)

@@ -1,4 +1,4 @@
-"""Initial segment times (pure core): proportional to segment length (the seed's choice), for a
+"""Initial segment durations (pure core): proportional to segment length (the seed's choice), for a
 given total time or one derived from speed and acceleration limits."""
 import math
 
@@ -24,17 +24,17 @@ def trapezoid_time(length: float, max_speed: float, max_acceleration: float) -> 
     return length / max_speed + max_speed / max_acceleration
 
 
-def proportional_times(waypoints, total_time: float) -> np.ndarray:
-    """[s] (n,) segment times proportional to the segment lengths, summing to `total_time`."""
+def proportional_durations(waypoints, total_time: float) -> np.ndarray:
+    """[s] (n,) segment durations proportional to the segment lengths, summing to `total_time`."""
     if not (math.isfinite(total_time) and total_time > 0):
         raise ValueError(f'total time must be a finite number > 0 s, got {total_time!r}')
     lengths = segment_lengths(waypoints)
     if not np.all(lengths > 0):
-        raise ValueError('segment times proportional to length need segments of length > 0')
+        raise ValueError('segment durations proportional to length need segments of length > 0')
     return total_time * lengths / lengths.sum()
 
 
-def times_from_limits(waypoints, max_speed: float, max_acceleration: float) -> np.ndarray:
+def durations_from_limits(waypoints, max_speed: float, max_acceleration: float) -> np.ndarray:
     """[s] (n,) proportional split of the trapezoid time over the whole path length."""
     total = trapezoid_time(float(segment_lengths(waypoints).sum()), max_speed, max_acceleration)
-    return proportional_times(waypoints, total)
+    return proportional_durations(waypoints, total)

@@ -1,7 +1,7 @@
 """The trajectory build: waypoints in, a smooth, feasible, collision-free trajectory out (pure
 core; what the node, the CLI and the orchestrator call).
 
-Stages, each timed: waypoint checks and merging; initial segment times (proportional to length,
+Stages, each timed: waypoint checks and merging; initial segment durations (proportional to length,
 for the configured total time or one from the speed and acceleration limits); the min-snap
 solve; the segment-time optimisation at fixed total time; collision check and repair against the
 inflated map (midpoint insertion, re-solve, bounded rounds; the repaired times are the halved
@@ -18,14 +18,14 @@ import numpy as np
 
 from quad_model.polynomial import PiecewisePolynomial
 from quad_model.vehicle import VehicleParams, load_vehicle
-from quad_trajectory.allocation import proportional_times, times_from_limits
+from quad_trajectory.allocation import proportional_durations, durations_from_limits
 from quad_trajectory.collision import (check_waypoint_path, colliding_segments, insert_midpoints,
                                        rounds_needed_message)
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import Envelope, FlightSamples, make_feasible
 from quad_trajectory.minsnap import SNAP, MinSnapError, MinSnapProblem, solve_min_snap
-from quad_trajectory.time_optimization import optimize_segment_times
+from quad_trajectory.time_optimization import optimize_segment_durations
 from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
 from quad_world import kernels as segment_kernels
 
@@ -43,10 +43,10 @@ class TrajectoryResult:
 
     trajectory              x, y, z (and yaw if the waypoints had it), order 7
     waypoints               (m, 3|4) after merging and repair insertions
-    segment_times           [s] final (optimised, repaired, stretched)
+    segment_durations           [s] final (optimised, repaired, stretched)
     costs                   per axis, integral of squared snap of the final trajectory
                             [m^2/s^7; rad^2/s^7 for yaw]
-    initial_segment_times   [s] the allocation before optimisation
+    initial_segment_durations   [s] the allocation before optimisation
     initial_costs           per axis at the initial times
     iterations              time-optimisation iterations (0 when off)
     optimization_stop       why the optimisation stopped ('' when off)
@@ -60,9 +60,9 @@ class TrajectoryResult:
 
     trajectory: PiecewisePolynomial
     waypoints: np.ndarray
-    segment_times: np.ndarray
+    segment_durations: np.ndarray
     costs: np.ndarray
-    initial_segment_times: np.ndarray
+    initial_segment_durations: np.ndarray
     initial_costs: np.ndarray
     iterations: int
     optimization_stop: str
@@ -134,10 +134,10 @@ def _start_derivatives(num_axes: int, start_velocity, start_acceleration):
     return derivatives
 
 
-def initial_segment_times(waypoints: np.ndarray, config: TrajectoryConfig) -> np.ndarray:
+def initial_segment_durations(waypoints: np.ndarray, config: TrajectoryConfig) -> np.ndarray:
     if config.total_time_s > 0:
-        return proportional_times(waypoints, config.total_time_s)
-    return times_from_limits(waypoints, config.max_speed_mps, config.max_acceleration_mps2)
+        return proportional_durations(waypoints, config.total_time_s)
+    return durations_from_limits(waypoints, config.max_speed_mps, config.max_acceleration_mps2)
 
 
 def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
@@ -158,20 +158,20 @@ def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
     points = prepare_waypoints(waypoints, config.merge_distance_m)
     start = _start_derivatives(points.shape[1], start_velocity, start_acceleration)
     problem = _problem(points, start, config)
-    times = initial_segment_times(points, config)
+    times = initial_segment_durations(points, config)
     watch.lap()
     solution = _solve(problem, times, config)
     min_snap_time = watch.lap()
     initial_times, initial_costs = times, solution.costs
     iterations, stop = 0, ''
-    if config.optimize_times and problem.num_segments > 1:
+    if config.optimize_durations and problem.num_segments > 1:
         try:
-            optimised = optimize_segment_times(problem, times, config.time_optimization())
+            optimised = optimize_segment_durations(problem, times, config.time_optimization())
         except MinSnapError as error:
             raise TrajectoryError(TrajectoryErrorCode.SOLVER,
                                   f'time optimisation: {error}') from None
         iterations, stop, times = optimised.iterations, optimised.stop_reason, \
-            optimised.segment_times
+            optimised.segment_durations
         solution = _solve(problem, times, config)
     optimization_time = watch.lap()
     repair_rounds = 0
@@ -184,8 +184,9 @@ def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
     trajectory = feasible.trajectory
     return TrajectoryResult(
         trajectory=trajectory, waypoints=feasible.problem.waypoints,
-        segment_times=trajectory.durations, costs=feasible.costs,
-        initial_segment_times=initial_times, initial_costs=initial_costs, iterations=iterations,
+        segment_durations=trajectory.segment_durations, costs=feasible.costs,
+        initial_segment_durations=initial_times, initial_costs=initial_costs,
+        iterations=iterations,
         optimization_stop=stop, repair_rounds=feasible.repair_rounds,
         time_scale=feasible.time_scale, binding_limit=feasible.binding_limit,
         max_speed_mps=feasible.envelope.max_speed_mps,
@@ -209,8 +210,8 @@ def _repair(problem: MinSnapProblem, solution, occupancy_map, config: Trajectory
         if rounds == settings.max_rounds:
             raise TrajectoryError(TrajectoryErrorCode.COLLISION,
                                   rounds_needed_message(rounds, segments))
-        waypoints, times = insert_midpoints(problem.waypoints, solution.trajectory.durations,
-                                            segments)
+        waypoints, times = insert_midpoints(problem.waypoints,
+                                            solution.trajectory.segment_durations, segments)
         problem = _problem(waypoints, problem.start_derivatives, config)
         solution = _solve(problem, times, config)
         rounds += 1
@@ -246,7 +247,7 @@ def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
         costs = solution.costs * result.time_scale ** COST_TIME_EXPONENT
         return _Feasible(problem, result.trajectory, costs, result.time_scale,
                          result.binding_limit, result.envelope, repair_rounds)
-    return _stretch_moving_start(problem, solution.trajectory.durations, result, vehicle,
+    return _stretch_moving_start(problem, solution.trajectory.segment_durations, result, vehicle,
                                  config, occupancy_map, repair_rounds)
 
 
@@ -270,8 +271,8 @@ def _stretch_moving_start(problem, times, result, vehicle, config, occupancy_map
             raise TrajectoryError(TrajectoryErrorCode.COLLISION,
                                   rounds_needed_message(repair_rounds, segments)
                                   + ' and the stretch from the given start state')
-        waypoints, times = insert_midpoints(problem.waypoints, solution.trajectory.durations,
-                                            segments)
+        waypoints, times = insert_midpoints(problem.waypoints,
+                                            solution.trajectory.segment_durations, segments)
         problem = _problem(waypoints, problem.start_derivatives, config)
         scale = 1.0
         repair_rounds += 1

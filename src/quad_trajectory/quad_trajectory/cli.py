@@ -1,21 +1,22 @@
 """quad-traj: a minimum-snap trajectory through waypoints from the command line (no ROS).
 
-    quad-traj --waypoints FILE.json [--total-time T] [--optimize-times | --no-optimize-times]
+    quad-traj --waypoints FILE.json [--total-time T]
+              [--optimize-durations | --no-optimize-durations]
               [--gradient analytic|finite-difference] [--solver direct|osqp]
               [--max-speed V] [--max-acceleration A] [--world WORLD] [--resolution R]
               [--margin M] [--vehicle NAME|FILE.yaml] [--config config/trajectory.yaml]
               [--output FILE.json] [--csv FILE.csv]
 
 FILE.json is a JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]. Prints one JSON
-object: segment_times, total_time, cost (per axis and mean over x, y, z), iterations,
+object: segment_durations, total_time, cost (per axis and mean over x, y, z), iterations,
 solve_time_s and the rest of the build's figures. --output writes the trajectory (see
 quad_trajectory.trajectory_io), --csv the Crazyflie uav_trajectories CSV. --world (a file or a
 shipped world's name) turns on the collision check and repair against the world's inflated map,
 built as the planner builds it (--resolution and --margin, else the world file's, else 0.1 m and
 0.2 m). --vehicle is a preset or a vehicle file (default meam620). Options default to
 quad_trajectory.config's TrajectoryConfig, or to the quad_trajectory section of --config; the time
-optimisation is off unless --optimize-times (or the config file) turns it on. Any error: exit code
-2 and one line on stderr.
+optimisation is off unless --optimize-durations (or the config file) turns it on. Any error: exit
+code 2 and one line on stderr.
 """
 import argparse
 import json
@@ -42,15 +43,16 @@ PROGRAM = 'quad-traj'
 def _parser() -> argparse.ArgumentParser:
     parser = ArgumentParser(
         prog=PROGRAM, description='Build a minimum-snap trajectory through waypoints '
-        '(optionally with optimised segment times and a collision check) and print its figures '
-        'as JSON.')
+        '(optionally with optimised segment durations and a collision check) and print its '
+        'figures as JSON.')
     parser.add_argument('--waypoints', required=True, metavar='FILE.json',
                         help='JSON list of [x, y, z] (or [x, y, z, yaw]) waypoints [m, rad]')
     parser.add_argument('--total-time', type=float, metavar='T',
                         help='[s] duration before the feasibility stretch (default: from the '
                         'speed and acceleration limits)')
-    parser.add_argument('--optimize-times', action=argparse.BooleanOptionalAction, default=None,
-                        help='optimise the segment times at fixed total time (default: off)')
+    parser.add_argument('--optimize-durations', action=argparse.BooleanOptionalAction,
+                        default=None, help='optimise the segment durations at fixed total time '
+                        '(default: off)')
     parser.add_argument('--gradient', choices=GRADIENTS, help='time-optimisation gradient')
     parser.add_argument('--solver', choices=METHODS, help='min-snap solver')
     parser.add_argument('--max-speed', type=float, metavar='V', help='[m/s] speed limit')
@@ -84,11 +86,11 @@ def _config(args) -> TrajectoryConfig:
     if args.total_time is not None and not (math.isfinite(args.total_time)
                                             and args.total_time > 0):
         raise UsageError(f'--total-time must be a finite number > 0 s, got {args.total_time}')
-    optimize = args.optimize_times
+    optimize = args.optimize_durations
     if optimize is None and args.config is None:
         optimize = False  # the CLI's default, as the issue specifies; the node's is on
     return load_config(TrajectoryConfig, args.config, TRAJECTORY_NODE,
-                       total_time_s=args.total_time, optimize_times=optimize,
+                       total_time_s=args.total_time, optimize_durations=optimize,
                        gradient=args.gradient, solver=args.solver,
                        max_speed_mps=args.max_speed, max_acceleration_mps2=args.max_acceleration,
                        vehicle=args.vehicle)

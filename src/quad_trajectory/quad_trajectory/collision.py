@@ -49,7 +49,7 @@ def derivative_bounds(trajectory: PiecewisePolynomial, derivative: int) -> np.nd
     factors = derivative_factors(trajectory.order, derivative)[derivative:]
     # Coefficients of the derivative in s = tau / T, lowest order first.
     power = trajectory.coefficients[:, :POSITION_AXES, derivative:] * factors * (
-        trajectory.durations[:, None, None] ** np.arange(degree + 1))
+        trajectory.segment_durations[:, None, None] ** np.arange(degree + 1))
     to_bernstein = np.array([[math.comb(j, k) / math.comb(degree, k) if k <= j else 0.0
                               for k in range(degree + 1)] for j in range(degree + 1)])
     bernstein = power @ to_bernstein.T
@@ -60,7 +60,7 @@ def collision_sample_times(trajectory: PiecewisePolynomial, spacing: float,
                            chord_deviation: float = math.inf) -> np.ndarray:
     """[s] sample times, per segment dense enough that samples are <= `spacing` [m] apart and
     the curve departs from the chords between them by <= `chord_deviation` [m]."""
-    durations = trajectory.durations
+    durations = trajectory.segment_durations
     by_spacing = derivative_bounds(trajectory, 1) * durations / spacing
     by_deviation = durations * np.sqrt(derivative_bounds(trajectory, 2) / (8.0 * chord_deviation))
     counts = np.maximum(np.ceil(np.maximum(by_spacing, by_deviation)).astype(int), 1) + 1
@@ -103,18 +103,18 @@ def check_waypoint_path(waypoints: np.ndarray, occupancy_map) -> None:
                               'map: not a collision-free path')
 
 
-def insert_midpoints(waypoints: np.ndarray, segment_times: np.ndarray, segments
+def insert_midpoints(waypoints: np.ndarray, segment_durations: np.ndarray, segments
                      ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints with the midpoint of each listed segment inserted, and the times with those
     segments' times halved (the total is unchanged)."""
     segments = set(int(i) for i in segments)
     points, times = [waypoints[0]], []
-    for i in range(segment_times.size):
+    for i in range(segment_durations.size):
         if i in segments:
             points.append(0.5 * (waypoints[i] + waypoints[i + 1]))
-            times.extend([0.5 * segment_times[i]] * 2)
+            times.extend([0.5 * segment_durations[i]] * 2)
         else:
-            times.append(segment_times[i])
+            times.append(segment_durations[i])
         points.append(waypoints[i + 1])
     return np.array(points), np.array(times)
 

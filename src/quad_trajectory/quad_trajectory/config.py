@@ -19,18 +19,19 @@ GRADIENTS = (ANALYTIC, FINITE_DIFFERENCE)
 
 @dataclasses.dataclass(frozen=True)
 class TimeOptimizationSettings:
-    """Projected gradient descent on the segment times at fixed total time (seed section 3.3)."""
+    """Projected gradient descent on the segment durations at fixed total time (seed section
+    3.3)."""
 
     gradient: str                 # ANALYTIC or FINITE_DIFFERENCE
-    min_segment_time_s: float     # [s] lower bound of every segment time
-    step_tolerance_s: float       # [s] stop when no segment time moves by more than this
+    min_segment_duration_s: float     # [s] lower bound of every segment duration
+    step_tolerance_s: float       # [s] stop when no segment duration moves by more than this
     max_iterations: int
     time_budget_s: float          # [s] wall-time budget
     initial_step_fraction: float  # first trial step moves a time by this fraction of the mean
     sufficient_decrease: float    # Armijo constant
     backtracking_factor: float    # step shrink factor of the line search
     max_backtracks: int
-    finite_difference_step: float  # relative to the shortest segment time
+    finite_difference_step: float  # relative to the shortest segment duration
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,26 +75,26 @@ class TrajectoryConfig:
         'false: the trajectory stops there')
     merge_distance_m: float = documented(
         0.005, '[m] a waypoint closer than this to the previous one is merged into it')
-    optimize_times: bool = documented(
-        True, 'optimise the segment times at fixed total time (seed section 3.3)')
+    optimize_durations: bool = documented(
+        True, 'optimise the segment durations at fixed total time (seed section 3.3)')
     gradient: str = documented(
-        ANALYTIC, "gradient of the cost in the segment times: 'analytic' (exact, from the "
+        ANALYTIC, "gradient of the cost in the segment durations: 'analytic' (exact, from the "
         "solver) or 'finite-difference' (the seed's, central differences)")
-    min_segment_time_s: float = documented(
-        0.02, '[s] lower bound of a segment time during the optimisation')
+    min_segment_duration_s: float = documented(
+        0.02, '[s] lower bound of a segment duration during the optimisation')
     step_tolerance_s: float = documented(
-        1e-4, '[s] the optimisation stops when no segment time changes by more than this')
+        1e-4, '[s] the optimisation stops when no segment duration changes by more than this')
     max_iterations: int = documented(100, 'iteration limit of the time optimisation')
     time_budget_s: float = documented(
         0.03, '[s] wall-time budget of the time optimisation (the result so far is kept)')
     initial_step_fraction: float = documented(
-        0.1, '[-] the first trial step changes a segment time by at most this fraction of the '
-        'mean segment time; later ones start from the Barzilai-Borwein step')
+        0.1, '[-] the first trial step changes a segment duration by at most this fraction of the '
+        'mean segment duration; later ones start from the Barzilai-Borwein step')
     sufficient_decrease: float = documented(1e-4, '[-] Armijo constant of the line search')
     backtracking_factor: float = documented(0.5, '[-] step shrink factor of the line search')
     max_backtracks: int = documented(30, 'line-search step reductions before giving up')
     finite_difference_step: float = documented(
-        1e-5, '[-] finite-difference step relative to the shortest segment time')
+        1e-5, '[-] finite-difference step relative to the shortest segment duration')
     check_feasibility: bool = documented(
         True, 'stretch time uniformly until the speed, acceleration, thrust and rotor speed '
         'limits hold')
@@ -124,7 +125,7 @@ class TrajectoryConfig:
 
     def __post_init__(self):
         require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s')
-        require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_time_s',
+        require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',
                          'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
                          'finite_difference_step', 'scale_tolerance', 'max_time_scale',
                          'collision_sample_fraction', 'path_sample_step_s')
@@ -144,7 +145,7 @@ class TrajectoryConfig:
 
     def time_optimization(self) -> TimeOptimizationSettings:
         return TimeOptimizationSettings(
-            gradient=self.gradient, min_segment_time_s=self.min_segment_time_s,
+            gradient=self.gradient, min_segment_duration_s=self.min_segment_duration_s,
             step_tolerance_s=self.step_tolerance_s, max_iterations=self.max_iterations,
             time_budget_s=self.time_budget_s, initial_step_fraction=self.initial_step_fraction,
             sufficient_decrease=self.sufficient_decrease,

@@ -50,7 +50,7 @@ class FlightSamples:
     def of(cls, trajectory: PiecewisePolynomial, samples_per_segment: int) -> FlightSamples:
         fractions = np.linspace(0.0, 1.0, samples_per_segment)
         times = (trajectory.breakpoints[:-1, None]
-                 + fractions[None, :] * trajectory.durations[:, None]).ravel()
+                 + fractions[None, :] * trajectory.segment_durations[:, None]).ravel()
         # Evaluate inside each segment: the end sample of a segment lies on the next one's start,
         # where the (continuous) values agree to rounding.
         derivatives = [trajectory.evaluate(times, d) for d in range(5)]

@@ -1,4 +1,5 @@
-"""Minimum-snap piecewise polynomials through fixed waypoints for given segment times (pure core).
+"""Minimum-snap piecewise polynomials through fixed waypoints for given segment durations (pure
+core).
 
 The problem (Mellinger & Kumar 2011; Richter, Bry & Roy 2013), per axis independently: segment i
 is a 7th-order polynomial over [0, T_i]; minimise the integral of squared snap subject to the
@@ -19,7 +20,7 @@ Two solvers of the same problem:
   system (bandwidth 7) solved by a banded Cholesky in O(n).
 - OSQP: the seed's QP over the polynomial coefficients with equality constraints, sparse. About
   20x slower (measured in benchmarks/trajectory.py); a reference. ADMM may fail to converge when
-  segment times differ by 400x; it then raises MinSnapError rather than return a poor answer.
+  segment durations differ by 400x; it then raises MinSnapError rather than return a poor answer.
 
 Conditioning: every segment is written in normalised time s = tau / T_i in [0, 1], so the fixed
 8x8 matrices are exact rationals of size O(1) and the durations enter only as powers of T_i; the
@@ -123,20 +124,20 @@ class MinSnapProblem:
         values.setflags(write=False)
         return values
 
-    def check_times(self, segment_times) -> np.ndarray:
-        """`segment_times` as a float array of shape (num_segments,), all finite and > 0."""
-        times = np.asarray(segment_times, dtype=np.float64)
+    def check_times(self, segment_durations) -> np.ndarray:
+        """`segment_durations` as a float array of shape (num_segments,), all finite and > 0."""
+        times = np.asarray(segment_durations, dtype=np.float64)
         if times.shape != (self.num_segments,):
             raise MinSnapError(f'{self.num_segments} segments need {self.num_segments} segment '
                                f'times, got shape {times.shape}')
         if not (np.all(np.isfinite(times)) and np.all(times > 0)):
-            raise MinSnapError('every segment time must be finite and > 0')
+            raise MinSnapError('every segment duration must be finite and > 0')
         return times
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class MinSnapSolution:
-    """The optimal trajectory for one set of segment times.
+    """The optimal trajectory for one set of segment durations.
 
     trajectory  the piecewise polynomial (num_axes axes, order 7)
     costs       (num_axes,) integral of squared snap per axis [unit^2/s^7]
@@ -215,9 +216,9 @@ _SNAP_ROWS = HERMITE_INVERSE[SNAP:]
 _SNAP_BLOCK = SNAP_COST[SNAP:, SNAP:]
 
 
-def segment_cost_matrices(segment_times: np.ndarray) -> np.ndarray:
+def segment_cost_matrices(segment_durations: np.ndarray) -> np.ndarray:
     """(n, 8, 8) physical cost matrices of the segments over [knot i, knot i + 1] derivatives."""
-    return segment_times[:, None, None] ** TIME_EXPONENTS * KNOT_COST
+    return segment_durations[:, None, None] ** TIME_EXPONENTS * KNOT_COST
 
 
 # ---------------------------------------------------------------------------------------------
@@ -307,7 +308,7 @@ def _solve_knot_values(problem: MinSnapProblem, matrices: np.ndarray) -> np.ndar
     diagonal = band[BANDWIDTH]
     if not diagonal.min() > 0.0:  # also catches NaN
         raise MinSnapError('the minimum-snap system is not positive definite '
-                           '(segment times too extreme?)')
+                           '(segment durations too extreme?)')
     scale = 1.0 / np.sqrt(diagonal)
     band *= scale[layout.band_rows] * scale
     # LAPACK's banded Cholesky directly: scipy's solveh_banded wrapper costs more than the solve
@@ -317,57 +318,57 @@ def _solve_knot_values(problem: MinSnapProblem, matrices: np.ndarray) -> np.ndar
                                              overwrite_ab=1, overwrite_b=1)
     if info != 0 or not np.isfinite(scaled).all():
         raise MinSnapError(f'the minimum-snap system could not be factorised (LAPACK info '
-                           f'{info}): segment times too extreme?')
+                           f'{info}): segment durations too extreme?')
     solution = scaled * scale[:, None]
     solution[layout.fixed] = flat[layout.fixed]  # exact, not round-tripped through the scaling
     return solution.reshape(n + 1, KNOT_DERIVATIVES, problem.num_axes)
 
 
-def _snap_coefficients(end_values: np.ndarray, segment_times: np.ndarray):
+def _snap_coefficients(end_values: np.ndarray, segment_durations: np.ndarray):
     """Normalised-time coefficients 4..7 (the ones with snap) of every segment, (n, 4, num_axes),
     and the normalised end values u = (displacement, v T, a T^2, j T^3 at both ends)."""
-    normalised = end_values * segment_times[:, None, None] ** _END_ORDERS[None, :, None]
+    normalised = end_values * segment_durations[:, None, None] ** _END_ORDERS[None, :, None]
     return np.matmul(_SNAP_ROWS, normalised), normalised
 
 
-def _costs(end_values: np.ndarray, segment_times: np.ndarray) -> np.ndarray:
+def _costs(end_values: np.ndarray, segment_durations: np.ndarray) -> np.ndarray:
     """(num_axes,) sum over segments of T^-7 c^T Q c in normalised coefficients c.
 
     Not as d^T M d over the end values: when a segment is nearly a cubic (a short one between
     long ones) c is a tiny residual and d^T M d would cancel terms 1e10 times larger."""
-    snap, _ = _snap_coefficients(end_values, segment_times)
+    snap, _ = _snap_coefficients(end_values, segment_durations)
     quadratic = (snap * np.matmul(_SNAP_BLOCK, snap)).sum(axis=1)
-    return segment_times ** -(2 * SNAP - 1) @ quadratic
+    return segment_durations ** -(2 * SNAP - 1) @ quadratic
 
 
-def _costs_and_gradient(end_values: np.ndarray, segment_times: np.ndarray):
+def _costs_and_gradient(end_values: np.ndarray, segment_durations: np.ndarray):
     """Costs (num_axes,) and their partial derivatives (num_axes, n) with respect to T_i at fixed
     physical end values: d/dT [T^-7 c^T Q c] with dc/dT = A^-1 (e * u) / T."""
-    snap, normalised = _snap_coefficients(end_values, segment_times)
-    weights = segment_times ** -(2 * SNAP - 1)
+    snap, normalised = _snap_coefficients(end_values, segment_durations)
+    weights = segment_durations ** -(2 * SNAP - 1)
     weighted = np.matmul(_SNAP_BLOCK, snap)
     quadratic = (snap * weighted).sum(axis=1)
     rates = np.matmul(_SNAP_ROWS, normalised * _END_ORDERS[None, :, None])
     cross = (rates * weighted).sum(axis=1)
-    gradient = (weights / segment_times)[:, None] * (-(2 * SNAP - 1) * quadratic + 2.0 * cross)
+    gradient = (weights / segment_durations)[:, None] * (-(2 * SNAP - 1) * quadratic + 2.0 * cross)
     return weights @ quadratic, gradient.T
 
 
-def _coefficients(knots: np.ndarray, end_values: np.ndarray, segment_times: np.ndarray
+def _coefficients(knots: np.ndarray, end_values: np.ndarray, segment_durations: np.ndarray
                   ) -> np.ndarray:
     """(n, num_axes, 8) physical coefficients (lowest order first) from the end derivatives."""
-    normalised = end_values * segment_times[:, None, None] ** _END_ORDERS[None, :, None]
+    normalised = end_values * segment_durations[:, None, None] ** _END_ORDERS[None, :, None]
     unit = np.einsum('kl,ila->iak', HERMITE_INVERSE, normalised)
-    physical = unit * segment_times[:, None, None] ** -np.arange(NUM_COEFFICIENTS)
+    physical = unit * segment_durations[:, None, None] ** -np.arange(NUM_COEFFICIENTS)
     physical[:, :, 0] = knots[:-1, 0]  # end_values hold positions relative to the start
     return physical
 
 
-def min_snap_cost(problem: MinSnapProblem, segment_times,
+def min_snap_cost(problem: MinSnapProblem, segment_durations,
                   gradient: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
     """Optimal cost per axis (num_axes,) and, if asked, its exact gradient (num_axes, n) with
-    respect to the segment times [unit^2/s^8] (DIRECT solver)."""
-    return optimal_cost(problem, problem.check_times(segment_times), gradient)
+    respect to the segment durations [unit^2/s^8] (DIRECT solver)."""
+    return optimal_cost(problem, problem.check_times(segment_durations), gradient)
 
 
 def optimal_cost(problem: MinSnapProblem, times: np.ndarray,
@@ -495,10 +496,10 @@ def _solve_osqp(problem: MinSnapProblem, times: np.ndarray) -> MinSnapSolution:
     return MinSnapSolution(PiecewisePolynomial(times, physical), costs)
 
 
-def solve_min_snap(problem: MinSnapProblem, segment_times, method: str = DIRECT
+def solve_min_snap(problem: MinSnapProblem, segment_durations, method: str = DIRECT
                    ) -> MinSnapSolution:
-    """The minimum-snap trajectory of `problem` with the given segment times [s]."""
-    times = problem.check_times(segment_times)
+    """The minimum-snap trajectory of `problem` with the given segment durations [s]."""
+    times = problem.check_times(segment_durations)
     if method == DIRECT:
         return _solve_direct(problem, times)
     if method == OSQP:
@@ -512,7 +513,7 @@ def snap_cost_by_quadrature(trajectory: PiecewisePolynomial, points_per_segment:
     snap^2 has degree 6 per segment); an independent check of the analytic cost."""
     nodes, weights = np.polynomial.legendre.leggauss(points_per_segment)
     starts = trajectory.breakpoints[:-1]
-    half = trajectory.durations / 2
+    half = trajectory.segment_durations / 2
     times = starts[:, None] + half[:, None] * (nodes[None, :] + 1.0)
     # The nodes lie strictly inside each segment, never on a join.
     snap = trajectory.evaluate(times, SNAP)

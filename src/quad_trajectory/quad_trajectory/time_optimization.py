@@ -1,6 +1,6 @@
 """Segment-time optimisation at fixed total time (pure core; the seed's section 3.3, done right).
 
-Minimise J(T) = sum over the position axes of the optimal min-snap cost for segment times T,
+Minimise J(T) = sum over the position axes of the optimal min-snap cost for segment durations T,
 subject to sum(T) = total (fixed) and T_i >= T_min. The seed's constrained gradient descent moves
 along the directions g_i (1 at i, -1/(m-1) elsewhere), which keep the sum fixed; the directional
 derivatives grad J . g_i equal m/(m-1) times the projected gradient P grad J (P removes the
@@ -33,18 +33,18 @@ NOTHING_TO_OPTIMISE = 'single_segment'
 
 @dataclasses.dataclass(frozen=True)
 class TimeOptimizationResult:
-    """Outcome of optimize_segment_times.
+    """Outcome of optimize_segment_durations.
 
-    segment_times  [s] (n,) the best times found (sum = the initial total)
+    segment_durations  [s] (n,) the best times found (sum = the initial total)
     initial_cost   J at the initial times [m^2/s^7], sum over x, y, z
-    cost           J at segment_times (never above initial_cost)
+    cost           J at segment_durations (never above initial_cost)
     iterations     accepted descent steps
     evaluations    min-snap solves (cost, with or without gradient)
     wall_time_s    [s]
     stop_reason    CONVERGED, MAX_ITERATIONS, TIME_BUDGET, NO_DECREASE or NOTHING_TO_OPTIMISE
     """
 
-    segment_times: np.ndarray
+    segment_durations: np.ndarray
     initial_cost: float
     cost: float
     iterations: int
@@ -116,17 +116,17 @@ class _Objective:
         return derivatives * (m - 1) / m
 
 
-def optimize_segment_times(problem: MinSnapProblem, initial_times,
-                           settings: TimeOptimizationSettings) -> TimeOptimizationResult:
+def optimize_segment_durations(problem: MinSnapProblem, initial_times,
+                               settings: TimeOptimizationSettings) -> TimeOptimizationResult:
     """Segment times minimising the snap cost of `problem` at the total of `initial_times`.
 
-    If an initial time is already below settings.min_segment_time_s, that smaller value is the
+    If an initial time is already below settings.min_segment_duration_s, that smaller value is the
     bound (the optimiser never makes the start infeasible)."""
     started = time.perf_counter()
     times = problem.check_times(initial_times).copy()
     objective = _Objective(problem, settings)
     total = float(times.sum())
-    minimum = min(settings.min_segment_time_s, float(times.min()))
+    minimum = min(settings.min_segment_duration_s, float(times.min()))
     if times.size < 2:
         cost = objective.cost(times)
         return TimeOptimizationResult(times, cost, cost, 0, objective.evaluations,
@@ -167,7 +167,7 @@ def _projected(gradient: np.ndarray) -> np.ndarray:
 def _first_step(times: np.ndarray, gradient: np.ndarray,
                 settings: TimeOptimizationSettings) -> float:
     """Step length whose move along the projected gradient changes the times by at most
-    initial_step_fraction of the mean segment time (the gradient's scale is arbitrary: J grows
+    initial_step_fraction of the mean segment duration (the gradient's scale is arbitrary: J grows
     like T^-7)."""
     largest = float(np.abs(_projected(gradient)).max())
     if largest == 0.0:

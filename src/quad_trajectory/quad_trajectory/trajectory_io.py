@@ -43,7 +43,7 @@ def trajectory_to_dict(trajectory: PiecewisePolynomial, frame_id: str = MAP_FRAM
     coefficients = _four_axes(trajectory)
     return {
         'format': JSON_FORMAT, 'version': JSON_VERSION, 'frame_id': frame_id,
-        'order': trajectory.order, 'segment_durations': trajectory.durations.tolist(),
+        'order': trajectory.order, 'segment_durations': trajectory.segment_durations.tolist(),
         'coefficients': {axis: coefficients[:, a].tolist()
                          for a, axis in enumerate(AXES_XYZ_YAW)},
     }
@@ -82,7 +82,7 @@ def write_uav_csv(path, trajectory: PiecewisePolynomial) -> None:
     if trajectory.order != CSV_ORDER:
         raise TrajectoryFileError(f'the uav_trajectories CSV holds order-{CSV_ORDER} segments, '
                                   f'this trajectory has order {trajectory.order}')
-    rows = np.column_stack([trajectory.durations,
+    rows = np.column_stack([trajectory.segment_durations,
                             _four_axes(trajectory).reshape(trajectory.num_segments, -1)])
     lines = [csv_header()] + [','.join(repr(float(v)) for v in row) for row in rows]
     pathlib.Path(path).write_text('\n'.join(lines) + '\n')
@@ -114,7 +114,7 @@ def _costs_dict(costs: np.ndarray) -> dict:
 def result_summary(result) -> dict:
     """The JSON-ready summary of a builder.TrajectoryResult (what quad-traj prints)."""
     return {
-        'segment_times': result.segment_times.tolist(),
+        'segment_durations': result.segment_durations.tolist(),
         'total_time': result.total_time_s,
         'cost': _costs_dict(result.costs),
         'iterations': result.iterations,
@@ -122,7 +122,7 @@ def result_summary(result) -> dict:
         'num_waypoints': result.num_waypoints,
         'waypoints': result.waypoints.tolist(),
         'merged_waypoints': result.merged_waypoints,
-        'initial_segment_times': result.initial_segment_times.tolist(),
+        'initial_segment_durations': result.initial_segment_durations.tolist(),
         'initial_cost': _costs_dict(result.initial_costs),
         'optimization_stop': result.optimization_stop,
         'repair_rounds': result.repair_rounds,
