@@ -128,3 +128,18 @@ def test_block_containing_and_in_bounds():
     assert World(bounds=[0, 1, 0, 1, 0, 1]).block_containing([0.5, 0.5, 0.5]) is None
     inside = world.in_bounds([[0, 0, 0], [4, 3, 2], [4.01, 1, 1], [np.nan, 1, 1]])
     assert inside.tolist() == [True, True, False, False]
+
+
+def test_blocks_may_be_named_once_each():
+    data = {'bounds': {'extents': [0, 5, 0, 5, 0, 3]},
+            'blocks': [{'extents': [1, 2, 1, 2, 0, 3], 'name': 'door'},
+                       {'extents': [3, 4, 1, 2, 0, 3]}]}
+    world = World.from_dict(data, 'named.json')
+    assert [b.name for b in world.blocks] == ['door', '']
+    assert World.from_dict(world.to_dict()).blocks[0].name == 'door'
+    data['blocks'][1]['name'] = 'door'
+    with pytest.raises(WorldFileError, match=r"named.json: blocks\[1\].name: 'door' is also"):
+        World.from_dict(data, 'named.json')
+    data['blocks'][1]['name'] = 7
+    with pytest.raises(WorldFileError, match=r'blocks\[1\].name: expected a string'):
+        World.from_dict(data, 'named.json')

@@ -4,7 +4,7 @@ A world is an axis-aligned box of bounds and a list of axis-aligned blocks (obst
 optional start, goal, planning resolution and margin:
 
     {"bounds": {"extents": [xmin, xmax, ymin, ymax, zmin, zmax]},
-     "blocks": [{"extents": [...], "color": [r, g, b]}, ...],
+     "blocks": [{"extents": [...], "color": [r, g, b], "name": "door"}, ...],
      "start": [x, y, z], "goal": [x, y, z], "resolution": 0.1, "margin": 0.2}
 
 All lengths in metres, map frame (ENU). Unknown keys are ignored; anything malformed raises
@@ -60,6 +60,8 @@ class Block:
     """(6,) [m] xmin, xmax, ymin, ymax, zmin, zmax in the map frame."""
     color: np.ndarray = DEFAULT_BLOCK_COLOR
     """(3,) RGB in [0, 1], for display only."""
+    name: str = ''
+    """What world updates call the block to remove it; '' for a block that is never removed."""
 
     def __post_init__(self):
         object.__setattr__(self, 'extents', _frozen_vector(self.extents, 6))
@@ -130,8 +132,8 @@ class World:
     def to_dict(self) -> dict:
         """The JSON document of this world (the inverse of from_dict)."""
         data = {'bounds': {'extents': self.bounds.tolist()},
-                'blocks': [{'extents': b.extents.tolist(), 'color': b.color.tolist()}
-                           for b in self.blocks]}
+                'blocks': [{'extents': b.extents.tolist(), 'color': b.color.tolist(),
+                            **({'name': b.name} if b.name else {})} for b in self.blocks]}
         for name in ('start', 'goal'):
             if getattr(self, name) is not None:
                 data[name] = getattr(self, name).tolist()
@@ -223,7 +225,19 @@ def _parse_block(source: str, field: str, entry) -> Block:
     color = DEFAULT_BLOCK_COLOR
     if entry.get('color') is not None:
         color = _vector(source, f'{field}.color', entry['color'], 3)
-    return Block(extents=extents, color=color)
+    name = entry.get('name', '')
+    if not isinstance(name, str):
+        _fail(source, f'{field}.name', f'expected a string, got {name!r}')
+    return Block(extents=extents, color=color, name=name)
+
+
+def _check_unique_names(source: str, blocks) -> None:
+    seen = {}
+    for index, block in enumerate(blocks):
+        if block.name and block.name in seen:
+            _fail(source, f'blocks[{index}].name', f'{block.name!r} is also the name of '
+                  f'blocks[{seen[block.name]}]; names identify blocks for world updates')
+        seen.setdefault(block.name, index)
 
 
 def _optional_positive(source: str, data: dict, name: str, allow_zero: bool):
@@ -247,6 +261,7 @@ def _parse_world(data, source: str) -> World:
     if not isinstance(entries, list):
         _fail(source, 'blocks', f'expected a list of blocks, got {entries!r}')
     blocks = tuple(_parse_block(source, f'blocks[{i}]', e) for i, e in enumerate(entries))
+    _check_unique_names(source, blocks)
     points = {name: _vector(source, name, data[name], 3)
               for name in ('start', 'goal') if data.get(name) is not None}
     return World(bounds=bounds, blocks=blocks, start=points.get('start'),
