@@ -1,5 +1,7 @@
 """Whole graph in one process on a private Context and this run's domain: the default world is
 flown, and the report agrees with the recorded bag."""
+import math
+
 import numpy as np
 import pytest
 
@@ -8,6 +10,7 @@ from quad_bringup.mission import build_mission, write_parameters
 from quad_bringup.report import StreamSamples, paired_tracking_errors
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
+from tests.fixtures import default_world as pinned
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
@@ -27,10 +30,26 @@ def test_default_world_reaches_the_goal(flight):
     assert code == EXIT_OK, report['failure']
     assert report['reached_goal'] and not report['crashed']
     assert report['final_distance_to_goal_m'] <= 0.05
-    assert report['tracking_error_rms_m'] < 0.02
-    assert report['min_clearance_m'] > 0.0
+    rms, maximum = pinned.TRACKING_ERROR_M
+    assert report['tracking_error_rms_m'] <= 10 * rms
+    assert report['tracking_error_max_m'] <= 10 * maximum
+    # The flown track stays in free voxels, whose centres lie farther than the margin from every
+    # block: clearance of at least the margin less half a voxel diagonal (0.113 m here).
+    assert report['min_clearance_m'] >= 0.2 - 0.5 * math.sqrt(3.0) * 0.1
     assert report['trajectory_duration_s'] >= 14.0 - 1e-9, 'the default world flies 14 s'
     assert report['tracking_samples'] > 0.9 * 500 * report['trajectory_duration_s']
+
+
+def test_the_flight_plans_the_pinned_figures(flight):
+    _, report, _ = flight
+    assert report['vehicle'] == 'meam620'
+    assert report['path_length_m'] == pytest.approx(pinned.PATH_LENGTH_M, rel=pinned.RELATIVE)
+    counts = (report['num_path_cells'], report['num_waypoints'])
+    assert counts == (pinned.NUM_PATH_CELLS, pinned.NUM_WAYPOINTS)
+    np.testing.assert_allclose(report['segment_durations'], pinned.SEGMENT_DURATIONS_S,
+                               rtol=pinned.RELATIVE)
+    for axis, cost in pinned.SNAP_COST.items():
+        assert report['snap_cost'][axis] == pytest.approx(cost, rel=pinned.RELATIVE), axis
 
 
 def test_report_agrees_with_the_recorded_odometry(flight):

@@ -22,7 +22,18 @@ PARAMS = MEAM620
 CONTROL_RATE_HZ = 500.0
 # No world: the flight is in the z = 0 plane, so the floor is switched off.
 FREE_SPACE = SimulatorConfig(physics_rate_hz=1000.0, ground=False)
-RMS_LIMIT, MAX_LIMIT = 0.01, 0.03  # [m] the targets
+RMS_LIMIT, MAX_LIMIT = 0.01, 0.03  # [m] the seed's targets
+# [m] (RMS, max) measured on this project's machine (2026-12-15); the tests allow ten times as
+# much, so that a regression far below the targets still fails.
+MEASURED = {'square': (2.264e-6, 4.063e-6), 'seed square': (7.240e-3, 9.337e-3),
+            'helix': (1.552e-7, 1.764e-7), 'lagged square': (1.733e-4, 3.061e-4)}
+MARGIN = 10.0
+
+
+def assert_tracks_as_measured(log, flight: str) -> None:
+    rms, maximum = MEASURED[flight]
+    assert log.position_error_rms() <= MARGIN * rms, f'{flight}: {log.position_error_rms()}'
+    assert log.position_error_max() <= MARGIN * maximum, f'{flight}: {log.position_error_max()}'
 
 
 def hovering_at(position, params=PARAMS, config=FREE_SPACE, orientation=(0.0, 0.0, 0.0, 1.0)):
@@ -47,6 +58,7 @@ def test_min_snap_square_from_hover_meets_the_accuracy_targets(square_flights):
     assert not log.crashed and log.times[-1] == pytest.approx(8.0 - 1 / CONTROL_RATE_HZ)
     assert log.position_error_rms() <= RMS_LIMIT
     assert log.position_error_max() <= MAX_LIMIT
+    assert_tracks_as_measured(log, 'square')
     assert not log.saturated.any()
     np.testing.assert_allclose(log.positions[-1], (0.0, 5.0, 0.0), atol=MAX_LIMIT)
 
@@ -55,6 +67,7 @@ def test_feed_forward_law_beats_the_seed_law(square_flights):
     geometric, seed = square_flights['geometric'], square_flights['seed']
     # The seed law has no body-rate feed-forward, so it lags on the turns; it still flies.
     assert seed.position_error_max() < 0.1
+    assert_tracks_as_measured(seed, 'seed square')
     assert geometric.position_error_rms() < seed.position_error_rms() / 10
     assert geometric.position_error_max() < seed.position_error_max() / 10
 
@@ -65,7 +78,7 @@ def test_helix_with_turning_heading():
     simulator = QuadrotorSimulator(PARAMS, FREE_SPACE, initial_state=start)
     log = fly(simulator, SE3Controller(PARAMS), helix.at, 6.0,
               CONTROL_RATE_HZ)
-    assert log.position_error_rms() <= RMS_LIMIT and log.position_error_max() <= MAX_LIMIT
+    assert_tracks_as_measured(log, 'helix')
     yaw_final = 2 * math.atan2(log.orientations[-1, 2], log.orientations[-1, 3])
     yaw_expected = helix.at(log.times[-1]).yaw
     assert math.remainder(yaw_final - yaw_expected, 2 * math.pi) == pytest.approx(0.0, abs=0.01)
@@ -131,4 +144,4 @@ def test_lag_tolerant_gains_fly_the_square_with_rotorpy_motor_lag():
     # of config/controller_rotorpy.yaml: the feed-forward keeps the error small.
     log = fly_square(gains=LAG_TOLERANT, params=CRAZYFLIE, config=SimulatorConfig(
         physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=False))
-    assert log.position_error_rms() <= RMS_LIMIT and log.position_error_max() <= MAX_LIMIT
+    assert_tracks_as_measured(log, 'lagged square')

@@ -77,8 +77,10 @@ def test_default_world_end_to_end(default_map):
     np.testing.assert_allclose(snap_cost_by_quadrature(trajectory), result.costs, rtol=1e-8)
     assert result.cost_mean == pytest.approx(result.costs.mean())
     assert result.iterations > 0 and result.optimization_stop == 'step_tolerance'
-    assert result.time_scale >= 1.0 and result.binding_limit in ('', 'speed', 'acceleration',
-                                                                 'thrust', 'rotor_speed')
+    # The trapezoid time over the path length is a lower bound: the smooth curve is stretched
+    # until its speed, the binding limit, sits on the limit.
+    assert result.time_scale > 1.0 and result.binding_limit == 'speed'
+    assert result.max_speed_mps == pytest.approx(CONFIG.max_speed_mps, rel=1e-3)
     # The optimised times beat the proportional ones even before the stretch.
     assert result.costs[:3].sum() * result.time_scale ** 7 < result.initial_costs[:3].sum()
     stages = (result.min_snap_time_s, result.time_optimization_time_s, result.repair_time_s,
@@ -129,7 +131,8 @@ def test_total_time_is_kept_without_feasibility_scaling():
 def test_a_short_total_time_is_stretched_to_the_limits():
     config = dataclasses.replace(CONFIG, total_time_s=2.0)
     result = build_trajectory(DEFAULT_WAYPOINTS, config)
-    assert result.time_scale > 1.0 and result.binding_limit
+    assert result.time_scale > 1.0 and result.binding_limit == 'speed'
+    assert result.max_speed_mps == pytest.approx(config.max_speed_mps, rel=1e-3)
     assert result.total_time_s == pytest.approx(2.0 * result.time_scale)
     assert_within_limits(result, config)
     np.testing.assert_allclose(snap_cost_by_quadrature(result.trajectory), result.costs,
