@@ -3,7 +3,7 @@
 The flight: 10 s of a fixed open-loop rotor-speed command sequence (hover speeds with a slow
 climb, a common heave sinusoid and small different sinusoids per rotor, so that the vehicle
 climbs, bobs, tilts, yaws and drifts a few metres) held at 100 Hz and at 500 Hz, on rotorpy's
-Crazyflie (config/vehicles/crazyflie_rotorpy.yaml: X layout, motor lag).
+Crazyflie (the crazyflie preset, config/vehicles/crazyflie.yaml: X layout, motor lag).
 quad_sim integrates it with fixed 1 kHz RK4; rotorpy (the baseline, measured in the same run)
 with its Multirotor.step (scipy solve_ivp RK45 per command period) in its own venv, run in a
 subprocess. A second rotorpy run with tight tolerances and no aerodynamics checks that both

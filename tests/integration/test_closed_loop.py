@@ -141,7 +141,7 @@ def test_weak_rotors_saturate_on_a_fast_square_without_diverging():
 
 def test_lag_tolerant_gains_fly_the_square_with_rotorpy_motor_lag():
     # 72 ms first-order motor lag (rotorpy's tau_m) and X layout, with the slower attitude gains
-    # of config/controller_rotorpy.yaml: the feed-forward keeps the error small.
+    # of config/controller_crazyflie.yaml: the feed-forward keeps the error small.
     log = fly_square(gains=LAG_TOLERANT, params=CRAZYFLIE, config=SimulatorConfig(
         physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=False))
     assert_tracks_as_measured(log, 'lagged square')

@@ -99,7 +99,7 @@ def test_rotorpy_files_differ_from_the_defaults_where_expected():
 
 def test_motor_lag_needs_the_slower_attitude_gains():
     # The default 25 rad/s attitude loop is unstable with a 72 ms motor lag; the gains of
-    # config/controller_rotorpy.yaml are stable.
+    # config/controller_crazyflie.yaml are stable.
     shipped, _ = poles(CRAZYFLIE, ControllerGains(), WITH_LAG)
     tolerant, _ = poles(CRAZYFLIE, LAG_TOLERANT, WITH_LAG)
     assert np.abs(tolerant).max() < 1.0 < np.abs(shipped).max()

@@ -115,6 +115,30 @@ def _out_dir(path: pathlib.Path, record: bool) -> pathlib.Path:
     return path
 
 
+# Parameters that several nodes share: quad-fly sets each once, for every node, from its option.
+SHARED_PARAMETERS = {'world_file': '--world', 'vehicle': '--vehicle', 'use_sim_time': None}
+
+
+def _check_params_file(path: pathlib.Path) -> None:
+    """MissionError for a --params file quad-fly cannot apply as written: unreadable, naming no
+    node of the graph, or setting what quad-fly sets once for the whole graph."""
+    try:
+        data = read_yaml(path)
+    except ConfigError as error:
+        raise MissionError(str(error)) from None
+    unknown = sorted(set(data) - set(NODE_NAMES) - {'/**'})
+    if unknown:
+        raise MissionError(f'{path}: no node named {", ".join(unknown)}; the nodes are '
+                           f'{", ".join(NODE_NAMES)}')
+    for node, section in data.items():
+        parameters = section.get('ros__parameters', {}) if isinstance(section, dict) else {}
+        for name in sorted(set(parameters) & set(SHARED_PARAMETERS)):
+            option = SHARED_PARAMETERS[name]
+            how = f'set it with {option}' if option else 'quad-fly sets it'
+            raise MissionError(f'{path}: {node}: {name} is shared by the whole graph and set '
+                               f'once for every node: {how}, not in --params')
+
+
 def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
                   params_file=None, wait_for_goal=False, vehicle=None) -> Mission:
@@ -136,14 +160,7 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
         raise MissionError(f'--realtime factor must be > 0, got {real_time_factor}')
     if params_file is not None:
         params_file = pathlib.Path(params_file)
-        try:
-            data = read_yaml(params_file)
-        except ConfigError as error:
-            raise MissionError(str(error)) from None
-        unknown = sorted(set(data) - set(NODE_NAMES) - {'/**'})
-        if unknown:
-            raise MissionError(f'{params_file}: no node named {", ".join(unknown)}; the nodes '
-                               f'are {", ".join(NODE_NAMES)}')
+        _check_params_file(params_file)
     source = str(world_path)
     return Mission(
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,

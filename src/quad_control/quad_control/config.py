@@ -9,8 +9,8 @@ closed loop around hover has its least damped pole at zeta ~0.7 and its slowest 
 (tests/quad_control/test_stability.py).
 
 The defaults are for the lag-free MEAM 620 vehicle (the issue's default). With a motor lag as
-long as rotorpy's 72 ms (config/vehicles/crazyflie_rotorpy.yaml, motor lag on) the 25 rad/s
-attitude loop is unstable: config/controller_rotorpy.yaml sets attitude_gain [400, 400, 100]
+long as rotorpy's 72 ms (the crazyflie preset, config/vehicles/crazyflie.yaml) the 25 rad/s
+attitude loop is unstable: config/controller_crazyflie.yaml sets attitude_gain [400, 400, 100]
 and angular_rate_gain [50, 50, 25] (close to rotorpy's own kp_att 310, kd_att 57), stable but
 lightly damped (zeta ~0.1: a first-order lag of that size limits a PD attitude loop).
 """

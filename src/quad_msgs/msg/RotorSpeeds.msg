@@ -4,7 +4,7 @@
 #                 applies it from that time until the next command (zero-order hold).
 # header.frame_id "base_link".
 #
-# Index i is rotor i of the vehicle's rotor layout (quad_sim CrazyflieParams.rotor_positions).
+# Index i is rotor i of the vehicle's rotor layout (quad_model VehicleParams.rotor_positions).
 # For the default plus layout of the seed's mixer, eq. (10), in the body frame FLU:
 #   rotor_speeds[0]  rotor 1, on +x (front), spins clockwise seen from above
 #   rotor_speeds[1]  rotor 2, on +y (left),  spins counter-clockwise
