@@ -15,7 +15,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStatus.msg"
   "msg/ControlStatus.msg"
   "msg/OccupancyMap.msg"
-  DEPENDENCIES std_msgs geometry_msgs
+  "msg/Block.msg"
+  "msg/WorldUpdate.msg"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

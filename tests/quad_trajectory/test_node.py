@@ -13,10 +13,10 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from quad_common import names
+from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED
 from quad_common.stamps import stamp_to_seconds
-from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.trajectories import trajectory_from_msg
 from quad_config.fields import ConfigError
 from quad_model.vehicle import load_vehicle

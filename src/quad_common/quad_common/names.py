@@ -10,6 +10,7 @@ PLANNED_PATH = '/planned_path'
 GRID_PATH = '/planner/grid_path'  # the full A* cell path, for RViz and the report
 WORLD_MARKERS = '/world_markers'
 OCCUPANCY_MAP = '/occupancy_map'  # the planner's inflated map, shared (quad_msgs/OccupancyMap)
+WORLD_UPDATES = '/world_updates'  # obstacles that appear and vanish (quad_msgs/WorldUpdate)
 VEHICLE_DESCRIPTION = '/vehicle_description'  # YAML of the simulated VehicleParams
 TRAJECTORY = '/trajectory'
 TRAJECTORY_PATH = '/trajectory_path'

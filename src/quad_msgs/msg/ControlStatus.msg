@@ -13,6 +13,7 @@ uint8 state
 
 string message
 
+builtin_interfaces/Time trajectory_stamp  # header stamp of the /trajectory in force (0 if none)
 float64 trajectory_start_s    # [s] sim time the current trajectory starts (0 if none)
 float64 trajectory_end_s      # [s] sim time it ends
 float64 position_error_norm   # [m] latest |p - p_d|
@@ -20,3 +21,6 @@ float64 position_error_rms    # [m] RMS of |p - p_d| over the current trajectory
 float64 position_error_max    # [m] max of |p - p_d| over the current trajectory so far
 uint64 commands               # commands published since start
 uint32 saturated_commands     # commands whose rotor speeds were clipped by the mixer
+uint32 dropped_trajectories   # trajectories refused: after their switch time while tracking, or
+                              # not starting where the reference is at their switch time
+builtin_interfaces/Time last_dropped_stamp  # the header stamp of the last one refused

@@ -18,7 +18,15 @@ uint8 ERROR_COLLISION=4      # still in collision after the allowed repair round
 uint8 ERROR_INTERNAL=5
 uint8 ERROR_NO_MAP=6         # collision checking is on, but no /occupancy_map has come yet
 uint8 ERROR_VEHICLE_MISMATCH=7  # this node's vehicle differs from /vehicle_description
+uint8 ERROR_LATE=8            # not ready by its switch time (or dropped by the controller as late)
 uint8 error_code
+
+uint8 KIND_PLAN=0   # through the planner's waypoints, from the reference at the switch time
+uint8 KIND_HOLD=1   # to a single point (a goal at the current position) and hold there
+uint8 KIND_STOP=2   # brake to a hover along the current trajectory (no path remains)
+uint8 kind
+
+builtin_interfaces/Time switch_time  # t_s: when it takes over (the /trajectory stamp)
 
 string message
 

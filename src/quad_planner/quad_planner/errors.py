@@ -18,6 +18,8 @@ class PlanningErrorCode(enum.IntEnum):
     GOAL_OCCUPIED = 6         # inside an obstacle inflated by the margin
     UNREACHABLE = 7           # no collision-free grid path joins start and goal
     INTERNAL = 8
+    INVALID_UPDATE = 9        # a world update that cannot be applied; the world is unchanged
+    LATE = 10                 # every attempt missed its switch time: the old plan goes on
 
 
 class PlanningError(Exception):

@@ -18,9 +18,8 @@ import numpy as np
 
 from quad_model.polynomial import PiecewisePolynomial
 from quad_model.vehicle import VehicleParams, load_vehicle
-from quad_trajectory.allocation import proportional_durations, durations_from_limits
-from quad_trajectory.collision import (check_waypoint_path, colliding_segments, insert_midpoints,
-                                       rounds_needed_message)
+from quad_trajectory.allocation import durations_from_limits, proportional_durations
+from quad_trajectory.collision import check_waypoint_path, insert_midpoints, rounds_needed_message
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.feasibility import Envelope, FlightSamples, make_feasible
@@ -28,6 +27,7 @@ from quad_trajectory.minsnap import SNAP, MinSnapError, MinSnapProblem, solve_mi
 from quad_trajectory.time_optimization import optimize_segment_durations
 from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
 from quad_world import kernels as segment_kernels
+from quad_world.collision import colliding_segments
 
 # A moving start cannot be stretched by time_scaled (it would slow the start state too): the
 # stretched times are re-solved with the given start state and checked again, this many times

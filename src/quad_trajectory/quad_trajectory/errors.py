@@ -17,6 +17,7 @@ class TrajectoryErrorCode(enum.IntEnum):
     INTERNAL = 5
     NO_MAP = 6              # collision checking is on, but no occupancy map has come yet
     VEHICLE_MISMATCH = 7    # the node's vehicle differs from the simulated one
+    LATE = 8                # not ready by its switch time: the old trajectory stays in force
 
 
 class TrajectoryError(Exception):

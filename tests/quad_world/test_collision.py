@@ -1,12 +1,13 @@
-"""Collision sampling, the waypoint-path precondition and midpoint insertion."""
+"""The collision check of a trajectory: sample spacing, the derivative bounds, chords through a
+voxel corner, the segment that collides, the first collision after a time, the escape from a
+start inside the margin."""
 import numpy as np
 import pytest
 
-from quad_trajectory.collision import (CHORD_DEVIATION_VOXELS, check_waypoint_path,
-                                       colliding_segments, collision_sample_times,
-                                       derivative_bounds, insert_midpoints)
-from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
+from quad_world.collision import (CHORD_DEVIATION_VOXELS, colliding_segments,
+                                  collision_sample_times, collision_times, derivative_bounds,
+                                  first_collision)
 from quad_world.occupancy import OccupancyMap
 from quad_world.world import World
 
@@ -92,21 +93,26 @@ def test_a_trajectory_through_the_wall_collides_in_that_segment(wall_map):
     assert colliding_segments(over, wall_map, 0.25).size == 0
 
 
-def test_the_waypoint_path_must_be_free(wall_map):
-    check_waypoint_path(np.array([[0.5, 1.0, 2.2], [3.5, 1.0, 2.2]]), wall_map)
-    with pytest.raises(TrajectoryError, match='waypoint 1') as error:
-        check_waypoint_path(np.array([[0.5, 1.0, 1.0], [2.2, 1.0, 1.0]]), wall_map)
-    assert error.value.code == TrajectoryErrorCode.COLLISION
-    with pytest.raises(TrajectoryError, match='straight segment from waypoint 0'):
-        check_waypoint_path(np.array([[0.5, 1.0, 1.0], [3.5, 1.0, 1.0]]), wall_map)
-    with pytest.raises(TrajectoryError, match='outside'):
-        check_waypoint_path(np.array([[0.5, 1.0, 1.0], [5.0, 1.0, 1.0]]), wall_map)
+def test_the_first_collision_after_a_time(wall_map):
+    through = solve_min_snap(MinSnapProblem([[0.5, 1.0, 1.0], [1.5, 1.0, 1.0], [3.5, 1.0, 1.0]]),
+                             [1.0, 2.0]).trajectory
+    first = first_collision(through, wall_map, 0.25)
+    position = through.evaluate(first)[:3]
+    assert wall_map.is_occupied(position)[0] or first == pytest.approx(
+        collision_times(through, wall_map, 0.25)[0])
+    # Entering the inflated wall (x >= 1.8): after the first segment, before x reaches 2.
+    assert 1.0 < first and 1.75 <= position[0] <= 2.0
+    assert first_collision(through, wall_map, 0.25, since=2.9) is None, 'beyond the wall'
+    assert first_collision(through, wall_map, 0.25, since=first + 0.01) > first
 
 
-def test_insert_midpoints_splits_the_listed_segments():
-    waypoints = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]])
-    times = np.array([1.0, 2.0, 3.0])
-    points, new_times = insert_midpoints(waypoints, times, [0, 2])
-    np.testing.assert_array_equal(points, [[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 2, 0],
-                                           [1, 2, 0], [0, 2, 0]])
-    np.testing.assert_array_equal(new_times, [0.5, 0.5, 2.0, 1.5, 1.5])
+def test_a_start_inside_the_margin_may_escape_but_not_go_deeper(wall_map):
+    # From x = 1.85 (inside the 0.2 m margin of the wall at x = 2) back out to x = 1.2.
+    escape = solve_min_snap(MinSnapProblem([[1.85, 1.0, 1.0], [1.2, 1.0, 1.0]]),
+                            [1.0]).trajectory
+    assert colliding_segments(escape, wall_map, 0.25).tolist() == [0]
+    assert colliding_segments(escape, wall_map, 0.25, escape_radius=0.2).size == 0
+    # Towards the wall the exemption ends at the radius and the wall itself still collides.
+    deeper = solve_min_snap(MinSnapProblem([[1.85, 1.0, 1.0], [2.2, 1.0, 1.0]]),
+                            [1.0]).trajectory
+    assert colliding_segments(deeper, wall_map, 0.25, escape_radius=0.1).tolist() == [0]
