@@ -58,12 +58,25 @@ def test_new_trajectory_replaces_the_old_one_at_its_start():
     assert schedule.active.start_time == 2.0 and schedule.active.end_time == 3.0
 
 
-def test_a_newer_pending_trajectory_replaces_an_unstarted_one():
+def test_a_later_start_keeps_the_earlier_trajectory_in_force_until_then():
+    # A replan planned from the reference of a pending trajectory at a later switch time: the
+    # pending one flies first, then the replan takes over.
     schedule = ReferenceSchedule()
     schedule.submit(line([0, 0, 1], [1, 0, 1], 1.0), start_time=5.0)
-    schedule.submit(line([3, 0, 1], [4, 0, 1], 1.0), start_time=6.0)
-    assert schedule.reference_at(5.5, *STATE).position == (1.0, 2.0, 0.5)
-    assert schedule.reference_at(6.0, *STATE).position == pytest.approx((3.0, 0.0, 1.0))
+    schedule.submit(line([3, 0, 1], [4, 0, 1], 1.0), start_time=5.6)
+    assert schedule.reference_at(5.5, *STATE).position == pytest.approx((0.5, 0.0, 1.0))
+    assert schedule.reference_at(6.0, *STATE).position == pytest.approx((3.4, 0.0, 1.0))
+    assert schedule.generation == 2
+
+
+def test_an_earlier_or_equal_start_replaces_the_later_pending_ones():
+    schedule = ReferenceSchedule()
+    schedule.submit(line([0, 0, 1], [1, 0, 1], 1.0), start_time=5.0)
+    schedule.submit(line([3, 0, 1], [4, 0, 1], 1.0), start_time=5.0)
+    assert schedule.reference_at(5.5, *STATE).position == pytest.approx((3.5, 0.0, 1.0))
+    schedule.submit(line([6, 0, 1], [7, 0, 1], 1.0), start_time=4.0)
+    assert schedule.reference_at(4.5, *STATE).position == pytest.approx((6.5, 0.0, 1.0))
+    assert schedule.reference_at(5.5, *STATE).position == pytest.approx((7.0, 0.0, 1.0))
 
 
 def test_non_finite_start_is_rejected():
