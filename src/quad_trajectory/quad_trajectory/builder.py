@@ -117,13 +117,14 @@ def _problem(waypoints: np.ndarray, start_derivatives, config: TrajectoryConfig)
     return MinSnapProblem(waypoints, start_derivatives, config.free_end)
 
 
-def _start_derivatives(num_axes: int, start_velocity, start_acceleration):
+def _start_derivatives(num_axes: int, start_velocity, start_acceleration, start_jerk=None):
     """(3, num_axes) velocity, acceleration, jerk at the start, or None (at rest)."""
-    if start_velocity is None and start_acceleration is None:
+    given = ((0, start_velocity, 'start_velocity'), (1, start_acceleration, 'start_acceleration'),
+             (2, start_jerk, 'start_jerk'))
+    if all(value is None for _, value, _ in given):
         return None
     derivatives = np.zeros((3, num_axes))
-    for row, value, name in ((0, start_velocity, 'start_velocity'),
-                             (1, start_acceleration, 'start_acceleration')):
+    for row, value, name in given:
         if value is None:
             continue
         value = np.asarray(value, dtype=np.float64).ravel()
@@ -140,71 +141,141 @@ def initial_segment_durations(waypoints: np.ndarray, config: TrajectoryConfig) -
     return durations_from_limits(waypoints, config.max_speed_mps, config.max_acceleration_mps2)
 
 
+@dataclasses.dataclass(frozen=True)
+class CollisionCheck:
+    """What a build checks its trajectory against: the inflated map, and how far from its start
+    a trajectory that starts inside the margin may cross occupied voxels on its way out."""
+
+    occupancy_map: object
+    spacing_fraction: float
+    escape_radius: float = 0.0
+    """[m] 0: the whole trajectory keeps clear of the map"""
+
+    def segments(self, trajectory: PiecewisePolynomial) -> np.ndarray:
+        return colliding_segments(trajectory, self.occupancy_map, self.spacing_fraction,
+                                  self.escape_radius)
+
+    def check_waypoints(self, waypoints: np.ndarray) -> None:
+        """The repair's precondition; an escaping start's first segment is the way out."""
+        check_waypoint_path(waypoints[1:] if self.escape_radius > 0 else waypoints,
+                            self.occupancy_map)
+
+
+def _collision_check(occupancy_map, config: TrajectoryConfig, escape_radius: float):
+    if occupancy_map is None:
+        return None
+    return CollisionCheck(occupancy_map, config.collision_sample_fraction, escape_radius)
+
+
 def build_trajectory(waypoints, config: TrajectoryConfig = TrajectoryConfig(),
                      occupancy_map=None, vehicle: VehicleParams | None = None,
-                     start_velocity=None, start_acceleration=None) -> TrajectoryResult:
+                     start_velocity=None, start_acceleration=None, start_jerk=None,
+                     escape_radius: float = 0.0) -> TrajectoryResult:
     """The trajectory through `waypoints` ((m, 3) [m], or (m, 4) with yaw [rad]).
 
-    occupancy_map  an inflated quad_planner OccupancyMap: turns on the collision check and
+    occupancy_map  an inflated quad_world OccupancyMap: turns on the collision check and
                    repair (None: no check)
     vehicle        the limits' vehicle (None: the default preset, quad_model.vehicle)
-    start_velocity, start_acceleration  (3,) [m/s, m/s^2] to start from a moving state
-                   (None: at rest)
+    start_velocity, start_acceleration, start_jerk  (3,) [m/s, m/s^2, m/s^3] to start from a
+                   moving state, a replan's reference at its switch time (None: at rest)
+    escape_radius  [m] a start inside the inflated margin may cross occupied voxels this close
+                   to it on its first segment (see CollisionCheck)
     TrajectoryError with the failing stage's code otherwise.
     """
     total = _Stopwatch()
     watch = _Stopwatch()
     raw_count = len(waypoints) if hasattr(waypoints, '__len__') else 0
     points = prepare_waypoints(waypoints, config.merge_distance_m)
-    start = _start_derivatives(points.shape[1], start_velocity, start_acceleration)
+    start = _start_derivatives(points.shape[1], start_velocity, start_acceleration, start_jerk)
     problem = _problem(points, start, config)
     times = initial_segment_durations(points, config)
     watch.lap()
     solution = _solve(problem, times, config)
     min_snap_time = watch.lap()
-    initial_times, initial_costs = times, solution.costs
-    iterations, stop = 0, ''
+    initial = _Initial(times, solution.costs, min_snap_time, raw_count - points.shape[0])
     if config.optimize_durations and problem.num_segments > 1:
         try:
             optimised = optimize_segment_durations(problem, times, config.time_optimization())
         except MinSnapError as error:
             raise TrajectoryError(TrajectoryErrorCode.SOLVER,
                                   f'time optimisation: {error}') from None
-        iterations, stop, times = optimised.iterations, optimised.stop_reason, \
-            optimised.segment_durations
-        solution = _solve(problem, times, config)
+        initial = dataclasses.replace(initial, iterations=optimised.iterations,
+                                      optimization_stop=optimised.stop_reason)
+        solution = _solve(problem, optimised.segment_durations, config)
+    return _finish(problem, solution, config, _collision_check(occupancy_map, config,
+                                                               escape_radius),
+                   vehicle, initial, watch, total)
+
+
+def build_with_durations(waypoints, segment_durations, config: TrajectoryConfig,
+                         occupancy_map=None, vehicle: VehicleParams | None = None,
+                         start_velocity=None, start_acceleration=None, start_jerk=None,
+                         escape_radius: float = 0.0) -> TrajectoryResult:
+    """The trajectory through `waypoints` with the given `segment_durations` [s] (a stop, a
+    hold), without merging or optimisation: then the same repair and limits as
+    build_trajectory. Consecutive waypoints may coincide (a stop and return to a point)."""
+    total = _Stopwatch()
+    watch = _Stopwatch()
+    points = np.asarray(waypoints, dtype=np.float64)
+    times = np.asarray(segment_durations, dtype=np.float64)
+    if points.ndim != 2 or points.shape[0] != times.size + 1 or not np.all(np.isfinite(points)):
+        raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                              f'{times.size} segment durations need {times.size + 1} finite '
+                              f'waypoints, got an array of shape {points.shape}')
+    start = _start_derivatives(points.shape[1], start_velocity, start_acceleration, start_jerk)
+    problem = _problem(points, start, config)
+    watch.lap()
+    solution = _solve(problem, times, config)
+    initial = _Initial(times, solution.costs, watch.lap(), 0)
+    return _finish(problem, solution, config, _collision_check(occupancy_map, config,
+                                                               escape_radius),
+                   vehicle, initial, watch, total)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Initial:
+    """What a build knows before its repair and feasibility stages."""
+
+    segment_durations: np.ndarray
+    costs: np.ndarray
+    min_snap_time_s: float
+    merged_waypoints: int
+    iterations: int = 0
+    optimization_stop: str = ''
+
+
+def _finish(problem, solution, config, check, vehicle, initial: _Initial, watch,
+            total) -> TrajectoryResult:
+    """Repair against `check` (None: no map), the feasibility stretch, and the result."""
     optimization_time = watch.lap()
     repair_rounds = 0
-    if occupancy_map is not None:
-        problem, solution, repair_rounds = _repair(problem, solution, occupancy_map, config)
+    if check is not None:
+        problem, solution, repair_rounds = _repair(problem, solution, check, config)
     repair_time = watch.lap()
-    feasible = _make_feasible(problem, solution, config, vehicle or load_vehicle(),
-                              occupancy_map, repair_rounds)
+    feasible = _make_feasible(problem, solution, config, vehicle or load_vehicle(), check,
+                              repair_rounds)
     feasibility_time = watch.lap()
     trajectory = feasible.trajectory
     return TrajectoryResult(
         trajectory=trajectory, waypoints=feasible.problem.waypoints,
         segment_durations=trajectory.segment_durations, costs=feasible.costs,
-        initial_segment_durations=initial_times, initial_costs=initial_costs,
-        iterations=iterations,
-        optimization_stop=stop, repair_rounds=feasible.repair_rounds,
-        time_scale=feasible.time_scale, binding_limit=feasible.binding_limit,
-        max_speed_mps=feasible.envelope.max_speed_mps,
+        initial_segment_durations=initial.segment_durations, initial_costs=initial.costs,
+        iterations=initial.iterations, optimization_stop=initial.optimization_stop,
+        repair_rounds=feasible.repair_rounds, time_scale=feasible.time_scale,
+        binding_limit=feasible.binding_limit, max_speed_mps=feasible.envelope.max_speed_mps,
         max_acceleration_mps2=feasible.envelope.max_acceleration_mps2,
-        min_snap_time_s=min_snap_time,
-        time_optimization_time_s=optimization_time, repair_time_s=repair_time,
-        feasibility_time_s=feasibility_time, solve_time_s=total.lap(),
-        merged_waypoints=raw_count - points.shape[0])
+        min_snap_time_s=initial.min_snap_time_s, time_optimization_time_s=optimization_time,
+        repair_time_s=repair_time, feasibility_time_s=feasibility_time,
+        solve_time_s=total.lap(), merged_waypoints=initial.merged_waypoints)
 
 
-def _repair(problem: MinSnapProblem, solution, occupancy_map, config: TrajectoryConfig):
+def _repair(problem: MinSnapProblem, solution, check: CollisionCheck, config: TrajectoryConfig):
     """(problem, solution, rounds) collision-free in the map, or TrajectoryError(COLLISION)."""
     settings = config.repair_settings()
-    check_waypoint_path(problem.waypoints, occupancy_map)
+    check.check_waypoints(problem.waypoints)
     rounds = 0
     while True:
-        segments = colliding_segments(solution.trajectory, occupancy_map,
-                                      settings.sample_spacing_fraction)
+        segments = check.segments(solution.trajectory)
         if segments.size == 0:
             return problem, solution, rounds
         if rounds == settings.max_rounds:
@@ -231,8 +302,8 @@ class _Feasible:
 
 
 def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
-                   vehicle: VehicleParams, occupancy_map, repair_rounds: int) -> _Feasible:
-    limits = config.feasibility_limits()
+                   vehicle: VehicleParams, check, repair_rounds: int) -> _Feasible:
+    limits = config.feasibility_limits().covering(problem.start_derivatives)
     trajectory = solution.trajectory
     if not config.check_feasibility:
         envelope = Envelope.of(FlightSamples.of(trajectory, limits.samples_per_segment), vehicle)
@@ -248,10 +319,10 @@ def _make_feasible(problem: MinSnapProblem, solution, config: TrajectoryConfig,
         return _Feasible(problem, result.trajectory, costs, result.time_scale,
                          result.binding_limit, result.envelope, repair_rounds)
     return _stretch_moving_start(problem, solution.trajectory.segment_durations, result, vehicle,
-                                 config, occupancy_map, repair_rounds)
+                                 config, check, repair_rounds)
 
 
-def _stretch_moving_start(problem, times, result, vehicle, config, occupancy_map,
+def _stretch_moving_start(problem, times, result, vehicle, config, check,
                           repair_rounds) -> _Feasible:
     """From a moving start, time_scaled would slow the start state too, so the stretched times
     are re-solved with the given start state, which changes the path: the stretch and the
@@ -261,8 +332,7 @@ def _stretch_moving_start(problem, times, result, vehicle, config, occupancy_map
     while True:
         solution, envelope, binding = _resolve_until_feasible(problem, times, scale, binding,
                                                               vehicle, config)
-        segments = (np.empty(0) if occupancy_map is None else colliding_segments(
-            solution.trajectory, occupancy_map, config.collision_sample_fraction))
+        segments = np.empty(0) if check is None else check.segments(solution.trajectory)
         if segments.size == 0:
             return _Feasible(problem, solution.trajectory, solution.costs,
                              solution.trajectory.duration / unstretched, binding, envelope,
@@ -280,7 +350,7 @@ def _stretch_moving_start(problem, times, result, vehicle, config, occupancy_map
 
 def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
     """(solution at times * stretch meeting the limits, its envelope, the binding limit)."""
-    limits = config.feasibility_limits()
+    limits = config.feasibility_limits().covering(problem.start_derivatives)
     for _ in range(MAX_RESOLVED_STRETCHES):
         solution = _solve(problem, times * scale, config)
         check = make_feasible(solution.trajectory, vehicle, limits)

@@ -7,9 +7,12 @@ of the pipeline take the small typed settings built by the methods at the end.
 """
 import dataclasses
 
+import numpy as np
+
 from quad_config.fields import (documented, require, require_choice, require_non_negative,
                                 require_positive)
 from quad_model.vehicle import vehicle_field
+from quad_world.collision import DEFAULT_SPACING_FRACTION
 from quad_trajectory.minsnap import METHODS
 
 ANALYTIC = 'analytic'
@@ -45,6 +48,18 @@ class FeasibilityLimits:
     samples_per_segment: int
     scale_tolerance: float        # relative resolution of the time scale's bisection
     max_time_scale: float
+
+    def covering(self, start_derivatives) -> 'FeasibilityLimits':
+        """These limits, raised to the speed and acceleration of a given start state (a replan
+        from a state above them cannot be stretched below it: it is flown down from there)."""
+        if start_derivatives is None:
+            return self
+        speed = float(np.linalg.norm(start_derivatives[0, :3]))
+        acceleration = float(np.linalg.norm(start_derivatives[1, :3]))
+        margin = 1.0 + self.scale_tolerance
+        return dataclasses.replace(
+            self, max_speed_mps=max(self.max_speed_mps, speed * margin),
+            max_acceleration_mps2=max(self.max_acceleration_mps2, acceleration * margin))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,7 +125,8 @@ class TrajectoryConfig:
     max_time_scale: float = documented(
         100.0, '[-] largest uniform time stretch tried before declaring the path infeasible')
     collision_sample_fraction: float = documented(
-        0.25, '[voxels] spacing of the collision samples along the path, in voxel edges')
+        DEFAULT_SPACING_FRACTION,
+        '[voxels] spacing of the collision samples along the path, in voxel edges')
     max_repair_rounds: int = documented(
         8, 'collision repair rounds (midpoint insertions) before giving up')
     vehicle: str = vehicle_field()

@@ -22,6 +22,9 @@ import numpy as np
 from quad_model.polynomial import PiecewisePolynomial, derivative_factors
 
 POSITION_AXES = 3
+DEFAULT_SPACING_FRACTION = 0.25
+"""[voxel edges] the default spacing of the samples along the path: the trajectory server's
+collision_sample_fraction and the planner's check of the trajectories in force."""
 
 CHORD_DEVIATION_VOXELS = 1e-4
 """[voxel edges] the most the curve strays from the chords the check walks: a voxel the curve

@@ -1,0 +1,133 @@
+"""The planner in a world that changes during the flight (pure core).
+
+`LivePlanner` wraps a Planner with the world updates applied in stamp order (the map updated
+from them), with plans that start where the reference is at the switch time even inside the
+inflated margin (the vehicle skimming an obstacle that just appeared: the search starts from the
+nearest free voxel, and the result says so), and with the check of the trajectories in force
+against the current map that decides whether a world update calls for a replan.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+import typing
+
+import numpy as np
+
+from quad_model.schedule import TrajectorySchedule
+from quad_planner.errors import PlanningError, PlanningErrorCode
+from quad_planner.planner import Planner, PlanResult
+from quad_world.collision import DEFAULT_SPACING_FRACTION, first_collision
+from quad_world.occupancy import OccupancyMap
+from quad_world.updates import LiveWorld, WorldUpdate
+
+ESCAPE_SEARCH_VOXELS = 2
+"""Voxels beyond the margin searched for a free one around a start inside the margin."""
+
+
+@dataclasses.dataclass(frozen=True)
+class LivePlan:
+    """A plan and how its start was treated."""
+
+    result: PlanResult
+    start_adjustment_m: float = 0.0
+    """[m] > 0 when the start lay inside the margin: the distance to the free voxel the search
+    started from (the path's second point)"""
+
+    @property
+    def start_adjusted(self) -> bool:
+        return self.start_adjustment_m > 0.0
+
+
+def nearest_free_point(occupancy_map: OccupancyMap, point) -> typing.Optional[np.ndarray]:
+    """[m] The centre of the free voxel nearest to `point` within the margin and a few voxels,
+    or None when there is none."""
+    point = np.asarray(point, dtype=np.float64)
+    reach = math.ceil(occupancy_map.margin / occupancy_map.resolution) + ESCAPE_SEARCH_VOXELS
+    centre = occupancy_map.index_of(point)[0]
+    low = np.maximum(centre - reach, 0)
+    high = np.minimum(centre + reach, np.array(occupancy_map.shape) - 1)
+    box = occupancy_map.occupied[low[0]:high[0] + 1, low[1]:high[1] + 1, low[2]:high[2] + 1]
+    free = np.argwhere(~box) + low
+    if free.size == 0:
+        return None
+    centres = occupancy_map.center_of(free)
+    return centres[np.argmin(np.linalg.norm(centres - point, axis=1))]
+
+
+def _from_true_start(result: PlanResult, start: np.ndarray) -> PlanResult:
+    """`result` (searched from a free point) with the true start before its first point."""
+    path = np.vstack([start, result.path])
+    waypoints = np.vstack([start, result.waypoints])
+    step = float(np.linalg.norm(result.path[0] - start))
+    return dataclasses.replace(result, start=start.copy(), path=path, waypoints=waypoints,
+                               path_length_m=result.path_length_m + step,
+                               waypoints_length_m=result.waypoints_length_m + step)
+
+
+class LivePlanner:
+    """A Planner whose world changes by updates; see the module docstring."""
+
+    def __init__(self, planner: Planner, spacing_fraction: float = DEFAULT_SPACING_FRACTION):
+        self.planner = planner
+        self.live = LiveWorld(planner.world)
+        self.spacing_fraction = spacing_fraction
+        self.update_time_s = 0.0
+        """[s] wall time of the last map update"""
+
+    @property
+    def map(self) -> OccupancyMap:
+        return self.planner.map
+
+    @property
+    def version(self) -> int:
+        """World updates applied."""
+        return self.live.version
+
+    def apply(self, update: WorldUpdate) -> tuple:
+        """Apply a world update to the world and the map; the blocks it added or removed.
+        WorldUpdateError (nothing changed) for an update that cannot be applied."""
+        began = time.perf_counter()
+        world, changed = self.live.apply(update)
+        self.planner.world = world
+        self.planner.map = self.planner.map.updated(world, changed)
+        _ = self.planner.map.padded_free  # built now, not in the next request's timing
+        self.update_time_s = time.perf_counter() - began
+        return changed
+
+    def plan(self, start, goal) -> LivePlan:
+        """Waypoints from `start` to `goal` [m]; a start inside the inflated margin (but not in a
+        block) is searched from the nearest free voxel (the path goes there first).
+        PlanningError otherwise."""
+        start = np.asarray(start, dtype=np.float64)
+        grid = self.planner.map
+        if (start.shape == (3,) and np.all(np.isfinite(start)) and grid.in_bounds(start)[0]
+                and grid.is_occupied(start)[0]):
+            if self.planner.world.block_containing(start) is not None:
+                raise PlanningError(PlanningErrorCode.START_OCCUPIED,
+                                    f'start {np.round(start, 3).tolist()} is inside a block')
+            free = nearest_free_point(grid, start)
+            if free is None:
+                raise PlanningError(PlanningErrorCode.START_OCCUPIED,
+                                    f'start {np.round(start, 3).tolist()} is deep inside an '
+                                    'obstacle: no free voxel within the margin')
+            result = self.planner.plan(free, goal)
+            return LivePlan(_from_true_start(result, start),
+                            float(np.linalg.norm(free - start)))
+        return LivePlan(self.planner.plan(start, goal))
+
+    def first_collision(self, schedule: TrajectorySchedule, since: float):
+        """[s] (sim time) the first time at or after `since` at which the trajectories in force
+        touch the current map (each only while it is in force), or None."""
+        entries = list(schedule)
+        for index, entry in enumerate(entries):
+            until = entries[index + 1].start_time if index + 1 < len(entries) else math.inf
+            if until <= since:
+                continue
+            local = max(since, entry.start_time) - entry.start_time
+            hit = first_collision(entry.trajectory, self.map, self.spacing_fraction,
+                                  since=min(local, entry.trajectory.duration))
+            if hit is not None and entry.start_time + hit < until:
+                return entry.start_time + hit
+        return None
