@@ -21,6 +21,8 @@ quad_control:
     min_heading_norm: 1.0e-3   # [-] below |b3_d x c1|: heading from the current body x axis
     vehicle: meam620           # preset (config/vehicles/) or vehicle file; = the simulated one
     require_vehicle_description: true  # command only once /vehicle_description came and matches
+    switch_tolerance_m: 0.01   # [m] a trajectory starts this close to the reference at its switch
+    switch_tolerance_mps: 0.05 # [m/s] and this close in velocity, else it is dropped
     map_frame: map
     base_frame: base_link
     status_period_s: 1.0       # [s] sim time between periodic /control/status messages

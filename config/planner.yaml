@@ -13,3 +13,5 @@ quad_planner:
     pruning: line-of-sight  # line-of-sight | every-third (the seed paper's) | none
     frame_id: map           # frame of goals, odometry, /planned_path and /world_markers
     odometry_timeout_s: 2.0 # [s] wall time a goal waits for the next /odom (its start)
+    latency_budget_s: 0.05  # [s] wall time from a replan's trigger to its trajectory in force
+    max_attempts: 3         # plans tried when they miss their switch time (budget doubled each)

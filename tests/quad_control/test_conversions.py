@@ -67,9 +67,11 @@ def test_control_modes_are_the_message_constants():
 
 def test_control_status_message():
     report = ControlStatusReport(time=2.5, mode=ControlMode.HOLDING, message='done',
+                                 trajectory_stamp_ns=1_000_000_001,
                                  trajectory_start_s=1.0, trajectory_end_s=2.0,
                                  position_error_norm=0.001, position_error_rms=0.002,
-                                 position_error_max=0.003, commands=1250, saturated_commands=3)
+                                 position_error_max=0.003, commands=1250, saturated_commands=3,
+                                 dropped_trajectories=2, last_dropped_stamp_ns=7_000_000_002)
     msg = control_status_msg(report)
     assert msg.state == ControlStatus.HOLDING and msg.message == 'done'
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (2, 500_000_000)
@@ -78,3 +80,5 @@ def test_control_status_message():
     assert (msg.position_error_norm, msg.position_error_rms, msg.position_error_max) == (
         0.001, 0.002, 0.003)
     assert (msg.commands, msg.saturated_commands) == (1250, 3)
+    assert (msg.trajectory_stamp.sec, msg.trajectory_stamp.nanosec) == (1, 1)
+    assert msg.dropped_trajectories == 2 and msg.last_dropped_stamp.nanosec == 2

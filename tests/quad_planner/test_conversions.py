@@ -11,6 +11,7 @@ from visualization_msgs.msg import Marker
 
 from quad_planner import conversions
 from quad_planner.errors import PlanningError, PlanningErrorCode
+from quad_planner.live import LivePlan, PlanRequest, Trigger
 from quad_planner.planner import Planner
 from quad_world.world import Block, World
 
@@ -22,6 +23,9 @@ def test_error_codes_equal_the_planner_status_constants():
         assert getattr(PlannerStatus, f'ERROR_{code.name}') == code.value
     constants = {name for name in dir(PlannerStatus) if name.startswith('ERROR_')}
     assert constants == {f'ERROR_{code.name}' for code in PlanningErrorCode}
+    triggers = {name for name in dir(PlannerStatus) if name.startswith('TRIGGER_')}
+    assert triggers == {f'TRIGGER_{t.name}' for t in Trigger}
+    assert all(getattr(PlannerStatus, f'TRIGGER_{t.name}') == t.value for t in Trigger)
 
 
 def pose(x, y, z, frame='map'):
@@ -86,8 +90,13 @@ def test_world_markers():
 def test_status_from_result_and_error():
     world = World(bounds=[0, 2, 0, 1, 0, 1], blocks=(Block([0.9, 1.1, 0, 0.6, 0, 1]),))
     result = Planner(world, 0.1, 0.1).plan([0.2, 0.2, 0.5], [1.8, 0.2, 0.5])
-    msg = conversions.status_from_result(result, STAMP, 'map')
+    request = PlanRequest(np.array([1.8, 0.2, 0.5]), Trigger.MAP, 3_000_000_007, attempt=2)
+    msg = conversions.status_from_result(LivePlan(result), request, STAMP, 'map',
+                                         world_version=4)
     assert msg.state == PlannerStatus.SUCCEEDED and msg.error_code == PlannerStatus.ERROR_NONE
+    assert (msg.trigger, msg.world_version) == (PlannerStatus.TRIGGER_MAP, 4)
+    assert (msg.switch_time.sec, msg.switch_time.nanosec) == (3, 7)
+    assert not msg.start_adjusted and msg.start_adjustment_m == 0.0
     assert msg.header.frame_id == 'map' and msg.header.stamp == STAMP
     assert (msg.start.x, msg.goal.x) == (0.2, 1.8)
     assert msg.path_length_m == pytest.approx(result.path_length_m)
@@ -98,7 +107,10 @@ def test_status_from_result_and_error():
     assert msg.expanded_nodes == result.expanded_nodes > 0
     assert (msg.map_time_s, msg.search_time_s, msg.pruning_time_s) == pytest.approx(
         (result.map_time_s, result.search_time_s, result.pruning_time_s))
-    assert 'waypoints' in msg.message
+    assert 'waypoints' in msg.message and 'margin' not in msg.message
+    adjusted = conversions.status_from_result(LivePlan(result, 0.125), request, STAMP)
+    assert adjusted.start_adjusted and adjusted.start_adjustment_m == 0.125
+    assert 'inside the margin' in adjusted.message
 
     failed = conversions.status_from_error(PlanningErrorCode.GOAL_OCCUPIED, 'goal is inside',
                                            [0, 0, 1], [1, 0.5, 0.5], 0.25, STAMP)
@@ -109,8 +121,13 @@ def test_status_from_result_and_error():
     unknown = conversions.status_from_error(PlanningErrorCode.NO_ODOMETRY, 'no odom', None,
                                             [1, 1, 1], 0.0, STAMP)
     assert math.isnan(unknown.start.x)
+    blocked = conversions.status_from_error(PlanningErrorCode.UNREACHABLE, 'no path', None,
+                                            None, 0.0, STAMP, request=request, blocked=True)
+    assert blocked.state == PlannerStatus.BLOCKED and blocked.goal.x == 1.8
 
     idle = conversions.idle_status(0.5, STAMP)
     assert idle.state == PlannerStatus.IDLE and idle.map_time_s == 0.5
-    planning = conversions.planning_status([1, 2, 3], [4, 5, 6], 0.5, STAMP)
+    planning = conversions.planning_status(
+        [1, 2, 3], PlanRequest(np.array([4, 5, 6]), Trigger.GOAL, 0), 0.5, STAMP)
     assert planning.state == PlannerStatus.PLANNING and planning.goal.z == 6.0
+    assert planning.trigger == PlannerStatus.TRIGGER_GOAL

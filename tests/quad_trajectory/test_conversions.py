@@ -12,8 +12,8 @@ from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
 from quad_model.polynomial import PiecewisePolynomial
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
-from quad_trajectory.conversions import (building_status, idle_status, path_from_trajectory,
-                                         status_from_error, status_from_result,
+from quad_trajectory.conversions import (Kind, building_status, idle_status, path_from_trajectory,
+                                         path_kind, status_from_error, status_from_result,
                                          waypoints_from_path)
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 
@@ -187,9 +187,20 @@ def test_status_from_result_carries_every_figure():
 def test_idle_building_and_failed_statuses():
     idle = idle_status(Time(sec=1))
     assert idle.state == TrajectoryStatus.IDLE and '/planned_path' in idle.message
-    building = building_status(7, Time(sec=2))
+    building = building_status(7, Time(sec=2), 2_500_000_000, Kind.PLAN)
     assert (building.state, building.num_waypoints) == (TrajectoryStatus.BUILDING, 7)
-    failed = status_from_error(TrajectoryErrorCode.COLLISION, 'still colliding', 5, Time(sec=3))
+    assert (building.switch_time.sec, building.switch_time.nanosec) == (2, 500_000_000)
+    failed = status_from_error(TrajectoryErrorCode.COLLISION, 'still colliding', 5, Time(sec=3),
+                               4_000_000_000, Kind.STOP)
     assert (failed.state, failed.error_code) == (TrajectoryStatus.FAILED,
                                                  TrajectoryStatus.ERROR_COLLISION)
     assert (failed.message, failed.num_waypoints) == ('still colliding', 5)
+    assert failed.kind == TrajectoryStatus.KIND_STOP and failed.switch_time.sec == 4
+
+
+def test_kinds_are_the_message_constants_and_follow_the_waypoints():
+    for kind in Kind:
+        assert getattr(TrajectoryStatus, f'KIND_{kind.name}') == kind.value
+    assert path_kind(np.zeros((0, 3)), 0.005) is Kind.STOP
+    assert path_kind(np.array([[1, 1, 1], [1.001, 1, 1]]), 0.005) is Kind.HOLD
+    assert path_kind(np.array([[1, 1, 1], [1.1, 1, 1]]), 0.005) is Kind.PLAN

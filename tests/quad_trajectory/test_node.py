@@ -124,7 +124,6 @@ def test_idle_then_a_trajectory_for_a_path(ros_context, ros_executor, planner):
 
 
 @pytest.mark.parametrize('msg, code', [
-    (path_msg(WAYPOINTS[:1]), TrajectoryStatus.ERROR_INVALID_PATH),
     (path_msg([WAYPOINTS[0], WAYPOINTS[0], WAYPOINTS[1]]), TrajectoryStatus.ERROR_INVALID_PATH),
     (path_msg(WAYPOINTS, frame_id='odom'), TrajectoryStatus.ERROR_INVALID_PATH),
     (path_msg([(0.4, 0.4, 1.0), (float('nan'), 1.0, 1.0)]),

@@ -1,12 +1,17 @@
 """`quad-fly`: start the graph, fly from start to goal, record, and report.
 
-    quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z]
-             [--goal X Y Z | --wait-for-goal] [--total-time T] [--out DIR] [--record]
-             [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
+    quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z] [--goal X Y Z ...]
+             [--wait-for-goal] [--total-time T] [--out DIR] [--record] [--in-process]
+             [--realtime [FACTOR]] [--params FILE.yaml]
 
-Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
-(the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
-interrupted (Ctrl-C or SIGTERM: the nodes are still stopped and the bag and report written).
+Goals are flown in order (--goal may be given several times; default: the world file's, unless
+its events give goals); a goal from any other node replaces the current one. The world file's
+events are published at their times. With --wait-for-goal quad-fly keeps flying the goals other
+nodes publish until Ctrl-C. Exit code 0 when the last goal was reached without a crash (goals
+refused on the way are listed in the report); 1 for a failed flight (the report says why); 2 for
+a mission that cannot start (bad world, events, goal, parameters); 130 when interrupted (Ctrl-C
+or SIGTERM: the nodes are still stopped and the bag and report written), except with
+--wait-for-goal, where Ctrl-C ends the session with the outcome of its last goal.
 """
 from __future__ import annotations
 
@@ -38,11 +43,12 @@ def parse_arguments(argv):
                         'crazyflie) or a vehicle file (default: meam620)')
     parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
                         help='[m] start (default: the world file\'s)')
-    parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
-                        help='[m] goal (default: the world file\'s)')
+    parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'), action='append',
+                        help='[m] a goal; give it several times for goals flown in order '
+                        '(default: the world file\'s)')
     parser.add_argument('--wait-for-goal', action='store_true',
-                        help='send no goal: fly the first one another node publishes on '
-                        '/goal_pose (RViz\'s 2D Goal Pose tool, quad-topic pub, ros2 topic pub)')
+                        help='keep flying the goals other nodes publish on /goal_pose (RViz\'s '
+                        '2D Goal Pose tool, quad-topic pub, ros2 topic pub) until Ctrl-C')
     parser.add_argument('--total-time', type=float, metavar='T',
                         help='[s] trajectory duration (default: the world file\'s total_time, '
                         'else from the speed limits)')

@@ -24,7 +24,8 @@ from quad_config.fields import ConfigError
 from quad_config.files import read_json, read_yaml
 from quad_config.paths import config_file
 from quad_model.vehicle import DEFAULT_VEHICLE, VehicleParams, load_vehicle
-from quad_world.world import World, WorldFileError, load_world
+from quad_world.updates import Scene, WorldEvent, load_scene
+from quad_world.world import World, WorldFileError
 
 DEFAULT_WORLD = 'default'
 NODE_NAMES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE, names.SIM_NODE)
@@ -59,8 +60,8 @@ class Mission:
     vehicle_spec: str
     """the preset name or file the vehicle came from, as given"""
     start: np.ndarray
-    goal: typing.Optional[np.ndarray]
-    """None: wait for a goal on /goal_pose from another node (RViz, quad-topic pub)"""
+    goals: typing.Tuple[np.ndarray, ...]
+    """[m] flown in order; with wait_for_goal also the goals other nodes publish"""
     total_time_s: typing.Optional[float]
     out_dir: pathlib.Path
     record: bool = False
@@ -68,6 +69,10 @@ class Mission:
     real_time_factor: typing.Optional[float] = None
     """None: lock-step; else sim seconds per wall second"""
     params_file: typing.Optional[pathlib.Path] = None
+    wait_for_goal: bool = False
+    """keep flying the goals other nodes publish (RViz, quad-topic pub) until Ctrl-C"""
+    events: typing.Tuple[WorldEvent, ...] = ()
+    """the world file's scripted events, timed from the first goal"""
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
 
@@ -139,20 +144,33 @@ def _check_params_file(path: pathlib.Path) -> None:
                                f'once for every node: {how}, not in --params')
 
 
-def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
+def _goals(goals, wait_for_goal: bool, scene: Scene, source: str) -> tuple:
+    """The goals to fly in order: the given ones, else the world file's unless its events or
+    other nodes give them."""
+    world = scene.world
+    if goals:
+        return tuple(_point(f'goal {i + 1}' if len(goals) > 1 else 'goal', goal, world, source)
+                     for i, goal in enumerate(goals))
+    if wait_for_goal or any(event.goal is not None for event in scene.events):
+        return ()
+    return (_point('goal', world.goal, world, source),)
+
+
+def build_mission(world_file=None, start=None, goals=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
                   params_file=None, wait_for_goal=False, vehicle=None) -> Mission:
-    """A checked Mission, or MissionError saying what is wrong."""
-    if wait_for_goal and goal is not None:
-        raise MissionError('give either --goal or --wait-for-goal, not both')
+    """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
+    (None: the world file's)."""
     try:
-        world = load_world(world_file or DEFAULT_WORLD)
+        scene = load_scene(world_file or DEFAULT_WORLD)
         vehicle_params = load_vehicle(vehicle or DEFAULT_VEHICLE)
     except (WorldFileError, ConfigError) as error:
         raise MissionError(str(error)) from None
+    world = scene.world
     world_path = pathlib.Path(world.source)
     if total_time_s is None:
-        total_time_s = _world_total_time(world_path)
+        # The world file's time is for its own start and goal.
+        total_time_s = None if goals else _world_total_time(world_path)
     elif not (math.isfinite(total_time_s) and total_time_s > 0):
         raise MissionError(f'--total-time must be > 0, got {total_time_s}')
     if real_time_factor is not None and not (math.isfinite(real_time_factor)
@@ -166,11 +184,10 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE),
         start=_point('start', start if start is not None else world.start, world, source),
-        goal=None if wait_for_goal else _point(
-            'goal', goal if goal is not None else world.goal, world, source),
-        total_time_s=total_time_s, out_dir=_out_dir(pathlib.Path(out_dir), record),
-        record=record, in_process=in_process, real_time_factor=real_time_factor,
-        params_file=params_file)
+        goals=_goals(goals, wait_for_goal, scene, source), total_time_s=total_time_s,
+        out_dir=_out_dir(pathlib.Path(out_dir), record), record=record, in_process=in_process,
+        real_time_factor=real_time_factor, params_file=params_file,
+        wait_for_goal=wait_for_goal, events=scene.events)
 
 
 def _vehicle_spec(spec: str) -> str:

@@ -9,7 +9,10 @@ from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
 
 from quad_common.names import MAP_FRAME
 from quad_common.stamps import set_stamp
+from quad_common.world_updates import block_from_msg, block_to_msg
 from quad_world.occupancy import OccupancyMap, grid_shape
+from quad_world.updates import WorldUpdateError
+from quad_world.world import World
 
 
 class OccupancyMapMessageError(ValueError):
@@ -17,7 +20,8 @@ class OccupancyMapMessageError(ValueError):
 
 
 def occupancy_map_to_msg(grid: OccupancyMap, stamp_ns: int, version: int = 0, source: str = '',
-                         frame_id: str = MAP_FRAME) -> OccupancyMapMsg:
+                         frame_id: str = MAP_FRAME, blocks=()) -> OccupancyMapMsg:
+    """The message of `grid`, the world's `blocks` with it (for receivers that apply updates)."""
     msg = OccupancyMapMsg()
     set_stamp(msg.header.stamp, stamp_ns)
     msg.header.frame_id = frame_id
@@ -29,6 +33,7 @@ def occupancy_map_to_msg(grid: OccupancyMap, stamp_ns: int, version: int = 0, so
     msg.occupied = array.array('B', np.packbits(grid.occupied.ravel()).tobytes())
     msg.version = int(version)
     msg.source = source
+    msg.blocks = [block_to_msg(block) for block in blocks]
     return msg
 
 
@@ -54,3 +59,15 @@ def occupancy_map_from_msg(msg: OccupancyMapMsg) -> OccupancyMap:
                                        f'{count} voxels need {(count + 7) // 8}')
     occupied = np.unpackbits(packed, count=count).astype(bool).reshape(shape)
     return OccupancyMap.from_grid(occupied, resolution, margin, bounds)
+
+
+def world_from_msg(msg: OccupancyMapMsg) -> World:
+    """The world (bounds and blocks) a map message was built from, with its resolution and
+    margin; OccupancyMapMessageError for a malformed block."""
+    try:
+        blocks = tuple(block_from_msg(entry, f'blocks[{i}]') for i, entry in enumerate(msg.blocks))
+    except WorldUpdateError as error:
+        raise OccupancyMapMessageError(f'OccupancyMap.{error}') from None
+    return World(bounds=np.array(msg.bounds, dtype=np.float64), blocks=blocks,
+                 resolution=float(msg.resolution), margin=float(msg.margin),
+                 source=msg.source or '/occupancy_map')

@@ -94,6 +94,11 @@ class ControllerNodeConfig:
         True, 'command the rotors only once /vehicle_description has come and matches the '
         "vehicle (a mismatch is refused either way); false: fly unchecked until one comes, for "
         'a simulator or vehicle that publishes none')
+    switch_tolerance_m: float = documented(
+        0.01, '[m] a trajectory must start this close to the reference at its switch time when '
+        'one is in force, else it is dropped (replans start exactly there)')
+    switch_tolerance_mps: float = documented(
+        0.05, '[m/s] the same for the velocity')
     map_frame: str = documented('map', 'world frame of /odom, /reference and /tracking_error')
     base_frame: str = documented('base_link', 'body frame, child frame of /reference')
     status_period_s: float = documented(
@@ -103,6 +108,7 @@ class ControllerNodeConfig:
         require(bool(self.map_frame) and bool(self.base_frame),
                 'map_frame and base_frame must not be empty')
         require_non_negative(self, 'status_period_s')
+        require_positive(self, 'switch_tolerance_m', 'switch_tolerance_mps')
 
 
 def load_controller_config(path, node_name: str = 'quad_control'

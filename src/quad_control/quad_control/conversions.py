@@ -96,4 +96,7 @@ def control_status_msg(report: ControlStatusReport, frame_id: str = MAP_FRAME) -
         setattr(msg, name, value if math.isfinite(value) else 0.0)
     msg.commands = report.commands
     msg.saturated_commands = report.saturated_commands
+    set_stamp(msg.trajectory_stamp, report.trajectory_stamp_ns)
+    msg.dropped_trajectories = report.dropped_trajectories
+    set_stamp(msg.last_dropped_stamp, report.last_dropped_stamp_ns)
     return msg

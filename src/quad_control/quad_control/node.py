@@ -5,8 +5,8 @@ Subscribes /trajectory (quad_msgs/PolynomialTrajectory, LATCHED) and /odom (STRE
 odometry message, at its stamp t (sim time):
 
 1. the reference at t (quad_control.reference: hover at the first position seen until a
-   trajectory starts at its header stamp, then the trajectory at t - start, then its end point;
-   a newer trajectory replaces the current one at its own start stamp);
+   trajectory starts at its header stamp, its switch time; then the trajectory at t - start,
+   then its end point; a newer trajectory takes over at its own switch time);
 2. the control law; /cmd_rotor_speeds stamped t is published *first*, because in lock-step the
    simulator waits for exactly that stamp and steps while this node finishes;
 3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
@@ -15,15 +15,21 @@ odometry message, at its stamp t (sim time):
    the position error over the current trajectory from its start to its end (before any
    trajectory: over the hover; while holding the end: the figures of the finished trajectory).
 
-A malformed trajectory is rejected with a warning in the status and the previous one is kept; a
-malformed odometry message gets no command (the simulator's timeout then reports it) and a
-warning in the status. Per-message work reuses prebuilt messages and logs nothing.
+A trajectory that comes after its switch time while the vehicle is moving, or that does not
+start where the reference is at its switch time (switch_tolerance_m, switch_tolerance_mps), is
+dropped: counted in the status with its stamp, and the one in force goes on (at rest, a late one
+starts on arrival). A malformed trajectory is rejected with a warning in the status and the
+previous one is kept; a malformed odometry message gets no command (the simulator's timeout
+then reports it) and a warning in the status. Per-message work reuses prebuilt messages and logs
+nothing.
 
 The vehicle: the rotors are commanded only once /vehicle_description (the simulator's vehicle,
 latched) has come and equals this node's `vehicle`; on a mismatch the node commands nothing,
 its status is FAULT and names every field that differs.
 """
 from __future__ import annotations
+
+import math
 
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import ControlStatus, PolynomialTrajectory, RotorSpeeds, TrackingError
@@ -69,7 +75,9 @@ class ControllerNode(Node):
         self.statistics = TrackingStatistics()
         self.commands = 0
         self.saturated_commands = 0
-        self.late_trajectories = 0  # received after their start stamp
+        self.late_trajectories = 0  # received after their start stamp, at rest
+        self.dropped_trajectories = 0  # late while moving, or not starting at the reference
+        self._last_dropped_ns = 0
         self._time_ns = 0
         self._generation = 0
         self._mode = ControlMode.WAITING
@@ -114,21 +122,54 @@ class ControllerNode(Node):
             self._message = f'rejected a trajectory, keeping the previous one: {error}'
             self.get_logger().warning(self._message)
         else:
-            start = stamp_to_nanoseconds(msg.header.stamp) * 1e-9
-            late = self._time_ns * 1e-9 - start
-            if self.commands and late > 0.0:
-                # Joining part-way would make the reference jump to where the trajectory is by
-                # now; it starts from its beginning at the newest odometry time instead (the
-                # status reports the start actually used).
-                start = self._time_ns * 1e-9
-            scheduled = self.schedule.submit(trajectory, start)
-            self._message = (f'trajectory received: {trajectory.num_segments} segments, '
-                             f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
-            if self.commands and late > 0.0:
-                self.late_trajectories += 1
-                self._message += f' ({late:.3f} s late: started on arrival)'
-                self.get_logger().warning(self._message)
+            self._schedule_trajectory(trajectory, stamp_to_nanoseconds(msg.header.stamp))
         self._publish_status()
+
+    def _schedule_trajectory(self, trajectory, stamp_ns: int) -> None:
+        """Schedule from its stamp, the switch time; drop one that comes after it while the
+        vehicle is moving, or that does not start where the reference is then."""
+        start = stamp_ns * 1e-9
+        late = self._time_ns * 1e-9 - start
+        moving = self.schedule.mode == ControlMode.TRACKING
+        if self.commands and late > 0.0 and moving:
+            self._drop(stamp_ns, f'it came {late:.3f} s after its switch time')
+            return
+        problem = self._discontinuity(trajectory, start)
+        if problem:
+            self._drop(stamp_ns, problem)
+            return
+        if self.commands and late > 0.0:
+            # At rest, a late trajectory starts from its beginning on arrival: joining it
+            # part-way would make the reference jump to where it is by now.
+            start = self._time_ns * 1e-9
+        scheduled = self.schedule.submit(trajectory, start, stamp_ns)
+        self._message = (f'trajectory received: {trajectory.num_segments} segments, '
+                         f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
+        if self.commands and late > 0.0:
+            self.late_trajectories += 1
+            self._message += f' ({late:.3f} s late: started on arrival)'
+            self.get_logger().warning(self._message)
+
+    def _discontinuity(self, trajectory, start: float) -> str:
+        """Why a trajectory does not take over smoothly at `start` [s] ('' when it does)."""
+        reference = self.schedule.trajectories.reference_at(start)
+        if reference is None:
+            return ''  # from the hover: it starts where the planner saw the vehicle
+        state = trajectory.evaluate(0.0, 0)[:3], trajectory.evaluate(0.0, 1)[:3]
+        position = math.dist(state[0], reference.position)
+        speed = math.dist(state[1], reference.velocity)
+        if (position <= self.config.switch_tolerance_m
+                and speed <= self.config.switch_tolerance_mps):
+            return ''
+        return (f'it starts {position:.3f} m and {speed:.3f} m/s from the reference at its '
+                f'switch time {start:.3f} s')
+
+    def _drop(self, stamp_ns: int, why: str) -> None:
+        self.dropped_trajectories += 1
+        self._last_dropped_ns = stamp_ns
+        self._message = f'dropped the trajectory of switch time {stamp_ns * 1e-9:.3f} s: {why}; ' \
+            'the one in force goes on'
+        self.get_logger().warning(self._message)
 
     def _on_vehicle(self, msg: String) -> None:
         problem = self.vehicle_check.update(msg.data)
@@ -221,11 +262,14 @@ class ControllerNode(Node):
         active = self.schedule.active
         return ControlStatusReport(
             time=self._time_ns * 1e-9, mode=self._mode, message=self._message,
+            trajectory_stamp_ns=active.stamp_ns if active else 0,
             trajectory_start_s=active.start_time if active else 0.0,
             trajectory_end_s=active.end_time if active else 0.0,
             position_error_norm=self._latest_error,
             position_error_rms=self.statistics.rms, position_error_max=self.statistics.maximum,
-            commands=self.commands, saturated_commands=self.saturated_commands)
+            commands=self.commands, saturated_commands=self.saturated_commands,
+            dropped_trajectories=self.dropped_trajectories,
+            last_dropped_stamp_ns=self._last_dropped_ns)
 
     def _publish_status(self) -> None:
         self._status_pub.publish(control_status_msg(self.status_report(), self.config.map_frame))

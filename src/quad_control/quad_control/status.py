@@ -38,6 +38,7 @@ class ControlStatusReport:
     time: float                   # [s] sim time of the state it describes
     mode: ControlMode
     message: str
+    trajectory_stamp_ns: int      # [ns] header stamp of the trajectory in force (0 if none)
     trajectory_start_s: float     # [s] start of the current trajectory (0 if none)
     trajectory_end_s: float       # [s] its end (0 if none)
     position_error_norm: float    # [m] latest |p - p_d|
@@ -45,3 +46,5 @@ class ControlStatusReport:
     position_error_max: float     # [m]
     commands: int                 # commands published since start
     saturated_commands: int       # commands the mixer had to reduce
+    dropped_trajectories: int = 0   # late while moving, or not starting at the reference
+    last_dropped_stamp_ns: int = 0  # [ns] header stamp of the last one dropped

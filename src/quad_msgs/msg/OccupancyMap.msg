@@ -1,6 +1,7 @@
 # The inflated 3-D occupancy map of the world (/occupancy_map, latched): built once by quad_planner
 # and shared with every node that checks collisions, so resolution and margin have one home.
-# Republished after every world update (`version` counts the updates applied).
+# Republished after every world update (`version` counts the updates applied); a receiver applies
+# the later /world_updates itself, to the blocks listed here.
 #
 # header.stamp    when this version of the map was made, on the planner's clock.
 # header.frame_id "map" (ENU, z up).
@@ -20,3 +21,4 @@ uint32[3] shape        # voxels along x, y, z
 uint8[] occupied       # bit-packed occupancy, layout above
 uint32 version         # world updates applied since the map was built (0: as built)
 string source          # where the world came from (the world file)
+Block[] blocks         # the world's blocks now, so that a receiver can apply the next updates

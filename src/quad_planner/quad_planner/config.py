@@ -3,7 +3,7 @@
 import dataclasses
 import math
 
-from quad_config.fields import documented, require, require_choice
+from quad_config.fields import documented, require, require_choice, require_positive
 from quad_planner.pruning import PRUNING_METHODS
 from quad_planner.search import ALGORITHMS
 
@@ -27,6 +27,12 @@ class PlannerConfig:
     odometry_timeout_s: float = documented(
         2.0, '[s] wall time a goal waits for the next /odom (its start) before it fails with '
         'ERROR_NO_ODOMETRY; the node listens to /odom only while a goal waits')
+    latency_budget_s: float = documented(
+        0.05, '[s] wall time a replan may take from its trigger to the trajectory in force: its '
+        'switch time is now plus this at the sim rate measured (sim seconds per wall second)')
+    max_attempts: int = documented(
+        3, 'plans tried for one trigger when they miss their switch time (each retry doubles '
+        'the budget); then the old trajectory goes on and the status says so')
 
     def __post_init__(self):
         require(math.isfinite(self.resolution) and self.resolution >= 0,
@@ -40,6 +46,8 @@ class PlannerConfig:
         require(bool(self.frame_id), 'frame_id must not be empty')
         require(math.isfinite(self.odometry_timeout_s) and self.odometry_timeout_s > 0,
                 f'odometry_timeout_s must be a finite number > 0, got {self.odometry_timeout_s!r}')
+        require_positive(self, 'latency_budget_s')
+        require(self.max_attempts >= 1, f'max_attempts must be >= 1, got {self.max_attempts}')
 
     @property
     def map_resolution(self):

@@ -7,6 +7,7 @@ not how to face. Incoming poses must be in the map frame; an empty frame_id is t
 frame (what `ros2 topic pub` and `ros2 service call` send by default).
 """
 import math
+import typing
 
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
@@ -15,8 +16,9 @@ from quad_msgs.msg import PlannerStatus
 from visualization_msgs.msg import Marker, MarkerArray
 
 from quad_common.names import MAP_FRAME
+from quad_common.stamps import set_stamp
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.planner import PlanResult
+from quad_planner.live import LivePlan, PlanRequest
 from quad_world.world import World
 
 BLOCK_NAMESPACE = 'blocks'
@@ -141,7 +143,14 @@ def _point(values) -> Point:
     return Point(x=x, y=y, z=z)
 
 
-def _status(state: int, stamp, frame_id: str, message: str, map_time_s: float) -> PlannerStatus:
+def _point_or_nan(values) -> Point:
+    if values is None:
+        return Point(x=math.nan, y=math.nan, z=math.nan)
+    return _point(values)
+
+
+def _status(state: int, stamp, frame_id: str, message: str, map_time_s: float,
+            request: typing.Optional[PlanRequest], world_version: int) -> PlannerStatus:
     msg = PlannerStatus()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
@@ -149,30 +158,43 @@ def _status(state: int, stamp, frame_id: str, message: str, map_time_s: float) -
     msg.error_code = PlannerStatus.ERROR_NONE
     msg.message = message
     msg.map_time_s = float(map_time_s)
+    msg.world_version = int(world_version)
+    if request is not None:
+        msg.trigger = int(request.trigger)
+        set_stamp(msg.switch_time, request.switch_time_ns)
+        msg.goal = _point(request.goal)
     return msg
 
 
 def idle_status(map_time_s: float, stamp, frame_id: str = MAP_FRAME,
-                message: str = 'map ready') -> PlannerStatus:
-    """IDLE: the map is built and the planner waits for a goal."""
-    return _status(PlannerStatus.IDLE, stamp, frame_id, message, map_time_s)
+                message: str = 'map ready', world_version: int = 0) -> PlannerStatus:
+    """IDLE: the map is built (or changed by a world update) and no goal is being flown."""
+    return _status(PlannerStatus.IDLE, stamp, frame_id, message, map_time_s, None,
+                   world_version)
 
 
-def planning_status(start, goal, map_time_s: float, stamp,
-                    frame_id: str = MAP_FRAME) -> PlannerStatus:
-    """PLANNING: a request from `start` to `goal` [m] is being searched."""
-    msg = _status(PlannerStatus.PLANNING, stamp, frame_id, 'planning', map_time_s)
-    msg.start, msg.goal = _point(start), _point(goal)
+def planning_status(start, request: PlanRequest, map_time_s: float, stamp,
+                    frame_id: str = MAP_FRAME, world_version: int = 0) -> PlannerStatus:
+    """PLANNING: `request` from `start` [m] is being searched."""
+    msg = _status(PlannerStatus.PLANNING, stamp, frame_id, 'planning', map_time_s, request,
+                  world_version)
+    msg.start = _point(start)
     return msg
 
 
-def status_from_result(result: PlanResult, stamp, frame_id: str = MAP_FRAME) -> PlannerStatus:
-    """SUCCEEDED with the timings, lengths and counts of `result`."""
+def status_from_result(plan: LivePlan, request: PlanRequest, stamp, frame_id: str = MAP_FRAME,
+                       world_version: int = 0) -> PlannerStatus:
+    """SUCCEEDED with the timings, lengths and counts of `plan`, for `request`."""
+    result = plan.result
     message = (f'{result.num_waypoints} waypoints, {result.waypoints_length_m:.3f} m '
                f'({result.algorithm}, {result.pruning}, {result.expanded_nodes} nodes expanded, '
                f'{1e3 * result.planning_time_s:.1f} ms)')
-    msg = _status(PlannerStatus.SUCCEEDED, stamp, frame_id, message, result.map_time_s)
-    msg.start, msg.goal = _point(result.start), _point(result.goal)
+    if plan.start_adjusted:
+        message += (f'; the start lay inside the margin: searched from the free voxel '
+                    f'{plan.start_adjustment_m:.3f} m away')
+    msg = _status(PlannerStatus.SUCCEEDED, stamp, frame_id, message, result.map_time_s, request,
+                  world_version)
+    msg.start = _point(result.start)
     msg.search_time_s = float(result.search_time_s)
     msg.pruning_time_s = float(result.pruning_time_s)
     msg.path_length_m = float(result.path_length_m)
@@ -180,19 +202,21 @@ def status_from_result(result: PlanResult, stamp, frame_id: str = MAP_FRAME) -> 
     msg.expanded_nodes = int(result.expanded_nodes)
     msg.num_path_cells = result.num_path_cells
     msg.num_waypoints = result.num_waypoints
+    msg.start_adjusted = plan.start_adjusted
+    msg.start_adjustment_m = float(plan.start_adjustment_m)
     return msg
 
 
-def _point_or_nan(values) -> Point:
-    if values is None:
-        return Point(x=math.nan, y=math.nan, z=math.nan)
-    return _point(values)
-
-
 def status_from_error(code: PlanningErrorCode, message: str, start, goal, map_time_s: float,
-                      stamp, frame_id: str = MAP_FRAME) -> PlannerStatus:
-    """FAILED with `code` and `message`; start/goal [m] (3,) or None (sent as NaN: unknown)."""
-    msg = _status(PlannerStatus.FAILED, stamp, frame_id, message, map_time_s)
+                      stamp, frame_id: str = MAP_FRAME,
+                      request: typing.Optional[PlanRequest] = None, world_version: int = 0,
+                      blocked: bool = False) -> PlannerStatus:
+    """FAILED (or BLOCKED: no path remains to the goal in flight, which the vehicle brakes
+    short of) with `code` and `message`; start/goal [m] (3,) or None (sent as NaN: unknown)."""
+    state = PlannerStatus.BLOCKED if blocked else PlannerStatus.FAILED
+    msg = _status(state, stamp, frame_id, message, map_time_s, request, world_version)
     msg.error_code = int(code)
-    msg.start, msg.goal = _point_or_nan(start), _point_or_nan(goal)
+    msg.start = _point_or_nan(start)
+    if request is None:
+        msg.goal = _point_or_nan(goal)
     return msg

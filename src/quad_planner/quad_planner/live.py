@@ -8,7 +8,9 @@ against the current map that decides whether a world update calls for a replan.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
+import enum
 import math
 import time
 import typing
@@ -24,6 +26,57 @@ from quad_world.updates import LiveWorld, WorldUpdate
 
 ESCAPE_SEARCH_VOXELS = 2
 """Voxels beyond the margin searched for a free one around a start inside the margin."""
+
+
+class Trigger(enum.IntEnum):
+    """What started a planning request; the values are PlannerStatus's TRIGGER_*."""
+
+    GOAL = 0      # a new goal
+    MAP = 1       # a world update touched the rest of the trajectory, or may have freed a path
+    RETRY = 2     # the previous attempt missed its switch time
+    SERVICE = 3   # a GetPlan request: answered, not flown
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanRequest:
+    """One plan the graph is to fly: to `goal`, taking over at the switch time."""
+
+    goal: np.ndarray
+    """[m] (3,)"""
+    trigger: Trigger
+    switch_time_ns: int
+    """[ns] sim time t_s: the /planned_path and /trajectory stamp"""
+    attempt: int = 1
+    """1, then 2, ... for the retries of a plan that missed its switch time"""
+
+
+class SimRate:
+    """Sim seconds per wall second over the last `window_s` of wall time: it turns the latency
+    budget, wall time that planning takes, into sim time ahead of now."""
+
+    def __init__(self, window_s: float = 1.0):
+        self.window_s = window_s
+        self._samples = collections.deque()
+
+    def sample(self, wall_s: float, sim_s: float) -> None:
+        self._samples.append((wall_s, sim_s))
+        while len(self._samples) > 2 and wall_s - self._samples[0][0] > self.window_s:
+            self._samples.popleft()
+
+    @property
+    def rate(self) -> float:
+        """Sim seconds per wall second; 1 until the window holds some motion of both clocks."""
+        if len(self._samples) < 2:
+            return 1.0
+        (wall_a, sim_a), (wall_b, sim_b) = self._samples[0], self._samples[-1]
+        if wall_b - wall_a <= 0.0 or sim_b <= sim_a:
+            return 1.0
+        return (sim_b - sim_a) / (wall_b - wall_a)
+
+
+def switch_time_ns(now_ns: int, latency_budget_s: float, rate: float, attempt: int = 1) -> int:
+    """[ns] t_s = now + the latency budget at the sim's rate; doubled for each retry."""
+    return now_ns + round(latency_budget_s * rate * 2 ** (attempt - 1) * 1e9)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,22 +1,28 @@
-"""quad_planner node: goals in, a latched waypoint Path and a status for every request out.
+"""quad_planner node: goals and world updates in; the waypoints to fly, from where the reference
+will be when they take over, out.
 
-Subscribes /goal_pose (geometry_msgs/PoseStamped) and, while a goal waits for its start, /odom
-(nav_msgs/Odometry: the next position is the start of the plan); serves nav_msgs/srv/GetPlan
-on ~/plan for an explicit start and goal (answered, not published on /planned_path). Publishes
-/planned_path (the pruned waypoints), /planner/grid_path (the full A* cell path, for RViz and
-the flight report), /planner/status, /world_markers and /occupancy_map (the inflated map, built
-once here and shared with the trajectory server and the tools), all latched. A bad goal gets a
-FAILED status with its code and the node waits for the next one. Parameters: PlannerConfig
+Every goal on /goal_pose replaces the current one; it is planned from the reference at the
+switch time t_s = now + latency_budget_s at the sim's rate (from the next /odom before any
+trajectory), and /planned_path is stamped t_s. A bad goal gets a FAILED status and the flight
+goes on. /world_updates are applied to the map in stamp order, and /world_markers and
+/occupancy_map republished; when the trajectories in force touch the new map, the current goal is
+replanned (trigger MAP), and when no path remains the node asks for a stop (an empty
+/planned_path at t_s) and reports BLOCKED, trying again at every later update. A plan that the
+trajectory server or the controller reports late is tried again with twice the budget, up to
+max_attempts. The node follows /trajectory and /control/status to know the trajectories in force.
+GetPlan on ~/plan answers an explicit start and goal without flying it. Parameters: PlannerConfig
 (config/planner.yaml).
 """
+import time
 import traceback
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
+from quad_msgs.msg import ControlStatus
 from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
-from quad_msgs.msg import PlannerStatus
+from quad_msgs.msg import PlannerStatus, PolynomialTrajectory, TrajectoryStatus, WorldUpdate
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -28,15 +34,26 @@ from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
+from quad_common.world_updates import world_update_from_msg
 from quad_config.fields import ConfigError
+from quad_model.schedule import TrajectorySchedule
 from quad_planner import conversions
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
+from quad_planner.live import LivePlanner, PlanRequest, SimRate, Trigger, switch_time_ns
 from quad_planner.planner import Planner
 from quad_world.occupancy import OccupancyMapError
+from quad_world.updates import WorldUpdateError
 from quad_world.world import WorldFileError
 
 PLAN_SERVICE = '~/plan'
+RATE_PERIOD_S = 0.1
+"""[s] wall period of the samples of the sim's rate"""
+# A goal that is no longer a request but the vehicle's task: kept while it is replanned.
+GOAL_ERRORS = (PlanningErrorCode.INVALID_GOAL, PlanningErrorCode.GOAL_OUT_OF_BOUNDS,
+               PlanningErrorCode.GOAL_OCCUPIED, PlanningErrorCode.UNREACHABLE)
 
 
 class PlannerNode(Node):
@@ -45,10 +62,19 @@ class PlannerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(names.PLANNER_NODE, **node_kwargs)
         self.config = declare_parameters(self, PlannerConfig)
-        self.planner = self._build_planner(self.config)
-        self._pending_goal = None      # (3,) [m] a goal waiting for its start from /odom
-        self._odometry = None          # the /odom subscription, only while a goal waits
+        self.live = LivePlanner(self._build_planner(self.config))
+        self.schedule = TrajectorySchedule()  # the trajectories in force, as the graph flies
+        self.goal = None             # (3,) [m] the goal being planned for
+        self.flown_goal = None       # (3,) [m] the goal of the last plan a trajectory came for
+        self.blocked = False         # no path remained to the goal at the last attempt
+        self.request = None          # the PlanRequest last sent
+        self._dropped = 0            # the controller's count of dropped trajectories
+        self._waiting_goal = None    # a goal waiting for its start from /odom
+        self._odometry = None        # the /odom subscription, only while a goal waits
         self._odometry_deadline = None
+        self.rate = SimRate()
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._steady = steady
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
         self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
         self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
@@ -56,28 +82,32 @@ class PlannerNode(Node):
         self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
         self._map_publisher = self.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
         self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
+        self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update, STREAM)
+        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
+                                 LATCHED)
+        self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
+                                 LATCHED)
+        self.create_subscription(TrajectoryStatus, names.TRAJECTORY_STATUS,
+                                 self._on_trajectory_status, LATCHED)
         self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
-        stamp = self._now()
-        self._marker_publisher.publish(
-            conversions.world_to_markers(self.planner.world, stamp, self.config.frame_id))
-        grid = self.planner.map
-        self._map_publisher.publish(occupancy_map_to_msg(
-            grid, self.get_clock().now().nanoseconds, source=str(self.planner.world.source),
-            frame_id=self.config.frame_id))
+        self.create_timer(RATE_PERIOD_S, self._sample_rate, clock=steady)
+        self._publish_world()
+        planner = self.live.planner
+        grid = planner.map
         summary = (f'map {"x".join(map(str, grid.shape))} at {grid.resolution:g} m, margin '
                    f'{grid.margin:g} m, {100 * grid.occupied.mean():.1f}% occupied, built in '
-                   f'{1e3 * self.planner.map_time_s:.1f} ms')
+                   f'{1e3 * planner.map_time_s:.1f} ms')
         self._status_publisher.publish(
-            conversions.idle_status(self.planner.map_time_s, stamp, self.config.frame_id,
+            conversions.idle_status(planner.map_time_s, self._now(), self.config.frame_id,
                                     summary))
         self.get_logger().info(f'{self.config.world_file}: {summary}; kernels ready in '
-                               f'{self.planner.compile_time_s:.2f} s')
+                               f'{planner.compile_time_s:.2f} s')
 
     @staticmethod
     def _build_planner(config: PlannerConfig) -> Planner:
         if not config.world_file:
-            raise ConfigError('parameter world_file: required (a world JSON file, e.g. '
-                              'config/worlds/default.json)')
+            raise ConfigError('parameter world_file: required (a world JSON file or a shipped '
+                              "world's name, e.g. default)")
         try:
             return Planner.from_config(config)
         except WorldFileError as error:
@@ -88,12 +118,45 @@ class PlannerNode(Node):
     def _now(self):
         return self.get_clock().now().to_msg()
 
-    # -- goals: the start is the next /odom ------------------------------------------------
-    #
-    # /odom runs at the control rate, and every subscriber of it costs the lock-step loop of sim
-    # and controller a delivery per step (measured: a real-time factor of 4.5 fell to 3.9 with one
-    # more). The planner needs it only for the start of a plan, so it subscribes when a goal comes
-    # and unsubscribes once the next odometry arrived (or did not within odometry_timeout_s).
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _sample_rate(self) -> None:
+        self.rate.sample(time.monotonic(), self._now_ns() * 1e-9)
+
+    # -- the world ------------------------------------------------------------------------------
+
+    def _publish_world(self) -> None:
+        planner, stamp = self.live.planner, self._now()
+        self._marker_publisher.publish(
+            conversions.world_to_markers(planner.world, stamp, self.config.frame_id))
+        self._map_publisher.publish(occupancy_map_to_msg(
+            planner.map, self._now_ns(), self.live.version, str(planner.world.source),
+            self.config.frame_id, planner.world.blocks))
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        try:
+            update = world_update_from_msg(msg, self.config.frame_id)
+            changed = self.live.apply(update)
+        except WorldUpdateError as error:
+            self._fail(PlanningErrorCode.INVALID_UPDATE, f'world update refused: {error}',
+                       None, None)
+            return
+        self._publish_world()
+        self.get_logger().info(f'world update {self.live.version}: {update.describe()} '
+                               f'({len(changed)} blocks, map updated in '
+                               f'{1e3 * self.live.update_time_s:.1f} ms)')
+        if self.goal is None:
+            self._status_publisher.publish(conversions.idle_status(
+                self.live.planner.map_time_s, self._now(), self.config.frame_id,
+                f'world update applied: {update.describe()}', self.live.version))
+            return
+        now_s = self._now_ns() * 1e-9
+        hit = self.live.first_collision(self.schedule, now_s)
+        if self.blocked or hit is not None:
+            self._replan(self.goal, Trigger.MAP)
+
+    # -- goals ----------------------------------------------------------------------------------
 
     def _on_goal(self, msg: PoseStamped) -> None:
         goal = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
@@ -102,13 +165,88 @@ class PlannerNode(Node):
         except PlanningError as error:
             self._fail(error.code, error.message, None, goal)
             return
-        self._pending_goal = goal
+        self._replan(goal, Trigger.GOAL)
+
+    def _replan(self, goal, trigger: Trigger, attempt: int = 1) -> None:
+        """Plan `goal` from the reference at a new switch time (from the next /odom when no
+        trajectory is in force yet)."""
+        now_ns = self._now_ns()
+        request = PlanRequest(goal, trigger, switch_time_ns(
+            now_ns, self.config.latency_budget_s, self.rate.rate, attempt), attempt)
+        reference = self.schedule.reference_at(request.switch_time_ns * 1e-9)
+        if reference is None:
+            self._wait_for_odometry(request)
+            return
+        self._plan(request, np.array(reference.position))
+
+    def _plan(self, request: PlanRequest, start) -> None:
+        frame_id = self.config.frame_id
+        planner = self.live.planner
+        self._status_publisher.publish(conversions.planning_status(
+            start, request, planner.map_time_s, self._now(), frame_id, self.live.version))
+        try:
+            plan = self.live.plan(start, request.goal)
+        except PlanningError as error:
+            self._refuse(request, start, error)
+            return
+        except Exception as error:  # the node must survive any request, and say why
+            self.get_logger().error(traceback.format_exc())
+            self._fail(PlanningErrorCode.INTERNAL, f'internal error: {error!r}', start,
+                       request.goal, request)
+            return
+        self.goal, self.blocked, self.request = request.goal, False, request
+        stamp = nanoseconds_to_stamp(request.switch_time_ns)
+        self._grid_path_publisher.publish(
+            conversions.path_to_msg(plan.result.path, stamp, frame_id))
+        self._path_publisher.publish(conversions.path_to_msg(plan.result.waypoints, stamp,
+                                                             frame_id))
+        self._status_publisher.publish(conversions.status_from_result(
+            plan, request, self._now(), frame_id, self.live.version))
+        self.get_logger().info(
+            f'planned ({request.trigger.name.lower()}, attempt {request.attempt}): '
+            f'{plan.result.num_waypoints} waypoints, {plan.result.waypoints_length_m:.2f} m, '
+            f'{1e3 * plan.result.planning_time_s:.1f} ms, switching at '
+            f'{request.switch_time_ns * 1e-9:.3f} s')
+
+    def _in_flight(self, goal) -> bool:
+        return self.flown_goal is not None and np.array_equal(goal, self.flown_goal)
+
+    def _refuse(self, request: PlanRequest, start, error: PlanningError) -> None:
+        """A goal that cannot be flown: a new one is refused and the flight goes on; for the
+        goal in flight (a map change) no path remains, so the vehicle stops."""
+        if not self._in_flight(request.goal) or error.code not in GOAL_ERRORS:
+            self._fail(error.code, error.message, start, request.goal, request)
+            return
+        self.request, self.blocked = request, True
+        self._stop(request)
+        self._fail(error.code, f'no path remains to the goal: braking to a hover ({error})',
+                   start, request.goal, request, blocked=True)
+
+    def _stop(self, request: PlanRequest) -> None:
+        """Ask the trajectory server to brake along the trajectory in force: an empty path."""
+        self._path_publisher.publish(conversions.path_to_msg(
+            np.empty((0, 3)), nanoseconds_to_stamp(request.switch_time_ns),
+            self.config.frame_id))
+
+    def _fail(self, code, message: str, start, goal, request=None, blocked=False) -> None:
+        log = self.get_logger().error if blocked else self.get_logger().warning
+        log(f'planning failed ({PlanningErrorCode(code).name}): {message}')
+        self._status_publisher.publish(conversions.status_from_error(
+            code, message, start, goal, self.live.planner.map_time_s, self._now(),
+            self.config.frame_id, request, self.live.version, blocked))
+
+    # -- the start before any trajectory: the next /odom -----------------------------------------
+    #
+    # /odom runs at the control rate, and every subscriber of it costs the lock-step loop of sim
+    # and controller a delivery per step, so the planner subscribes only while a goal waits.
+
+    def _wait_for_odometry(self, request: PlanRequest) -> None:
+        self._waiting_goal = request
         if self._odometry is None:
             self._odometry = self.create_subscription(Odometry, names.ODOM, self._on_odometry,
                                                       STREAM, raw=True)
             self._odometry_deadline = self.create_timer(
-                self.config.odometry_timeout_s, self._on_odometry_timeout,
-                clock=RosClock(clock_type=ClockType.STEADY_TIME))
+                self.config.odometry_timeout_s, self._on_odometry_timeout, clock=self._steady)
 
     def _stop_listening(self) -> None:
         self.destroy_subscription(self._odometry)
@@ -116,30 +254,82 @@ class PlannerNode(Node):
         self._odometry = self._odometry_deadline = None
 
     def _on_odometry(self, data: bytes) -> None:
-        if self._pending_goal is None:
+        if self._waiting_goal is None:
             return
-        goal, self._pending_goal = self._pending_goal, None
+        waiting, self._waiting_goal = self._waiting_goal, None
         self._stop_listening()
         try:
             start = np.array(decode_odometry(data, self.config.frame_id).position)
         except OdometryError as error:
             self._fail(PlanningErrorCode.NO_ODOMETRY,
-                       f'{names.ODOM} cannot give the start: {error}', None, goal)
+                       f'{names.ODOM} cannot give the start: {error}', None, waiting.goal,
+                       waiting)
             return
-        result = self._plan(start, goal)
-        if result is not None:
-            stamp = self._now()
-            self._grid_path_publisher.publish(
-                conversions.path_to_msg(result.path, stamp, self.config.frame_id))
-            self._path_publisher.publish(
-                conversions.path_to_msg(result.waypoints, stamp, self.config.frame_id))
+        # The switch time counts from now: the wait for /odom is not the plan's.
+        self._plan(PlanRequest(waiting.goal, waiting.trigger, switch_time_ns(
+            self._now_ns(), self.config.latency_budget_s, self.rate.rate, waiting.attempt),
+            waiting.attempt), start)
 
     def _on_odometry_timeout(self) -> None:
-        goal, self._pending_goal = self._pending_goal, None
+        waiting, self._waiting_goal = self._waiting_goal, None
         self._stop_listening()
         self._fail(PlanningErrorCode.NO_ODOMETRY,
                    f'no {names.ODOM} within {self.config.odometry_timeout_s:g} s: the start of '
-                   'a plan is the next odometry position', None, goal)
+                   'a plan is the next odometry position', None,
+                   None if waiting is None else waiting.goal, waiting)
+
+    # -- what the graph flies ---------------------------------------------------------------
+
+    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
+        try:
+            trajectory = trajectory_from_msg(msg)
+        except TrajectoryMessageError as error:
+            self.get_logger().warning(f'ignored a trajectory: {error}')
+            return
+        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
+        self.schedule.add(trajectory, stamp_ns * 1e-9, stamp_ns)
+        self.schedule.forget_before(self._now_ns() * 1e-9)
+        if self.request is not None and stamp_ns == self.request.switch_time_ns:
+            self.flown_goal = self.request.goal
+
+    def _on_control_status(self, msg: ControlStatus) -> None:
+        if msg.dropped_trajectories == self._dropped:
+            return
+        self._dropped = msg.dropped_trajectories
+        dropped = stamp_to_nanoseconds(msg.last_dropped_stamp)
+        self.schedule.remove(dropped)
+        self._retry_if_mine(dropped, f'the controller dropped it: {msg.message}')
+
+    def _on_trajectory_status(self, msg: TrajectoryStatus) -> None:
+        if msg.state != TrajectoryStatus.FAILED or self.request is None:
+            return
+        switch = stamp_to_nanoseconds(msg.switch_time)
+        if msg.error_code == TrajectoryStatus.ERROR_LATE:
+            self._retry_if_mine(switch, msg.message)
+        elif switch != self.request.switch_time_ns:
+            return
+        elif not self._in_flight(self.request.goal):
+            self.goal = self.flown_goal  # the new goal cannot be flown: the old one goes on
+        elif self.request.trigger is Trigger.MAP:
+            # The way around a new obstacle cannot be flown: stop short of it instead.
+            self.blocked = True
+            self._stop(self.request)
+            self._fail(PlanningErrorCode.UNREACHABLE, f'the replan around the changed map '
+                       f'failed ({msg.message}): braking to a hover', None, self.request.goal,
+                       self.request, blocked=True)
+
+    def _retry_if_mine(self, switch_time_ns: int, why: str) -> None:
+        request = self.request
+        if request is None or switch_time_ns != request.switch_time_ns:
+            return
+        if request.attempt < self.config.max_attempts:
+            self._replan(request.goal, Trigger.RETRY, request.attempt + 1)
+        else:
+            self._fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
+                       f'time ({why}): the trajectory in force goes on', None, request.goal,
+                       request)
+
+    # -- GetPlan ----------------------------------------------------------------------------
 
     def _on_plan_request(self, request, response):
         response.plan.header.frame_id = self.config.frame_id
@@ -150,38 +340,17 @@ class PlannerNode(Node):
         except PlanningError as error:
             self._fail(error.code, error.message, None, None)
             return response
-        result = self._plan(start, goal)
-        if result is not None:
-            response.plan = conversions.path_to_msg(result.waypoints, self._now(),
-                                                    self.config.frame_id)
-        return response
-
-    def _plan(self, start, goal):
-        """The PlanResult (SUCCEEDED published), or None (FAILED published)."""
-        frame_id = self.config.frame_id
-        self._status_publisher.publish(conversions.planning_status(
-            start, goal, self.planner.map_time_s, self._now(), frame_id))
+        query = PlanRequest(goal, Trigger.SERVICE, self._now_ns())
         try:
-            result = self.planner.plan(start, goal)
+            plan = self.live.plan(start, goal)
         except PlanningError as error:
-            self._fail(error.code, error.message, start, goal)
-            return None
-        except Exception as error:  # the node must survive any request, and say why
-            self.get_logger().error(traceback.format_exc())
-            self._fail(PlanningErrorCode.INTERNAL, f'internal error: {error!r}', start, goal)
-            return None
-        self._status_publisher.publish(conversions.status_from_result(result, self._now(),
-                                                                      frame_id))
-        self.get_logger().info(f'planned: {result.num_waypoints} waypoints, '
-                               f'{result.waypoints_length_m:.2f} m, '
-                               f'{1e3 * result.planning_time_s:.1f} ms')
-        return result
-
-    def _fail(self, code, message: str, start, goal) -> None:
-        self.get_logger().warning(f'planning failed ({PlanningErrorCode(code).name}): {message}')
-        self._status_publisher.publish(conversions.status_from_error(
-            code, message, start, goal, self.planner.map_time_s, self._now(),
-            self.config.frame_id))
+            self._fail(error.code, error.message, start, goal, query)
+            return response
+        response.plan = conversions.path_to_msg(plan.result.waypoints, self._now(),
+                                                self.config.frame_id)
+        self._status_publisher.publish(conversions.status_from_result(
+            plan, query, self._now(), self.config.frame_id, self.live.version))
+        return response
 
 
 def main(args=None) -> int:

@@ -6,6 +6,8 @@ dense samples for RViz; TrajectoryResult / TrajectoryError -> quad_msgs/Trajecto
 PolynomialTrajectory message itself is converted by quad_common.trajectories, which the
 controller and the tools share.
 """
+import enum
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
@@ -14,7 +16,8 @@ from quad_msgs.msg import TrajectoryStatus
 
 from quad_common.arrays import as_double_array
 from quad_common.names import MAP_FRAME, PLANNED_PATH
-from quad_common.stamps import NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.stamps import (NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, set_stamp,
+                                stamp_to_nanoseconds)
 from quad_model.polynomial import PiecewisePolynomial
 from quad_model.rotations import quaternion_from_yaw
 from quad_trajectory.builder import TrajectoryResult
@@ -66,12 +69,31 @@ def path_from_trajectory(trajectory: PiecewisePolynomial, start: Time, time_step
 
 # -- out: status ----------------------------------------------------------------------------------
 
-def _status(state: int, stamp: Time, frame_id: str, message: str) -> TrajectoryStatus:
+class Kind(enum.IntEnum):
+    """What a build is; the values are TrajectoryStatus's KIND_*."""
+
+    PLAN = 0   # through the planner's waypoints
+    HOLD = 1   # to one point, held (a goal at the current position)
+    STOP = 2   # a stop along the trajectory in force (an empty path: no path remains)
+
+
+def path_kind(waypoints: np.ndarray, merge_distance: float) -> Kind:
+    """STOP for no waypoints, HOLD when they all lie within `merge_distance` of the first."""
+    if waypoints.shape[0] == 0:
+        return Kind.STOP
+    spread = np.linalg.norm(waypoints - waypoints[0], axis=1).max()
+    return Kind.HOLD if spread < merge_distance else Kind.PLAN
+
+
+def _status(state: int, stamp: Time, frame_id: str, message: str, switch_time_ns: int = 0,
+            kind: Kind = Kind.PLAN) -> TrajectoryStatus:
     msg = TrajectoryStatus()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.state = state
     msg.message = message
+    msg.kind = int(kind)
+    set_stamp(msg.switch_time, switch_time_ns)
     return msg
 
 
@@ -79,20 +101,23 @@ def idle_status(stamp: Time, frame_id: str = MAP_FRAME) -> TrajectoryStatus:
     return _status(TrajectoryStatus.IDLE, stamp, frame_id, f'waiting for {PLANNED_PATH}')
 
 
-def building_status(num_waypoints: int, stamp: Time, frame_id: str = MAP_FRAME
-                    ) -> TrajectoryStatus:
-    msg = _status(TrajectoryStatus.BUILDING, stamp, frame_id,
-                  f'smoothing a path of {num_waypoints} waypoints')
+def building_status(num_waypoints: int, stamp: Time, switch_time_ns: int, kind: Kind,
+                    frame_id: str = MAP_FRAME) -> TrajectoryStatus:
+    what = {Kind.PLAN: f'smoothing a path of {num_waypoints} waypoints',
+            Kind.HOLD: 'holding a point', Kind.STOP: 'stopping along the trajectory in force'}
+    msg = _status(TrajectoryStatus.BUILDING, stamp, frame_id, what[kind], switch_time_ns, kind)
     msg.num_waypoints = num_waypoints
     return msg
 
 
-def status_from_result(result: TrajectoryResult, stamp: Time, frame_id: str = MAP_FRAME
-                       ) -> TrajectoryStatus:
+def status_from_result(result: TrajectoryResult, stamp: Time, switch_time_ns: int = 0,
+                       kind: Kind = Kind.PLAN, frame_id: str = MAP_FRAME,
+                       note: str = '') -> TrajectoryStatus:
     """SUCCEEDED with every figure of the build (costs of the final, stretched trajectory)."""
     msg = _status(TrajectoryStatus.SUCCEEDED, stamp, frame_id,
-                  f'{result.num_waypoints} waypoints, {result.total_time_s:.2f} s, built in '
-                  f'{1e3 * result.solve_time_s:.1f} ms')
+                  f'{kind.name.lower()}: {result.num_waypoints} waypoints, '
+                  f'{result.total_time_s:.2f} s, built in {1e3 * result.solve_time_s:.1f} ms'
+                  + (f'; {note}' if note else ''), switch_time_ns, kind)
     msg.error_code = TrajectoryStatus.ERROR_NONE
     msg.num_waypoints = result.num_waypoints
     msg.total_time_s = result.total_time_s
@@ -113,9 +138,10 @@ def status_from_result(result: TrajectoryResult, stamp: Time, frame_id: str = MA
 
 
 def status_from_error(code: TrajectoryErrorCode, message: str, num_waypoints: int,
-                      stamp: Time, frame_id: str = MAP_FRAME) -> TrajectoryStatus:
+                      stamp: Time, switch_time_ns: int = 0, kind: Kind = Kind.PLAN,
+                      frame_id: str = MAP_FRAME) -> TrajectoryStatus:
     """FAILED with the error code and message; nothing was published on /trajectory."""
-    msg = _status(TrajectoryStatus.FAILED, stamp, frame_id, message)
+    msg = _status(TrajectoryStatus.FAILED, stamp, frame_id, message, switch_time_ns, kind)
     msg.error_code = int(code)
     msg.num_waypoints = num_waypoints
     return msg

@@ -1,37 +1,53 @@
 """quad_trajectory node: the planner's waypoints in, a minimum-snap trajectory out.
 
-Subscribes /planned_path (nav_msgs/Path, latched); for every path builds the trajectory
-(quad_trajectory.builder.build_trajectory with TrajectoryConfig, config/trajectory.yaml) and
-publishes, all latched: /trajectory (quad_msgs/PolynomialTrajectory, stamp = start time on the
-node clock, start_delay_s after the build: sim time under use_sim_time), /trajectory_path (dense
-nav_msgs/Path for RViz) and /trajectory/status (IDLE at start-up, BUILDING, then SUCCEEDED with
-the figures or FAILED with the error code; a failed build publishes no trajectory and the node
-waits for the next path). The collision check uses the planner's map (/occupancy_map, latched):
-resolution and margin have one home, the planner. The vehicle limits are those of the `vehicle`
-parameter; when /vehicle_description (the simulator's vehicle) differs, every build fails with
-ERROR_VEHICLE_MISMATCH naming the fields.
+Subscribes /planned_path (nav_msgs/Path, latched). Its stamp is the switch time t_s: the
+trajectory starts from the reference of the trajectories in force at t_s (position, velocity,
+acceleration and jerk, so the controller's reference stays smooth), and /trajectory is stamped
+t_s (an unstamped path starts start_delay_s from now, at rest). A path with no pose asks for a
+stop along the trajectory in force (the planner found no path left); one whose poses all lie
+within merge_distance_m of each other is a point to hold. A trajectory not ready by t_s is not
+published: FAILED with ERROR_LATE, and the one in force goes on. Publishes, all latched:
+/trajectory (quad_msgs/PolynomialTrajectory), /trajectory_path (dense nav_msgs/Path for RViz)
+and /trajectory/status (IDLE, BUILDING, then SUCCEEDED with the figures or FAILED with the error
+code and the switch time it was for).
+
+The collision check uses the planner's map (/occupancy_map, latched, which carries the world's
+blocks) with the /world_updates applied here in stamp order; resolution and margin have one
+home, the planner. The vehicle limits are those of the `vehicle` parameter; when
+/vehicle_description (the simulator's vehicle) differs, every build fails with
+ERROR_VEHICLE_MISMATCH naming the fields. The trajectories in force are those published here,
+less those /control/status reports dropped.
 """
 import traceback
 
+import numpy as np
 from nav_msgs.msg import Path
+from quad_msgs.msg import ControlStatus
 from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
-from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
-from rclpy.duration import Duration
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus, WorldUpdate
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from quad_common import names
 from quad_common.node_main import run_node
-from quad_common.occupancy_maps import OccupancyMapMessageError, occupancy_map_from_msg
+from quad_common.occupancy_maps import (OccupancyMapMessageError, occupancy_map_from_msg,
+                                        world_from_msg)
 from quad_common.parameters import declare_parameters
-from quad_common.qos import LATCHED
+from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_to_msg
 from quad_common.vehicle_description import VehicleCheck
+from quad_common.world_updates import world_update_from_msg
+from quad_model.flat_outputs import FlatOutputs
+from quad_model.schedule import TrajectorySchedule
 from quad_model.vehicle import load_vehicle
 from quad_trajectory import conversions
 from quad_trajectory.builder import build_trajectory, warm_up
 from quad_trajectory.config import TrajectoryConfig
+from quad_trajectory.conversions import Kind, path_kind
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
+from quad_trajectory.stopping import build_hold, build_stop
+from quad_world.updates import LiveWorld, WorldUpdateError
 
 
 class TrajectoryNode(Node):
@@ -42,7 +58,11 @@ class TrajectoryNode(Node):
         self.config = declare_parameters(self, TrajectoryConfig)
         self.vehicle = load_vehicle(self.config.vehicle)
         self.vehicle_check = VehicleCheck(self.vehicle)
+        self.schedule = TrajectorySchedule()
         self.occupancy_map = None
+        self.live = None            # LiveWorld of the map's blocks, to apply updates to
+        self.map_version = 0        # world updates the map holds
+        self._dropped = 0
         self._trajectory_publisher = self.create_publisher(PolynomialTrajectory,
                                                            names.TRAJECTORY, LATCHED)
         self._path_publisher = self.create_publisher(Path, names.TRAJECTORY_PATH, LATCHED)
@@ -52,6 +72,10 @@ class TrajectoryNode(Node):
         self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
         if self.config.collision_check:
             self.create_subscription(OccupancyMapMsg, names.OCCUPANCY_MAP, self._on_map, LATCHED)
+            self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
+                                     STREAM)
+        self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
+                                 LATCHED)
         self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
         self._status_publisher.publish(conversions.idle_status(self._now()))
         check = (f'collision check on {names.OCCUPANCY_MAP}' if self.config.collision_check
@@ -62,21 +86,50 @@ class TrajectoryNode(Node):
     def _now(self):
         return self.get_clock().now().to_msg()
 
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    # -- inputs other than paths ----------------------------------------------------------------
+
     def _on_vehicle(self, msg: String) -> None:
         problem = self.vehicle_check.update(msg.data)
         if problem:
             self._fail(TrajectoryErrorCode.VEHICLE_MISMATCH, problem, 0)
 
     def _on_map(self, msg: OccupancyMapMsg) -> None:
+        if self.occupancy_map is not None and msg.version <= self.map_version:
+            return  # the planner's copy of what the updates applied here already made
         try:
-            self.occupancy_map = occupancy_map_from_msg(msg)
+            grid, world = occupancy_map_from_msg(msg), world_from_msg(msg)
         except OccupancyMapMessageError as error:
             self.get_logger().warning(f'ignored an unusable {names.OCCUPANCY_MAP}: {error}')
             return
-        grid = self.occupancy_map
-        self.get_logger().info(f'occupancy map from {msg.source or "the planner"}: '
-                               f'{"x".join(map(str, grid.shape))} at {grid.resolution:g} m, '
-                               f'margin {grid.margin:g} m')
+        self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
+        self.get_logger().info(f'occupancy map from {msg.source or "the planner"} (version '
+                               f'{msg.version}): {"x".join(map(str, grid.shape))} at '
+                               f'{grid.resolution:g} m, margin {grid.margin:g} m')
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        if self.live is None:
+            return  # the map still to come carries the updates
+        try:
+            world, changed = self.live.apply(world_update_from_msg(msg))
+        except WorldUpdateError as error:
+            self.get_logger().warning(f'world update refused: {error}')
+            return
+        self.occupancy_map = self.occupancy_map.updated(world, changed)
+        self.map_version += 1
+
+    def _on_control_status(self, msg: ControlStatus) -> None:
+        if msg.dropped_trajectories == self._dropped:
+            return
+        self._dropped = msg.dropped_trajectories
+        dropped = stamp_to_nanoseconds(msg.last_dropped_stamp)
+        if self.schedule.remove(dropped):
+            self._fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
+                       f'switch time {dropped * 1e-9:.3f} s: {msg.message}', 0, dropped)
+
+    # -- paths ----------------------------------------------------------------------------------
 
     def _check_inputs(self) -> None:
         """TrajectoryError for what stops every build: a vehicle mismatch, no map yet."""
@@ -90,35 +143,94 @@ class TrajectoryNode(Node):
 
     def _on_path(self, msg: Path) -> None:
         count = len(msg.poses)
-        self._status_publisher.publish(conversions.building_status(count, self._now()))
+        switch_ns = stamp_to_nanoseconds(msg.header.stamp)
+        if switch_ns == 0:  # not a plan for a switch time: start after the delay, at rest
+            switch_ns = self._now_ns() + round(self.config.start_delay_s * 1e9)
+        kind = Kind.PLAN
+        self._status_publisher.publish(conversions.building_status(count, self._now(),
+                                                                   switch_ns, kind))
         try:
             self._check_inputs()
             waypoints = conversions.waypoints_from_path(msg)
-            result = build_trajectory(waypoints, self.config, self.occupancy_map, self.vehicle)
+            kind = path_kind(waypoints, self.config.merge_distance_m)
+            result, note = self._build(kind, waypoints, switch_ns * 1e-9)
         except TrajectoryError as error:
-            self._fail(error.code, error.message, count)
+            self._fail(error.code, error.message, count, switch_ns, kind)
             return
         except Exception as error:  # the node must survive any path, and say why
             self.get_logger().error(traceback.format_exc())
-            self._fail(TrajectoryErrorCode.INTERNAL, f'internal error: {error!r}', count)
+            self._fail(TrajectoryErrorCode.INTERNAL, f'internal error: {error!r}', count,
+                       switch_ns, kind)
             return
-        start = (self.get_clock().now() + Duration(seconds=self.config.start_delay_s)).to_msg()
-        self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, start))
-        self._path_publisher.publish(conversions.path_from_trajectory(
-            result.trajectory, start, self.config.path_sample_step_s))
-        self._status_publisher.publish(conversions.status_from_result(result, self._now()))
-        self.get_logger().info(
-            f'trajectory: {result.num_waypoints} waypoints, {result.total_time_s:.2f} s, '
-            f'cost {result.cost_mean:.4g}, {result.iterations} iterations, time scale '
-            f'{result.time_scale:.3f} ({result.binding_limit or "no limit"} binding), '
-            f'{result.repair_rounds} repair rounds, {1e3 * result.solve_time_s:.1f} ms')
+        late_ns = self._now_ns() - switch_ns
+        if late_ns >= 0:
+            self._fail(TrajectoryErrorCode.LATE, f'ready {late_ns * 1e-9:.3f} s after its switch '
+                       f'time (built in {1e3 * result.solve_time_s:.1f} ms): the trajectory in '
+                       'force goes on', count, switch_ns, kind)
+            return
+        self._publish(result, switch_ns, kind, note)
 
-    def _fail(self, code, message: str, num_waypoints: int) -> None:
+    def _build(self, kind: Kind, waypoints: np.ndarray, switch_time: float):
+        """(TrajectoryResult, a note for the status) of one path, from the reference in force."""
+        entry = self.schedule.in_force(switch_time)
+        start = None if entry is None else entry.reference_at(switch_time)
+        grid = self.occupancy_map if self.config.collision_check else None
+        if kind is Kind.STOP:
+            if entry is None:
+                raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                                      'a stop (a path with no pose) with no trajectory in force')
+            result, plan = build_stop(entry, switch_time, self.config, grid, self.vehicle,
+                                      self._escape_radius(start.position, None))
+            note = (f'stopping after {plan.distance_m:.2f} m'
+                    + ('' if plan.distance_m >= plan.braking_distance_m else
+                       f', short of an obstacle (open-space braking: '
+                       f'{plan.braking_distance_m:.2f} m)'))
+            return result, note
+        if kind is Kind.HOLD:
+            return build_hold(start if start is not None else FlatOutputs.hover(waypoints[-1]),
+                              waypoints[-1], self.config, grid, self.vehicle), ''
+        if start is not None:
+            waypoints[0] = start.position
+        escape = self._escape_radius(waypoints[0], waypoints[1])
+        derivatives = {} if start is None else dict(
+            start_velocity=start.velocity, start_acceleration=start.acceleration,
+            start_jerk=start.jerk)
+        result = build_trajectory(waypoints, self.config, grid, self.vehicle,
+                                  escape_radius=escape, **derivatives)
+        return result, ('leaving the margin from a start inside it' if escape else '')
+
+    def _escape_radius(self, start, next_point) -> float:
+        """[m] how far a start inside the inflated margin may cross occupied voxels on its way
+        out: to the next waypoint (the free voxel the planner searched from), and a voxel."""
+        grid = self.occupancy_map
+        if grid is None or not self.config.collision_check or not grid.is_occupied(start)[0]:
+            return 0.0
+        reach = grid.margin if next_point is None else float(np.linalg.norm(
+            np.asarray(next_point) - np.asarray(start)))
+        return reach + grid.resolution
+
+    def _publish(self, result, switch_ns: int, kind: Kind, note: str) -> None:
+        stamp = nanoseconds_to_stamp(switch_ns)
+        self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, stamp))
+        self.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
+        self.schedule.forget_before(self._now_ns() * 1e-9)
+        self._path_publisher.publish(conversions.path_from_trajectory(
+            result.trajectory, stamp, self.config.path_sample_step_s))
+        self._status_publisher.publish(conversions.status_from_result(
+            result, self._now(), switch_ns, kind, note=note))
+        self.get_logger().info(
+            f'{kind.name.lower()}: {result.num_waypoints} waypoints, {result.total_time_s:.2f} '
+            f's from {switch_ns * 1e-9:.3f} s, cost {result.cost_mean:.4g}, '
+            f'{result.iterations} iterations, time scale {result.time_scale:.3f} '
+            f'({result.binding_limit or "no limit"} binding), {result.repair_rounds} repair '
+            f'rounds, {1e3 * result.solve_time_s:.1f} ms' + (f'; {note}' if note else ''))
+
+    def _fail(self, code, message: str, num_waypoints: int, switch_ns: int = 0,
+              kind: Kind = Kind.PLAN) -> None:
         self.get_logger().warning(
             f'trajectory failed ({TrajectoryErrorCode(code).name}): {message}')
-        self._status_publisher.publish(conversions.status_from_error(code, message,
-                                                                     num_waypoints,
-                                                                     self._now()))
+        self._status_publisher.publish(conversions.status_from_error(
+            code, message, num_waypoints, self._now(), switch_ns, kind))
 
 
 def main(args=None) -> int:

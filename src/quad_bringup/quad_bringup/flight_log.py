@@ -1,0 +1,141 @@
+"""What a mission did, as the orchestrator saw it (no rclpy): its goals, its scripted events, the
+replans of the graph and the trajectories in force, in the form the report writes them.
+
+The monitor fills these from the graph's status topics; they never trust a message further than
+its fields checked here, so that any message another node puts on the graph leaves the record
+intact.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import typing
+
+import numpy as np
+
+from quad_model.polynomial import PiecewisePolynomial
+from quad_model.schedule import TrajectorySchedule
+
+
+class Outcome(str, enum.Enum):
+    """What became of a goal."""
+
+    PENDING = 'pending'      # queued, or sent and not yet answered
+    FLYING = 'flying'        # planned: the graph flies it
+    REACHED = 'reached'      # the vehicle settled at it
+    REFUSED = 'refused'      # the planner or the trajectory server refused it (see reason)
+    REPLACED = 'replaced'    # a newer goal took over before it was reached
+    BLOCKED = 'blocked'      # no path remained: the vehicle braked to a hover
+
+
+@dataclasses.dataclass
+class GoalRecord:
+    position: np.ndarray
+    """[m] (3,)"""
+    source: str
+    """'mission' (--goal, the world file), 'event' (the world file's events) or 'graph'"""
+    sent_ns: typing.Optional[int] = None
+    """[ns] sim time quad-fly sent it, or the planner first answered it"""
+    outcome: Outcome = Outcome.PENDING
+    reason: str = ''
+    reached_ns: typing.Optional[int] = None
+
+    def matches(self, position) -> bool:
+        return bool(np.allclose(self.position, position, rtol=0.0, atol=1e-9))
+
+    def as_dict(self) -> dict:
+        return {'position': [round(float(v), 6) for v in self.position], 'source': self.source,
+                'sent_time_s': _seconds(self.sent_ns), 'outcome': self.outcome.value,
+                'reason': self.reason, 'reached_time_s': _seconds(self.reached_ns)}
+
+
+@dataclasses.dataclass
+class EventRecord:
+    index: int
+    time_s: float
+    description: str
+    published_ns: typing.Optional[int] = None
+    outcome: str = 'pending'
+    """'pending', 'applied', or 'refused: <why>' (the planner's reason)"""
+
+    def as_dict(self) -> dict:
+        return {'index': self.index, 'time_s': self.time_s, 'description': self.description,
+                'published_time_s': _seconds(self.published_ns), 'outcome': self.outcome}
+
+
+@dataclasses.dataclass
+class ReplanRecord:
+    """One plan the graph flew or tried to, from its trigger to the trajectory in force."""
+
+    trigger: str
+    """'goal', 'map', 'retry'"""
+    trigger_ns: int
+    """[ns] sim time of the trigger (when quad-fly published it, or the planner answered)"""
+    trigger_wall_s: float
+    """[s] time.monotonic() of the trigger"""
+    switch_ns: int
+    """[ns] the switch time t_s, the plan's identity across the graph"""
+    attempt: int = 1
+    search_s: float = 0.0
+    """[s] wall time of the planner's search and pruning"""
+    build_s: typing.Optional[float] = None
+    """[s] wall time of the trajectory build"""
+    in_force_wall_s: typing.Optional[float] = None
+    outcome: str = 'planned'
+    """'planned', 'in force', or why not ('late: ...', 'failed: ...')"""
+
+    @property
+    def latency_s(self) -> typing.Optional[float]:
+        """[s] wall time from the trigger to the trajectory in force at the controller."""
+        return None if self.in_force_wall_s is None else self.in_force_wall_s - self.trigger_wall_s
+
+    def as_dict(self) -> dict:
+        return {'trigger': self.trigger, 'sim_time_s': _seconds(self.trigger_ns),
+                'switch_time_s': _seconds(self.switch_ns), 'attempt': self.attempt,
+                'latency_s': self.latency_s,
+                'planning_time_s': None if self.build_s is None else self.search_s + self.build_s,
+                'outcome': self.outcome}
+
+
+class FlownTrajectories:
+    """Every /trajectory the graph published, keyed by its stamp (the switch time), with the
+    start the controller used and whether it dropped it: the reference that was flown."""
+
+    def __init__(self):
+        self._received: dict = {}   # stamp -> trajectory, in arrival order
+        self.starts: dict = {}      # stamp -> [s] the start the controller reported using
+        self.dropped: set = set()
+
+    def __len__(self) -> int:
+        return len(self._received)
+
+    def add(self, stamp_ns: int, trajectory: PiecewisePolynomial) -> None:
+        self._received[stamp_ns] = trajectory
+
+    def schedule(self) -> TrajectorySchedule:
+        """The trajectories in force, as the controller scheduled them."""
+        schedule = TrajectorySchedule()
+        for stamp_ns, trajectory in self._received.items():
+            if stamp_ns in self.dropped:
+                continue
+            start = self.starts.get(stamp_ns, stamp_ns * 1e-9)
+            schedule.add(trajectory, start, stamp_ns)
+        return schedule
+
+    def latest(self):
+        """The last ScheduledTrajectory in force, or None."""
+        return self.schedule().latest
+
+    def in_force(self) -> list:
+        """(trajectory, start [s], end of its time in force [s]) for each one flown."""
+        entries = list(self.schedule())
+        spans = []
+        for index, entry in enumerate(entries):
+            until = entries[index + 1].start_time if index + 1 < len(entries) else math.inf
+            spans.append((entry.trajectory, entry.start_time, min(until, entry.end_time)))
+        return spans
+
+
+def _seconds(nanoseconds) -> typing.Optional[float]:
+    return None if nanoseconds is None else nanoseconds * 1e-9
