@@ -2,8 +2,8 @@
 # (rotorpy/vehicles/crazyflie_params.py, which cites Forster 2015 "System Identification of the
 # Crazyflie 2.0 Nano Quadrocopter" for k_eta and k_m, and Eschmann et al. 2024 for motor delays).
 # Differences from 'meam620': X layout, arm 0.043 m, a ten times larger yaw-moment coefficient,
-# a motor time constant. Fields of quad_model.vehicle.VehicleParams, SI units; gravity is its
-# default (9.81 m/s^2, rotorpy's Multirotor.g).
+# a motor time constant, rotor aerodynamics. Fields of quad_model.vehicle.VehicleParams, SI
+# units; gravity is its default (9.81 m/s^2, rotorpy's Multirotor.g).
 mass: 0.03                  # [kg] 'mass'
 inertia_xx: 1.43e-5         # [kg m^2] 'Ixx' (rotorpy's products of inertia are 0)
 inertia_yy: 1.43e-5         # [kg m^2] 'Iyy'
@@ -17,9 +17,13 @@ rotor_speed_max: 2500.0     # [rad/s] 'rotor_speed_max'
 # 'rotor_directions' [1, -1, 1, -1] (+1: reaction moment about +z): VehicleParams' 'x' layout.
 rotor_layout: x
 motor_time_constant: 0.072  # [s] 'tau_m' (used when the simulator's motor_lag is on)
-# rotorpy has no linear frame drag (its parasitic c_Dx/y/z are quadratic and 0); its rotor drag
-# H = -w_i K v per rotor, K = diag(k_d, k_d, k_z), k_d = 10.2506e-07, k_z = 7.553e-07 kg/rad, is
-# linearised here at the hover speed w_h = 1788.55 rad/s over 4 rotors: c = 4 k w_h.
-# Used only when the simulator's drag is on.
-drag_coefficient_xy: 7.333e-3   # [N/(m/s)] 4 * 10.2506e-07 * 1788.55
-drag_coefficient_z: 5.404e-3    # [N/(m/s)] 4 * 7.553e-07 * 1788.55
+# Aerodynamics (rotorpy's Multirotor model, used when the simulator's drag option is on): per
+# rotor i with speed w_i and hub velocity u_i relative to the air (body frame), the rotor drag
+# (H force) and induced inflow H_i = -w_i diag(k_d, k_d, k_z) u_i act at the hub; the frame's
+# parasitic drag -|u| diag(c_D) u at the centre of mass. Values 'k_d', 'k_z' (rotorpy, which
+# cites Forster 2015 for the Crazyflie's rotor drag); rotorpy's c_Dx/y/z and its translational
+# lift k_h and flapping k_flap are 0 for the Crazyflie.
+rotor_drag_coefficient: 10.2506e-07      # [kg/rad] 'k_d'
+induced_inflow_coefficient: 7.553e-07    # [kg/rad] 'k_z'
+frame_drag_coefficient_xy: 0.0           # [kg/m] 'c_Dx', 'c_Dy'
+frame_drag_coefficient_z: 0.0            # [kg/m] 'c_Dz'

@@ -15,5 +15,7 @@ rotor_speed_max: 2500.0     # [rad/s] flightsim 'rotor_speed_max'
 rotor_layout: plus          # seed eq. (10): rotors on +x, +y, -x, -y; spins CW, CCW, CW, CCW
 # flightsim has no motor model and no frame drag: the rotors reach their command at once.
 motor_time_constant: 0.0    # [s]
-drag_coefficient_xy: 0.0    # [N/(m/s)]
-drag_coefficient_z: 0.0     # [N/(m/s)]
+rotor_drag_coefficient: 0.0       # [kg/rad]
+induced_inflow_coefficient: 0.0   # [kg/rad]
+frame_drag_coefficient_xy: 0.0    # [kg/m]
+frame_drag_coefficient_z: 0.0     # [kg/m]

@@ -24,7 +24,7 @@ def test_the_meam620_preset_is_the_seeds_flightsim_crazyflie():
                                                                   2.89e-5)
     assert (p.arm_length, p.thrust_coefficient, p.moment_coefficient) == (0.046, 2.3e-8, 7.8e-11)
     assert (p.rotor_speed_min, p.rotor_speed_max, p.rotor_layout) == (0.0, 2500.0, 'plus')
-    assert (p.motor_time_constant, p.drag_coefficient_xy, p.drag_coefficient_z) == (0, 0, 0)
+    assert p.motor_time_constant == 0 and not p.has_aerodynamics
     assert p.gravity == 9.81
 
 
@@ -34,6 +34,9 @@ def test_the_crazyflie_preset_holds_rotorpys_crazyflie():
     assert (params.mass, params.arm_length) == (0.03, 0.043)
     assert (params.thrust_coefficient, params.moment_coefficient) == (2.3e-08, 7.8e-10)
     assert params.motor_time_constant == 0.072 and params.rotor_layout == 'x'
+    assert (params.rotor_drag_coefficient, params.induced_inflow_coefficient) == (10.2506e-07,
+                                                                                 7.553e-07)
+    assert (params.frame_drag_coefficient_xy, params.frame_drag_coefficient_z) == (0.0, 0.0)
     d = 0.043 * 0.70710678118
     rotorpy_positions = [[d, d, 0], [d, -d, 0], [-d, -d, 0], [-d, d, 0]]  # r1..r4
     assert params.rotor_positions == pytest.approx(np.array(rotorpy_positions), abs=1e-12)

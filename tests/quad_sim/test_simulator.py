@@ -198,17 +198,33 @@ def test_motor_lag_delays_the_climb():
     assert run(lagged, climb, 0.2).position[2] < run(instant, climb, 0.2).position[2]
 
 
-def test_linear_drag_decays_horizontal_speed_exponentially():
+def test_frame_drag_is_quadratic_and_gives_the_terminal_speed():
     import dataclasses
-    params = dataclasses.replace(PARAMS, drag_coefficient_xy=0.01, drag_coefficient_z=0.02)
+    params = dataclasses.replace(PARAMS, frame_drag_coefficient_z=0.002)
+    # Falling with the rotors off tends to the terminal speed sqrt(m g / c_z).
+    sim = simulator(params, SimulatorConfig(ground=False, drag=True), position=[0, 0, 100])
+    state = run(sim, [0.0] * 4, 20.0)
+    assert state.velocity[2] == pytest.approx(-math.sqrt(params.weight / 0.002), rel=1e-8)
+
+
+def test_rotor_drag_brakes_a_hovering_vehicle_and_the_wind_pushes_it():
+    import dataclasses
+    params = dataclasses.replace(PARAMS, rotor_drag_coefficient=1e-6)
+    hover = [params.hover_rotor_speed] * 4
+    # H = -4 w k_d v: a horizontal speed decays at the rate 4 w k_d / m (level, no tilt yet).
     sim = simulator(params, SimulatorConfig(ground=False, drag=True), position=[0, 0, 2],
                     velocity=[1.0, 0.0, 0.0])
-    state = run(sim, [params.hover_rotor_speed] * 4, 1.0)
-    assert state.velocity[0] == pytest.approx(math.exp(-0.01 / params.mass), rel=1e-9)
-    # Falling with the rotors off tends to the terminal speed m g / c_z.
-    sim = simulator(params, SimulatorConfig(ground=False, drag=True), position=[0, 0, 100])
-    state = run(sim, [0.0] * 4, 30.0)  # 20 time constants m / c_z
-    assert state.velocity[2] == pytest.approx(-params.weight / 0.02, rel=1e-8)
+    sim.step(hover, 0.001)
+    rate = 4 * params.hover_rotor_speed * 1e-6 / params.mass
+    assert sim.state.velocity[0] == pytest.approx(math.exp(-rate * 0.001), rel=1e-6)
+    # At rest in a wind the same force acts along the wind: -H(v - wind) = +H(wind).
+    calm = simulator(params, SimulatorConfig(ground=False, drag=True), position=[0, 0, 2])
+    derivative = calm.state_derivative(hover, wind=(0.0, -2.0, 0.0))
+    assert derivative[3:6] == pytest.approx([0.0, -2.0 * rate, 0.0], abs=1e-12)
+    off = simulator(params, SimulatorConfig(ground=False, drag=False), position=[0, 0, 2])
+    assert off.state_derivative(hover, wind=(0.0, -2.0, 0.0))[3:6] == pytest.approx(0, abs=1e-12)
+    with pytest.raises(SimulatorError, match='wind must be 3 numbers'):
+        calm.step(hover, 0.01, wind=(1.0, 2.0))
 
 
 def test_a_vehicle_without_lag_or_drag_flies_the_same_with_the_options_on_or_off():

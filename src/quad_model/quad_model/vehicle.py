@@ -4,7 +4,8 @@ presets and its description (pure: no ROS).
 Presets are the YAML files of config/vehicles/, each value with its unit and source:
 - 'meam620': the MEAM 620 flightsim Crazyflie 2.0 that the seed paper used (plus layout, no motor
   model, no drag): ideal, the default, so that the seed can be reproduced;
-- 'crazyflie': the Crazyflie 2.x as rotorpy models it (system-identified: X layout, motor lag).
+- 'crazyflie': the Crazyflie 2.x as rotorpy models it (system-identified: X layout, motor lag,
+  rotor drag and induced inflow).
 A vehicle is named by a preset or a YAML file of the same fields (`load_vehicle`), so the choice is
 always explicit. Its description (`VehicleParams.description`, YAML of every field) is what the
 simulator publishes on /vehicle_description and the other nodes compare with their own.
@@ -30,14 +31,20 @@ PLUS_LAYOUT = 'plus'
 X_LAYOUT = 'x'
 DEFAULT_VEHICLE = 'meam620'
 """The preset every node and tool uses unless told otherwise."""
+AERODYNAMIC_FIELDS = ('rotor_drag_coefficient', 'induced_inflow_coefficient',
+                      'frame_drag_coefficient_xy', 'frame_drag_coefficient_z')
+"""The VehicleParams fields of the aerodynamic model (0 each: not modelled)."""
 STANDARD_GRAVITY = 9.81
 """[m/s^2] the gravity of the seed's flightsim and of rotorpy's Multirotor."""
 
 
 @dataclasses.dataclass(frozen=True)
 class VehicleParams:
-    """Rigid-body, rotor and motor constants of a quadrotor, SI units. The model terms that a
-    vehicle may lack (motor lag, drag) default to 0: not modelled."""
+    """Rigid-body, rotor, motor and aerodynamic constants of a quadrotor, SI units. The model
+    terms that a vehicle may lack (motor lag, rotor and frame drag) default to 0: not
+    modelled. The aerodynamics are rotorpy's Multirotor model (rotor drag and induced inflow per
+    rotor, quadratic parasitic drag; its translational lift and blade flapping are not
+    modelled); quad_sim.dynamics applies them to the velocity relative to the air (wind)."""
 
     mass: float = required('[kg] total mass')
     inertia_xx: float = required('[kg m^2] principal inertia about body x')
@@ -56,9 +63,18 @@ class VehicleParams:
                                 '[m/s^2] gravitational acceleration, along -z of map')
     motor_time_constant: float = documented(
         0.0, '[s] first-order motor lag of the rotor speeds; 0: none')
-    drag_coefficient_xy: float = documented(
-        0.0, '[N/(m/s)] linear drag along body x and y; 0: none')
-    drag_coefficient_z: float = documented(0.0, '[N/(m/s)] linear drag along body z; 0: none')
+    rotor_drag_coefficient: float = documented(
+        0.0, '[kg/rad] k_d: in-plane rotor drag (H force) of a rotor, -w k_d u_xy, for its '
+             'speed w [rad/s] and its hub velocity u [m/s] relative to the air (body frame); '
+             '0: none')
+    induced_inflow_coefficient: float = documented(
+        0.0, '[kg/rad] k_z: thrust lost to induced inflow, -w k_z u_z, along the rotor axis; '
+             '0: none')
+    frame_drag_coefficient_xy: float = documented(
+        0.0, '[kg/m] c_D: parasitic drag of the frame along body x and y, -|u| c_D u_xy for '
+             'the airspeed u of the centre of mass (body frame); 0: none')
+    frame_drag_coefficient_z: float = documented(
+        0.0, '[kg/m] c_D of the frame along body z, -|u| c_D u_z; 0: none')
     name: str = dataclasses.field(default='', compare=False, metadata={
         'doc': 'the preset or file the vehicle came from (not a constant: not compared)'})
 
@@ -66,7 +82,7 @@ class VehicleParams:
         require_positive(self, 'mass', 'inertia_xx', 'inertia_yy', 'inertia_zz', 'arm_length',
                          'thrust_coefficient', 'moment_coefficient', 'rotor_speed_max', 'gravity')
         require_non_negative(self, 'rotor_speed_min', 'motor_time_constant',
-                             'drag_coefficient_xy', 'drag_coefficient_z')
+                             *AERODYNAMIC_FIELDS)
         require(self.rotor_speed_min < self.rotor_speed_max,
                 'rotor_speed_min must be below rotor_speed_max')
         require_choice(self, 'rotor_layout', (PLUS_LAYOUT, X_LAYOUT))
@@ -102,6 +118,11 @@ class VehicleParams:
         return [f'{f.name}: {getattr(self, f.name)!r} vs {getattr(other, f.name)!r}'
                 for f in dataclasses.fields(self)
                 if f.name != 'name' and getattr(self, f.name) != getattr(other, f.name)]
+
+    @property
+    def has_aerodynamics(self) -> bool:
+        """Whether any rotor or frame drag coefficient is non-zero."""
+        return any(getattr(self, name) > 0 for name in AERODYNAMIC_FIELDS)
 
     @property
     def inertia(self) -> np.ndarray:

@@ -3,9 +3,16 @@
 The seed's equations (7)-(10): rotor thrusts k_F w^2 along body z and reaction moments k_M w^2
 (VehicleParams.mixer), gravity along -z of the world, Newton for the centre of mass, Euler's
 equation J dw/dt = tau - w x J w for the body rates (principal axes: diagonal inertia), and the
-quaternion kinematics dq/dt = q (x) (w, 0) / 2 in ROS order x, y, z, w; optional linear drag
--R D R^T v (D = diag(c_xy, c_xy, c_z)) and first-order rotor lag, solved exactly over a sub-step
-and sampled at the RK4 stage times.
+quaternion kinematics dq/dt = q (x) (w, 0) / 2 in ROS order x, y, z, w; first-order rotor lag,
+solved exactly over a sub-step and sampled at the RK4 stage times.
+
+Aerodynamics (option DRAG, rotorpy's Multirotor model): with u = R^T (v - wind) the body-frame
+airspeed and u_i = u + w x r_i that of rotor hub i, each rotor adds the force
+H_i = -w_i diag(k_d, k_d, k_z) u_i at its hub (rotor drag in the disc plane and the thrust lost
+to induced inflow along its axis), and so the moment r_i x H_i; the frame adds the parasitic
+drag -|u| diag(c_xy, c_xy, c_z) u at the centre of mass. The wind [m/s, world frame] is held over
+a call of `advance` (one control period). `state_derivative` is the right-hand side itself,
+pinned against rotorpy's (tests/quad_sim/test_rotorpy_fixture.py).
 
 Why numba: the state has 13 entries, where a numpy call costs more than its arithmetic and plain
 Python floats still cost ~5 us per RK4 sub-step (measured; benchmarks/sim.py). Compiled (cached
@@ -25,16 +32,20 @@ from quad_model.vehicle import VehicleParams
 
 # Flat rigid-body state: position (3), world velocity (3), quaternion x y z w (4), body rates (3).
 RIGID_BODY_SIZE = 13
+# `state_derivative`: the rigid body's 13 rates, then the 4 rotor accelerations.
+DERIVATIVE_SIZE = RIGID_BODY_SIZE + 4
 
 # Model vector layout (float64): constants of one vehicle and simulator configuration.
 _INVERSE_MASS, _GRAVITY = 0, 1
 _INVERSE_J = 2            # 3 entries: 1 / J_xx, 1 / J_yy, 1 / J_zz
 _GYRO = 5                 # 3 entries: (J_z - J_y) / J_x, (J_x - J_z) / J_y, (J_y - J_x) / J_z
-_DRAG_XY, _DRAG_Z = 8, 9  # drag coefficients / mass [1/s]
+_ROTOR_DRAG, _INFLOW = 8, 9  # k_d, k_z [kg/rad]
 _MIXER = 10               # 16 entries: VehicleParams.mixer, row-major
 _FLOOR = 26               # [m]
 _MOTOR_TAU = 27           # [s]
-MODEL_SIZE = 28
+_FRAME_DRAG_XY, _FRAME_DRAG_Z = 28, 29  # c_D [kg/m]
+_ROTOR_POSITIONS = 30     # 8 entries: x, y [m] of each rotor hub (body frame, z = 0)
+MODEL_SIZE = 38
 
 # Option bits.
 LAG, DRAG, GROUND, BOUNDED = 1, 2, 4, 8
@@ -55,17 +66,21 @@ def model_vector(params: VehicleParams, floor: float) -> np.ndarray:
     model[_GRAVITY] = params.gravity
     model[_INVERSE_J:_INVERSE_J + 3] = (1.0 / jx, 1.0 / jy, 1.0 / jz)
     model[_GYRO:_GYRO + 3] = ((jz - jy) / jx, (jx - jz) / jy, (jy - jx) / jz)
-    model[_DRAG_XY] = params.drag_coefficient_xy / params.mass
-    model[_DRAG_Z] = params.drag_coefficient_z / params.mass
+    model[_ROTOR_DRAG] = params.rotor_drag_coefficient
+    model[_INFLOW] = params.induced_inflow_coefficient
     model[_MIXER:_MIXER + 16] = params.mixer.ravel()
     model[_FLOOR] = floor
     model[_MOTOR_TAU] = params.motor_time_constant
+    model[_FRAME_DRAG_XY] = params.frame_drag_coefficient_xy
+    model[_FRAME_DRAG_Z] = params.frame_drag_coefficient_z
+    model[_ROTOR_POSITIONS:_ROTOR_POSITIONS + 8] = params.rotor_positions[:, 0:2].ravel()
     return model
 
 
 @numba.njit(cache=True)
-def wrench(model, r0, r1, r2, r3):
+def wrench(model, rotors):
     """(collective thrust [N], tau_x, tau_y, tau_z [N m]) of four rotor speeds [rad/s]."""
+    r0, r1, r2, r3 = rotors
     s0, s1, s2, s3 = r0 * r0, r1 * r1, r2 * r2, r3 * r3
     m = _MIXER
     return (model[m] * s0 + model[m + 1] * s1 + model[m + 2] * s2 + model[m + 3] * s3,
@@ -75,23 +90,57 @@ def wrench(model, r0, r1, r2, r3):
 
 
 @numba.njit(cache=True)
-def rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force):
-    """(dv/dt (3), dq/dt (4), dw/dt (3)) at one state under the wrench `force` (4-tuple)."""
-    thrust, tau_x, tau_y, tau_z = force
-    specific_thrust = thrust * model[_INVERSE_MASS]
+def aerodynamic_wrench(model, rotors, ux, uy, uz, wx, wy, wz):
+    """(force (3) [N], moment (3) [N m]) of the rotor and frame drag, body frame, for the
+    body-frame airspeed u [m/s] of the centre of mass and the body rates w [rad/s]."""
+    kd, kz = model[_ROTOR_DRAG], model[_INFLOW]
+    fx = fy = fz = mx = my = mz = 0.0
+    for i in range(4):
+        rx, ry = model[_ROTOR_POSITIONS + 2 * i], model[_ROTOR_POSITIONS + 2 * i + 1]
+        speed = rotors[i]
+        # The hub's airspeed u + w x r (r_z = 0), then H = -w diag(k_d, k_d, k_z) u_hub.
+        hx = -speed * kd * (ux - wz * ry)
+        hy = -speed * kd * (uy + wz * rx)
+        hz = -speed * kz * (uz + wx * ry - wy * rx)
+        fx += hx
+        fy += hy
+        fz += hz
+        mx += ry * hz
+        my -= rx * hz
+        mz += rx * hy - ry * hx
+    airspeed = math.sqrt(ux * ux + uy * uy + uz * uz)
+    fx -= airspeed * model[_FRAME_DRAG_XY] * ux
+    fy -= airspeed * model[_FRAME_DRAG_XY] * uy
+    fz -= airspeed * model[_FRAME_DRAG_Z] * uz
+    return (fx, fy, fz), (mx, my, mz)
+
+
+@numba.njit(cache=True)
+def rates(model, aero, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, rotors, wind):
+    """(dv/dt (3), dq/dt (4), dw/dt (3)) at one state with the rotor speeds `rotors` (4-tuple,
+    rad/s) in the `wind` (3-tuple, m/s, world frame; only felt with `aero`)."""
+    thrust, tau_x, tau_y, tau_z = wrench(model, rotors)
+    inverse_mass = model[_INVERSE_MASS]
     # The columns of R(q): the body axes in the world frame (thrust along the third).
     (xx, xy, xz), (yx, yy, yz), (zx, zy, zz) = _rotation((qx, qy, qz, qw))
-    ax = specific_thrust * zx
-    ay = specific_thrust * zy
-    az = specific_thrust * zz - model[_GRAVITY]
-    if drag:
-        # Body-frame velocity R^T v, scaled per axis, rotated back: -R D R^T v / m.
-        bx = model[_DRAG_XY] * (xx * vx + xy * vy + xz * vz)
-        by = model[_DRAG_XY] * (yx * vx + yy * vy + yz * vz)
-        bz = model[_DRAG_Z] * (zx * vx + zy * vy + zz * vz)
-        ax -= xx * bx + yx * by + zx * bz
-        ay -= xy * bx + yy * by + zy * bz
-        az -= xz * bx + yz * by + zz * bz
+    if aero:
+        # Body-frame airspeed R^T (v - wind); the drag force is rotated back with R.
+        ax, ay, az = vx - wind[0], vy - wind[1], vz - wind[2]
+        force, moment = aerodynamic_wrench(
+            model, rotors, xx * ax + xy * ay + xz * az, yx * ax + yy * ay + yz * az,
+            zx * ax + zy * ay + zz * az, wx, wy, wz)
+        fx, fy, fz = force[0], force[1], force[2] + thrust
+        ax = (xx * fx + yx * fy + zx * fz) * inverse_mass
+        ay = (xy * fx + yy * fy + zy * fz) * inverse_mass
+        az = (xz * fx + yz * fy + zz * fz) * inverse_mass - model[_GRAVITY]
+        tau_x += moment[0]
+        tau_y += moment[1]
+        tau_z += moment[2]
+    else:
+        specific_thrust = thrust * inverse_mass
+        ax = specific_thrust * zx
+        ay = specific_thrust * zy
+        az = specific_thrust * zz - model[_GRAVITY]
     j, g = _INVERSE_J, _GYRO
     return (ax, ay, az,
             0.5 * (qw * wx + qy * wz - qz * wy),
@@ -104,8 +153,31 @@ def rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force):
 
 
 @numba.njit(cache=True)
-def rk4_step(body, model, drag, h, force_start, force_mid, force_end):
-    """Advance `body` by `h` [s] in place; wrenches at the start, middle and end of the step.
+def state_derivative(body, rotors, command, model, options, wind):
+    """The right-hand side at one state: d/dt of the rigid body (13, `body`'s layout) and of the
+    4 actual rotor speeds `rotors` under the (clipped) `command` [rad/s]. With motor lag the
+    rotor rates are (command - rotors) / tau; without, the rotors run at the command (as in
+    `advance`) and their rates are 0. `wind` (3) [m/s], world frame. A new array of
+    DERIVATIVE_SIZE."""
+    out = np.zeros(DERIVATIVE_SIZE)
+    source = rotors if options & LAG else command
+    speeds = (source[0], source[1], source[2], source[3])
+    a = rates(model, (options & DRAG) != 0, body[3], body[4], body[5], body[6], body[7],
+              body[8], body[9], body[10], body[11], body[12], speeds,
+              (wind[0], wind[1], wind[2]))
+    out[0:3] = body[3:6]
+    for i in range(10):
+        out[3 + i] = a[i]
+    if options & LAG:
+        for i in range(4):
+            out[RIGID_BODY_SIZE + i] = (command[i] - rotors[i]) / model[_MOTOR_TAU]
+    return out
+
+
+@numba.njit(cache=True)
+def rk4_step(body, model, aero, h, rotors_start, rotors_mid, rotors_end, wind):
+    """Advance `body` by `h` [s] in place; rotor speeds (4-tuples) at the start, middle and end
+    of the step, `wind` (3-tuple) held.
 
     The quaternion is renormalised afterwards.
     """
@@ -113,19 +185,19 @@ def rk4_step(body, model, drag, h, force_start, force_mid, force_end):
         body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8],
         body[9], body[10], body[11], body[12])
     half = 0.5 * h
-    a1 = rates(model, drag, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, force_start)
+    a1 = rates(model, aero, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz, rotors_start, wind)
     v2x, v2y, v2z = vx + half * a1[0], vy + half * a1[1], vz + half * a1[2]
-    a2 = rates(model, drag, v2x, v2y, v2z,
+    a2 = rates(model, aero, v2x, v2y, v2z,
                qx + half * a1[3], qy + half * a1[4], qz + half * a1[5], qw + half * a1[6],
-               wx + half * a1[7], wy + half * a1[8], wz + half * a1[9], force_mid)
+               wx + half * a1[7], wy + half * a1[8], wz + half * a1[9], rotors_mid, wind)
     v3x, v3y, v3z = vx + half * a2[0], vy + half * a2[1], vz + half * a2[2]
-    a3 = rates(model, drag, v3x, v3y, v3z,
+    a3 = rates(model, aero, v3x, v3y, v3z,
                qx + half * a2[3], qy + half * a2[4], qz + half * a2[5], qw + half * a2[6],
-               wx + half * a2[7], wy + half * a2[8], wz + half * a2[9], force_mid)
+               wx + half * a2[7], wy + half * a2[8], wz + half * a2[9], rotors_mid, wind)
     v4x, v4y, v4z = vx + h * a3[0], vy + h * a3[1], vz + h * a3[2]
-    a4 = rates(model, drag, v4x, v4y, v4z,
+    a4 = rates(model, aero, v4x, v4y, v4z,
                qx + h * a3[3], qy + h * a3[4], qz + h * a3[5], qw + h * a3[6],
-               wx + h * a3[7], wy + h * a3[8], wz + h * a3[9], force_end)
+               wx + h * a3[7], wy + h * a3[8], wz + h * a3[9], rotors_end, wind)
     sixth = h / 6.0
     body[0] = px + sixth * (vx + 2.0 * (v2x + v3x) + v4x)
     body[1] = py + sixth * (vy + 2.0 * (v2y + v3y) + v4y)
@@ -172,16 +244,18 @@ def rest_on_floor(body, floor):
 
 
 @numba.njit(cache=True)
-def advance(body, rotors, command, model, options, bounds, blocks, count, h):
-    """`count` sub-steps of `h` [s] holding `command` (4 clipped speeds) from state `body`.
+def advance(body, rotors, command, model, options, bounds, blocks, count, h, wind):
+    """`count` sub-steps of `h` [s] holding `command` (4 clipped speeds) and `wind` (3, m/s,
+    world frame) from state `body`.
 
     `rotors` (4,) are the actual rotor speeds, updated in place (equal to the command without
     motor lag). After each sub-step: floor contact (GROUND), then the block and bounds test.
     Returns (sub-steps done, contact code, block index or -1, on_ground); on a contact other
     than FREE the vehicle's velocities are zeroed and the remaining sub-steps skipped.
     """
-    drag = (options & DRAG) != 0
+    aero = (options & DRAG) != 0
     lag = (options & LAG) != 0
+    air = (wind[0], wind[1], wind[2])
     c0, c1, c2, c3 = command
     if lag:
         decay_half = math.exp(-0.5 * h / model[_MOTOR_TAU])
@@ -189,20 +263,18 @@ def advance(body, rotors, command, model, options, bounds, blocks, count, h):
     else:
         rotors[0], rotors[1], rotors[2], rotors[3] = c0, c1, c2, c3
         decay_half = decay_full = 0.0
-    force_start = wrench(model, rotors[0], rotors[1], rotors[2], rotors[3])
+    start = (rotors[0], rotors[1], rotors[2], rotors[3])
     on_ground = False
     floor = model[_FLOOR]
     for done in range(1, count + 1):
-        r0, r1, r2, r3 = rotors[0], rotors[1], rotors[2], rotors[3]
-        force_mid = wrench(model, c0 + (r0 - c0) * decay_half, c1 + (r1 - c1) * decay_half,
-                           c2 + (r2 - c2) * decay_half, c3 + (r3 - c3) * decay_half)
-        rotors[0] = c0 + (r0 - c0) * decay_full
-        rotors[1] = c1 + (r1 - c1) * decay_full
-        rotors[2] = c2 + (r2 - c2) * decay_full
-        rotors[3] = c3 + (r3 - c3) * decay_full
-        force_end = wrench(model, rotors[0], rotors[1], rotors[2], rotors[3])
-        rk4_step(body, model, drag, h, force_start, force_mid, force_end)
-        force_start = force_end
+        r0, r1, r2, r3 = start
+        mid = (c0 + (r0 - c0) * decay_half, c1 + (r1 - c1) * decay_half,
+               c2 + (r2 - c2) * decay_half, c3 + (r3 - c3) * decay_half)
+        end = (c0 + (r0 - c0) * decay_full, c1 + (r1 - c1) * decay_full,
+               c2 + (r2 - c2) * decay_full, c3 + (r3 - c3) * decay_full)
+        rotors[0], rotors[1], rotors[2], rotors[3] = end
+        rk4_step(body, model, aero, h, start, mid, end, air)
+        start = end
         on_ground = False
         if options & GROUND and body[2] <= floor:
             if body[5] <= 0.0:

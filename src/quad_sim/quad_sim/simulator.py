@@ -24,6 +24,9 @@ from quad_sim import dynamics
 from quad_sim.contact import Contact, WorldGeometry
 
 
+_CALM = (0.0, 0.0, 0.0)
+
+
 class SimulatorError(ValueError):
     """An input the simulator cannot use: a bad command, duration or initial state."""
 
@@ -38,8 +41,10 @@ class SimulatorConfig:
         True, "model the vehicle's first-order motor lag (its motor_time_constant; a vehicle "
               'without one has none); off: the rotors reach the command at once')
     drag: bool = documented(
-        True, "model the vehicle's linear drag (its drag_coefficient_xy/z; a vehicle without "
-              'drag has none); off: no drag')
+        True, "model the vehicle's aerodynamics: rotor drag and induced inflow per rotor and "
+              'the parasitic frame drag, from the velocity relative to the air (its '
+              'rotor_drag_coefficient, induced_inflow_coefficient, frame_drag_coefficient_xy/z; '
+              'a vehicle without them has none); off: no drag, and the wind has no effect')
     ground: bool = documented(
         True, 'the floor stops a descent (the world z minimum, z = 0 without a world); off: the '
               'vehicle falls through, which is out of bounds when there is a world')
@@ -50,9 +55,8 @@ class SimulatorConfig:
     def options(self, params: VehicleParams) -> int:
         """The dynamics option bits of this configuration for a vehicle: an effect is modelled
         when it is on here and the vehicle has it."""
-        has_drag = params.drag_coefficient_xy > 0 or params.drag_coefficient_z > 0
         return ((dynamics.LAG if self.motor_lag and params.motor_time_constant > 0 else 0)
-                | (dynamics.DRAG if self.drag and has_drag else 0)
+                | (dynamics.DRAG if self.drag and params.has_aerodynamics else 0)
                 | (dynamics.GROUND if self.ground else 0))
 
 
@@ -84,6 +88,7 @@ class QuadrotorSimulator:
         # Preallocated flat state: the rigid body (dynamics layout) and the actual rotor speeds.
         self._body = np.zeros(dynamics.RIGID_BODY_SIZE)
         self._rotors = np.zeros(4)
+        self._wind = np.zeros(3)  # [m/s] the wind of the current step (held over it)
         self._time_ns = 0
         self._on_ground = False
         self._crash = None
@@ -171,8 +176,10 @@ class QuadrotorSimulator:
 
     # -- stepping ---------------------------------------------------------------------------
 
-    def step(self, rotor_speed_command, duration: float) -> StepResult:
-        """Hold `rotor_speed_command` [rad/s] (4 values) for `duration` [s] and integrate.
+    def step(self, rotor_speed_command, duration: float, wind=_CALM) -> StepResult:
+        """Hold `rotor_speed_command` [rad/s] (4 values) and the `wind` [m/s] (3 values, world
+        frame: the air's velocity, felt through the aerodynamics) for `duration` [s] and
+        integrate.
 
         The command is clipped to the rotor speed limits (StepResult.clipped says so); a command
         that is not 4 finite numbers, or a negative/non-finite duration, raises SimulatorError
@@ -190,13 +197,22 @@ class QuadrotorSimulator:
             geometry = self.geometry
             done, contact, block, self._on_ground = dynamics.advance(
                 self._body, self._rotors, command, self._model, self._options,
-                geometry.bounds, geometry.blocks, count, h)
+                geometry.bounds, geometry.blocks, count, h, _fill_wind(self._wind, wind))
             if contact != dynamics.FREE:
                 self._freeze(Contact(contact), int(block), start + done * h)
         self._time_ns += round(duration * 1e9)
         if self._crash is not None:
             return dataclasses.replace(self._crash, time=self.time, clipped=clipped)
         return StepResult(self.time, False, self._on_ground, clipped)
+
+    def state_derivative(self, rotor_speed_command, wind=_CALM) -> np.ndarray:
+        """The equations of motion at the current state: d/dt of position, velocity,
+        quaternion x y z w, body rates (13) and the 4 rotor speeds, under the command (clipped
+        as in `step`) and the wind [m/s, world frame]. What `step` integrates."""
+        command, _ = self._clip_command(rotor_speed_command)
+        wind = _fill_wind(np.zeros(3), wind)
+        return dynamics.state_derivative(self._body, self._rotors, np.array(command),
+                                         self._model, self._options, wind)
 
     def _clip_command(self, command):
         """(4-tuple of floats within the limits, whether any was clipped); SimulatorError."""
@@ -220,6 +236,19 @@ class QuadrotorSimulator:
         x, y, z = self._body[0:3].tolist()
         message = f'crashed at ({x:.3f}, {y:.3f}, {z:.3f}) m: {_contact_text(contact, block)}'
         self._crash = StepResult(time, True, self._on_ground, False, contact, block, message)
+
+
+def _fill_wind(out: np.ndarray, wind) -> np.ndarray:
+    """`out` (3,) holding the wind as 3 finite floats [m/s]; SimulatorError otherwise."""
+    try:
+        wx, wy, wz = wind
+        wx, wy, wz = float(wx), float(wy), float(wz)
+    except (TypeError, ValueError):
+        raise SimulatorError(f'wind must be 3 numbers [m/s], got {wind!r}') from None
+    if not (math.isfinite(wx) and math.isfinite(wy) and math.isfinite(wz)):
+        raise SimulatorError(f'wind must be finite, got {(wx, wy, wz)}')
+    out[0], out[1], out[2] = wx, wy, wz
+    return out
 
 
 def _contact_text(contact: Contact, block) -> str:
