@@ -1,7 +1,8 @@
 # Parameters of the quad_sim node (quad-sim-node), ROS 2 --params-file format:
 #   quad-sim-node --ros-args --params-file config/sim.yaml
-# Every key is a field of quad_sim.config.SimNodeConfig (units and meaning there); the values
-# below are its defaults. The vehicle constants are not here but in config/vehicles/*.yaml; the sim
+# Every key is a field of quad_sim.config.SimNodeConfig, quad_sim.wind.WindConfig or
+# quad_sim.sensors.OdometryNoiseConfig (units and meaning there); the values below are their
+# defaults. The vehicle constants are not here but in config/vehicles/*.yaml; the sim
 # publishes its vehicle on /vehicle_description for the other nodes to check against.
 quad_sim:
   ros__parameters:
@@ -18,6 +19,20 @@ quad_sim:
     world_file: ''             # world JSON file or shipped name (default, ...); '' = floor z = 0 only
     vehicle: meam620           # preset (config/vehicles/: meam620, crazyflie) or vehicle file
     motor_lag: true            # model the vehicle's motor lag, if it has one
-    drag: true                 # model the vehicle's drag, if it has one
+    drag: true                 # model the vehicle's aerodynamics (rotor and frame drag), if any
     ground: true               # the floor stops a descent
     status_period_s: 1.0       # [s] /sim/status period besides every change
+    wind_rate_hz: 50.0         # [Hz of sim time] /sim/wind rate
+    # The wind (quad_sim.wind.WindConfig; quad-fly --wind-speed, --turbulence, --seed):
+    wind_speed: [0.0, 0.0, 0.0]     # [m/s] mean wind, world frame
+    turbulence: 0.0                 # [m/s] Dryden sigma_u = sigma_v (MIL-HDBK-1797); 0 = none
+    turbulence_altitude: 2.0        # [m] altitude of the Dryden length scales (>= 10 ft used)
+    turbulence_min_airspeed: 1.0    # [m/s] least speed of the turbulence past the vehicle
+    seed: 0                         # turbulence and odometry noise
+    # Odometry noise and latency on /odom (quad_sim.sensors.OdometryNoiseConfig; quad-fly
+    # --odom-noise mocap sets rotorpy's MotionCapture densities); /sim/ground_truth is exact:
+    position_noise_density: 0.0          # [m/sqrt(Hz)]
+    attitude_noise_density: 0.0          # [rad/sqrt(Hz)]
+    velocity_noise_density: 0.0          # [m/s/sqrt(Hz)]
+    angular_velocity_noise_density: 0.0  # [rad/s/sqrt(Hz)]
+    latency_periods: 0                   # [control periods]

@@ -5,8 +5,9 @@ benchmarks/robustness.py).
 Runs in an interpreter that has rotorpy (not the project's: rotorpy is no dependency of it;
 `make bench` builds .venv-rotorpy) and imports nothing of the project:
 
-    .venv-rotorpy/bin/python tools/make_rotorpy_fixture.py --out tests/fixtures/rotorpy_derivatives.json
-    .venv-rotorpy/bin/python tools/make_rotorpy_fixture.py            # the same JSON on stdout
+    .venv-rotorpy/bin/python tools/make_rotorpy_fixture.py \
+        --out tests/fixtures/rotorpy_derivatives.json
+    .venv-rotorpy/bin/python tools/make_rotorpy_fixture.py     # the same JSON on stdout
 
 Each case is a state of rotorpy's Crazyflie (any attitude, body rates, rotor speeds), a rotor
 speed command (a quarter beyond the limits, so that the clipping is compared too) and a wind;

@@ -34,8 +34,8 @@ def test_the_crazyflie_preset_holds_rotorpys_crazyflie():
     assert (params.mass, params.arm_length) == (0.03, 0.043)
     assert (params.thrust_coefficient, params.moment_coefficient) == (2.3e-08, 7.8e-10)
     assert params.motor_time_constant == 0.072 and params.rotor_layout == 'x'
-    assert (params.rotor_drag_coefficient, params.induced_inflow_coefficient) == (10.2506e-07,
-                                                                                 7.553e-07)
+    aerodynamics = (params.rotor_drag_coefficient, params.induced_inflow_coefficient)
+    assert aerodynamics == (10.2506e-07, 7.553e-07)
     assert (params.frame_drag_coefficient_xy, params.frame_drag_coefficient_z) == (0.0, 0.0)
     d = 0.043 * 0.70710678118
     rotorpy_positions = [[d, d, 0], [d, -d, 0], [-d, -d, 0], [-d, d, 0]]  # r1..r4

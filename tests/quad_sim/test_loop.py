@@ -4,10 +4,12 @@ import pathlib
 import pytest
 
 from quad_config.fields import ConfigError
-from quad_config.files import load_config
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
-from quad_sim.config import SimNodeConfig, build_loop, initial_state, load_world_file
+from quad_sim.config import (SimNodeConfig, build_loop, initial_state, load_sim_config,
+                             load_world_file)
+from quad_sim.sensors import OdometryNoiseConfig
+from quad_sim.wind import WindConfig
 from quad_sim.loop import SimLoop, SimMode, SimPhase
 from quad_sim.simulator import QuadrotorSimulator
 from tests.fixtures import BLOCK_FIELD
@@ -78,8 +80,8 @@ def test_a_crash_is_reported_and_cleared_by_a_reset(tmp_path):
 
 
 def test_the_shipped_parameter_file_holds_the_defaults():
-    assert load_config(SimNodeConfig, ROOT / 'config' / 'sim.yaml', 'quad_sim') == \
-        SimNodeConfig()
+    assert load_sim_config(ROOT / 'config' / 'sim.yaml') == (
+        SimNodeConfig(), WindConfig(), OdometryNoiseConfig())
 
 
 def test_start_comes_from_the_parameter_the_world_or_the_floor():

@@ -7,12 +7,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from quad_config.fields import ConfigError, documented, require, require_choice, require_positive
+import numpy as np
+
+from quad_config.fields import (ConfigError, documented, from_mapping, require, require_choice,
+                                require_positive)
+from quad_config.files import read_ros_parameters
 from quad_model.rotations import quaternion_from_yaw
 from quad_model.state import VehicleState
 from quad_model.vehicle import VehicleParams, load_vehicle, vehicle_field
 from quad_sim.loop import SimLoop, SimMode
+from quad_sim.sensors import OdometryNoiseConfig, OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
+from quad_sim.wind import Wind, WindConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,15 +55,19 @@ class SimNodeConfig:
     vehicle: str = vehicle_field()
     motor_lag: bool = documented(
         True, "model the vehicle's motor lag, if it has one (false: the rotors follow at once)")
-    drag: bool = documented(True, "model the vehicle's drag, if it has one (false: none)")
+    drag: bool = documented(
+        True, "model the vehicle's aerodynamics (rotor drag, induced inflow, frame drag), if it "
+              'has them: the wind acts through them (false: none)')
     ground: bool = documented(True, 'the floor stops a descent')
     status_period_s: float = documented(
         1.0, '[s] wall period of /sim/status besides publishing on every change')
+    wind_rate_hz: float = documented(
+        50.0, '[Hz of sim time] rate of /sim/wind (decimated from the control rate)')
 
     def __post_init__(self):
         require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
-                         'real_time_factor',
-                         'command_timeout_s', 'status_period_s')
+                         'real_time_factor', 'command_timeout_s', 'status_period_s',
+                         'wind_rate_hz')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
         require(len(self.initial_position) in (0, 3),
                 f'initial_position must be empty or x, y, z, got {self.initial_position}')
@@ -72,6 +82,25 @@ class SimNodeConfig:
     def simulator_config(self) -> SimulatorConfig:
         return SimulatorConfig(physics_rate_hz=self.physics_rate_hz, motor_lag=self.motor_lag,
                                drag=self.drag, ground=self.ground)
+
+
+SECTIONS = (SimNodeConfig, WindConfig, OdometryNoiseConfig)
+"""The dataclasses whose fields are the quad_sim node's parameters."""
+
+
+def load_sim_config(path, node_name: str = 'quad_sim') -> tuple:
+    """(SimNodeConfig, WindConfig, OdometryNoiseConfig) from a ROS --params-file section, each
+    key going to the dataclass that has it (unknown keys rejected)."""
+    mapping = {k: v for k, v in read_ros_parameters(path, node_name).items()
+               if k != 'use_sim_time'}
+    parts = []
+    for config_cls in SECTIONS:
+        keys = {f.name for f in dataclasses.fields(config_cls)}
+        parts.append({k: mapping.pop(k) for k in list(mapping) if k in keys})
+    if mapping:
+        # The first section names what is unknown.
+        parts[0].update(mapping)
+    return tuple(from_mapping(cls, part, str(path)) for cls, part in zip(SECTIONS, parts))
 
 
 def load_world_file(path: str):
@@ -100,8 +129,10 @@ def initial_state(config: SimNodeConfig, params: VehicleParams, world) -> Vehicl
                         rotor_speeds=[max(speed, params.rotor_speed_min)] * 4)
 
 
-def build_loop(config: SimNodeConfig) -> SimLoop:
-    """Vehicle, world, simulator and loop of a node configuration; ConfigError if unusable."""
+def build_loop(config: SimNodeConfig, wind: WindConfig = WindConfig(),
+               noise: OdometryNoiseConfig = OdometryNoiseConfig()) -> SimLoop:
+    """Vehicle, world, simulator, wind, odometry sensor and loop of a node configuration;
+    ConfigError if unusable. The wind's seed also seeds the odometry noise (apart streams)."""
     params = load_vehicle(config.vehicle)
     world = load_world_file(config.world_file)
     start = initial_state(config, params, world)
@@ -109,4 +140,10 @@ def build_loop(config: SimNodeConfig) -> SimLoop:
         simulator = QuadrotorSimulator(params, config.simulator_config, world, start)
     except SimulatorError as error:
         raise ConfigError(f'initial state: {error}') from None
-    return SimLoop(simulator, config.control_period_ns, SimMode(config.mode), start)
+    period_ns = config.control_period_ns
+    wind_stream, noise_stream = (np.random.default_rng(s)
+                                 for s in np.random.SeedSequence(wind.seed).spawn(2))
+    return SimLoop(simulator, period_ns, SimMode(config.mode), start,
+                   wind=None if wind.calm else Wind(wind, period_ns * 1e-9, wind_stream),
+                   sensor=None if noise.exact else OdometrySensor(noise, config.control_rate_hz,
+                                                                  noise_stream))

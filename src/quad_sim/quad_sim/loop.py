@@ -11,7 +11,9 @@ import dataclasses
 import enum
 
 from quad_model.state import VehicleState
+from quad_sim.sensors import OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, StepResult
+from quad_sim.wind import Wind
 
 
 class SimPhase(str, enum.Enum):
@@ -45,10 +47,13 @@ class SimLoop:
     `initial_state` is where `reset` puts the vehicle. A reset requested while running takes
     effect at the end of the current period, so that lock-step stays deterministic: the command
     for the published state is still applied to that state. The sim clock never goes back.
+    `wind` (None: calm) gives the wind of each period; `sensor` (None: exact) turns the true
+    state into the published measurement (`measured_rigid_body`).
     """
 
     def __init__(self, simulator: QuadrotorSimulator, control_period_ns: int, mode: SimMode,
-                 initial_state: VehicleState):
+                 initial_state: VehicleState, wind: Wind | None = None,
+                 sensor: OdometrySensor | None = None):
         if control_period_ns <= 0:
             raise ValueError(f'control period must be > 0 ns, got {control_period_ns}')
         self.simulator = simulator
@@ -56,6 +61,8 @@ class SimLoop:
         self._period_s = self.period_ns * 1e-9
         self.mode = SimMode(mode)
         self.initial_state = initial_state.copy()
+        self.wind = wind
+        self.sensor = sensor
         self.held_command = tuple(float(v) for v in initial_state.rotor_speeds)
         self.steps = 0
         self.command_timeouts = 0
@@ -89,12 +96,25 @@ class SimLoop:
                        'command_timeouts)')
         else:
             self.held_command = command
-        result = self.simulator.step(self.held_command, self._period_s)
+        if self.wind is None:
+            result = self.simulator.step(self.held_command, self._period_s)
+        else:
+            result = self.simulator.step(self.held_command, self._period_s, self.wind.advance())
         self.steps += 1
         if self._reset_pending:
             self._apply_reset()
         self._track(result)
         return result
+
+    @property
+    def wind_speed(self) -> tuple:
+        """[m/s] the wind of the last period, world frame (calm: zeros)."""
+        return self.wind.current if self.wind is not None else (0.0, 0.0, 0.0)
+
+    def measured_rigid_body(self, true_body: list) -> list:
+        """What /odom carries for the true state `true_body` (13 floats) of this period: call it
+        once per published state (noise and latency advance with it)."""
+        return true_body if self.sensor is None else self.sensor.measure(true_body)
 
     def reject(self, reason: str) -> None:
         """Record a command that was not used (wrong stamp, not finite)."""
@@ -133,6 +153,8 @@ class SimLoop:
     def _apply_reset(self) -> None:
         self._reset_pending = False
         self.simulator.reset(self.initial_state, time=self.simulator.time)
+        if self.sensor is not None:
+            self.sensor.reset()
         self.held_command = tuple(float(v) for v in self.initial_state.rotor_speeds)
         self._note(f'vehicle reset at t = {self.time_ns * 1e-9:.3f} s')
 

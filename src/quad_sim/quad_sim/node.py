@@ -1,6 +1,9 @@
 """The quad_sim node: the simulator core on the ROS graph (console script quad-sim-node).
 
-Publishes /odom (stamped with the sim time, STREAM QoS) once per control period, /clock at
+Publishes /odom (stamped with the sim time, STREAM QoS: the measured state, with the odometry
+noise and latency of the parameters) and /sim/ground_truth (the true state, same layout and
+stamp) once per control period, /sim/wind (geometry_msgs/Vector3Stamped, the wind applied in the
+last period, world frame) at wind_rate_hz of sim time, /clock at
 clock_rate_hz of sim time (the state it goes with is published in the same period), and
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
 /vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
@@ -25,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import RotorSpeeds, SimStatus
 from rclpy.clock import Clock as RosClock
@@ -39,11 +43,13 @@ from quad_common import names
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import stamp_to_nanoseconds
+from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
 from quad_sim.loop import SimMode
+from quad_sim.sensors import OdometryNoiseConfig
 from quad_sim.simulator import SimulatorError
+from quad_sim.wind import WindConfig
 
 # /clock: reliable and volatile like the ROS default, as deep as the other streams so that a
 # recorder that falls behind for a moment misses none; rclpy's TimeSource subscribes best
@@ -60,13 +66,24 @@ class SimulatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(names.SIM_NODE, **node_kwargs)
         self.config = declare_parameters(self, SimNodeConfig)
-        self.loop = build_loop(self.config)
+        self.wind_config = declare_parameters(self, WindConfig)
+        self.noise_config = declare_parameters(self, OdometryNoiseConfig)
+        self.loop = build_loop(self.config, self.wind_config, self.noise_config)
         self._lock_step = self.config.mode == SimMode.LOCK_STEP.value
         self._odom_msg = Odometry()
         self._odom_msg.header.frame_id = names.MAP_FRAME
         self._odom_msg.child_frame_id = names.BASE_FRAME
+        self._truth_msg = Odometry()
+        self._truth_msg.header.frame_id = names.MAP_FRAME
+        self._truth_msg.child_frame_id = names.BASE_FRAME
+        self._wind_msg = Vector3Stamped()
+        self._wind_msg.header.frame_id = names.MAP_FRAME
+        self._wind_period_ns = round(1e9 / self.config.wind_rate_hz)
+        self._next_wind_ns = 0
         self._clock_msg = Clock()
         self._odom_pub = self.create_publisher(Odometry, names.ODOM, STREAM)
+        self._truth_pub = self.create_publisher(Odometry, names.GROUND_TRUTH, STREAM)
+        self._wind_pub = self.create_publisher(Vector3Stamped, names.SIM_WIND, STREAM)
         self._clock_pub = self.create_publisher(Clock, names.CLOCK, CLOCK_QOS)
         self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
         self._vehicle_pub = self.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
@@ -112,9 +129,19 @@ class SimulatorNode(Node):
             fill_clock(self._clock_msg, now_ns)
             self._clock_pub.publish(self._clock_msg)
             self._next_clock_ns = now_ns + self._clock_period_ns
-        fill_odometry(self._odom_msg, self.loop.simulator.rigid_body, now_ns)
+        truth = self.loop.simulator.rigid_body
+        fill_odometry(self._odom_msg, self.loop.measured_rigid_body(truth), now_ns)
         self._odom_pub.publish(self._odom_msg)
         self._awaiting_ns = now_ns
+        # The rest is for observers: the controller can step already.
+        fill_odometry(self._truth_msg, truth, now_ns)
+        self._truth_pub.publish(self._truth_msg)
+        if now_ns >= self._next_wind_ns:
+            set_stamp(self._wind_msg.header.stamp, now_ns)
+            vector = self._wind_msg.vector
+            vector.x, vector.y, vector.z = self.loop.wind_speed
+            self._wind_pub.publish(self._wind_msg)
+            self._next_wind_ns = now_ns + self._wind_period_ns
         self._published_at = time.monotonic()
 
     def _advance(self, command) -> None:
