@@ -19,6 +19,14 @@ quad_control:
     max_tilt: 1.0472           # [rad] (60 deg) largest tilt of the desired thrust axis
     min_force_norm: 1.0e-3     # [m/s^2] below: keep the current thrust axis (free fall)
     min_heading_norm: 1.0e-3   # [-] below |b3_d x c1|: heading from the current body x axis
+    # Terms for a real vehicle (sources in quad_control/config.py; each a no-op where the
+    # vehicle lacks what it compensates):
+    integral: true                   # disturbance estimate d = K_i * integral of e_p
+    integral_gain: [12.0, 12.0, 30.0]      # [1/s^3] K_i: slowest PID pole -1.7 rad/s
+    integral_limit: [3.0, 3.0, 3.0]        # [m/s^2] bound of d per axis (anti-windup)
+    integral_error_band: 0.1         # [m] integrate only while |e_p| is below (anti-windup)
+    drag_compensation: true          # rotor-drag feed-forward (Faessler et al. 2018)
+    motor_lag_compensation: true     # feed-forward taken one motor time constant ahead
     vehicle: meam620           # preset (config/vehicles/) or vehicle file; = the simulated one
     require_vehicle_description: true  # command only once /vehicle_description came and matches
     map_frame: map

@@ -77,28 +77,35 @@ def quaternion_about(axis, degrees):
     return (*(axis * math.sin(half)), math.cos(half))
 
 
+# With the integral action the excursion winds the estimate up, which then decays with the
+# slowest PID pole (-1.7 rad/s): settled 2 s later (measured at 4 s: 0.7 mm, 0.01 deg).
+@pytest.mark.parametrize('integral, settled_after', [(False, 2.0), (True, 4.0)])
 @pytest.mark.parametrize('axis', [(1.0, 0.0, 0.0), (1.0, -1.0, 0.0)])
-def test_recovers_from_a_30_degree_tilt(axis):
+def test_recovers_from_a_30_degree_tilt(axis, integral, settled_after):
     simulator = hovering_at((0.0, 0.0, 1.0), orientation=quaternion_about(axis, 30.0))
     hover = FlatOutputs.hover((0.0, 0.0, 1.0))
-    log = fly(simulator, SE3Controller(PARAMS), lambda t: hover, 3.0, CONTROL_RATE_HZ)
+    controller = SE3Controller(PARAMS, ControllerGains(integral=integral))
+    log = fly(simulator, controller, lambda t: hover, settled_after + 1.0, CONTROL_RATE_HZ)
     assert log.tilt_angles()[0] == pytest.approx(math.radians(30.0))
     assert log.position_error_max() < 0.2, 'a brief excursion only'
-    late = log.times > 2.0
+    late = log.times > settled_after
     assert log.position_errors[late].max() < 1e-3
     assert log.tilt_angles()[late].max() < math.radians(0.1)
     assert not log.saturated.any()
 
 
-def test_rights_itself_from_upside_down():
+# The integral action settles a second later (measured 3.9 mm at 4 s, 0.2 mm at 3 s without).
+@pytest.mark.parametrize('integral, settled_after', [(False, 3.0), (True, 4.0)])
+def test_rights_itself_from_upside_down(integral, settled_after):
     # Zero thrust demand while inverted: the mixer must still give roll authority.
     simulator = hovering_at((0.0, 0.0, 10.0), orientation=quaternion_about((1, 0, 0), 150.0))
     hover = FlatOutputs.hover((0.0, 0.0, 10.0))
-    log = fly(simulator, SE3Controller(PARAMS), lambda t: hover, 5.0, CONTROL_RATE_HZ)
+    controller = SE3Controller(PARAMS, ControllerGains(integral=integral))
+    log = fly(simulator, controller, lambda t: hover, settled_after + 2.0, CONTROL_RATE_HZ)
     assert log.saturated.any()
     assert log.tilt_angles()[log.times > 1.5].max() < math.radians(10.0)
     assert log.positions[:, 2].min() > 9.0
-    assert log.position_error_max(since=3.0) < 0.01
+    assert log.position_error_max(since=settled_after) < 0.01
 
 
 def test_saturating_step_does_not_diverge():
@@ -130,5 +137,5 @@ def test_lag_tolerant_gains_fly_the_square_with_rotorpy_motor_lag():
     # 72 ms first-order motor lag (rotorpy's tau_m) and X layout, with the slower attitude gains
     # of config/controller_rotorpy.yaml: the feed-forward keeps the error small.
     log = fly_square(gains=LAG_TOLERANT, params=CRAZYFLIE, config=SimulatorConfig(
-        physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=False))
+        physics_rate_hz=1000.0, ground=False, motor_lag=True, drag=True))
     assert log.position_error_rms() <= RMS_LIMIT and log.position_error_max() <= MAX_LIMIT

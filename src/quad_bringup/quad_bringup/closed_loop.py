@@ -60,8 +60,10 @@ class FlightLog:
 
 
 def fly(simulator: QuadrotorSimulator, controller: SE3Controller, reference: Reference,
-        duration: float, control_rate_hz: float = 500.0) -> FlightLog:
-    """Run `duration` [s] of closed-loop flight from the simulator's current state."""
+        duration: float, control_rate_hz: float = 500.0, wind=None) -> FlightLog:
+    """Run `duration` [s] of closed-loop flight from the simulator's current state, the
+    controller's stateful step at every period; `wind` (a quad_sim.wind.Wind at this control
+    period, None: calm) gives the wind of each period."""
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f'duration must be a finite number > 0, got {duration!r}')
     if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
@@ -78,7 +80,7 @@ def fly(simulator: QuadrotorSimulator, controller: SE3Controller, reference: Ref
         position, orientation = body[0:3], body[6:10]
         target = reference(time)
         output = controller.compute_motion(position, body[3:6], orientation, body[10:13],
-                                           target)
+                                           target, time)
         times.append(time)
         positions.append(position)
         desired.append(target.position)
@@ -86,7 +88,8 @@ def fly(simulator: QuadrotorSimulator, controller: SE3Controller, reference: Ref
         commands.append(output.rotor_speeds)
         saturated.append(output.saturated)
         limited.append(output.force_limited)
-        if simulator.step(output.rotor_speeds, period).crashed:
+        air = wind.advance() if wind is not None else (0.0, 0.0, 0.0)
+        if simulator.step(output.rotor_speeds, period, air).crashed:
             crashed = True
             break
     return FlightLog(np.array(times), np.array(positions), np.array(desired),

@@ -74,13 +74,42 @@ class ControllerGains:
     min_heading_norm: float = documented(
         1e-3, '[-] below this |b3_d x c1| (thrust axis almost along the yaw heading) the heading '
         'comes from the current body x axis')
+    integral: bool = documented(
+        True, 'integral action: a disturbance-acceleration estimate d = K_i * integral of the '
+        'position error over the stateful steps compute(state, reference, t), subtracted from '
+        'the desired force (removes the steady offset of a wind or a model error); '
+        'anti-windup: not integrated while the force is limited or the rotors saturate, and '
+        'bounded per axis by integral_limit; kept (bounded) across trajectories, since the '
+        'wind does not change with the trajectory; SE3Controller.reset() clears it')
+    integral_gain: tuple[float, ...] = documented(
+        (12.0, 12.0, 30.0), '[1/s^3] K_i per world axis: acceleration per metre-second of '
+        'position error (the PID loop s^3 + K_v s^2 + K_p s + K_i; tests/quad_control/'
+        'test_stability.py checks its poles)')
+    integral_limit: tuple[float, ...] = documented(
+        (3.0, 3.0, 3.0), '[m/s^2] bound of the disturbance estimate per world axis (3 m/s^2: '
+        "ten times the Crazyflie's rotor drag in a 2 m/s wind)")
+    integral_error_band: float = documented(
+        0.1, '[m] integrate only while |e_p| is below this: a large error is a transient (a '
+        'recovery, a fall) for the PD terms, not a steady disturbance (conditional '
+        'integration, a second anti-windup)')
+    drag_compensation: bool = documented(
+        True, 'rotor-drag feed-forward (Faessler, Franchi & Scaramuzza 2018, RA-L "Differential '
+        'flatness of quadrotor dynamics subject to rotor drag"): adds (sum of rotor speeds) '
+        'R diag(k_d, k_d, k_z) R^T v_d / m, the drag of the vehicle\'s rotors at the reference '
+        'velocity, to the desired force; no effect for a vehicle without rotor drag')
+    motor_lag_compensation: bool = documented(
+        True, 'motor-lag lead: the thrust command leads by tau du1/dt = m tau (f / |f|) . j_d, '
+        'the thrust rate of the reference times the motor time constant tau, so that a '
+        'first-order rotor lag delivers the reference\'s thrust on time (to first order; the '
+        'moments are not led: their rate would need the fifth derivative); no effect for a '
+        'vehicle without motor lag')
 
     def __post_init__(self):
         require_choice(self, 'law', LAWS)
         _require_positive_triple(self, 'position_gain', 'velocity_gain', 'attitude_gain',
                                  'angular_rate_gain', 'seed_attitude_gain',
-                                 'seed_angular_rate_gain')
-        require_positive(self, 'min_force_norm', 'min_heading_norm')
+                                 'seed_angular_rate_gain', 'integral_gain', 'integral_limit')
+        require_positive(self, 'min_force_norm', 'min_heading_norm', 'integral_error_band')
         require(0.0 < self.max_tilt < math.pi / 2,
                 f'max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}')
 

@@ -16,6 +16,19 @@ e_R = vee(R_d^T R - R^T R_d) / 2 and e_w = w - R^T R_d w_d:
 - 'seed' (the seed's eq. (15), for comparison): tau = -K_R e_R - K_w w, with moment gains and
   no feed-forward, so the attitude loop lags on fast segments.
 
+Terms for a real vehicle (ControllerGains switches each; their sources there):
+- integral action: f -= d, the disturbance estimate d = K_i * integral of e_p, integrated by
+  the stateful step `compute(state, reference, t)` over the time since the previous step,
+  frozen while the force is limited, the rotors saturate or the error is beyond a band
+  (anti-windup), and bounded per axis;
+- rotor-drag feed-forward (Faessler et al. 2018): f += (sum w_i) R K R^T v_d / m with
+  K = diag(k_d, k_d, k_z) and the rotor speeds the reference's thrust needs;
+- motor-lag lead: the thrust command leads by tau du1/dt = m tau (f / |f|) . j_d, the
+  reference's thrust rate times the motor time constant (the attitude, and so the direction
+  of the force, is already led by the body-rate and angular-acceleration feed-forward).
+Without `t` the step is stateless (no integration), as are the first step and every step after
+`reset()`: the estimate starts at zero, so the first command is the plain law's.
+
 A desired force the vehicle cannot produce (beyond max_tilt or the rotors' maximum thrust, or
 pointing down) is replaced by the nearest feasible one with vertical priority, so that large
 errors saturate instead of tipping the vehicle over. The four rotor speeds come from
@@ -71,10 +84,19 @@ class ControlOutput:
     velocity_error: Vector3
     attitude_error: Vector3
     angular_velocity_error: Vector3
+    disturbance_estimate: Vector3 = _ZERO
+
+
+# [s] a longer gap between two stateful steps is not integrated over (a paused or reset clock).
+MAX_INTEGRATION_STEP_S = 0.1
 
 
 class SE3Controller:
-    """Stateless geometric controller for one vehicle: `compute(state, reference)`."""
+    """Geometric controller for one vehicle: `compute(state, reference, t)`, one control step.
+
+    The step is stateful only through the integral action: `disturbance` [m/s^2] (world frame)
+    and the time of the previous step; `reset()` clears both. Pure: usable without ROS.
+    """
 
     def __init__(self, params: VehicleParams, gains: ControllerGains = ControllerGains()):
         self.params = params
@@ -87,15 +109,30 @@ class SE3Controller:
         self._max_force = self.mixer.max_thrust / params.mass
         self._min_vertical = gains.min_force_norm
         self._tan_max_tilt = math.tan(gains.max_tilt)
+        self._lead = (params.motor_time_constant
+                      if gains.motor_lag_compensation and params.motor_time_constant > 0 else 0.0)
+        # Rotor drag per rotor speed [kg/rad], body x, y, z: Faessler's D times m / sum(w).
+        drag = (params.rotor_drag_coefficient, params.rotor_drag_coefficient,
+                params.induced_inflow_coefficient)
+        self._rotor_drag = drag if gains.drag_compensation and any(drag) else None
+        self._band_squared = gains.integral_error_band ** 2
+        self.disturbance: Vector3 = _ZERO
+        self._last_time = None
 
-    def compute(self, state: VehicleState, reference: FlatOutputs) -> ControlOutput:
-        """Thrust, moments and rotor speeds that steer `state` onto `reference`."""
+    def reset(self) -> None:
+        """Forget the disturbance estimate and the time of the last step."""
+        self.disturbance = _ZERO
+        self._last_time = None
+
+    def compute(self, state: VehicleState, reference: FlatOutputs, t=None) -> ControlOutput:
+        """Thrust, moments and rotor speeds that steer `state` onto `reference` at time `t` [s]
+        (None: a stateless step, nothing integrated or remembered)."""
         return self.compute_motion(state.position.tolist(), state.velocity.tolist(),
                                    state.orientation.tolist(), state.angular_velocity.tolist(),
-                                   reference)
+                                   reference, t)
 
     def compute_motion(self, position, velocity, orientation, angular_velocity,
-                       reference: FlatOutputs) -> ControlOutput:
+                       reference: FlatOutputs, t=None) -> ControlOutput:
         """`compute` for a state given as sequences of floats: position [m] and velocity [m/s]
         in the world frame, the unit quaternion x, y, z, w and the body rates [rad/s] (the
         node's path from odometry, which skips building a VehicleState)."""
@@ -104,14 +141,21 @@ class SE3Controller:
         omega = tuple(angular_velocity)
         position_error = sub(position, reference.position)
         velocity_error = sub(velocity, reference.velocity)
-        force = self._desired_force(position_error, velocity_error, reference.acceleration)
+        acceleration, jerk, snap = reference.acceleration, reference.jerk, reference.snap
+        if self._rotor_drag is not None:
+            acceleration, jerk, snap = self._add_drag(rotation, reference)
+        if gains.integral:
+            # The estimate so far: the first step (zero estimate) is the plain law's.
+            acceleration = sub(acceleration, self.disturbance)
+        force = self._desired_force(position_error, velocity_error, acceleration)
         limited = self._limit_force(force)
-        jerk, snap = reference.jerk, reference.snap
         force_limited = limited is not force
         if force_limited:
             # The limit, not the reference, shapes R_d now: its derivatives are not known.
             force, jerk, snap = limited, _ZERO, _ZERO
         thrust = self._mass * dot(force, rotation[2])
+        if self._lead and not force_limited:
+            thrust += self._thrust_lead(force, jerk)
         # Feed-forward from the reference alone (the flat trajectory), as in Mellinger & Kumar:
         # on the trajectory f = a_d + g e3, so df/dt = jerk and d2f/dt2 = snap.
         desired = desired_attitude(force, jerk, snap, reference.yaw,
@@ -128,10 +172,60 @@ class SE3Controller:
         else:
             moments = self._seed_moments(omega, e_rotation)
         rotor_speeds, saturated = self.mixer.mix(thrust, moments)
+        step = self._integration_step(t)
+        if step and not (force_limited or saturated) and \
+                dot(position_error, position_error) <= self._band_squared:
+            # Anti-windup: nothing is integrated while the command is limited.
+            self._integrate(position_error, step)
         return ControlOutput(thrust, moments, rotor_speeds, saturated, force_limited,
                              desired.rotation,
                              desired.angular_velocity, desired.angular_acceleration,
-                             position_error, velocity_error, e_rotation, e_omega)
+                             position_error, velocity_error, e_rotation, e_omega,
+                             self.disturbance)
+
+    def _thrust_lead(self, force: Vector3, jerk: Vector3) -> float:
+        """[N] tau du1/dt of the reference: the thrust a first-order rotor lag of time constant
+        tau delivers late, m tau (f / |f|) . j_d (on the trajectory d|f|/dt = f . j_d / |f|)."""
+        norm = math.sqrt(dot(force, force))
+        return self._mass * self._lead * dot(force, jerk) / norm if norm > 0 else 0.0
+
+    def _integration_step(self, t) -> float:
+        """[s] the time to integrate over at the step at `t` (0: none), remembering `t`."""
+        if t is None or not self.gains.integral:
+            return 0.0
+        last, self._last_time = self._last_time, float(t)
+        if last is None:
+            return 0.0
+        step = self._last_time - last
+        return step if 0.0 < step <= MAX_INTEGRATION_STEP_S else 0.0
+
+    def _integrate(self, position_error: Vector3, step: float) -> None:
+        """d += K_i e_p dt, each axis bounded by integral_limit (used from the next step)."""
+        ki, limit = self.gains.integral_gain, self.gains.integral_limit
+        previous = self.disturbance
+        self.disturbance = tuple(
+            min(max(previous[i] + ki[i] * position_error[i] * step, -limit[i]), limit[i])
+            for i in range(3))
+
+    def _add_drag(self, rotation, reference: FlatOutputs) -> tuple:
+        """(a_d, j_d, s_d) with the rotor drag added: D v_d, D a_d, D j_d for
+        D = (sum w) R K R^T / m, the rotor speeds those the reference's thrust needs (shared
+        equally) and R the current attitude (Faessler et al.'s feed-forward and its
+        derivatives, the slow change of D neglected)."""
+        params = self.params
+        acceleration = reference.acceleration
+        fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + self._gravity
+        thrust = self._mass * math.sqrt(fx * fx + fy * fy + fz * fz)
+        scale = 4.0 * math.sqrt(thrust / (4.0 * params.thrust_coefficient)) / self._mass
+        kx, ky, kz = self._rotor_drag
+        kx, ky, kz = scale * kx, scale * ky, scale * kz
+
+        def drag(vector, base):
+            body = rotate_inverse(rotation, vector)
+            extra = rotate(rotation, (kx * body[0], ky * body[1], kz * body[2]))
+            return (base[0] + extra[0], base[1] + extra[1], base[2] + extra[2])
+        return (drag(reference.velocity, acceleration), drag(acceleration, reference.jerk),
+                drag(reference.jerk, reference.snap))
 
     def _desired_force(self, position_error: Vector3, velocity_error: Vector3,
                        acceleration: Vector3) -> Vector3:

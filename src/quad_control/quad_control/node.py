@@ -172,9 +172,10 @@ class ControllerNode(Node):
         stamp_ns = motion.stamp_ns
         reference = self.schedule.reference_at(stamp_ns * 1e-9, motion.position,
                                                motion.orientation)
+        # The stateful step (integral action) at the odometry's time.
         output = self.controller.compute_motion(motion.position, motion.velocity,
                                                 motion.orientation, motion.angular_velocity,
-                                                reference)
+                                                reference, stamp_ns * 1e-9)
         command = self._command_msg
         set_stamp(command.header.stamp, stamp_ns)
         command.rotor_speeds = output.rotor_speeds
