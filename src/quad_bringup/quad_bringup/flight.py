@@ -40,7 +40,7 @@ REQUIRED_SUBSCRIPTIONS = (
 RECORDED_BEFORE_GOAL = (
     names.GOAL_POSE, names.WORLD_MARKERS, names.ODOM, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
     names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
-    names.SIM_STATUS, names.CONTROL_STATUS)
+    names.SIM_STATUS, names.CONTROL_STATUS, names.GROUND_TRUTH, names.SIM_WIND)
 # [s] sim time the graph runs after every connection is seen and before the goal is sent: the
 # graph view says a subscription exists, not that its first message arrived (the recorder's).
 SETTLE_BEFORE_GOAL_S = 0.1
@@ -67,7 +67,7 @@ def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
         if node_name not in subscribers:
             missing.append(f'{node_name} subscribed to {topic}')
     if not len(monitor.odom):
-        missing.append(f'{names.ODOM} flowing (the sim stepping)')
+        missing.append(f'{names.GROUND_TRUTH} flowing (the sim stepping)')
     return missing
 
 
@@ -148,6 +148,7 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         world=mission.world, world_file=str(mission.world_file),
         vehicle=mission.vehicle.name, start=mission.start,
         goal=monitor.goal, mode=mission.mode, odom=odom, reference=reference,
+        environment=mission.environment,
         planner_status=status.get(names.PLANNER_STATUS),
         trajectory_status=status.get(names.TRAJECTORY_STATUS),
         grid_path=path_from_msg(monitor.grid_path) if monitor.grid_path else None,

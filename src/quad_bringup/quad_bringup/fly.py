@@ -3,6 +3,8 @@
     quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z]
              [--goal X Y Z | --wait-for-goal] [--total-time T] [--out DIR] [--record]
              [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
+             [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
+             [--odom-latency PERIODS]
 
 Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
 (the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
@@ -30,7 +32,7 @@ def _interrupt(signum, frame):
 def parse_arguments(argv):
     parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                             formatter_class=argparse.RawDescriptionHelpFormatter,
-                            epilog='\n'.join(__doc__.splitlines()[6:]))
+                            epilog='\n'.join(__doc__.splitlines()[8:]))
     parser.add_argument('--world', help='world JSON file or the name of a shipped world '
                         '(config/worlds/: default, maze, forest, window; default: default)')
     parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
@@ -56,6 +58,17 @@ def parse_arguments(argv):
                         help='pace the sim by the wall clock (default lock-step)')
     parser.add_argument('--params', metavar='FILE.yaml',
                         help='ROS parameter file applied after config/<node>.yaml')
+    parser.add_argument('--wind-speed', type=float, nargs=3, metavar=('VX', 'VY', 'VZ'),
+                        help='[m/s] mean wind, world frame (default: calm)')
+    parser.add_argument('--turbulence', type=float, metavar='SIGMA',
+                        help='[m/s] Dryden turbulence intensity (MIL-HDBK-1797); 0: none')
+    parser.add_argument('--seed', type=int, metavar='N',
+                        help='seed of the turbulence and the odometry noise (default 0)')
+    parser.add_argument('--odom-noise', choices=('mocap',),
+                        help="noise on /odom: 'mocap', rotorpy's motion-capture densities "
+                        '(ground truth stays on /sim/ground_truth, which the report uses)')
+    parser.add_argument('--odom-latency', type=int, metavar='PERIODS',
+                        help='[control periods] latency of /odom')
     return parser.parse_args(argv)
 
 
@@ -64,7 +77,8 @@ def main(argv=None) -> int:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
                                 args.record, args.in_process, args.realtime, args.params,
-                                args.wait_for_goal, args.vehicle)
+                                args.wait_for_goal, args.vehicle, args.wind_speed,
+                                args.turbulence, args.seed, args.odom_noise, args.odom_latency)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
     from quad_bringup.flight import run_flight

@@ -70,6 +70,9 @@ class Mission:
     params_file: typing.Optional[pathlib.Path] = None
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
+    environment: dict = dataclasses.field(default_factory=dict)
+    """the sim's wind and odometry-noise parameters set by the options (quad_sim.wind.WindConfig
+    and quad_sim.sensors.OdometryNoiseConfig fields); empty: the config files' (calm, exact)"""
 
     @property
     def bag_path(self) -> pathlib.Path:
@@ -117,7 +120,8 @@ def _out_dir(path: pathlib.Path, record: bool) -> pathlib.Path:
 
 def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
-                  params_file=None, wait_for_goal=False, vehicle=None) -> Mission:
+                  params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
+                  turbulence=None, seed=None, odom_noise=None, odom_latency=None) -> Mission:
     """A checked Mission, or MissionError saying what is wrong."""
     if wait_for_goal and goal is not None:
         raise MissionError('give either --goal or --wait-for-goal, not both')
@@ -153,7 +157,35 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
             'goal', goal if goal is not None else world.goal, world, source),
         total_time_s=total_time_s, out_dir=_out_dir(pathlib.Path(out_dir), record),
         record=record, in_process=in_process, real_time_factor=real_time_factor,
-        params_file=params_file)
+        params_file=params_file,
+        environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency))
+
+
+ODOM_NOISE_PRESETS = ('mocap',)
+
+
+def _environment(wind_speed, turbulence, seed, odom_noise, odom_latency) -> dict:
+    """The sim parameters of the wind and noise options, checked by the sim's own dataclasses."""
+    from quad_sim.sensors import MOCAP_DENSITIES, OdometryNoiseConfig
+    from quad_sim.wind import WindConfig
+    wind = {k: v for k, v in (('wind_speed', wind_speed), ('turbulence', turbulence),
+                              ('seed', seed)) if v is not None}
+    if 'wind_speed' in wind:
+        wind['wind_speed'] = [float(v) for v in wind['wind_speed']]
+    noise = {}
+    if odom_noise is not None:
+        if odom_noise not in ODOM_NOISE_PRESETS:
+            raise MissionError(f'--odom-noise must be one of {", ".join(ODOM_NOISE_PRESETS)}, '
+                               f'got {odom_noise!r}')
+        noise.update(MOCAP_DENSITIES)
+    if odom_latency is not None:
+        noise['latency_periods'] = odom_latency
+    try:
+        WindConfig(**{k: tuple(v) if k == 'wind_speed' else v for k, v in wind.items()})
+        OdometryNoiseConfig(**noise)
+    except (ConfigError, TypeError) as error:
+        raise MissionError(str(error)) from None
+    return {**wind, **noise}
 
 
 def _vehicle_spec(spec: str) -> str:
@@ -170,6 +202,7 @@ def mission_parameters(mission: Mission) -> dict:
            'initial_position': [float(v) for v in mission.start]}
     if mission.real_time_factor is not None:
         sim.update(mode='real_time', real_time_factor=float(mission.real_time_factor))
+    sim.update(mission.environment)
     trajectory = {'vehicle': vehicle}
     if mission.total_time_s is not None:
         trajectory['total_time_s'] = float(mission.total_time_s)

@@ -108,11 +108,13 @@ class FlightMonitor(Node):
         self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
-        # Only /odom: every subscriber of a control-rate stream costs the lock-step loop a
+        # Only the ground truth (`odom` holds it: /sim/ground_truth has /odom's layout and
+        # stamps, without the odometry noise and latency, so the report measures the true
+        # tracking error): every subscriber of a control-rate stream costs the lock-step loop a
         # delivery per step, and /reference is the trajectory the controller follows evaluated
-        # at the /odom stamps, which the report recomputes (report.reference_samples).
+        # at these stamps, which the report recomputes (report.reference_samples).
         self.create_subscription(
-            Odometry, names.ODOM, self.odom.add, STREAM_LOSSLESS, raw=True,
+            Odometry, names.GROUND_TRUTH, self.odom.add, STREAM_LOSSLESS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
 
     # -- the goal ---------------------------------------------------------------------------

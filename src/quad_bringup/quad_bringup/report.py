@@ -1,6 +1,7 @@
 """The flight report: numbers (report.json) and pictures (PNG) of one mission (no rclpy).
 
-Tracking error pairs each /odom sample with the reference of the same stamp. The controller
+Tracking error pairs each ground-truth sample (/sim/ground_truth: /odom without its noise and
+latency) with the reference of the same stamp. The controller
 publishes that reference on /reference, stamped with the odometry time it answers: the trajectory
 it follows (from the start it actually used) evaluated at that time, hovering at its start
 before and holding its end after. The orchestrator recomputes it from the trajectory rather than
@@ -75,6 +76,9 @@ class FlightRecord:
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
+    environment: dict = dataclasses.field(default_factory=dict)
+    """the wind and odometry noise settings of the sim (quad-fly --wind-speed, --turbulence,
+    --seed, --odom-noise, --odom-latency)"""
 
 
 def reference_samples(trajectory: PiecewisePolynomial, start_ns: int,
@@ -142,6 +146,7 @@ def build_report(record: FlightRecord) -> dict:
         'world': record.world_file,
         'vehicle': record.vehicle,
         'mode': record.mode,
+        'environment': record.environment,
         'start': _rounded(record.start),
         'goal': None if record.goal is None else _rounded(record.goal),
         'reached_goal': bool(record.reached_goal),
