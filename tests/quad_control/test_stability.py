@@ -29,10 +29,15 @@ HOVER_POINT = (0.0, 0.0, 1.0)
 
 
 def period_map(params, gains, config=SimulatorConfig(ground=False)):
+    """One control period as a map of the state: (p, v, theta, w), then the rotor speed
+    offsets with motor lag, then the controller's disturbance estimate with integral action
+    (its stateful step over one period)."""
     controller = SE3Controller(params, gains)
     simulator = QuadrotorSimulator(params, config)
     reference = FlatOutputs.hover(HOVER_POINT)
     lag = simulator.models_motor_lag
+    integral = gains.integral
+    rigid = 16 if lag else 12
 
     def step(x):
         rotor_offsets = x[12:16] if lag else np.zeros(4)
@@ -41,15 +46,24 @@ def period_map(params, gains, config=SimulatorConfig(ground=False)):
                              angular_velocity=x[9:12],
                              rotor_speeds=params.hover_rotor_speed + rotor_offsets)
         simulator.reset(state)
-        command = controller.compute(simulator.state, reference).rotor_speeds
+        if integral:
+            controller.reset()
+            controller.disturbance = tuple(x[rigid:rigid + 3])
+            controller.compute(simulator.state, reference, 0.0)  # only sets the time
+            controller.disturbance = tuple(x[rigid:rigid + 3])
+            command = controller.compute(simulator.state, reference, DT).rotor_speeds
+        else:
+            command = controller.compute(simulator.state, reference).rotor_speeds
         simulator.step(command, DT)
         after = simulator.state
         parts = [after.position - HOVER_POINT, after.velocity,
                  Rotation.from_quat(after.orientation).as_rotvec(), after.angular_velocity]
         if lag:
             parts.append(after.rotor_speeds - params.hover_rotor_speed)
+        if integral:
+            parts.append(np.array(controller.disturbance))
         return np.concatenate(parts)
-    return step, 16 if lag else 12
+    return step, rigid + (3 if integral else 0)
 
 
 def jacobian(step, size):
@@ -73,17 +87,23 @@ def test_shipped_gains_are_stable_around_hover(law):
     gains, _ = load_controller_config(CONFIG)
     eigenvalues, continuous = poles(MEAM620, dataclasses.replace(gains, law=law))
     assert np.abs(eigenvalues).max() < 1.0
-    # Margin: the slowest pole decays at least as fast as exp(-2 t).
-    assert continuous.real.max() < -2.0
+    # Margin: the slowest pole (the integral action's, measured -1.5 rad/s) decays at least as
+    # fast as exp(-t); without the integral, exp(-2 t).
+    assert continuous.real.max() < -1.0
+    _, plain = poles(MEAM620, dataclasses.replace(gains, law=law, integral=False))
+    assert plain.real.max() < -2.0
 
 
 def test_poles_are_well_damped():
     # The loops are coupled (the attitude lags the desired thrust direction) and sampled, so the
     # poles are not the per-loop design values; they must be well damped and not slow.
-    _, continuous = poles(MEAM620, ControllerGains())
+    _, continuous = poles(MEAM620, ControllerGains(integral=False))
     damping = -continuous.real / np.abs(continuous)
     assert damping.min() > 0.6
     assert continuous.real.max() < -3.0
+    # With the integral action the added poles are damped too (measured zeta 0.93).
+    _, continuous = poles(MEAM620, ControllerGains())
+    assert (-continuous.real / np.abs(continuous)).min() > 0.6
 
 
 CRAZYFLIE, LAG_TOLERANT = crazyflie_vehicle_and_gains()
@@ -105,6 +125,30 @@ def test_motor_lag_needs_the_slower_attitude_gains():
     assert np.abs(tolerant).max() < 1.0 < np.abs(shipped).max()
     lag_free, _ = poles(MEAM620, LAG_TOLERANT)
     assert np.abs(lag_free).max() < 1.0
+
+
+def test_the_integral_action_keeps_both_presets_stable():
+    # The disturbance estimate adds three states; the PID design puts its slowest poles at
+    # about -1.7 rad/s (quad_control.config), sampled, coupled and with the lag and the drag.
+    shipped, _ = load_controller_config(CONFIG)
+    assert shipped.integral and ControllerGains().integral
+    eigenvalues, continuous = poles(MEAM620, shipped)
+    assert eigenvalues.size == 15 and np.abs(eigenvalues).max() < 1.0
+    assert -2.0 < continuous.real.max() < -1.0, 'the integral poles are the slowest'
+    real = SimulatorConfig(ground=False, motor_lag=True, drag=True)
+    eigenvalues, continuous = poles(CRAZYFLIE, LAG_TOLERANT, real)
+    assert eigenvalues.size == 19 and np.abs(eigenvalues).max() < 1.0
+    assert continuous.real.max() < -1.0
+    # Without the integral the slowest pole is the PD loops' (-3.6 rad/s, see above).
+    plain, _ = poles(MEAM620, dataclasses.replace(shipped, integral=False))
+    assert plain.size == 12
+
+
+def test_too_large_an_integral_gain_is_detected_as_unstable():
+    # Routh: s^3 + K_v s^2 + K_p s + K_i needs K_i < K_v K_p = 115 in x and y.
+    gains = ControllerGains(integral_gain=(200.0, 200.0, 30.0))
+    eigenvalues, _ = poles(MEAM620, gains)
+    assert np.abs(eigenvalues).max() > 1.0
 
 
 def test_too_aggressive_attitude_gains_are_detected_as_unstable():
