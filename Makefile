@@ -4,7 +4,9 @@
 #   make demo    set up if needed, then fly the default world, record it and write the report
 #                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
 #   make test    set up if needed, then run the whole test suite
-#   make bench   set up if needed, then run the benchmarks (figures go to benchmarks/results/)
+#   make bench   set up if needed, build .venv-rotorpy (rotorpy from PyPI, the baseline of the
+#                rotorpy comparisons; no torch), then run the benchmarks with it (figures go to
+#                benchmarks/results/)
 
 PYTHON ?= python3
 VENV := .venv
@@ -13,6 +15,9 @@ PIP := $(PY) -m pip --disable-pip-version-check --quiet
 DEPS_STAMP := $(VENV)/.stamp-deps
 MSGS_STAMP := $(VENV)/.stamp-quad-msgs
 MSG_SOURCES := $(wildcard src/quad_msgs/msg/*.msg) src/quad_msgs/CMakeLists.txt src/quad_msgs/package.xml
+ROTORPY_VENV := .venv-rotorpy
+ROTORPY_VERSION := 3.0.0
+ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)
 DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
 
@@ -37,11 +42,18 @@ demo: setup
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)
 
-bench: setup
-	for script in benchmarks/*.py; do $(PY) $$script || exit 1; done
+$(ROTORPY_STAMP):
+	$(PYTHON) -m venv $(ROTORPY_VENV)
+	$(ROTORPY_VENV)/bin/python -m pip --disable-pip-version-check --quiet install \
+		rotorpy==$(ROTORPY_VERSION)
+	touch $@
+
+bench: setup $(ROTORPY_STAMP)
+	for script in benchmarks/*.py; do \
+		ROTORPY_PYTHON=$(ROTORPY_VENV)/bin/python $(PY) $$script || exit 1; done
 
 lint: setup
 	$(PY) -m flake8
 
 clean:
-	rm -rf $(VENV) build out
+	rm -rf $(VENV) $(ROTORPY_VENV) build out
