@@ -55,8 +55,8 @@ TARGETS = {(1.0, 'none'): 0.010, (1.0, 'constant 2 m/s'): 0.015}  # [m] RMS, rot
 TARGET_2 = 0.025               # [m] RMS at 2 m/s, every case
 TARGET_RATIO = 0.3             # every case vs rotorpy's SE3Control
 GAINS = ROOT / 'config' / 'controller_crazyflie.yaml'
-PROJECT_SOURCES = [str(ROOT / 'src' / name) for name in ('quad_config', 'quad_model',
-                                                          'quad_control')]
+PROJECT_SOURCES = [str(ROOT / 'src' / name)
+                   for name in ('quad_config', 'quad_model', 'quad_control')]
 
 # The rotorpy side: a worker in rotorpy's interpreter answering one JSON line per request.
 # 'fly' runs a whole flight in rotorpy's Multirotor with either controller (the project's is
@@ -241,8 +241,8 @@ def check_physics(python: str) -> dict:
                           capture_output=True, text=True, env=env, timeout=300, check=True)
     live = json.loads(done.stdout)
     fixture = stored()
-    same = [a['derivative'] for a in live['cases']] == [b['derivative']
-                                                         for b in fixture['cases']]
+    same = ([a['derivative'] for a in live['cases']]
+            == [b['derivative'] for b in fixture['cases']])
     worst = float(relative_errors(live['cases']).max())
     print(f'physics: rotorpy {live["rotorpy_version"]} live: {len(live["cases"])} cases, '
           f'{"equal to" if same else "DIFFERENT FROM"} the stored fixture; quad_sim within '
