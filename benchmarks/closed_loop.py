@@ -7,7 +7,7 @@ the lock-step real-time factor over ROS 2.
    law; the per-step cost of each part.
 2. rotorpy side by side (its own venv, in a subprocess): the same flight at 100 Hz on rotorpy's
    Crazyflie (X layout, 72 ms motor lag; rotorpy with its aerodynamics and SE3Control, ours with
-   motor lag, linear drag and config/controller_rotorpy.yaml); ratio of the wall times.
+   motor lag, rotor drag and config/controller_crazyflie.yaml); ratio of the wall times.
 3. ROS 2 lock-step at 500 Hz, the vehicle tracking the same square 1 m up: sim and controller
    as separate processes (their console scripts), and both nodes in one process; the baseline
    measured in the same run is a bare ping-pong of the same message types between two

@@ -7,7 +7,9 @@
 # Only what differs from config/controller.yaml (the dataclass defaults) is set. The shipped
 # 25 rad/s attitude loop is unstable with a 72 ms motor lag; these slower, overdamped attitude
 # gains (close to rotorpy's own kp_att 310, kd_att 57) keep it stable, lightly damped
-# (quad_control/config.py; tests/quad_control/test_stability.py).
+# (quad_control/config.py; tests/quad_control/test_stability.py). The integral action, the
+# rotor-drag feed-forward and the motor-lag lead of config/controller.yaml act on this vehicle
+# (its k_d, k_z and tau_m); docs/realism.md has what they buy.
 quad_control:
   ros__parameters:
     vehicle: crazyflie
