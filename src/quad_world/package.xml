@@ -8,6 +8,7 @@
   <license>MIT</license>
 
   <exec_depend>quad_config</exec_depend>
+  <exec_depend>quad_model</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

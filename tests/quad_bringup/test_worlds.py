@@ -23,7 +23,7 @@ def test_the_default_and_the_promised_worlds_ship():
 def test_world_is_flyable(path: pathlib.Path, tmp_path):
     mission = build_mission(path, out_dir=tmp_path / 'out')
     planner = Planner(mission.world)
-    plan = planner.plan(mission.start, mission.goal)
+    plan = planner.plan(mission.start, mission.goals[0])
     assert plan.num_waypoints >= 3, 'the straight line must be blocked: a world to plan in'
     result = build_trajectory(plan.waypoints, TrajectoryConfig(time_budget_s=1e9),
                               occupancy_map=planner.map)

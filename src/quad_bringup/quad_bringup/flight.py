@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import time
+import traceback
 
 import numpy as np
 import rclpy
@@ -10,19 +12,18 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from quad_bringup.flight_log import Outcome
 from quad_bringup.launch import GraphStartError, InProcessGraph, ProcessGraph
 from quad_bringup.messages import message_to_dict
 from quad_bringup.mission import Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
 from quad_bringup.recorder import lost_messages
-from quad_bringup.report import (FlightRecord, StreamSamples, build_report, reference_samples,
+from quad_bringup.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
                                  write_plots, write_report)
 from quad_common import names
 from quad_common.cli import bad_input
 from quad_common.ros_env import configure_ros_environment
-from quad_common.trajectories import trajectory_from_msg
-from quad_planner.conversions import path_from_msg
 
 EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
@@ -56,7 +57,7 @@ def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
     """What is not up yet, in words, for the start-up wait and its timeout message; FlightError
     when a node already reported a failure (a controller refusing a mismatched vehicle)."""
     if monitor.phase is Phase.FAILED:
-        raise FlightError(monitor.failure)
+        raise FlightError(monitor.progress.failure)
     missing = [f'{topic} (no status from its node)' for topic in STATUS_TOPICS
                if topic not in monitor.status]
     wanted = list(REQUIRED_SUBSCRIPTIONS)
@@ -96,67 +97,88 @@ def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str
 
 
 def _progress_line(monitor: FlightMonitor) -> str:
-    return (f'quad-fly: [{monitor.phase.value}] sim {monitor.latest_time_ns() * 1e-9:7.2f} s, '
-            f'{monitor.distance_to_goal():5.2f} m to the goal')
+    progress = monitor.progress
+    goal = ''
+    if progress.current is not None:
+        goal = (f', goal {progress.goals.index(progress.current) + 1}/{len(progress.goals)} '
+                f'{monitor.distance_to_goal():5.2f} m away')
+    return (f'quad-fly: [{monitor.phase.value}] sim {monitor.latest_time_ns() * 1e-9:7.2f} s'
+            f'{goal}')
+
+
+def _tell_goal_outcomes(progress, told: dict) -> None:
+    """A line for every goal whose outcome changed since the last call (`told` remembers)."""
+    for number, record in enumerate(progress.goals, start=1):
+        if record.outcome is Outcome.PENDING or told.get(number) is record.outcome:
+            continue
+        told[number] = record.outcome
+        when = ''
+        if record.outcome is Outcome.REACHED and record.reached_ns is not None:
+            when = f' at {record.reached_ns * 1e-9:.2f} s'
+        print(f'quad-fly: goal {number} {record.describe()} ({record.source}) '
+              f'{record.outcome.value}{when}' + (f': {record.reason}' if record.reason else ''),
+              flush=True)
 
 
 def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
-    """From the goal to a finished monitor; FlightError on a node death or timeout."""
-    if mission.goal is not None:
-        monitor.send_goal()
-    else:
-        print(f'quad-fly: waiting for a goal on {names.GOAL_POSE} (RViz 2D Goal Pose, '
-              'quad-topic pub)', flush=True)
-        _spin_until(executor, monitor, graph, lambda: monitor.goal is None,
-                    mission.timeouts.flight_wall_s, 'no goal came')
-    print(f'quad-fly: goal {np.round(monitor.goal, 3).tolist()} sent', flush=True)
-    _spin_until(executor, monitor, graph,
-                lambda: monitor.trajectory is None and not monitor.finished,
-                mission.timeouts.planning_wall_s, 'no trajectory came')
-    deadline = time.monotonic() + mission.timeouts.flight_wall_s
+    """From the first goal to a finished monitor (with --wait-for-goal: until interrupted);
+    FlightError on a node death, a stuck graph or the flight's timeout."""
+    monitor.start()
+    if mission.goals:
+        goals = ', '.join(str(np.round(goal, 3).tolist()) for goal in mission.goals)
+        print(f'quad-fly: goals {goals}; the first sent', flush=True)
+    if mission.wait_for_goal or not mission.goals:
+        print(f'quad-fly: flying the goals published on {names.GOAL_POSE} (RViz 2D Goal Pose, '
+              'quad-topic pub)' + (' until Ctrl-C' if mission.wait_for_goal else ''), flush=True)
+    limit = math.inf if mission.wait_for_goal else mission.timeouts.flight_wall_s
+    deadline = time.monotonic() + limit
     next_progress = time.monotonic()
+    told = {}
     while not monitor.finished:
         _spin_for(executor, monitor, CHECK_PERIOD_S)
+        _tell_goal_outcomes(monitor.progress, told)
         now = time.monotonic()
         if now >= next_progress and not monitor.finished:
             print(_progress_line(monitor), flush=True)
             next_progress += PROGRESS_PERIOD_S
-        failure = graph.failure()
+        failure = graph.failure() or monitor.progress.overdue(now)
         if failure:
             raise FlightError(failure)
         if now > deadline:
-            raise FlightError(f'the flight took longer than {mission.timeouts.flight_wall_s:g} '
-                              f's of wall time ({monitor.phase.value})')
+            raise FlightError(f'the flight took longer than {limit:g} s of wall time '
+                              f'({monitor.phase.value})')
+
+
+def _flown_spans(monitor: FlightMonitor) -> list:
+    return [FlownSpan(trajectory, start, until, stamp)
+            for trajectory, start, until, stamp in monitor.progress.flown.in_force()]
 
 
 def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
                    processes: dict) -> FlightRecord:
-    def samples(stream):
-        if not len(stream):
-            return StreamSamples.empty()
-        return StreamSamples(*stream.arrays())
-
-    status = {topic: message_to_dict(msg) for topic, msg in monitor.status.items()}
-    odom = samples(monitor.odom)
-    trajectory = start_ns = None
-    reference = StreamSamples.empty()
-    if monitor.trajectory is not None:
-        trajectory = trajectory_from_msg(monitor.trajectory)
-        start_ns, _ = monitor.trajectory_window_ns()
-        reference = reference_samples(trajectory, start_ns, odom.stamps_ns)
+    """What the report needs; built from checked records only, so that it always succeeds."""
+    progress = monitor.progress
+    odom = (StreamSamples(*monitor.odom.arrays()) if len(monitor.odom)
+            else StreamSamples.empty())
+    final = progress.final_goal()
+    status = {name: None if msg is None else message_to_dict(msg) for name, msg in (
+        ('planner', progress.plan_status), ('trajectory', progress.trajectory_status))}
     return FlightRecord(
         world=mission.world, world_file=str(mission.world_file),
         vehicle=mission.vehicle.name, start=mission.start,
-        goal=monitor.goal, mode=mission.mode, odom=odom, reference=reference,
+        goal=None if final is None or not np.all(np.isfinite(final.position)) else final.position,
+        mode=mission.mode, odom=odom, flown=_flown_spans(monitor),
+        world_updates=list(monitor.world_updates),
+        goals=[g.as_dict() for g in progress.goals], events=[e.as_dict() for e in progress.events],
+        replans=[r.as_dict() for r in progress.replans],
+        ignored_messages=list(progress.ignored), ignored_count=progress.ignored_count,
         environment=mission.environment,
-        planner_status=status.get(names.PLANNER_STATUS),
-        trajectory_status=status.get(names.TRAJECTORY_STATUS),
-        grid_path=path_from_msg(monitor.grid_path) if monitor.grid_path else None,
-        waypoints=path_from_msg(monitor.planned_path) if monitor.planned_path else None,
-        trajectory=trajectory, trajectory_start_ns=start_ns,
-        goal_sent_ns=monitor.goal_sent_ns, end_ns=monitor.latest_time_ns(),
-        flight_wall_time_s=wall_time_s, reached_goal=monitor.phase is Phase.SUCCEEDED,
-        crashed=monitor.crashed, failure=monitor.failure, processes=processes)
+        planner_status=status['planner'], trajectory_status=status['trajectory'],
+        grid_path=monitor.grid_path, waypoints=monitor.planned_path,
+        first_goal_ns=progress.first_goal_ns, end_ns=monitor.latest_time_ns(),
+        flight_wall_time_s=wall_time_s, reached_goal=final is not None and final.outcome is
+        Outcome.REACHED, crashed=progress.crashed, failure=progress.failure,
+        odom_lost=monitor.odom.lost, processes=processes)
 
 
 def _bag_summary(mission: Mission):
@@ -202,6 +224,26 @@ def _summary(report: dict, out_dir) -> str:
     ])
 
 
+def _write_outputs(record: FlightRecord, out_dir) -> None:
+    """report.json, the plots and the summary; a report is written whatever else fails."""
+    try:
+        report = build_report(record)
+    except Exception as error:  # the flight's record must never be lost to a report bug
+        report = {'failure': record.failure, 'reached_goal': record.reached_goal,
+                  'crashed': record.crashed, 'goals': record.goals, 'events': record.events,
+                  'replans': record.replans, 'report_error': f'{type(error).__name__}: {error}'}
+        write_report(report, out_dir)
+        print(f'quad-fly: the report is incomplete ({report["report_error"]}): '
+              f'{out_dir}/report.json', flush=True)
+        return
+    write_report(report, out_dir)
+    try:
+        write_plots(record, out_dir)
+    except Exception as error:
+        print(f'quad-fly: plots not written: {type(error).__name__}: {error}', flush=True)
+    print(_summary(report, out_dir), flush=True)
+
+
 @contextlib.contextmanager
 def _ros_context():
     """A context whose shutdown the orchestrator controls: signals are its own to handle, so
@@ -224,7 +266,7 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
                      else ProcessGraph(mission, generated_params))
         except GraphStartError as error:
             return bad_input('quad-fly', error)
-        monitor = FlightMonitor(mission.goal, mission.criteria, context=context)
+        monitor = FlightMonitor(mission, context=context)
         executor.add_node(monitor)
         graph.add_to(executor)
         for name, pid in graph.pids().items():
@@ -240,12 +282,17 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
             _fly(monitor, executor, graph, mission)
             code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
         except FlightError as error:
-            monitor.phase, monitor.failure = Phase.FAILED, str(error)
+            monitor.progress.fail(str(error))
+        except Exception as error:  # a bug of quad-fly's own: the flight's record is kept
+            traceback.print_exc()
+            monitor.progress.fail(f'quad-fly internal error: {type(error).__name__}: {error}')
         except (interrupted_type, KeyboardInterrupt, ExternalShutdownException):
-            monitor.phase, monitor.failure = Phase.FAILED, 'interrupted'
-            code = EXIT_INTERRUPTED
-        wall_time = (time.monotonic() - monitor.goal_wall_time
-                     if monitor.goal_wall_time is not None else 0.0)
+            if monitor.progress.interrupt():
+                code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
+            else:
+                code = EXIT_INTERRUPTED
+        first = monitor.progress.goals[0].sent_wall_s if monitor.progress.goals else None
+        wall_time = time.monotonic() - first if first is not None else 0.0
         pids = graph.pids()
         processes = {name: {'pid': pids.get(name), 'ended': ended}
                      for name, ended in graph.stop().items()}
@@ -254,8 +301,5 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         executor.remove_node(monitor)
         monitor.destroy_node()
         executor.shutdown()
-    report = build_report(record)
-    write_report(report, mission.out_dir)
-    write_plots(record, mission.out_dir)
-    print(_summary(report, mission.out_dir), flush=True)
+    _write_outputs(record, mission.out_dir)
     return code

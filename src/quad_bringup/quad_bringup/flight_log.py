@@ -27,25 +27,37 @@ class Outcome(str, enum.Enum):
     REFUSED = 'refused'      # the planner or the trajectory server refused it (see reason)
     REPLACED = 'replaced'    # a newer goal took over before it was reached
     BLOCKED = 'blocked'      # no path remained: the vehicle braked to a hover
+    FAILED = 'failed'        # flown, but the vehicle did not settle at it
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(eq=False)
 class GoalRecord:
+    """One goal of the mission, or one another node sent; compared by identity."""
+
     position: np.ndarray
-    """[m] (3,)"""
+    """[m] (3,), as received (a refused goal may hold NaN)"""
     source: str
     """'mission' (--goal, the world file), 'event' (the world file's events) or 'graph'"""
     sent_ns: typing.Optional[int] = None
     """[ns] sim time quad-fly sent it, or the planner first answered it"""
+    sent_wall_s: typing.Optional[float] = None
+    """[s] time.monotonic() then"""
     outcome: Outcome = Outcome.PENDING
     reason: str = ''
+    switch_ns: typing.Optional[int] = None
+    """[ns] the switch time of its first plan"""
     reached_ns: typing.Optional[int] = None
+    hovering: bool = False
+    """blocked, and come to a hover"""
 
     def matches(self, position) -> bool:
         return bool(np.allclose(self.position, position, rtol=0.0, atol=1e-9))
 
+    def describe(self) -> str:
+        return '(' + ', '.join(f'{v:g}' for v in self.position) + ')'
+
     def as_dict(self) -> dict:
-        return {'position': [round(float(v), 6) for v in self.position], 'source': self.source,
+        return {'position': _finite_or_none(self.position), 'source': self.source,
                 'sent_time_s': _seconds(self.sent_ns), 'outcome': self.outcome.value,
                 'reason': self.reason, 'reached_time_s': _seconds(self.reached_ns)}
 
@@ -57,7 +69,8 @@ class EventRecord:
     description: str
     published_ns: typing.Optional[int] = None
     outcome: str = 'pending'
-    """'pending', 'applied', or 'refused: <why>' (the planner's reason)"""
+    """'pending' (not due yet), 'published', then for a world update 'applied' or 'refused:
+    <why>' (the planner's answer)"""
 
     def as_dict(self) -> dict:
         return {'index': self.index, 'time_s': self.time_s, 'description': self.description,
@@ -82,8 +95,14 @@ class ReplanRecord:
     build_s: typing.Optional[float] = None
     """[s] wall time of the trajectory build"""
     in_force_wall_s: typing.Optional[float] = None
+    """[s] time.monotonic() when the controller accepted it (in force from the switch time)"""
     outcome: str = 'planned'
-    """'planned', 'in force', or why not ('late: ...', 'failed: ...')"""
+    """'planned', 'stop' (braking: no path), 'in force', or why not ('late: ...', 'failed:
+    ...', 'dropped: ...')"""
+    kind: str = ''
+    """what the trajectory server built: 'plan', 'hold' or 'stop'"""
+    start_adjustment_m: typing.Optional[float] = None
+    """[m] the start lay inside the margin: the search began this far away"""
 
     @property
     def latency_s(self) -> typing.Optional[float]:
@@ -95,6 +114,7 @@ class ReplanRecord:
                 'switch_time_s': _seconds(self.switch_ns), 'attempt': self.attempt,
                 'latency_s': self.latency_s,
                 'planning_time_s': None if self.build_s is None else self.search_s + self.build_s,
+                'kind': self.kind, 'start_adjustment_m': self.start_adjustment_m,
                 'outcome': self.outcome}
 
 
@@ -109,6 +129,9 @@ class FlownTrajectories:
 
     def __len__(self) -> int:
         return len(self._received)
+
+    def __contains__(self, stamp_ns: int) -> bool:
+        return stamp_ns in self._received
 
     def add(self, stamp_ns: int, trajectory: PiecewisePolynomial) -> None:
         self._received[stamp_ns] = trajectory
@@ -128,13 +151,19 @@ class FlownTrajectories:
         return self.schedule().latest
 
     def in_force(self) -> list:
-        """(trajectory, start [s], end of its time in force [s]) for each one flown."""
+        """(trajectory, start [s], until [s], stamp [ns]) for each one flown: in force from its
+        start until the next one's (inf for the last)."""
         entries = list(self.schedule())
         spans = []
         for index, entry in enumerate(entries):
             until = entries[index + 1].start_time if index + 1 < len(entries) else math.inf
-            spans.append((entry.trajectory, entry.start_time, min(until, entry.end_time)))
+            spans.append((entry.trajectory, entry.start_time, until, entry.stamp_ns))
         return spans
+
+
+def _finite_or_none(values) -> typing.Optional[list]:
+    values = np.asarray(values, dtype=np.float64)
+    return [round(float(v), 6) for v in values] if np.all(np.isfinite(values)) else None
 
 
 def _seconds(nanoseconds) -> typing.Optional[float]:

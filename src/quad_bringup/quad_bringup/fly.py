@@ -52,8 +52,9 @@ def parse_arguments(argv):
                         help='keep flying the goals other nodes publish on /goal_pose (RViz\'s '
                         '2D Goal Pose tool, quad-topic pub, ros2 topic pub) until Ctrl-C')
     parser.add_argument('--total-time', type=float, metavar='T',
-                        help='[s] trajectory duration (default: the world file\'s total_time, '
-                        'else from the speed limits)')
+                        help='[s] duration of the first trajectory, from the start (default: '
+                        'the world file\'s total_time with its own goal, else from the speed '
+                        'limits; later plans always take theirs from the limits)')
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     parser.add_argument('--out', default=f'out/flight-{stamp}',
                         help='output directory (report, plots, logs, bag)')

@@ -72,7 +72,8 @@ class Mission:
     wait_for_goal: bool = False
     """keep flying the goals other nodes publish (RViz, quad-topic pub) until Ctrl-C"""
     events: typing.Tuple[WorldEvent, ...] = ()
-    """the world file's scripted events, timed from the first goal"""
+    """the world file's scripted events, timed from the first goal (from the start of the
+    flight when the mission has no goal of its own)"""
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
     environment: dict = dataclasses.field(default_factory=dict)
@@ -148,13 +149,14 @@ def _check_params_file(path: pathlib.Path) -> None:
 
 
 def _goals(goals, wait_for_goal: bool, scene: Scene, source: str) -> tuple:
-    """The goals to fly in order: the given ones, else the world file's unless its events or
-    other nodes give them."""
+    """The goals to fly in order: the given ones, else the world file's (none with
+    --wait-for-goal, or when the world has none and its events give the goals)."""
     world = scene.world
     if goals:
         return tuple(_point(f'goal {i + 1}' if len(goals) > 1 else 'goal', goal, world, source)
                      for i, goal in enumerate(goals))
-    if wait_for_goal or any(event.goal is not None for event in scene.events):
+    if wait_for_goal or (world.goal is None
+                         and any(event.goal is not None for event in scene.events)):
         return ()
     return (_point('goal', world.goal, world, source),)
 

@@ -1,8 +1,13 @@
-"""The orchestrator's node: sends the goal, follows the status topics and records what the report
-needs (/odom, the paths, the trajectory), then judges the flight."""
+"""The orchestrator's node: sends the mission's goals and scripted events, follows the status
+topics and records what the report needs (the ground truth, the trajectories, the world
+updates), and judges the flight through quad_bringup.progress.
+
+It never subscribes /goal_pose: a goal another node publishes (quad-topic pub --once matches one
+subscription) must reach the planner, and the planner's status says which goal it flies. Every
+callback survives any message: one that cannot be read is noted and changes nothing.
+"""
 from __future__ import annotations
 
-import enum
 import math
 import time
 
@@ -10,37 +15,33 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
-                           TrajectoryStatus)
+                           TrajectoryStatus, WorldUpdate)
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from quad_bringup.monitor_criteria import SettleCriteria
+from quad_bringup.progress import MissionProgress, Phase
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
 from quad_common.odometry import decode_odometry
 from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
 from quad_common.stamps import stamp_to_nanoseconds
+from quad_common.trajectories import trajectory_from_msg
+from quad_common.world_updates import world_update_from_msg, world_update_to_msg
+from quad_planner.conversions import path_from_msg
+from quad_world.updates import LiveWorld
 
 MONITOR_NODE = 'quad_fly'
-# [ns] sim time between two judgements of the flight: each decodes the newest /odom.
+# [ns] sim time between two judgements of the flight: each decodes the newest ground truth.
 JUDGE_PERIOD_NS = 10_000_000
 
-
-class Phase(enum.Enum):
-    STARTING = 'starting nodes'
-    PLANNING = 'planning'
-    SMOOTHING = 'smoothing'
-    WAITING_FOR_START = 'waiting for the trajectory start'
-    FLYING = 'flying'
-    SETTLING = 'settling at the goal'
-    SUCCEEDED = 'reached the goal'
-    FAILED = 'failed'
+__all__ = ['FlightMonitor', 'OdometryStream', 'Phase', 'MONITOR_NODE']
 
 
 class OdometryStream:
     """The serialized nav_msgs/Odometry messages of one topic, decoded only when asked.
 
-    /odom and /reference run at the control rate; decoding each on arrival cost the lock-step
+    The ground truth runs at the control rate; decoding each on arrival cost the lock-step
     graph a measurable share of its CPU, so the callback keeps the bytes and reads only the
     stamp (the first field, at a fixed offset of the CDR encoding).
     """
@@ -67,7 +68,7 @@ class OdometryStream:
         return decode_odometry(self.data[-1])
 
     def arrays(self):
-        """(stamps (n,) int64 [ns], positions (n, 3) [m], velocities (n, 3) [m/s], world)."""
+        """(stamps (n,) int64 [ns], positions (n, 3) [m], velocities (n, 3) [m/s])."""
         motions = [decode_odometry(d) for d in self.data]
         return (np.array([m.stamp_ns for m in motions], dtype=np.int64),
                 np.array([m.position for m in motions]).reshape(-1, 3),
@@ -75,165 +76,160 @@ class OdometryStream:
 
 
 class FlightMonitor(Node):
-    """Publishes the goal, watches the graph, keeps the data; `phase` and `failure` say how the
-    flight goes. Spin it with the executor that runs the graph (in-process) or with its own
+    """Publishes goals and events, watches the graph, keeps the data; `progress` says how the
+    mission goes. Spin it with the executor that runs the graph (in-process) or with its own
     (separate processes), and call update() between spins."""
 
-    def __init__(self, goal, criteria: SettleCriteria = SettleCriteria(), **node_kwargs):
-        """goal: (3,) [m] to send, or None to wait for one on /goal_pose from another node
-        (RViz's goal tool, quad-topic pub, ros2 topic pub)."""
+    def __init__(self, mission, criteria: SettleCriteria = None, **node_kwargs):
         super().__init__(MONITOR_NODE, **node_kwargs)
-        self.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
-        self.criteria = criteria
-        self.phase = Phase.STARTING
-        self.failure = ''
-        self.crashed = False
+        self.progress = MissionProgress(
+            mission.goals, mission.events, criteria or mission.criteria, mission.wait_for_goal,
+            mission.timeouts.planning_wall_s)
         self.status = {}
         self.odom = OdometryStream()
-        self.planned_path = self.grid_path = self.trajectory = None
-        self.goal_sent_ns = None
-        self.goal_wall_time = None  # [s] time.monotonic() when the goal was sent or seen
-        self.settled_since_ns = None
+        self.planned_path = self.grid_path = None
+        self.world = LiveWorld(mission.world)
+        self.world_updates: list = []   # (stamp [ns], WorldUpdate) applied, in arrival order
         self._judged_ns = -JUDGE_PERIOD_NS
+        self.started = False  # goals and events go out once start() is called
         self._goal_publisher = self.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
-        self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
-        for topic, msg_type in ((names.PLANNER_STATUS, PlannerStatus),
-                                (names.TRAJECTORY_STATUS, TrajectoryStatus),
-                                (names.SIM_STATUS, SimStatus),
-                                (names.CONTROL_STATUS, ControlStatus)):
-            self.create_subscription(msg_type, topic,
-                                     lambda msg, topic=topic: self._on_status(topic, msg),
+        self._update_publisher = self.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+        progress = self.progress
+        handlers = ((names.PLANNER_STATUS, PlannerStatus, self._on_planner_status),
+                    (names.TRAJECTORY_STATUS, TrajectoryStatus, progress.on_trajectory_status),
+                    (names.SIM_STATUS, SimStatus, progress.on_sim_status),
+                    (names.CONTROL_STATUS, ControlStatus, self._on_control_status))
+        for topic, msg_type, handler in handlers:
+            self.create_subscription(msg_type, topic, self._guarded(topic, handler, True),
                                      LATCHED)
-        self.create_subscription(Path, names.PLANNED_PATH, self._on_planned_path, LATCHED)
-        self.create_subscription(Path, names.GRID_PATH, self._on_grid_path, LATCHED)
-        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
-                                 LATCHED)
+        self.create_subscription(Path, names.PLANNED_PATH,
+                                 self._guarded(names.PLANNED_PATH, self._on_planned_path), LATCHED)
+        self.create_subscription(Path, names.GRID_PATH,
+                                 self._guarded(names.GRID_PATH, self._on_grid_path), LATCHED)
+        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY,
+                                 self._guarded(names.TRAJECTORY, self._on_trajectory), LATCHED)
+        self.create_subscription(WorldUpdate, names.WORLD_UPDATES,
+                                 self._guarded(names.WORLD_UPDATES, self._on_world_update),
+                                 STREAM)
         # Only the ground truth (`odom` holds it: /sim/ground_truth has /odom's layout and
         # stamps, without the odometry noise and latency, so the report measures the true
         # tracking error): every subscriber of a control-rate stream costs the lock-step loop a
-        # delivery per step, and /reference is the trajectory the controller follows evaluated
-        # at these stamps, which the report recomputes (report.reference_samples).
+        # delivery per step, and /reference is the schedule of trajectories evaluated at these
+        # stamps, which the report recomputes (report.reference_samples).
         self.create_subscription(
             Odometry, names.GROUND_TRUTH, self.odom.add, STREAM_LOSSLESS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
 
-    # -- the goal ---------------------------------------------------------------------------
+    def _guarded(self, topic: str, handler, keep_status: bool = False):
+        """`handler(msg)` that survives anything: a message it cannot use is noted, not fatal."""
+        def callback(msg):
+            if keep_status:
+                self.status[topic] = msg
+            try:
+                handler(msg)
+            except Exception as error:  # any node may publish anything on these topics
+                what = f'{topic}: {type(error).__name__}: {error}'
+                self.progress.ignore(what)
+                self.get_logger().warning(f'ignored a message on {what}')
+        return callback
 
-    def goal_subscribers(self) -> int:
-        return self._goal_publisher.get_subscription_count()
+    # -- what quad-fly publishes ------------------------------------------------------------
 
-    def send_goal(self) -> None:
+    def start(self) -> None:
+        """The graph is up: send the first goal and time the events from it (from now when the
+        mission has no goal of its own and its events give them; from the first goal another
+        node sends with --wait-for-goal)."""
+        self.started = True
+        if self.send_next_goal():
+            return
+        self.progress.phase = Phase.WAITING_FOR_GOAL
+        if not self.progress.wait_for_goal:
+            self.progress.first_goal_ns = self.latest_time_ns()
+
+    def send_next_goal(self) -> bool:
+        """Publish the mission's next goal, if any is queued (True when one was sent)."""
+        goal = self.progress.next_goal(self.latest_time_ns(), time.monotonic())
+        if goal is None:
+            return False
+        self._publish_goal(goal)
+        return True
+
+    def _publish_goal(self, goal) -> None:
         msg = PoseStamped()
         msg.header.frame_id = names.MAP_FRAME
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, self.goal)
-        self._new_goal(self.goal)
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, goal)
         self._goal_publisher.publish(msg)
 
-    def _on_goal(self, msg: PoseStamped) -> None:
-        """Every goal on /goal_pose: the planner plans each one, so the flight follows the
-        newest. Our own comes back too, and changes nothing."""
-        position = msg.pose.position
-        goal = np.array([position.x, position.y, position.z])
-        if not self.finished and (self.goal is None or not np.array_equal(goal, self.goal)):
-            self._new_goal(goal)
-
-    def _new_goal(self, goal) -> None:
-        self.goal = goal
-        self.goal_sent_ns = self.latest_time_ns()
-        self.goal_wall_time = time.monotonic()
-        self.trajectory = None
-        self.settled_since_ns = None
-        self.phase = Phase.PLANNING
+    def _publish_due_events(self, now_ns: int) -> None:
+        for event in self.progress.due_events(now_ns, time.monotonic()):
+            update = event.update(now_ns)
+            if update is not None:
+                self._update_publisher.publish(world_update_to_msg(update))
+            if event.goal is not None:
+                self._publish_goal(event.goal)
+            self.get_logger().info(f'event {event.index} at {now_ns * 1e-9:.3f} s: '
+                                   f'{event.describe()}')
 
     # -- what the graph says ----------------------------------------------------------------
 
-    def _on_status(self, topic: str, msg) -> None:
-        self.status[topic] = msg
-        if self.phase in (Phase.SUCCEEDED, Phase.FAILED):
-            return
-        if topic == names.SIM_STATUS and msg.state == SimStatus.CRASHED:
-            self.crashed = True
-            self._fail(f'the vehicle crashed: {msg.message}')
-        elif topic == names.CONTROL_STATUS and msg.state == ControlStatus.FAULT:
-            self._fail(f'the controller refuses to fly: {msg.message}')
-        elif self.phase is Phase.PLANNING and topic == names.PLANNER_STATUS:
-            if msg.state == PlannerStatus.FAILED:
-                self._fail(f'planning failed: {msg.message}')
-            elif msg.state == PlannerStatus.SUCCEEDED:
-                self.phase = Phase.SMOOTHING
-        elif self.phase is Phase.SMOOTHING and topic == names.TRAJECTORY_STATUS:
-            if msg.state == TrajectoryStatus.FAILED:
-                self._fail(f'trajectory failed: {msg.message}')
+    def _on_planner_status(self, msg: PlannerStatus) -> None:
+        self.progress.on_planner_status(msg, self.latest_time_ns(), time.monotonic())
 
-    def _fail(self, reason: str) -> None:
-        self.phase, self.failure = Phase.FAILED, reason
+    def _on_control_status(self, msg: ControlStatus) -> None:
+        self.progress.on_control_status(msg, time.monotonic())
 
     def _on_planned_path(self, msg: Path) -> None:
-        self.planned_path = msg
+        self.planned_path = path_from_msg(msg)
 
     def _on_grid_path(self, msg: Path) -> None:
-        self.grid_path = msg
+        self.grid_path = path_from_msg(msg)
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
-        self.trajectory = msg
-        if self.phase in (Phase.SMOOTHING, Phase.PLANNING):
-            self.phase = Phase.WAITING_FOR_START
+        self.progress.on_trajectory(stamp_to_nanoseconds(msg.header.stamp),
+                                    trajectory_from_msg(msg))
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        update = world_update_from_msg(msg)
+        self.world.apply(update)
+        self.world_updates.append((update.stamp_ns, update))
+
+    # -- judging ----------------------------------------------------------------------------
 
     def update(self) -> None:
-        """Judge the newest odometry against the trajectory and the goal; call it often (the
+        """Publish what is due and judge the newest ground truth; call it often (the
         orchestrator's loop does, a few times per wall second at least)."""
         latest_ns = self.odom.latest_ns
-        if (self.trajectory is None or self.finished or latest_ns is None
-                or latest_ns - self._judged_ns < JUDGE_PERIOD_NS):
+        if self.finished or latest_ns is None or latest_ns - self._judged_ns < JUDGE_PERIOD_NS:
             return
         self._judged_ns = latest_ns
-        self._follow(self.odom.latest())
-
-    def _follow(self, motion) -> None:
-        start_ns, end_ns = self.trajectory_window_ns()
-        now = motion.stamp_ns
-        if now < start_ns:
+        if self.started:
+            self._publish_due_events(latest_ns)
+        motion = self.odom.latest()
+        progress = self.progress
+        progress.judge(motion.stamp_ns, motion.position, motion.velocity)
+        if not self.started or progress.finished or not progress.goal_done():
             return
-        if now < end_ns:
-            self.phase = Phase.FLYING
-            return
-        self.phase = Phase.SETTLING
-        arrived = (math.dist(motion.position, self.goal) <= self.criteria.goal_tolerance_m
-                   and math.hypot(*motion.velocity) <= self.criteria.speed_tolerance_mps)
-        if not arrived:
-            self.settled_since_ns = None
-        elif self.settled_since_ns is None:
-            self.settled_since_ns = now
-        if (self.settled_since_ns is not None
-                and now - self.settled_since_ns >= self.criteria.settle_time_s * 1e9):
-            self.phase = Phase.SUCCEEDED
-        elif now - end_ns > self.criteria.settle_timeout_s * 1e9:
-            self._fail(f'did not settle within {self.criteria.goal_tolerance_m:g} m of the goal '
-                       f'{self.criteria.settle_timeout_s:g} s after the trajectory ended '
-                       f'(distance {self.distance_to_goal():.3f} m)')
+        if not self.send_next_goal():
+            progress.conclude()
+            if progress.wait_for_goal:
+                progress.phase = Phase.WAITING_FOR_GOAL
 
-    # -- summaries --------------------------------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        return self.progress.finished
 
-    def trajectory_window_ns(self):
-        """(start, end) [ns] sim time of the current trajectory: from its stamp, or later when
-        the controller received it late and started it on arrival (its status says so)."""
-        start = stamp_to_nanoseconds(self.trajectory.header.stamp)
-        control = self.status.get(names.CONTROL_STATUS)
-        if control is not None and control.trajectory_start_s * 1e9 > start:
-            start = round(control.trajectory_start_s * 1e9)
-        return start, start + round(sum(self.trajectory.segment_durations) * 1e9)
+    @property
+    def phase(self) -> Phase:
+        return self.progress.phase
 
     def latest_time_ns(self) -> int:
-        """[ns] the newest sim time seen on /odom (0 before any)."""
+        """[ns] the newest sim time seen on the ground truth (0 before any)."""
         return self.odom.latest_ns or 0
 
     def distance_to_goal(self) -> float:
         motion = self.odom.latest()
-        if motion is None or self.goal is None:
+        record = self.progress.current
+        if motion is None or record is None:
             return math.inf
-        return math.dist(motion.position, self.goal)
-
-    @property
-    def finished(self) -> bool:
-        return self.phase in (Phase.SUCCEEDED, Phase.FAILED)
+        return math.dist(motion.position, record.position)

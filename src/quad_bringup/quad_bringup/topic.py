@@ -27,8 +27,13 @@ from quad_common.cli import ArgumentParser, UsageError, bad_input
 # --spin-time (an empty graph waits that long).
 DISCOVERY_MIN_S = 1.5
 DISCOVERY_SETTLE_S = 1.0
-# [s] how long `pub` keeps its publisher alive after the last message so reliable delivery ends.
+# [s] how long `pub` keeps its publisher alive after the last message so reliable delivery ends
+# (it returns as soon as every matched reader has acknowledged it).
 DEFAULT_KEEP_ALIVE_S = 0.3
+# [s] after the wanted subscriptions matched, `pub` waits until no new one has matched for this
+# long: discovery matches the subscribers of a graph one participant at a time, and a message
+# published to the first of them only (a recorder, a monitor) would never reach the others.
+MATCH_SETTLE_S = 0.5
 
 
 class TopicToolError(ValueError):
@@ -163,12 +168,7 @@ def command_pub(args) -> int:
         cls = message_class(args.type)
         message_from_yaml(args.type, args.values)  # reject bad values before waiting
         publisher = node.create_publisher(cls, args.topic, _publisher_qos(args))
-        deadline = time.monotonic() + args.timeout
-        while publisher.get_subscription_count() < wait_for:
-            if time.monotonic() > deadline:
-                raise TopicToolError(f'{wait_for} matching subscription(s) on {args.topic} did '
-                                     f'not appear within {args.timeout:g} s')
-            spin_for(executor, 0.05)
+        _wait_for_subscriptions(publisher, executor, wait_for, args)
         count = 0
         while times is None or count < times:
             msg = message_from_yaml(args.type, args.values, node.get_clock().now().nanoseconds)
@@ -177,8 +177,38 @@ def command_pub(args) -> int:
             count += 1
             if times is None or count < times:
                 spin_for(executor, 1.0 / args.rate)
-        spin_for(executor, args.keep_alive)
+        _deliver(publisher, executor, args.keep_alive)
     return 0
+
+
+def _wait_for_subscriptions(publisher, executor, wanted: int, args) -> None:
+    """Until `wanted` subscriptions matched and no new one for MATCH_SETTLE_S (never longer
+    than --timeout once `wanted` is reached); TopicToolError when `wanted` never comes."""
+    start = time.monotonic()
+    deadline = start + args.timeout
+    matched, quiet_since = publisher.get_subscription_count(), start
+    while matched < wanted or (wanted and time.monotonic() - quiet_since < MATCH_SETTLE_S):
+        now = time.monotonic()
+        if now > deadline:
+            if matched >= wanted:
+                return
+            raise TopicToolError(f'{wanted} matching subscription(s) on {args.topic} did '
+                                 f'not appear within {args.timeout:g} s')
+        spin_for(executor, 0.05)
+        count = publisher.get_subscription_count()
+        if count != matched:
+            matched, quiet_since = count, time.monotonic()
+
+
+def _deliver(publisher, executor, keep_alive_s: float) -> None:
+    """Keep the publisher until every matched reliable reader acknowledged what it sent, at most
+    keep_alive_s (a best-effort one is done at once: nothing is acknowledged)."""
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + keep_alive_s
+    while time.monotonic() < deadline:
+        spin_for(executor, 0.02)
+        if publisher.wait_for_all_acked(Duration(nanoseconds=1_000_000)):
+            return
 
 
 def build_parser() -> ArgumentParser:

@@ -91,7 +91,7 @@ def control_status_msg(report: ControlStatusReport, frame_id: str = MAP_FRAME) -
     msg.state = _STATES[report.mode]
     msg.message = report.message
     for name in ('trajectory_start_s', 'trajectory_end_s', 'position_error_norm',
-                 'position_error_rms', 'position_error_max'):
+                 'position_error_rms', 'position_error_max', 'accepted_start_s'):
         value = float(getattr(report, name))
         setattr(msg, name, value if math.isfinite(value) else 0.0)
     msg.commands = report.commands
@@ -99,4 +99,5 @@ def control_status_msg(report: ControlStatusReport, frame_id: str = MAP_FRAME) -
     set_stamp(msg.trajectory_stamp, report.trajectory_stamp_ns)
     msg.dropped_trajectories = report.dropped_trajectories
     set_stamp(msg.last_dropped_stamp, report.last_dropped_stamp_ns)
+    set_stamp(msg.accepted_stamp, report.accepted_stamp_ns)
     return msg

@@ -78,6 +78,7 @@ class ControllerNode(Node):
         self.late_trajectories = 0  # received after their start stamp, at rest
         self.dropped_trajectories = 0  # late while moving, or not starting at the reference
         self._last_dropped_ns = 0
+        self._accepted = None  # the ScheduledTrajectory last accepted
         self._time_ns = 0
         self._generation = 0
         self._mode = ControlMode.WAITING
@@ -142,7 +143,7 @@ class ControllerNode(Node):
             # At rest, a late trajectory starts from its beginning on arrival: joining it
             # part-way would make the reference jump to where it is by now.
             start = self._time_ns * 1e-9
-        scheduled = self.schedule.submit(trajectory, start, stamp_ns)
+        scheduled = self._accepted = self.schedule.submit(trajectory, start, stamp_ns)
         self._message = (f'trajectory received: {trajectory.num_segments} segments, '
                          f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
         if self.commands and late > 0.0:
@@ -270,7 +271,9 @@ class ControllerNode(Node):
             position_error_rms=self.statistics.rms, position_error_max=self.statistics.maximum,
             commands=self.commands, saturated_commands=self.saturated_commands,
             dropped_trajectories=self.dropped_trajectories,
-            last_dropped_stamp_ns=self._last_dropped_ns)
+            last_dropped_stamp_ns=self._last_dropped_ns,
+            accepted_stamp_ns=self._accepted.stamp_ns if self._accepted else 0,
+            accepted_start_s=self._accepted.start_time if self._accepted else 0.0)
 
     def _publish_status(self) -> None:
         self._status_pub.publish(control_status_msg(self.status_report(), self.config.map_frame))

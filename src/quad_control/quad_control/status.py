@@ -48,3 +48,5 @@ class ControlStatusReport:
     saturated_commands: int       # commands the mixer had to reduce
     dropped_trajectories: int = 0   # late while moving, or not starting at the reference
     last_dropped_stamp_ns: int = 0  # [ns] header stamp of the last one dropped
+    accepted_stamp_ns: int = 0      # [ns] header stamp of the last one accepted (scheduled)
+    accepted_start_s: float = 0.0   # [s] when that one takes over

@@ -14,6 +14,9 @@ uint8 state
 string message
 
 builtin_interfaces/Time trajectory_stamp  # header stamp of the /trajectory in force (0 if none)
+builtin_interfaces/Time accepted_stamp    # header stamp of the last /trajectory accepted: in
+                                          # force from accepted_start_s (0 if none)
+float64 accepted_start_s      # [s] sim time it takes over (its stamp, or its arrival at rest)
 float64 trajectory_start_s    # [s] sim time the current trajectory starts (0 if none)
 float64 trajectory_end_s      # [s] sim time it ends
 float64 position_error_norm   # [m] latest |p - p_d|

@@ -1,5 +1,5 @@
-# Outcome of one planning request of quad_planner (/planner/status, latched), or of a world update
-# it could not apply.
+# Outcome of one planning request of quad_planner (/planner/status, latched), or of a world
+# update.
 #
 # header.stamp    when the request finished, on the planner's clock. header.frame_id "map".
 #
@@ -16,6 +16,8 @@ uint8 PLANNING=1   # a request is being searched
 uint8 SUCCEEDED=2  # /planned_path holds the result
 uint8 FAILED=3     # error_code and message say why; the node waits for the next goal
 uint8 BLOCKED=4    # no path remains to the current goal: braking to a hover until the map changes
+uint8 UPDATED=5    # a world update was applied (world_version) and needs no new plan: what is in
+                   # force stays clear of it, or no goal is being flown
 uint8 state
 
 uint8 ERROR_NONE=0

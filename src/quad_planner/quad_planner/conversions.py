@@ -173,6 +173,19 @@ def idle_status(map_time_s: float, stamp, frame_id: str = MAP_FRAME,
                    world_version)
 
 
+def updated_status(message: str, map_time_s: float, stamp, frame_id: str = MAP_FRAME,
+                   world_version: int = 0,
+                   request: typing.Optional[PlanRequest] = None) -> PlannerStatus:
+    """UPDATED: a world update was applied and needs no plan; `request` is the goal in flight
+    (None: none)."""
+    msg = _status(PlannerStatus.UPDATED, stamp, frame_id, message, map_time_s, request,
+                  world_version)
+    msg.trigger = PlannerStatus.TRIGGER_MAP
+    if request is None:
+        msg.goal = _point_or_nan(None)
+    return msg
+
+
 def planning_status(start, request: PlanRequest, map_time_s: float, stamp,
                     frame_id: str = MAP_FRAME, world_version: int = 0) -> PlannerStatus:
     """PLANNING: `request` from `start` [m] is being searched."""
@@ -219,4 +232,6 @@ def status_from_error(code: PlanningErrorCode, message: str, start, goal, map_ti
     msg.start = _point_or_nan(start)
     if request is None:
         msg.goal = _point_or_nan(goal)
+    if code == PlanningErrorCode.INVALID_UPDATE:
+        msg.trigger = PlannerStatus.TRIGGER_MAP
     return msg

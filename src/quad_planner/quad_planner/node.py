@@ -146,15 +146,16 @@ class PlannerNode(Node):
         self.get_logger().info(f'world update {self.live.version}: {update.describe()} '
                                f'({len(changed)} blocks, map updated in '
                                f'{1e3 * self.live.update_time_s:.1f} ms)')
-        if self.goal is None:
-            self._status_publisher.publish(conversions.idle_status(
-                self.live.planner.map_time_s, self._now(), self.config.frame_id,
-                f'world update applied: {update.describe()}', self.live.version))
-            return
         now_s = self._now_ns() * 1e-9
-        hit = self.live.first_collision(self.schedule, now_s)
-        if self.blocked or hit is not None:
+        if self.goal is not None and (
+                self.blocked or self.live.first_collision(self.schedule, now_s) is not None):
             self._replan(self.goal, Trigger.MAP)
+            return
+        self._status_publisher.publish(conversions.updated_status(
+            f'world update {self.live.version} applied: {update.describe()}'
+            + ('' if self.goal is None else '; the trajectory in force stays clear of it'),
+            self.live.planner.map_time_s, self._now(), self.config.frame_id, self.live.version,
+            self.request if self.goal is not None else None))
 
     # -- goals ----------------------------------------------------------------------------------
 

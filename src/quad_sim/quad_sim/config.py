@@ -143,7 +143,7 @@ def build_loop(config: SimNodeConfig, wind: WindConfig = WindConfig(),
     period_ns = config.control_period_ns
     wind_stream, noise_stream = (np.random.default_rng(s)
                                  for s in np.random.SeedSequence(wind.seed).spawn(2))
-    return SimLoop(simulator, period_ns, SimMode(config.mode), start,
+    return SimLoop(simulator, period_ns, SimMode(config.mode), start, world=world,
                    wind=None if wind.calm else Wind(wind, period_ns * 1e-9, wind_stream),
                    sensor=None if noise.exact else OdometrySensor(noise, config.control_rate_hz,
                                                                   noise_stream))

@@ -14,6 +14,7 @@ from quad_model.state import VehicleState
 from quad_sim.sensors import OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, StepResult
 from quad_sim.wind import Wind
+from quad_world.updates import LiveWorld, WorldUpdateError
 
 
 class SimPhase(str, enum.Enum):
@@ -53,7 +54,7 @@ class SimLoop:
 
     def __init__(self, simulator: QuadrotorSimulator, control_period_ns: int, mode: SimMode,
                  initial_state: VehicleState, wind: Wind | None = None,
-                 sensor: OdometrySensor | None = None):
+                 sensor: OdometrySensor | None = None, world=None):
         if control_period_ns <= 0:
             raise ValueError(f'control period must be > 0 ns, got {control_period_ns}')
         self.simulator = simulator
@@ -63,6 +64,7 @@ class SimLoop:
         self.initial_state = initial_state.copy()
         self.wind = wind
         self.sensor = sensor
+        self.world = None if world is None else LiveWorld(world)
         self.held_command = tuple(float(v) for v in initial_state.rotor_speeds)
         self.steps = 0
         self.command_timeouts = 0
@@ -115,6 +117,19 @@ class SimLoop:
         """What /odom carries for the true state `true_body` (13 floats) of this period: call it
         once per published state (noise and latency advance with it)."""
         return true_body if self.sensor is None else self.sensor.measure(true_body)
+
+    def apply_world_update(self, update) -> str:
+        """Apply a world update to the crash check: '' when applied, else why not (the world
+        stays as it was)."""
+        if self.world is None:
+            return 'this sim has no world (parameter world_file is empty)'
+        try:
+            world, _ = self.world.apply(update)
+        except WorldUpdateError as error:
+            return str(error)
+        self.simulator.set_world(world)
+        self._note(f'world update applied: {update.describe()}')
+        return ''
 
     def reject(self, reason: str) -> None:
         """Record a command that was not used (wrong stamp, not finite)."""

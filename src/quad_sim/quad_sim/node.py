@@ -8,7 +8,9 @@ clock_rate_hz of sim time (the state it goes with is published in the same perio
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
 /vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
 trajectory server check theirs against);
-subscribes /cmd_rotor_speeds; service ~/reset (std_srvs/Trigger) puts the vehicle back at its
+subscribes /cmd_rotor_speeds and /world_updates (blocks added and removed during the flight: the
+crash check uses the current world; a bad update is refused with a warning, the world unchanged);
+service ~/reset (std_srvs/Trigger) puts the vehicle back at its
 start without turning the clock back.
 
 Lock-step (default): publish the state at t, wait for the command stamped t, step to t + dt,
@@ -30,7 +32,7 @@ import time
 
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from quad_msgs.msg import RotorSpeeds, SimStatus
+from quad_msgs.msg import RotorSpeeds, SimStatus, WorldUpdate
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -44,12 +46,14 @@ from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
+from quad_common.world_updates import world_update_from_msg
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
 from quad_sim.loop import SimMode
 from quad_sim.sensors import OdometryNoiseConfig
 from quad_sim.simulator import SimulatorError
 from quad_sim.wind import WindConfig
+from quad_world.updates import WorldUpdateError
 
 # /clock: reliable and volatile like the ROS default, as deep as the other streams so that a
 # recorder that falls behind for a moment misses none; rclpy's TimeSource subscribes best
@@ -90,6 +94,8 @@ class SimulatorNode(Node):
         self._vehicle_pub.publish(String(data=self.loop.simulator.params.description))
         self._command_sub = self.create_subscription(
             RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
+        self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
+                                 STREAM)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._started_at = None        # wall time of the first published state
@@ -156,6 +162,16 @@ class SimulatorNode(Node):
             # executor stops next; anything else is a real error.
             if self.context.ok():
                 raise
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        try:
+            problem = self.loop.apply_world_update(world_update_from_msg(msg))
+        except WorldUpdateError as error:
+            problem = str(error)
+        if problem:
+            self.get_logger().warning(f'world update refused: {problem}')
+            self.loop.note(f'world update refused: {problem}')
+        self._publish_status()
 
     def _on_command(self, msg: RotorSpeeds) -> None:
         stamp_ns = stamp_to_nanoseconds(msg.header.stamp)

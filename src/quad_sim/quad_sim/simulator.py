@@ -94,6 +94,15 @@ class QuadrotorSimulator:
         self._crash = None
         self.reset(initial_state if initial_state is not None else VehicleState())
 
+    def set_world(self, world) -> None:
+        """Test contacts against `world` from now on: the same bounds and floor (a world update
+        adds and removes blocks only), other blocks. ValueError for other bounds."""
+        geometry = WorldGeometry.from_world(world)
+        if not (self.geometry.bounded and np.array_equal(geometry.bounds, self.geometry.bounds)):
+            raise ValueError('a world update keeps the world bounds; the sim was built for '
+                             f'{self.geometry.bounds.tolist()}, got {geometry.bounds.tolist()}')
+        self.geometry = geometry
+
     # -- state ------------------------------------------------------------------------------
 
     @property

@@ -77,7 +77,9 @@ class TrajectoryConfig:
 
     total_time_s: float = documented(
         0.0, '[s] trajectory duration before feasibility scaling; 0: from max_speed_mps and '
-        'max_acceleration_mps2 (a trapezoidal speed profile over the path length)')
+        'max_acceleration_mps2 (a trapezoidal speed profile over the path length). The node '
+        'applies it to the first trajectory only (from rest, no trajectory in force); replans '
+        'take theirs from the limits')
     max_speed_mps: float = documented(
         1.5, '[m/s] speed limit: sets the duration when total_time_s is 0 and is enforced by '
         'the feasibility scaling')

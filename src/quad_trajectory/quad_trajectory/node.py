@@ -18,6 +18,7 @@ home, the planner. The vehicle limits are those of the `vehicle` parameter; when
 ERROR_VEHICLE_MISMATCH naming the fields. The trajectories in force are those published here,
 less those /control/status reports dropped.
 """
+import dataclasses
 import traceback
 
 import numpy as np
@@ -189,14 +190,17 @@ class TrajectoryNode(Node):
         if kind is Kind.HOLD:
             return build_hold(start if start is not None else FlatOutputs.hover(waypoints[-1]),
                               waypoints[-1], self.config, grid, self.vehicle), ''
+        config, derivatives = self.config, {}
         if start is not None:
             waypoints[0] = start.position
+            derivatives = dict(start_velocity=start.velocity,
+                               start_acceleration=start.acceleration, start_jerk=start.jerk)
+            # total_time_s is the first flight's, from the start at rest: a replan takes its
+            # duration from the limits.
+            config = dataclasses.replace(config, total_time_s=0.0)
         escape = self._escape_radius(waypoints[0], waypoints[1])
-        derivatives = {} if start is None else dict(
-            start_velocity=start.velocity, start_acceleration=start.acceleration,
-            start_jerk=start.jerk)
-        result = build_trajectory(waypoints, self.config, grid, self.vehicle,
-                                  escape_radius=escape, **derivatives)
+        result = build_trajectory(waypoints, config, grid, self.vehicle, escape_radius=escape,
+                                  **derivatives)
         return result, ('leaving the margin from a start inside it' if escape else '')
 
     def _escape_radius(self, start, next_point) -> float:
