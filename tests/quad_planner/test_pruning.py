@@ -12,7 +12,7 @@ from tests.quad_world.maps import free_cells, random_map
 
 
 def compiled_segment_is_free(grid, a, b):
-    padded = grid.padded_free
+    padded = grid.padded_occupied
     return kernels.segment_is_free(padded.ravel(), np.array(padded.shape),
                                    np.array(grid.shape), grid.grid_units(a)[0],
                                    grid.grid_units(b)[0])

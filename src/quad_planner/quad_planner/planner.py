@@ -78,13 +78,12 @@ class Planner:
         self.algorithm = _require_choice('algorithm', algorithm, ALGORITHMS)
         self.pruning = _require_choice('pruning', pruning, PRUNING_METHODS)
         resolution, margin = resolve_map_settings(world, resolution, margin)
+        # The first call of a numba kernel compiles it (or loads it from the disk cache); do it
+        # first, so that neither the map's timing nor any request's includes it.
+        self.compile_time_s = kernels.warm_up()
         began = time.perf_counter()
         self.map = OccupancyMap.from_world(world, resolution, margin)
-        _ = self.map.padded_free  # the search's grid, built now so requests do not pay for it
         self.map_time_s = time.perf_counter() - began
-        # The first call of a numba kernel compiles it (or loads it from the disk cache);
-        # do it here so that no request's timing includes it.
-        self.compile_time_s = kernels.warm_up()
 
     @classmethod
     def from_config(cls, config: PlannerConfig, world: typing.Optional[World] = None):

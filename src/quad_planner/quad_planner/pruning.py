@@ -40,13 +40,13 @@ class _Grid:
     """The arguments the compiled segment test takes, built once per call."""
 
     def __init__(self, occupancy_map: OccupancyMap):
-        padded = occupancy_map.padded_free
-        self.free = padded.ravel()
+        padded = occupancy_map.padded_occupied
+        self.occupied = padded.ravel()
         self.padded_shape = np.array(padded.shape, dtype=np.int64)
         self.shape = np.array(occupancy_map.shape, dtype=np.int64)
 
     def segment_is_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        return kernels.segment_is_free(self.free, self.padded_shape, self.shape, a, b)
+        return kernels.segment_is_free(self.occupied, self.padded_shape, self.shape, a, b)
 
 
 def _check_inside(occupancy_map: OccupancyMap, points: np.ndarray) -> None:
@@ -63,7 +63,7 @@ def line_of_sight(occupancy_map: OccupancyMap, points) -> np.ndarray:
     grid = _Grid(occupancy_map)
     units = np.ascontiguousarray(occupancy_map.grid_units(points))
     keep = np.ones(points.shape[0], dtype=np.bool_)
-    while kernels.line_of_sight_pass(grid.free, grid.padded_shape, grid.shape, units, keep):
+    while kernels.line_of_sight_pass(grid.occupied, grid.padded_shape, grid.shape, units, keep):
         pass
     return keep
 

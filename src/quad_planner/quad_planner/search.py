@@ -7,10 +7,16 @@ centre-to-centre move then touches no occupied voxel, not even at an edge or cor
 path is free under OccupancyMap.is_segment_free and line-of-sight pruning starts from a path
 that keeps off every occupied voxel (a smooth curve through waypoints on a diagonal grazing an
 obstacle's edge would dip into it by a fraction of a millimetre and no repair could fix it).
-Edge costs are the Euclidean distances between voxel centres (1, sqrt 2, sqrt 3 voxel edges);
-A* uses the Euclidean distance to the goal centre as its heuristic, which is consistent for these
-costs, so both algorithms return a cheapest path of the same graph (they may pick different ones
-among equals). Start and goal are checked first; every failure is a PlanningError with its code.
+Edge costs are the Euclidean distances between voxel centres (1, sqrt 2, sqrt 3 voxel edges).
+A* uses the 3-D octile distance to the goal as its heuristic: the cost of a cheapest path on the
+empty 26-connected grid, so exact in open space, admissible and consistent everywhere (obstacles
+and the corner rule only remove edges). Among equal estimates the node with the larger cost so
+far comes first, so that on open ground the search follows one of the many cheapest paths
+instead of widening over all of them. Dijkstra is the same search without a heuristic; both
+return a cheapest path of the same graph (they may pick different ones among equals). The search
+state is allocated in bricks as the search reaches them (quad_planner.kernels), so its memory
+follows what it expands, not the grid. Start and goal are checked first; every failure is a
+PlanningError with its code.
 """
 import dataclasses
 import time
@@ -21,9 +27,9 @@ from quad_planner import kernels
 from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_world.occupancy import OccupancyMap
 
-HEURISTIC_WEIGHTS = {'astar': 1.0, 'dijkstra': 0.0}
-"""Factor of the Euclidean heuristic per algorithm: Dijkstra is A* with a zero heuristic."""
-ALGORITHMS = tuple(HEURISTIC_WEIGHTS)
+HEURISTICS = {'astar': kernels.HEURISTIC_OCTILE, 'dijkstra': kernels.HEURISTIC_NONE}
+"""The heuristic of each algorithm: Dijkstra is A* without one."""
+ALGORITHMS = tuple(HEURISTICS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +48,8 @@ class SearchResult:
     """[m] length of the polyline `points`."""
     expanded_nodes: int
     """Voxels taken off the open list and expanded."""
+    search_memory_bytes: int
+    """[B] search state allocated (the bricks it touched, the brick table and the heap)."""
     time_s: float
     """[s] wall time of the search."""
     algorithm: str
@@ -94,16 +102,14 @@ def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> 
     """The cheapest grid path (26-connected, no corner cutting) from `start` to `goal` [m] (3,),
     or PlanningError (out of bounds, occupied, unreachable); ValueError for an unknown
     algorithm."""
-    if algorithm not in HEURISTIC_WEIGHTS:
+    if algorithm not in HEURISTICS:
         raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {algorithm!r}')
     start, goal = check_endpoints(occupancy_map, start, goal)
     began = time.perf_counter()
-    padded = occupancy_map.padded_free
-    padded_shape = np.array(padded.shape, dtype=np.int64)
-    first, last = (np.ravel_multi_index(tuple(occupancy_map.index_of(p)[0] + 1), padded.shape)
-                   for p in (start, goal))
-    flat_path, expanded, cost = kernels.grid_search(padded.ravel(), padded_shape, first, last,
-                                                    HEURISTIC_WEIGHTS[algorithm])
+    padded = occupancy_map.padded_occupied
+    first, last = (occupancy_map.index_of(p)[0] + 1 for p in (start, goal))
+    flat_path, expanded, cost, memory = kernels.grid_search(
+        padded.ravel(), padded.shape, first, last, HEURISTICS[algorithm])
     elapsed = time.perf_counter() - began
     if flat_path.size == 0:
         raise PlanningError(PlanningErrorCode.UNREACHABLE,
@@ -114,4 +120,4 @@ def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> 
     points = _metric_points(occupancy_map, cells, start, goal)
     return SearchResult(cells=cells, points=points, cost_m=float(cost) * occupancy_map.resolution,
                         length_m=polyline_length(points), expanded_nodes=int(expanded),
-                        time_s=elapsed, algorithm=algorithm)
+                        search_memory_bytes=memory, time_s=elapsed, algorithm=algorithm)

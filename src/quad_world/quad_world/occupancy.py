@@ -1,17 +1,23 @@
-"""A boolean voxel grid of a World with the blocks inflated by a safety margin (no rclpy).
+"""A voxel grid of a World with the blocks inflated by a safety margin (no rclpy).
 
 Voxel (i, j, k) (index order x, y, z) spans [low + (i, j, k) * r, low + (i + 1, j + 1, k + 1) * r]
 with r the resolution and `low` the lower corner of the world bounds; its centre is the metric
 point the planner uses for that cell. A voxel is occupied when
 
 - it overlaps a block (so a block thinner than a voxel is never lost), or
-- its centre lies within `margin` of a block (exact Euclidean point-to-box distance), or
+- its centre lies within `margin` of a block (exact Euclidean point-to-box distance, ties within
+  DISTANCE_TOLERANCE_M count as within), or
 - its centre lies outside the world bounds (only at the far faces, when the bounds are not a whole
   number of voxels).
 
-The inflation uses scipy's Euclidean distance transform for the bulk of the grid: the distance
-between voxel centres differs from the exact distance to the blocks by at most half a voxel
-diagonal, so only voxels within that band of the margin need the exact point-to-box distance.
+Each block is inflated in its own neighbourhood (quad_world.kernels.mark_blocks): only the voxels
+of the box its inflated extents cover are looked at, with the exact point-to-box distance. A map
+therefore costs what its obstacles cost, not what its grid costs, and adding or removing a block
+changes only that box (OccupancyMap.updated).
+
+Storage: one byte per voxel. The grid is kept padded by one occupied voxel on every side (the
+compiled search, pruning and segment tests then need no bounds checks); `occupied` is a read-only
+view of its interior.
 """
 import dataclasses
 import functools
@@ -19,9 +25,8 @@ import itertools
 import math
 
 import numpy as np
-from scipy import ndimage
 
-from quad_world.world import World, as_points, load_world
+from quad_world.world import Block, World, as_points, load_world
 
 DEFAULT_RESOLUTION_M = 0.1
 """[m] default voxel edge (the seed paper's and the MEAM 620 worlds' value)."""
@@ -30,8 +35,10 @@ DEFAULT_MARGIN_M = 0.2
 DISTANCE_TOLERANCE_M = 1e-9
 """[m] centres this much beyond the margin still count as occupied, so that ties on lattice-aligned
 worlds (a centre exactly `margin` from a block) do not flip with floating-point rounding."""
-MAX_VOXELS = 50_000_000
-"""The largest grid built (about 1 GB of working memory for the map and the search)."""
+MAX_VOXELS = 250_000_000
+"""The largest grid built: one byte per voxel in each process that holds the map (250 MB), and
+about as much again while the planner publishes it or a node unpacks it. A 100 x 100 x 10 m world
+at 0.1 m is 100 M voxels."""
 _FACE_SNAP = 1e-9
 """[voxels] block faces this close to a voxel face count as on it (rounding of x / r)."""
 _CROSSING_MERGE = 1e-9
@@ -75,60 +82,94 @@ def _validate(world: World, resolution: float, margin: float) -> tuple:
     return shape
 
 
-def _overlap_seeds(world: World, resolution: float, shape: tuple, pad: int) -> np.ndarray:
-    """bool grid padded by `pad` voxels per side: True where a voxel overlaps a block."""
-    padded = tuple(n + 2 * pad for n in shape)
-    seeds = np.zeros(padded, dtype=bool)
-    for block in world.blocks:
-        # Faces within _FACE_SNAP of a voxel face are on it: 0.5 / 0.1 must not mark voxel 4.
-        first = np.floor((block.low - world.low) / resolution + _FACE_SNAP).astype(int) + pad
-        last = np.ceil((block.high - world.low) / resolution - _FACE_SNAP).astype(int) - 1 + pad
-        # A zero-thickness block still marks the voxel it lies in.
-        last = np.maximum(last, first)
-        first = np.maximum(first, 0)
-        last = np.minimum(last, np.array(padded) - 1)
-        if np.any(last < first):
-            continue
-        seeds[first[0]:last[0] + 1, first[1]:last[1] + 1, first[2]:last[2] + 1] = True
-    return seeds
+@dataclasses.dataclass(frozen=True)
+class _BlockBoxes:
+    """Per block (one row each), inclusive voxel index boxes, not clipped to the grid: `touch`,
+    the voxels the block overlaps; `reach`, a box holding every voxel whose centre can lie
+    within the margin of it (one voxel wider on each side than needed, so that rounding never
+    loses one: the exact distance decides inside it)."""
+
+    extents: np.ndarray      # (m, 6) [m]
+    touch_first: np.ndarray  # (m, 3) int64
+    touch_last: np.ndarray
+    reach_first: np.ndarray
+    reach_last: np.ndarray
+
+    @classmethod
+    def of(cls, extents, low: np.ndarray, resolution: float, margin: float) -> '_BlockBoxes':
+        extents = np.ascontiguousarray(np.asarray(extents, dtype=np.float64).reshape(-1, 6))
+        block_low = (extents[:, 0::2] - low) / resolution
+        block_high = (extents[:, 1::2] - low) / resolution
+        # Faces within _FACE_SNAP of a voxel face are on it: 0.5 / 0.1 must not mark voxel 4;
+        # a zero-thickness block still marks the voxel it lies in.
+        touch_first = np.floor(block_low + _FACE_SNAP).astype(np.int64)
+        touch_last = np.maximum(np.ceil(block_high - _FACE_SNAP).astype(np.int64) - 1,
+                                touch_first)
+        reach = (margin + DISTANCE_TOLERANCE_M) / resolution
+        reach_first = np.ceil(block_low - reach - 0.5).astype(np.int64) - 1
+        reach_last = np.floor(block_high + reach - 0.5).astype(np.int64) + 1
+        return cls(extents, touch_first, touch_last, reach_first, reach_last)
+
+    @property
+    def first(self) -> np.ndarray:
+        """(m, 3) the first voxel each block affects (touch or reach)."""
+        return np.minimum(self.touch_first, self.reach_first)
+
+    @property
+    def last(self) -> np.ndarray:
+        return np.maximum(self.touch_last, self.reach_last)
+
+    def meeting(self, first: np.ndarray, last: np.ndarray) -> '_BlockBoxes':
+        """The blocks whose affected box meets the index box first..last."""
+        meets = np.all((self.first <= last) & (self.last >= first), axis=1)
+        return _BlockBoxes(*(np.ascontiguousarray(array[meets]) for array in (
+            self.extents, self.touch_first, self.touch_last, self.reach_first,
+            self.reach_last)))
 
 
-def _inflate(world: World, resolution: float, margin: float, shape: tuple) -> np.ndarray:
-    """The occupied grid of `world` (see the module docstring)."""
-    # Blocks outside the bounds but within the margin of them still inflate into the grid.
-    pad = math.ceil(margin / resolution) + 2
-    seeds = _overlap_seeds(world, resolution, shape, pad)
-    inner = tuple(slice(pad, pad + n) for n in shape)
-    occupied = seeds[inner].copy()
-    if not seeds.any():
-        return occupied
-    distance = ndimage.distance_transform_edt(~seeds, sampling=resolution)[inner]
-    # |centre distance - exact distance| <= half the voxel diagonal (a seed voxel overlaps its
-    # block, and a block point lies in a seed voxel); the factor covers rounding.
-    slack = 0.5 * math.sqrt(3.0) * resolution * (1.0 + 1e-6)
-    occupied |= distance <= margin - slack
-    band = (distance <= margin + slack) & ~occupied
-    if band.any():
-        indices = np.argwhere(band)
-        centres = world.low + (indices + 0.5) * resolution
-        exact = world.distance_to_blocks(centres) <= margin + DISTANCE_TOLERANCE_M
-        occupied[tuple(indices[exact].T)] = True
-    return occupied
-
-
-def _mark_centres_outside(world: World, resolution: float, occupied: np.ndarray) -> None:
-    for axis, n in enumerate(occupied.shape):
-        centres = world.low[axis] + (np.arange(n) + 0.5) * resolution
-        outside = centres > world.high[axis]
-        if outside.any():
+def _empty_padded(shape: tuple) -> np.ndarray:
+    """bool (nx + 2, ny + 2, nz + 2): free inside, a border of occupied voxels around it."""
+    padded = np.zeros(tuple(n + 2 for n in shape), dtype=bool)
+    for axis in range(3):
+        for side in (0, -1):
             index = [slice(None)] * 3
-            index[axis] = outside
-            occupied[tuple(index)] = True
+            index[axis] = side
+            padded[tuple(index)] = True
+    return padded
+
+
+def _mark_centres_outside(low, high, resolution: float, interior: np.ndarray, first,
+                          last) -> None:
+    """Occupy the voxels of interior[first..last] whose centre lies beyond the upper bounds."""
+    for axis, n in enumerate(interior.shape):
+        centres = low[axis] + (np.arange(n) + 0.5) * resolution
+        outside = np.flatnonzero(centres > high[axis])  # a tail: the centres increase
+        begin = max(int(outside[0]), int(first[axis])) if outside.size else n
+        if begin > last[axis]:
+            continue
+        index = [slice(int(f), int(t) + 1) for f, t in zip(first, last)]
+        index[axis] = slice(begin, int(last[axis]) + 1)
+        interior[tuple(index)] = True
+
+
+def _mark(padded: np.ndarray, bounds: np.ndarray, resolution: float, margin: float,
+          boxes: _BlockBoxes, first, last) -> None:
+    """Occupy, in the free index box first..last of `padded`, what `boxes`' blocks and the
+    bounds occupy there (see the module docstring)."""
+    from quad_world import kernels  # numba loads when a map is built, not to read one
+    first = np.asarray(first, dtype=np.int64)
+    last = np.asarray(last, dtype=np.int64)
+    low = np.ascontiguousarray(bounds[0::2])
+    kernels.mark_blocks(padded, low, resolution, margin + DISTANCE_TOLERANCE_M, boxes.extents,
+                        boxes.touch_first, boxes.touch_last, boxes.reach_first,
+                        boxes.reach_last, first, last)
+    _mark_centres_outside(low, bounds[1::2], resolution, padded[1:-1, 1:-1, 1:-1], first, last)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class OccupancyMap:
-    """Inflated voxel grid of a world; build it with `OccupancyMap.from_world`."""
+    """Inflated voxel grid of a world; build it with `OccupancyMap.from_world`, or
+    `OccupancyMap.from_grid` for a grid built elsewhere."""
 
     resolution: float
     """[m] voxel edge length."""
@@ -137,7 +178,7 @@ class OccupancyMap:
     bounds: np.ndarray
     """(6,) [m] the world bounds xmin, xmax, ymin, ymax, zmin, zmax the grid covers."""
     occupied: np.ndarray
-    """bool (nx, ny, nz), read-only, index order x, y, z."""
+    """bool (nx, ny, nz), read-only, index order x, y, z (a view of `padded_occupied`)."""
 
     @classmethod
     def from_world(cls, world: World, resolution: float = DEFAULT_RESOLUTION_M,
@@ -145,21 +186,65 @@ class OccupancyMap:
         """Voxelise and inflate `world`; OccupancyMapError for an unusable resolution/margin."""
         resolution, margin = float(resolution), float(margin)
         shape = _validate(world, resolution, margin)
-        occupied = _inflate(world, resolution, margin, shape)
-        _mark_centres_outside(world, resolution, occupied)
-        return cls.from_grid(occupied, resolution, margin, world.bounds)
+        padded = _empty_padded(shape)
+        boxes = _BlockBoxes.of(world.block_extents, world.low, resolution, margin)
+        _mark(padded, world.bounds, resolution, margin, boxes, (0, 0, 0),
+              np.array(shape) - 1)
+        return cls._from_padded(padded, resolution, margin, world.bounds)
 
     @classmethod
     def from_grid(cls, occupied, resolution: float, margin: float, bounds) -> 'OccupancyMap':
-        """A map of an occupancy grid built elsewhere (e.g. received from the planner): `occupied`
-        bool (nx, ny, nz) covering `bounds` (6,) [m] at `resolution` [m], inflated by `margin`
-        (taken, not copied, when already a bool array, and made read-only)."""
-        occupied = np.asarray(occupied, dtype=bool)
+        """A map of an occupancy grid built elsewhere (e.g. received from the planner):
+        `occupied` (nx, ny, nz), nonzero where occupied, covering `bounds` (6,) [m] at
+        `resolution` [m], inflated by `margin` (copied into the padded storage)."""
+        occupied = np.asarray(occupied)
+        if occupied.ndim != 3:
+            raise OccupancyMapError(f'an occupancy grid has 3 axes, got shape {occupied.shape}')
+        padded = _empty_padded(occupied.shape)
+        padded[1:-1, 1:-1, 1:-1] = occupied
+        return cls._from_padded(padded, resolution, margin, bounds)
+
+    @classmethod
+    def _from_padded(cls, padded: np.ndarray, resolution: float, margin: float,
+                     bounds) -> 'OccupancyMap':
+        padded.flags.writeable = False
         bounds = np.array(bounds, dtype=np.float64).reshape(6)
-        occupied.flags.writeable = False
         bounds.flags.writeable = False
-        return cls(resolution=float(resolution), margin=float(margin), bounds=bounds,
-                   occupied=occupied)
+        grid = cls(resolution=float(resolution), margin=float(margin), bounds=bounds,
+                   occupied=padded[1:-1, 1:-1, 1:-1])
+        grid.__dict__['padded_occupied'] = padded  # the cached_property's value: no copy
+        return grid
+
+    def updated(self, world: World, changed_blocks) -> 'OccupancyMap':
+        """The map of `world`, which is this map's world with `changed_blocks` (Blocks, or
+        their (6,) extents) added or removed: only the voxels those blocks reach (their
+        inflated boxes) are inflated again, from the blocks of `world` that reach them. Equal
+        to OccupancyMap.from_world(world, self.resolution, self.margin); a new map (this one
+        is not changed). OccupancyMapError when `world` has other bounds."""
+        if not np.array_equal(world.bounds, self.bounds):
+            raise OccupancyMapError(f'{world.source}: bounds {world.bounds.tolist()} differ '
+                                    f'from the map\'s {self.bounds.tolist()}; build a new map')
+        padded = self.padded_occupied.copy()
+        interior = padded[1:-1, 1:-1, 1:-1]
+        regions = self.update_regions(changed_blocks)
+        everything = _BlockBoxes.of(world.block_extents, self.low, self.resolution, self.margin)
+        for first, last in regions:
+            interior[tuple(slice(f, t + 1) for f, t in zip(first, last))] = False
+            _mark(padded, self.bounds, self.resolution, self.margin,
+                  everything.meeting(first, last), first, last)
+        return self._from_padded(padded, self.resolution, self.margin, self.bounds)
+
+    def update_regions(self, changed_blocks) -> list:
+        """[(first, last)]: the inclusive voxel index boxes (int64 (3,) each, inside the grid)
+        that adding or removing `changed_blocks` (Blocks, or their (6,) extents) can change:
+        what OccupancyMap.updated inflates again, one box per block that reaches the grid."""
+        extents = [block.extents if isinstance(block, Block) else block
+                   for block in changed_blocks]
+        boxes = _BlockBoxes.of(np.array(extents).reshape(-1, 6), self.low, self.resolution,
+                               self.margin)
+        first = np.maximum(boxes.first, 0)
+        last = np.minimum(boxes.last, np.array(self.shape) - 1)
+        return [(f, t) for f, t in zip(first, last) if np.all(f <= t)]
 
     @property
     def shape(self) -> tuple:
@@ -177,14 +262,13 @@ class OccupancyMap:
         return self.bounds[1::2]
 
     @functools.cached_property
-    def padded_free(self) -> np.ndarray:
-        """uint8 (nx + 2, ny + 2, nz + 2): 1 where free, inside a border of occupied voxels.
-
-        The grid the compiled search and pruning walk: every inner voxel has all 26 neighbours.
-        Built on first use and kept (about one byte per voxel).
-        """
-        padded = np.zeros(tuple(n + 2 for n in self.shape), dtype=np.uint8)
-        padded[1:-1, 1:-1, 1:-1] = ~self.occupied
+    def padded_occupied(self) -> np.ndarray:
+        """bool (nx + 2, ny + 2, nz + 2), read-only: `occupied` inside a border of occupied
+        voxels, the grid the compiled search, pruning and segment tests walk (every inner voxel
+        has all 26 neighbours). The storage of maps from from_world/from_grid/updated; built
+        (copied) on first use for a map constructed directly from an `occupied` array."""
+        padded = _empty_padded(self.shape)
+        padded[1:-1, 1:-1, 1:-1] = self.occupied
         padded.flags.writeable = False
         return padded
 
@@ -272,13 +356,13 @@ class OccupancyMap:
         edge or corner; a chord with an end outside the bounds counts as blocked). Many short
         chords at once: the trajectory's collision check walks a sampled curve with it, and
         checks a waypoint polyline in one call."""
-        from quad_world import kernels  # numba loads on first use; the map needs none of it
+        from quad_world import kernels  # numba loads on first use; reading a map needs none
         points = as_points(points)
         blocked = np.ones(max(points.shape[0] - 1, 0), dtype=np.bool_)
         inside = self.in_bounds(points)
         chord_inside = inside[:-1] & inside[1:]
         if chord_inside.any():
-            padded = self.padded_free
+            padded = self.padded_occupied
             units = np.ascontiguousarray(self.grid_units(points))
             # The kernel reads the grid without bounds checks: points outside (or NaN) become
             # a harmless corner, and the chords they end are blocked anyway below.
