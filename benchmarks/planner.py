@@ -1,28 +1,46 @@
-"""Benchmark of the quad_planner search against a plain heapq A* in Python on the same maps.
+"""Benchmark of the planner: map build, search, memory, the planning chain and the graph's start-up,
+each with baselines measured in the same run.
 
-Scenes (seeded, built here):
+Small scenes (the search's speed against a textbook A*):
 1. dense5: a dense 5 x 5 x 5 m block field at 0.1 m (50^3 voxels), corner to corner;
 2. default: config/worlds/default.json, from its start to its goal;
 3. grid100: a 10 x 10 x 10 m scene at 0.1 m (100^3 voxels), corner to corner.
+Per scene: the compiled A* and Dijkstra (best of several runs after the kernels are loaded)
+against a textbook A* with heapq, dicts and the same graph (26 neighbours without corner cutting,
+Euclidean costs and heuristic), expanded nodes, path costs (must be equal), line-of-sight pruning;
+on dense5 also scipy.sparse.csgraph's Dijkstra on the same graph built explicitly.
 
-Per scene: map build time, the compiled A* and Dijkstra (best of several runs after the kernels
-are loaded), the baseline measured in the same run (a textbook A* with heapq, dicts and the
-same graph: 26 neighbours without corner cutting, Euclidean costs and heuristic), expanded
-nodes, path costs (must be equal) and the speed-up ratio; line-of-sight pruning time. On dense5
-also scipy.sparse.csgraph's compiled Dijkstra including building the same graph explicitly (the
-alternative the issue names; too big to build at 100^3). Kernel compile time is measured cold
-in a subprocess with an empty numba cache, and warm (loading the cache).
+Large worlds (issue 13), generated here, seeded (no world file is shipped for them):
+4. open: 30 x 30 x 10.5 m at 0.1 m (9.45 M voxels): a 2 x 2 m column and eight pillars in open
+   space, start and goal far apart across it;
+5. city: 50 x 50 x 10 m at 0.1 m (25 M voxels): 218 buildings on a 15 x 15 grid of lots with
+   1.2 m streets, 2 to 10 m tall, crossed corner to corner at 5 m (half the height).
+Baselines: scipy's Euclidean distance transform of the same grid (what today's map build runs),
+and today's implementation, kept in tests/ (quad_world/reference_map.py: the EDT map;
+quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense state). Targets:
+map build <= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k
+(city). On the city also: the whole planning chain (map, search, pruning, min-snap, repair)
+within 1 s; peak RSS of quad-plan <= 600 MB against today's map and search in the same kind of
+process; the incremental map update (a building removed, a box added) against a full rebuild;
+the graph's start-up (planner and trajectory server in one process, until the trajectory server
+holds the map) against the same with today's map build.
+6. big: 100 x 100 x 10 m at 0.1 m (100 M voxels), four seeded cities side by side, crossed
+   corner to corner at 5 m: quad-plan's figures and peak RSS (no baseline: today's search state
+   alone would take 1.4 GB).
 
     .venv/bin/python benchmarks/planner.py [--quick]
 
-Prints the figures and writes benchmarks/results/planner.json. Timings are wall times on a
-shared machine: compare the ratios, not the absolute numbers, between runs.
+--quick skips grid100, the big world and the graph start-up. Prints the figures and writes
+benchmarks/results/planner.json. Timings are wall times on a shared machine: compare the ratios,
+measured in the same run, not the absolute numbers, between runs.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import heapq
 import itertools
+import json
 import math
 import os
 import pathlib
@@ -31,25 +49,33 @@ import subprocess
 import sys
 import tempfile
 import time
+from unittest import mock
 
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # today's implementation lives in tests/
 DEFAULT_WORLD = ROOT / 'config' / 'worlds' / 'default.json'
+QUAD_PLAN = pathlib.Path(sys.executable).parent / 'quad-plan'
 RESOLUTION_M = 0.1
 MARGIN_M = 0.2
 FAST_REPEATS = 5       # best of, for the compiled search
 BASELINE_REPEATS = 3   # best of, for the baseline on the small scenes (once on grid100)
+LARGE_REPEATS = 3      # best of, for map builds and searches on the large worlds
 COST_TOLERANCE = 1e-9  # relative: equal path costs
-SPEEDUP_TARGET = 20.0  # the issue's requirement on the 100^3 grid
-SEARCH_BYTES_PER_VOXEL = 8 + 4 + 1 + 1  # cost, heap slot, entry direction, padded free grid
+SPEEDUP_TARGET = 20.0  # issue 4's requirement on the 100^3 grid
+TARGETS = {            # issue 13
+    'map_to_edt': 0.1, 'search_to_edt': 0.05, 'expanded_open': 50_000,
+    'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0}
 
 from common import write_results  # noqa: E402
 from quad_planner import kernels  # noqa: E402
-from quad_world.occupancy import OccupancyMap  # noqa: E402
 from quad_planner.pruning import prune  # noqa: E402
 from quad_planner.search import plan  # noqa: E402
+from quad_world.occupancy import OccupancyMap  # noqa: E402
 from quad_world.world import Block, World, load_world  # noqa: E402
+from tests.quad_planner import reference_search  # noqa: E402
+from tests.quad_world.reference_map import edt_time_s, reference_map  # noqa: E402
 
 
 # -- scenes ---------------------------------------------------------------------------------------
@@ -71,14 +97,61 @@ def block_field(seed: int, size_m: float, count: int, max_width_m: float) -> Wor
     return World(bounds=[0, size_m, 0, size_m, 0, size_m], blocks=tuple(blocks))
 
 
+def city_blocks(seed: int, origin=(0.0, 0.0), lots: int = 15, buildings: int = 218,
+                size_m: float = 50.0, height_m: float = 10.0, street_m: float = 1.2) -> list:
+    """`buildings` of the lots x lots lots of a size_m square (the rest are squares), each a
+    box on a random part of its lot (half to all of it per axis), 2 m to height_m tall."""
+    rng = np.random.default_rng(seed)
+    pitch = size_m / lots
+    width = pitch - street_m
+    blocks = []
+    for lot in sorted(rng.choice(lots * lots, size=buildings, replace=False)):
+        i, j = divmod(int(lot), lots)
+        footprint = rng.uniform(0.5, 1.0, 2) * width
+        offset = rng.uniform(0.0, 1.0, 2) * (width - footprint)
+        low = np.array(origin) + np.array([i, j]) * pitch + street_m / 2 + offset
+        height = rng.uniform(2.0, height_m)
+        blocks.append(Block([low[0], low[0] + footprint[0], low[1], low[1] + footprint[1],
+                             0.0, height]))
+    return blocks
+
+
+def city_world(seed: int = 13) -> World:
+    """The 50 x 50 x 10 m city of 218 buildings, corner to corner at 5 m (in the streets)."""
+    return World(bounds=[0, 50, 0, 50, 0, 10], blocks=tuple(city_blocks(seed)),
+                 start=[0.3, 0.3, 5.0], goal=[49.7, 49.7, 5.0], source='<city>')
+
+
+def open_world(seed: int = 7) -> World:
+    """30 x 30 x 10.5 m of open space: a 2 x 2 m column in the middle, eight seeded pillars."""
+    rng = np.random.default_rng(seed)
+    blocks = [Block([14.0, 16.0, 14.0, 16.0, 0.0, 10.5])]
+    for _ in range(8):
+        corner = rng.uniform(3.0, 27.0, 2)
+        width = rng.uniform(0.3, 1.0, 2)
+        blocks.append(Block([corner[0], corner[0] + width[0], corner[1], corner[1] + width[1],
+                             0.0, rng.uniform(2.0, 10.5)]))
+    return World(bounds=[0, 30, 0, 30, 0, 10.5], blocks=tuple(blocks), start=[1.0, 2.0, 1.5],
+                 goal=[29.0, 25.0, 7.0], source='<open>')
+
+
+def big_world() -> World:
+    """100 x 100 x 10 m (100 M voxels at 0.1 m): four cities side by side."""
+    blocks = []
+    for seed, origin in zip(range(21, 25), itertools.product((0.0, 50.0), repeat=2)):
+        blocks += city_blocks(seed, origin)
+    return World(bounds=[0, 100, 0, 100, 0, 10], blocks=tuple(blocks), start=[0.3, 0.3, 5.0],
+                 goal=[99.7, 99.7, 5.0], source='<big>')
+
+
 def free_corner(grid: OccupancyMap, corner) -> np.ndarray:
-    """The free voxel centre nearest to `corner` [m] (the scenes' start and goal)."""
+    """The free voxel centre nearest to `corner` [m] (the small scenes' start and goal)."""
     free = np.argwhere(~grid.occupied)
     centres = grid.center_of(free)
     return centres[np.argmin(np.linalg.norm(centres - corner, axis=1))]
 
 
-def scenes(quick: bool):
+def small_scenes(quick: bool):
     dense = block_field(seed=5, size_m=5.0, count=60, max_width_m=0.8)
     yield 'dense5', dense, None, None
     default = load_world(DEFAULT_WORLD)
@@ -87,7 +160,7 @@ def scenes(quick: bool):
         yield 'grid100', block_field(seed=1, size_m=10.0, count=80, max_width_m=1.5), None, None
 
 
-# -- baselines ------------------------------------------------------------------------------------
+# -- baselines of the small scenes ----------------------------------------------------------------
 
 def move_box(di: int, dj: int, dk: int) -> tuple:
     """The voxels besides the start the move (di, dj, dk) touches: every corner of the box it
@@ -183,11 +256,12 @@ def best_of(repeats: int, function):
     return min(times), result
 
 
-def measure_scene(name, world, start, goal, baseline_repeats):
-    began = time.perf_counter()
-    grid = OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M)
-    _ = grid.padded_free
-    map_time = time.perf_counter() - began
+def equal_costs(a: float, b: float) -> bool:
+    return abs(a - b) <= COST_TOLERANCE * max(abs(a), abs(b))
+
+
+def measure_small_scene(name, world, start, goal, baseline_repeats):
+    map_time, grid = best_of(1, lambda: OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M))
     if start is None:
         start = free_corner(grid, world.low)
         goal = free_corner(grid, world.high)
@@ -195,7 +269,8 @@ def measure_scene(name, world, start, goal, baseline_repeats):
     for algorithm in ('astar', 'dijkstra'):
         seconds, result = best_of(FAST_REPEATS, lambda: plan(grid, start, goal, algorithm))
         fast[algorithm] = dict(time_s=seconds, expanded_nodes=result.expanded_nodes,
-                               cost_m=result.cost_m, cells=len(result.cells))
+                               cost_m=result.cost_m, cells=len(result.cells),
+                               search_memory_mb=result.search_memory_bytes / 1e6)
     found = plan(grid, start, goal)
     pruning_time, pruned = best_of(FAST_REPEATS, lambda: prune(grid, found.points))
     start_cell = tuple(int(v) for v in grid.index_of(start)[0])
@@ -203,26 +278,218 @@ def measure_scene(name, world, start, goal, baseline_repeats):
     baseline_time, (baseline_cost, baseline_expanded, _) = best_of(
         baseline_repeats, lambda: heapq_astar(grid.occupied, start_cell, goal_cell))
     baseline_cost_m = baseline_cost * grid.resolution
-    equal = all(abs(fast[a]['cost_m'] - baseline_cost_m) <= COST_TOLERANCE * baseline_cost_m
-                for a in fast)
     figures = dict(
         shape=list(grid.shape), voxels=int(grid.occupied.size),
         occupied_fraction=float(grid.occupied.mean()), start=list(map(float, start)),
         goal=list(map(float, goal)), map_time_s=map_time, search=fast,
         baseline=dict(time_s=baseline_time, expanded_nodes=baseline_expanded,
                       cost_m=baseline_cost_m),
-        costs_equal=equal, speedup_astar=baseline_time / fast['astar']['time_s'],
+        costs_equal=all(equal_costs(fast[a]['cost_m'], baseline_cost_m) for a in fast),
+        speedup_astar=baseline_time / fast['astar']['time_s'],
         speedup_dijkstra=baseline_time / fast['dijkstra']['time_s'],
         pruning=dict(time_s=pruning_time, waypoints=len(pruned.waypoints),
-                     waypoints_length_m=pruned.length_m, path_length_m=found.length_m),
-        search_memory_mb=SEARCH_BYTES_PER_VOXEL * np.prod(np.array(grid.shape) + 2) / 1e6)
+                     waypoints_length_m=pruned.length_m, path_length_m=found.length_m))
     if name == 'dense5':
         cost, build, solve, edges = csgraph_dijkstra(grid, start_cell, goal_cell)
         figures['csgraph_dijkstra'] = dict(
             build_time_s=build, solve_time_s=solve, edges=edges,
             cost_m=cost * grid.resolution,
             ratio_to_astar=(build + solve) / fast['astar']['time_s'])
+        figures['costs_equal'] &= equal_costs(cost * grid.resolution, baseline_cost_m)
     return figures
+
+
+def measure_large_world(world: World) -> tuple:
+    """Map build and search against the EDT and today's implementation: (figures, new map)."""
+    edt = min(edt_time_s(world, RESOLUTION_M, MARGIN_M) for _ in range(2))
+    today_map_time, today = best_of(1, lambda: reference_map(world, RESOLUTION_M, MARGIN_M))
+    map_time, grid = best_of(LARGE_REPEATS,
+                             lambda: OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M))
+    start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0])
+                             for p in (world.start, world.goal))
+    today_time, (cells, today_expanded, today_cost, today_memory) = best_of(
+        1, lambda: reference_search.search(today, start_cell, goal_cell))
+    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, world.start, world.goal))
+    figures = dict(
+        shape=list(grid.shape), voxels=int(grid.occupied.size), blocks=len(world.blocks),
+        occupied_fraction=float(grid.occupied.mean()), start=world.start.tolist(),
+        goal=world.goal.tolist(), edt_time_s=edt,
+        map=dict(time_s=map_time, today_time_s=today_map_time, to_edt=map_time / edt,
+                 today_to_edt=today_map_time / edt, speedup=today_map_time / map_time,
+                 equal_to_today=bool(np.array_equal(grid.occupied, today.occupied)),
+                 memory_mb=grid.padded_occupied.nbytes / 1e6),
+        search=dict(time_s=search_time, expanded_nodes=found.expanded_nodes,
+                    cost_m=found.cost_m, path_length_m=found.length_m,
+                    memory_mb=found.search_memory_bytes / 1e6, to_edt=search_time / edt,
+                    today_time_s=today_time, today_expanded_nodes=int(today_expanded),
+                    today_cost_m=today_cost, today_memory_mb=today_memory / 1e6,
+                    today_to_edt=today_time / edt, speedup=today_time / search_time,
+                    costs_equal=equal_costs(found.cost_m, today_cost)))
+    return figures, grid
+
+
+def planning_chain(world: World) -> dict:
+    """Map, search, pruning and the trajectory (min-snap, time optimisation, repair and
+    feasibility, as the trajectory server runs them with config/trajectory.yaml) on `world`."""
+    from quad_config.files import load_config
+    from quad_model.vehicle import load_vehicle
+    from quad_trajectory import builder
+    from quad_trajectory.config import TrajectoryConfig
+    config = load_config(TrajectoryConfig, ROOT / 'config' / 'trajectory.yaml', 'quad_trajectory')
+    vehicle = load_vehicle(config.vehicle)
+    builder.warm_up(config, with_collision_check=True)
+    runs = []
+    for _ in range(LARGE_REPEATS):
+        began = time.perf_counter()
+        grid = OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M)
+        mapped = time.perf_counter()
+        found = plan(grid, world.start, world.goal)
+        pruned = prune(grid, found.points)
+        pruned_at = time.perf_counter()
+        trajectory = builder.build_trajectory(pruned.waypoints, config, grid, vehicle)
+        ended = time.perf_counter()
+        runs.append(dict(total_s=ended - began, map_s=mapped - began, search_s=found.time_s,
+                         pruning_s=pruned.time_s, trajectory_s=ended - pruned_at,
+                         min_snap_s=trajectory.min_snap_time_s,
+                         time_optimization_s=trajectory.time_optimization_time_s,
+                         repair_s=trajectory.repair_time_s,
+                         feasibility_s=trajectory.feasibility_time_s,
+                         waypoints=len(pruned.waypoints), repair_rounds=trajectory.repair_rounds,
+                         duration_s=float(trajectory.segment_durations.sum())))
+    return min(runs, key=lambda run: run['total_s'])
+
+
+def incremental_update(world: World, grid: OccupancyMap) -> dict:
+    """The map after removing the building nearest the centre and adding a 2 x 2 x 3 m box on a
+    square: OccupancyMap.updated against a full rebuild (both best of LARGE_REPEATS)."""
+    centre = world.bounds.reshape(3, 2).mean(axis=1)
+    removed = min(world.blocks, key=lambda b: np.linalg.norm((b.low + b.high) / 2 - centre))
+    added = Block([24.0, 26.0, 30.0, 32.0, 0.0, 3.0], name='added')
+    blocks = tuple(b for b in world.blocks if b is not removed) + (added,)
+    after = World(bounds=world.bounds, blocks=blocks)
+    update_time, updated = best_of(LARGE_REPEATS, lambda: grid.updated(after, [removed, added]))
+    rebuild_time, rebuilt = best_of(
+        LARGE_REPEATS, lambda: OccupancyMap.from_world(after, RESOLUTION_M, MARGIN_M))
+    regions = grid.update_regions([removed, added])
+    copy_time, _ = best_of(LARGE_REPEATS, lambda: grid.padded_occupied.copy())
+    return dict(update_s=update_time, rebuild_s=rebuild_time, speedup=rebuild_time / update_time,
+                grid_copy_s=copy_time,
+                region_voxels=int(sum(np.prod(last - first + 1) for first, last in regions)),
+                equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)))
+
+
+TODAYS_QUAD_PLAN = '''
+import json, sys
+sys.path.insert(0, sys.argv[1])
+from quad_planner import kernels
+from quad_planner.pruning import prune
+from quad_world.world import load_world
+from tests.quad_planner import reference_search
+from tests.quad_world.reference_map import reference_map
+kernels.warm_up()
+world = load_world(sys.argv[2])
+grid = reference_map(world, 0.1, 0.2)
+start, goal = (tuple(int(v) for v in grid.index_of(p)[0]) for p in (world.start, world.goal))
+cells, expanded, cost, _ = reference_search.search(grid, start, goal)
+waypoints = prune(grid, grid.center_of(cells)).waypoints
+print(json.dumps({'expanded_nodes': int(expanded), 'waypoints': waypoints.tolist()}))
+'''
+
+
+# A small launcher: a child forked from this (large) benchmark process would inherit its resident
+# pages' high-water mark (ru_maxrss counts the memory before exec); the launcher's children fork
+# from a fresh interpreter.
+LAUNCHER = '''
+import json, os, subprocess, sys
+with open(sys.argv[1], 'w') as output:
+    process = subprocess.Popen(sys.argv[2:], stdout=output, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(process.pid, 0)
+print(json.dumps({'code': os.waitstatus_to_exitcode(status), 'peak_rss_kb': usage.ru_maxrss,
+                  'stderr': process.stderr.read().decode()[-2000:]}))
+'''
+
+
+def peak_rss_mb(command: list) -> tuple:
+    """(peak resident set size [MB] of the process `command` starts, its stdout)."""
+    with tempfile.TemporaryDirectory() as directory:
+        path = pathlib.Path(directory) / 'stdout'
+        done = subprocess.run([sys.executable, '-c', LAUNCHER, str(path), *command],
+                              capture_output=True, text=True, check=True, timeout=1800)
+        result = json.loads(done.stdout)
+        if result['code'] != 0:
+            raise RuntimeError(f'{command[0]} failed: {result["stderr"]}')
+        return result['peak_rss_kb'] / 1024, path.read_text()
+
+
+def quad_plan_memory(world: World, with_today: bool) -> dict:
+    """Peak RSS of quad-plan on `world` (written to a temporary world file), and with
+    `with_today` of a process that runs today's map and search the same way."""
+    with tempfile.TemporaryDirectory() as directory:
+        path = pathlib.Path(directory) / 'world.json'
+        path.write_text(json.dumps(world.to_dict()))
+        began = time.perf_counter()
+        rss, output = peak_rss_mb([str(QUAD_PLAN), str(path)])
+        figures = dict(peak_rss_mb=rss, wall_s=time.perf_counter() - began)
+        document = json.loads(output)
+        figures.update({key: document[key] for key in (
+            'expanded_nodes', 'map_time_s', 'search_time_s', 'pruning_time_s', 'length_m')})
+        figures['waypoints'] = len(document['waypoints'])
+        if with_today:
+            began = time.perf_counter()
+            rss, _ = peak_rss_mb([sys.executable, '-c', TODAYS_QUAD_PLAN, str(ROOT), str(path)])
+            figures.update(today_peak_rss_mb=rss, today_wall_s=time.perf_counter() - began)
+    return figures
+
+
+class _TodaysMap:
+    """OccupancyMap.from_world as it was: what the planner node builds in the baseline."""
+
+    from_world = staticmethod(reference_map)
+
+
+def graph_startup_s(world_file: pathlib.Path, today: bool) -> float:
+    """[s] wall time from creating the planner node to the trajectory server holding the map
+    (both in this process, on a private context), with today's map build when `today`."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from quad_planner.node import PlannerNode
+    from quad_trajectory.node import TrajectoryNode
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    patch = mock.patch('quad_planner.planner.OccupancyMap', _TodaysMap) if today \
+        else contextlib.nullcontext()
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+    try:
+        with patch:
+            began = time.perf_counter()
+            nodes.append(PlannerNode(context=context, parameter_overrides=[
+                Parameter('world_file', value=str(world_file))]))
+            nodes.append(TrajectoryNode(context=context))
+            for node in nodes:
+                executor.add_node(node)
+            while nodes[1].occupancy_map is None:
+                if time.perf_counter() - began > 120:
+                    raise RuntimeError('the trajectory server got no map within 120 s')
+                executor.spin_once(timeout_sec=0.01)
+            return time.perf_counter() - began
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+def graph_startup(world: World) -> dict:
+    with tempfile.TemporaryDirectory() as directory:
+        path = pathlib.Path(directory) / 'world.json'
+        path.write_text(json.dumps(world.to_dict()))
+        today = graph_startup_s(path, today=True)
+        new = min(graph_startup_s(path, today=False) for _ in range(2))
+    return dict(startup_s=new, today_startup_s=today, speedup=today / new)
 
 
 COLD_COMPILE = '''
@@ -247,11 +514,17 @@ def compile_times():
     return float(output[1]), float(warm[1]), float(warm[0])
 
 
-def report(name, figures):
+# -- report ---------------------------------------------------------------------------------------
+
+def ms(seconds: float) -> str:
+    return f'{1e3 * seconds:.1f} ms'
+
+
+def report_small(name, figures):
     search, baseline = figures['search'], figures['baseline']
     print(f'\n{name}: {"x".join(map(str, figures["shape"]))} voxels, '
           f'{100 * figures["occupied_fraction"]:.1f}% occupied, map built in '
-          f'{1e3 * figures["map_time_s"]:.1f} ms')
+          f'{ms(figures["map_time_s"])}')
     print(f'  {"search":<22}{"time [ms]":>12}{"expanded":>12}{"cost [m]":>14}')
     for label, row in (('A* (numba)', search['astar']), ('Dijkstra (numba)',
                                                          search['dijkstra']),
@@ -264,31 +537,119 @@ def report(name, figures):
     print(f'  line-of-sight pruning: {1e3 * pruning["time_s"]:.3f} ms, '
           f'{search["astar"]["cells"]} cells -> {pruning["waypoints"]} waypoints, '
           f'{pruning["path_length_m"]:.3f} m -> {pruning["waypoints_length_m"]:.3f} m')
-    print(f'  search memory: {figures["search_memory_mb"]:.1f} MB '
-          f'({SEARCH_BYTES_PER_VOXEL} B per voxel)')
     if 'csgraph_dijkstra' in figures:
         cs = figures['csgraph_dijkstra']
-        print(f'  scipy csgraph Dijkstra: graph {1e3 * cs["build_time_s"]:.1f} ms '
-              f'({cs["edges"]} edges) + solve {1e3 * cs["solve_time_s"]:.1f} ms = '
-              f'{cs["ratio_to_astar"]:.1f}x the numba A*; cost {cs["cost_m"]:.6f} m')
+        print(f'  scipy csgraph Dijkstra: graph {ms(cs["build_time_s"])} ({cs["edges"]} edges) '
+              f'+ solve {ms(cs["solve_time_s"])} = {cs["ratio_to_astar"]:.1f}x the numba A*; '
+              f'cost {cs["cost_m"]:.6f} m')
+
+
+def report_large(name, figures):
+    m, s = figures['map'], figures['search']
+    print(f'\n{name}: {"x".join(map(str, figures["shape"]))} = {figures["voxels"] / 1e6:.2f} M '
+          f'voxels, {figures["blocks"]} blocks, {100 * figures["occupied_fraction"]:.1f}% '
+          f'occupied; scipy EDT of the grid {figures["edt_time_s"]:.3f} s')
+    print(f'  map: {ms(m["time_s"])} = {m["to_edt"]:.4f}x the EDT (today {m["today_time_s"]:.3f}'
+          f' s = {m["today_to_edt"]:.2f}x; {m["speedup"]:.0f}x faster), {m["memory_mb"]:.1f} MB, '
+          f'equal to today\'s: {m["equal_to_today"]}')
+    print(f'  A*: {ms(s["time_s"])} = {s["to_edt"]:.4f}x the EDT, {s["expanded_nodes"]} '
+          f'expanded, {s["memory_mb"]:.1f} MB; today {s["today_time_s"]:.3f} s, '
+          f'{s["today_expanded_nodes"]} expanded, {s["today_memory_mb"]:.0f} MB '
+          f'({s["speedup"]:.1f}x faster); cost {s["cost_m"]:.6f} m, equal: {s["costs_equal"]}')
+
+
+def report_city_extras(figures):
+    chain = figures['chain']
+    print(f'  planning chain {ms(chain["total_s"])}: map {ms(chain["map_s"])}, search '
+          f'{ms(chain["search_s"])}, pruning {ms(chain["pruning_s"])}, trajectory '
+          f'{ms(chain["trajectory_s"])} (min-snap {ms(chain["min_snap_s"])}, time optimisation '
+          f'{ms(chain["time_optimization_s"])}, repair {ms(chain["repair_s"])}, feasibility '
+          f'{ms(chain["feasibility_s"])}); {chain["waypoints"]} waypoints')
+    memory = figures['quad_plan']
+    print(f'  quad-plan: peak RSS {memory["peak_rss_mb"]:.0f} MB in {memory["wall_s"]:.2f} s '
+          f'(today\'s map and search: {memory["today_peak_rss_mb"]:.0f} MB in '
+          f'{memory["today_wall_s"]:.2f} s)')
+    update = figures['update']
+    print(f'  incremental update {ms(update["update_s"])} ({update["region_voxels"]} voxels '
+          f're-inflated; copying the grid alone {ms(update["grid_copy_s"])}) vs full rebuild '
+          f'{ms(update["rebuild_s"])}: {update["speedup"]:.1f}x; equal: {update["equal"]}')
+    if 'startup' in figures:
+        startup = figures['startup']
+        print(f'  graph start-up (planner + trajectory server, until the map is shared): '
+              f'{startup["startup_s"]:.3f} s vs today\'s {startup["today_startup_s"]:.3f} s '
+              f'({startup["speedup"]:.1f}x)')
+
+
+def check_targets(results: dict) -> list:
+    """Each issue-13 target: (name, value, limit, met)."""
+    large = results['large']
+    rows = []
+    for name in ('open', 'city'):
+        rows.append((f'{name}: map / EDT', large[name]['map']['to_edt'], TARGETS['map_to_edt']))
+        rows.append((f'{name}: search / EDT', large[name]['search']['to_edt'],
+                     TARGETS['search_to_edt']))
+        rows.append((f'{name}: expanded nodes', large[name]['search']['expanded_nodes'],
+                     TARGETS[f'expanded_{name}']))
+    rows.append(('city: quad-plan peak RSS [MB]', large['city']['quad_plan']['peak_rss_mb'],
+                 TARGETS['quad_plan_peak_rss_mb']))
+    rows.append(('city: planning chain [s]', large['city']['chain']['total_s'],
+                 TARGETS['chain_s']))
+    return [dict(target=name, value=value, limit=limit, met=bool(value <= limit))
+            for name, value, limit in rows]
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--quick', action='store_true', help='skip the 100^3 scene')
+    parser.add_argument('--quick', action='store_true',
+                        help='skip the 100^3 scene, the 100 M-voxel world and the start-up')
     args = parser.parse_args(argv)
     cold, warm, import_s = compile_times()
     print(f'kernels: cold compile {cold:.2f} s, load from cache {warm:.3f} s '
           f'(import {import_s:.2f} s)')
     results = dict(machine=platform.platform(), python=platform.python_version(),
-                   compile=dict(cold_s=cold, cached_s=warm, import_s=import_s), scenes={})
-    for name, world, start, goal in scenes(args.quick):
+                   compile=dict(cold_s=cold, cached_s=warm, import_s=import_s), scenes={},
+                   large={}, targets=TARGETS)
+    for name, world, start, goal in small_scenes(args.quick):
         repeats = 1 if name == 'grid100' else BASELINE_REPEATS
-        results['scenes'][name] = measure_scene(name, world, start, goal, repeats)
-        report(name, results['scenes'][name])
+        results['scenes'][name] = measure_small_scene(name, world, start, goal, repeats)
+        report_small(name, results['scenes'][name])
+    for name, make in (('open', open_world), ('city', city_world)):
+        world = make()
+        figures, grid = measure_large_world(world)
+        results['large'][name] = figures
+        report_large(name, figures)
+        if name == 'city':
+            figures['chain'] = planning_chain(world)
+            figures['quad_plan'] = quad_plan_memory(world, with_today=True)
+            figures['update'] = incremental_update(world, grid)
+            if not args.quick:
+                figures['startup'] = graph_startup(world)
+            report_city_extras(figures)
+        del grid
+    if not args.quick:
+        world = big_world()
+        big = quad_plan_memory(world, with_today=False)
+        big.update(voxels=int(np.prod(np.round((world.high - world.low) / RESOLUTION_M))),
+                   blocks=len(world.blocks))
+        results['large']['big'] = big
+        print(f'\nbig: {big["voxels"] / 1e6:.0f} M voxels, {big["blocks"]} blocks: quad-plan '
+              f'peak RSS {big["peak_rss_mb"]:.0f} MB, map {big["map_time_s"]:.3f} s, search '
+              f'{big["search_time_s"]:.3f} s ({big["expanded_nodes"]} expanded), pruning '
+              f'{ms(big["pruning_time_s"])}, {big["wall_s"]:.1f} s in all')
+    results['target_checks'] = check_targets(results)
+    print('\nissue 13 targets:')
+    for row in results['target_checks']:
+        print(f'  {row["target"]:<34}{row["value"]:>14.4g} <= {row["limit"]:<10g}'
+              f'{"met" if row["met"] else "NOT MET"}')
     print()
     write_results('planner', results)
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
+    failures += [f'{name}: costs differ from today\'s' for name, f in results['large'].items()
+                 if 'search' in f and not f['search']['costs_equal']]
+    failures += [f'{name}: map differs from today\'s' for name, f in results['large'].items()
+                 if 'map' in f and not f['map']['equal_to_today']]
+    if not results['large']['city']['update']['equal']:
+        failures.append('the updated map differs from a rebuild')
     if 'grid100' in results['scenes'] and \
             results['scenes']['grid100']['speedup_astar'] < SPEEDUP_TARGET:
         failures.append(f'grid100 speed-up below {SPEEDUP_TARGET:g}x')

@@ -139,3 +139,72 @@ def test_unknown_algorithm_is_a_value_error():
     grid = OccupancyMap.from_world(WALLED, 0.1, 0.05)
     with pytest.raises(ValueError, match='algorithm'):
         plan(grid, [0.2, 0.5, 0.5], [0.3, 0.5, 0.5], 'bfs')
+
+
+def test_octile_distance_is_exact_on_the_empty_grid_and_a_lower_bound_elsewhere():
+    from quad_planner.search import octile_distance
+    empty = OccupancyMap.from_grid(np.zeros((7, 6, 5), dtype=bool), 0.1, 0.0, [0, 0.7, 0, 0.6, 0,
+                                                                               0.5])
+    source = np.array([2, 1, 3])
+    exact = reference_costs(empty, source) / 0.1
+    cells = np.argwhere(np.ones(empty.shape, dtype=bool))
+    octile = np.array([octile_distance(c - source) for c in cells])
+    np.testing.assert_allclose(octile, exact[tuple(cells.T)], rtol=1e-12)
+    for seed in range(4):
+        grid = random_map(seed, fill=0.3)
+        goal = free_cells(grid, np.random.default_rng(seed), 1)[0]
+        # The graph is symmetric: costs from the goal are costs to it.
+        to_goal = reference_costs(grid, goal) / grid.resolution
+        free = np.argwhere(~grid.occupied)
+        bound = np.array([octile_distance(c - goal) for c in free])
+        assert np.all(bound <= to_goal[tuple(free.T)] * (1 + 1e-12))
+
+
+def test_astar_follows_one_cheapest_path_on_open_ground():
+    # Exact ties and the deeper node first: on the empty grid A* expands the path and no more.
+    grid = OccupancyMap.from_world(World(bounds=[0, 4, 0, 3, 0, 2]), 0.1, 0.0)
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        start, goal = (grid.center_of(c)[0] for c in rng.integers(0, grid.shape, (2, 3)))
+        result = plan(grid, start, goal)
+        assert result.expanded_nodes == len(result.cells)
+        offset = grid.index_of(goal)[0] - grid.index_of(start)[0]
+        from quad_planner.search import octile_distance
+        assert result.cost_m == pytest.approx(octile_distance(offset) * 0.1, rel=1e-12)
+
+
+@pytest.mark.parametrize('algorithm', ['astar', 'dijkstra'])
+def test_search_state_grows_beyond_its_first_bricks_and_heap(algorithm):
+    # 48 x 40 x 36 voxels: Dijkstra touches far more than the 64 bricks and 4096 heap rows the
+    # search starts with, so both grow while it runs.
+    grid = random_map(31, shape=(48, 40, 36), fill=0.2)
+    free = np.argwhere(~grid.occupied)
+    start_cell, goal_cell = (free[np.argmin(np.abs(free - corner).sum(axis=1))]
+                             for corner in ((0, 0, 0), grid.shape))
+    costs = reference_costs(grid, start_cell)
+    result = plan(grid, grid.center_of(start_cell)[0], grid.center_of(goal_cell)[0], algorithm)
+    assert result.cost_m == pytest.approx(costs[tuple(goal_cell)], rel=1e-9)
+    check_path(grid, result, grid.center_of(start_cell)[0], grid.center_of(goal_cell)[0])
+    if algorithm == 'dijkstra':
+        assert result.expanded_nodes > 64 * 512
+
+
+def test_search_memory_follows_what_the_search_touches():
+    # 400 x 400 x 100 voxels (16 M): a straight A* across touches a few bricks, not the grid.
+    grid = OccupancyMap.from_world(World(bounds=[0, 40, 0, 40, 0, 10]), 0.1, 0.2)
+    result = plan(grid, [0.5, 0.5, 5.0], [39.5, 31.5, 6.0])
+    assert result.expanded_nodes == len(result.cells)
+    # Measured 1.45 MB: under 1 % of the 14 B per voxel (224 MB) a dense search state takes.
+    assert result.search_memory_bytes < 0.01 * 14 * grid.occupied.size
+
+
+def test_costs_equal_the_search_it_replaced():
+    from tests.quad_planner import reference_search
+    for seed in range(6):
+        grid = random_map(seed, fill=0.3)
+        start_cell, goal_cell = free_cells(grid, np.random.default_rng(seed), 2)
+        cells, _, cost, _ = reference_search.search(grid, start_cell, goal_cell)
+        if not len(cells):
+            continue
+        result = plan(grid, grid.center_of(start_cell)[0], grid.center_of(goal_cell)[0])
+        assert result.cost_m == pytest.approx(cost, rel=1e-12)

@@ -52,5 +52,6 @@ def occupancy_map_from_msg(msg: OccupancyMapMsg) -> OccupancyMap:
     if packed.size != (count + 7) // 8:
         raise OccupancyMapMessageError(f'OccupancyMap.occupied has {packed.size} bytes; '
                                        f'{count} voxels need {(count + 7) // 8}')
-    occupied = np.unpackbits(packed, count=count).astype(bool).reshape(shape)
+    # 0/1 bytes, copied once into the map's padded storage (no bool copy in between).
+    occupied = np.unpackbits(packed, count=count).reshape(shape)
     return OccupancyMap.from_grid(occupied, resolution, margin, bounds)

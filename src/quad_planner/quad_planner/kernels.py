@@ -142,25 +142,25 @@ def _octile_counts(di, dj, dk):
 
 # -- search state: lazily allocated bricks --------------------------------------------------------
 #
-# The padded grid is cut into bricks of BRICK_EDGE^3 voxels; a brick's per-voxel state (move
-# counts, a flag byte, its open-list position: 17 B per voxel) is allocated when the search first
-# touches one of its voxels, so memory follows what the search reaches, not the grid (the brick
-# table costs 4 B per brick). A state is addressed by brick slot * BRICK_VOXELS + local index.
+# The padded grid is cut into bricks of BRICK_EDGE^3 voxels; a brick's per-voxel state is
+# allocated when the search first touches one of its voxels, so memory follows what the search
+# reaches, not the grid (the brick table costs 4 B per brick). A state is addressed by brick slot
+# * BRICK_VOXELS + local index. Its record is four int32 in one row, read together for every
+# neighbour (one cache line): the move counts n1, n2, n3 and LINK, the state's open-list row
+# (>= 0), _UNSEEN or _CLOSED; the entry direction is a byte of its own, written when the cost
+# improves and read only to trace the path back.
 
 BRICK_BITS = 3
 BRICK_EDGE = 1 << BRICK_BITS
 BRICK_VOXELS = BRICK_EDGE ** 3
 _LOCAL_MASK = BRICK_EDGE - 1
-STATE_BYTES_PER_VOXEL = 3 * 4 + 1 + 4
-"""Search state of a touched voxel: move counts (3 int32), a flag byte, its heap position."""
+STATE_BYTES_PER_VOXEL = 4 * 4 + 1
+"""Search state of a touched voxel: move counts and open-list link (4 int32), entry direction."""
 HEAP_ENTRY_BYTES = 3 * 8
 """An open-list entry: estimate, cost so far, state."""
-
-# The flag byte of a state: 0 unseen; REACHED | d once a path reached it, by direction d (the
-# last entry direction of its cheapest path); CLOSED too once it is expanded.
-_DIRECTION = 31
-_REACHED = 32
-_CLOSED = 64
+_LINK = 3
+_UNSEEN = -1
+_CLOSED = -2
 
 HEURISTIC_NONE = 0     # Dijkstra
 HEURISTIC_OCTILE = 1   # A*
@@ -183,21 +183,21 @@ def _before(heap, a, f, g):
 
 
 @numba.njit(cache=True)
-def _push(heap, slot, i, f, g, state):
-    """Place (f, g, state) at heap position i or above; slot[state] = its position."""
+def _sift_up(heap, records, i, f, g, state):
+    """Place (f, g, state) at heap row i or above, keeping each state's LINK to its row."""
     while i > 0:
         parent = (i - 1) >> 1
         if not (f < heap[parent, 0] or (f == heap[parent, 0] and g > heap[parent, 1])):
             break
         heap[i, 0], heap[i, 1], heap[i, 2] = heap[parent, 0], heap[parent, 1], heap[parent, 2]
-        slot[int(heap[i, 2])] = i
+        records[int(heap[i, 2]), _LINK] = i
         i = parent
     heap[i, 0], heap[i, 1], heap[i, 2] = f, g, state
-    slot[state] = i
+    records[state, _LINK] = i
 
 
 @numba.njit(cache=True)
-def _pop(heap, slot, size):
+def _pop(heap, records, size):
     """Remove the first of `size` > 0 entries; returns its state."""
     top = int(heap[0, 2])
     size -= 1
@@ -213,10 +213,10 @@ def _pop(heap, slot, size):
             if not _before(heap, child, f, g):
                 break
             heap[i, 0], heap[i, 1], heap[i, 2] = heap[child, 0], heap[child, 1], heap[child, 2]
-            slot[int(heap[i, 2])] = i
+            records[int(heap[i, 2]), _LINK] = i
             i = child
         heap[i, 0], heap[i, 1], heap[i, 2] = f, g, state
-        slot[int(state)] = i
+        records[int(state), _LINK] = i
     return top
 
 
@@ -233,7 +233,7 @@ def _local_of(i, j, k):
 
 
 @numba.njit(cache=True)
-def _state_of(i, j, k, bricks_shape, brick_table, brick_ids, flags, counters):
+def _state_of(i, j, k, bricks_shape, brick_table, brick_ids, records, counters):
     """The state index of padded voxel (i, j, k), allocating its brick on first touch (the
     caller made sure a free brick remains)."""
     brick = _brick_of(i, j, k, bricks_shape)
@@ -243,7 +243,7 @@ def _state_of(i, j, k, bricks_shape, brick_table, brick_ids, flags, counters):
         counters[BRICKS_USED] += 1
         brick_table[brick] = used
         brick_ids[used] = brick
-        flags[used * BRICK_VOXELS:(used + 1) * BRICK_VOXELS] = 0
+        records[used * BRICK_VOXELS:(used + 1) * BRICK_VOXELS, _LINK] = _UNSEEN
     return used * BRICK_VOXELS + _local_of(i, j, k)
 
 
@@ -270,7 +270,7 @@ def _estimate(heuristic, m1, m2, m3, i, j, k, goal):
 
 @numba.njit(cache=True)
 def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_table,
-            brick_ids, counts, flags, slot, heap, counters):
+            brick_ids, records, came_by, heap, counters):
     """Best-first search from padded voxel `start` (3,) to `goal` (3,) on the flat padded grid
     `occupied`, resumable: every piece of state is in the arrays, and the search returns
     GROW_HEAP or GROW_BRICKS (before expanding a node) when the heap or the brick pool may not
@@ -278,7 +278,7 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
     (counters[GOAL_STATE] is the goal's state) or UNREACHABLE when done.
 
     The open list is a binary heap of (estimate, cost so far, state) rows with decrease-key
-    (slot[state] is a state's row), so each open state is in it once."""
+    (a state's LINK is its row), so each open state is in it once."""
     ny, nz = padded_shape[1], padded_shape[2]
     _, _, steps = neighbour_offsets(padded_shape)
     masks = move_masks(steps)
@@ -288,11 +288,10 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
     size = counters[HEAP_SIZE]
     if size == 0 and counters[EXPANDED] == 0:
         first = _state_of(start[0], start[1], start[2], bricks_shape, brick_table, brick_ids,
-                          flags, counters)
-        counts[first, 0] = counts[first, 1] = counts[first, 2] = 0
-        flags[first] = _REACHED
-        _push(heap, slot, 0, _estimate(heuristic, 0, 0, 0, start[0], start[1], start[2], goal),
-              0.0, first)
+                          records, counters)
+        records[first, 0] = records[first, 1] = records[first, 2] = 0
+        _sift_up(heap, records, 0,
+                 _estimate(heuristic, 0, 0, 0, start[0], start[1], start[2], goal), 0.0, first)
         size = 1
     while size > 0:
         if size + 26 > heap.shape[0]:
@@ -301,9 +300,9 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
         if counters[BRICKS_USED] + 8 > brick_ids.size:  # 26 neighbours span <= 8 bricks
             counters[HEAP_SIZE] = size
             return GROW_BRICKS
-        state = _pop(heap, slot, size)
+        state = _pop(heap, records, size)
         size -= 1
-        flags[state] |= _CLOSED
+        records[state, _LINK] = _CLOSED
         counters[EXPANDED] += 1
         i, j, k = _voxel_of(state, bricks_shape, brick_ids)
         if i == goal[0] and j == goal[1] and k == goal[2]:
@@ -313,7 +312,7 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
         around = _occupied_around(occupied, (i * ny + j) * nz + k, ny, nz)
         inside = ((i + 1) & _LOCAL_MASK) > 1 and ((j + 1) & _LOCAL_MASK) > 1 and \
             ((k + 1) & _LOCAL_MASK) > 1
-        n1, n2, n3 = counts[state, 0], counts[state, 1], counts[state, 2]
+        n1, n2, n3 = records[state, 0], records[state, 1], records[state, 2]
         for d in range(26):
             if around & masks[d]:
                 continue
@@ -321,30 +320,31 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
             if inside:
                 neighbour = state + local_steps[d]
             else:
-                neighbour = _state_of(ni, nj, nk, bricks_shape, brick_table, brick_ids, flags,
-                                      counters)
-            flag = flags[neighbour]
-            if flag & _CLOSED:
+                neighbour = _state_of(ni, nj, nk, bricks_shape, brick_table, brick_ids,
+                                      records, counters)
+            link = records[neighbour, _LINK]
+            if link == _CLOSED:
                 continue
             m1, m2, m3 = n1 + (moved[d] == 1), n2 + (moved[d] == 2), n3 + (moved[d] == 3)
             cost = _cost(m1, m2, m3)
-            if flag and not cost < _cost(counts[neighbour, 0], counts[neighbour, 1],
-                                         counts[neighbour, 2]):
+            if link != _UNSEEN and not cost < _cost(records[neighbour, 0],
+                                                    records[neighbour, 1],
+                                                    records[neighbour, 2]):
                 continue
-            counts[neighbour, 0], counts[neighbour, 1], counts[neighbour, 2] = m1, m2, m3
-            flags[neighbour] = _REACHED | d
+            records[neighbour, 0], records[neighbour, 1], records[neighbour, 2] = m1, m2, m3
+            came_by[neighbour] = d
             estimate = _estimate(heuristic, m1, m2, m3, ni, nj, nk, goal)
-            if flag:
-                _push(heap, slot, slot[neighbour], estimate, cost, neighbour)
+            if link != _UNSEEN:
+                _sift_up(heap, records, link, estimate, cost, neighbour)
             else:
-                _push(heap, slot, size, estimate, cost, neighbour)
+                _sift_up(heap, records, size, estimate, cost, neighbour)
                 size += 1
     counters[HEAP_SIZE] = 0
     return UNREACHABLE
 
 
 @numba.njit(cache=True)
-def _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, brick_ids, flags):
+def _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, brick_ids, came_by):
     """The flat padded indices of the path start..goal, from each node's entry direction."""
     ny, nz = padded_shape[1], padded_shape[2]
     _, _, steps = neighbour_offsets(padded_shape)
@@ -352,7 +352,7 @@ def _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, bric
     state = goal_state
     i, j, k = _voxel_of(state, bricks_shape, brick_ids)
     while not (i == start[0] and j == start[1] and k == start[2]):
-        d = flags[state] & _DIRECTION
+        d = came_by[state]
         i, j, k = i - steps[d, 0], j - steps[d, 1], k - steps[d, 2]
         state = brick_table[_brick_of(i, j, k, bricks_shape)] * BRICK_VOXELS + \
             _local_of(i, j, k)
@@ -363,7 +363,7 @@ def _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, bric
     for n in range(length - 1, -1, -1):
         path[n] = (i * ny + j) * nz + k
         if n > 0:
-            d = flags[state] & _DIRECTION
+            d = came_by[state]
             i, j, k = i - steps[d, 0], j - steps[d, 1], k - steps[d, 2]
             state = brick_table[_brick_of(i, j, k, bricks_shape)] * BRICK_VOXELS + \
                 _local_of(i, j, k)
@@ -389,20 +389,19 @@ def grid_search(occupied, padded_shape, start, goal, heuristic):
     bricks_shape = (padded_shape + BRICK_EDGE - 1) // BRICK_EDGE
     brick_table = np.full(int(np.prod(bricks_shape)), -1, dtype=np.int32)
     brick_ids = np.empty(_INITIAL_BRICKS, dtype=np.int64)
-    counts = np.empty((_INITIAL_BRICKS * BRICK_VOXELS, 3), dtype=np.int32)
-    flags = np.empty(_INITIAL_BRICKS * BRICK_VOXELS, dtype=np.uint8)
-    slot = np.empty(_INITIAL_BRICKS * BRICK_VOXELS, dtype=np.int32)
+    records = np.empty((_INITIAL_BRICKS * BRICK_VOXELS, 4), dtype=np.int32)
+    came_by = np.empty(_INITIAL_BRICKS * BRICK_VOXELS, dtype=np.uint8)
     heap = np.empty((_INITIAL_HEAP, 3))
     counters = np.zeros(4, dtype=np.int64)
     while True:
         status = _search(occupied, padded_shape, start, goal, heuristic, bricks_shape,
-                         brick_table, brick_ids, counts, flags, slot, heap, counters)
+                         brick_table, brick_ids, records, came_by, heap, counters)
         if status == GROW_HEAP:
             heap = _grown(heap, heap.shape[0])
         elif status == GROW_BRICKS:
             bricks = brick_ids.size
             brick_ids = _grown(brick_ids, bricks)
-            counts, flags, slot = (_grown(a, bricks * BRICK_VOXELS) for a in (counts, flags, slot))
+            records, came_by = (_grown(a, bricks * BRICK_VOXELS) for a in (records, came_by))
         else:
             break
     memory = (brick_table.nbytes + counters[BRICKS_USED] * BRICK_VOXELS * STATE_BYTES_PER_VOXEL
@@ -411,8 +410,8 @@ def grid_search(occupied, padded_shape, start, goal, heuristic):
         return np.empty(0, dtype=np.int64), int(counters[EXPANDED]), np.inf, int(memory)
     goal_state = counters[GOAL_STATE]
     path = _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, brick_ids,
-                       flags)
-    cost = _cost(*(int(n) for n in counts[goal_state]))
+                       came_by)
+    cost = _cost(*(int(n) for n in records[goal_state, :3]))
     return path, int(counters[EXPANDED]), float(cost), int(memory)
 
 

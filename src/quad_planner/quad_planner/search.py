@@ -55,6 +55,15 @@ class SearchResult:
     algorithm: str
 
 
+def octile_distance(offset) -> float:
+    """[voxel edges] the 3-D octile distance across the voxel offset (di, dj, dk): the cost of
+    a cheapest path on the empty 26-connected grid (corner moves on the smallest component,
+    edge moves on the middle one's rest, face moves on the largest one's rest); the A*
+    heuristic (its compiled form is kernels._octile_counts)."""
+    small, middle, large = sorted(abs(int(v)) for v in offset)
+    return float(kernels._cost(large - middle, middle - small, small))
+
+
 def polyline_length(points) -> float:
     """[m] total length of the polyline through `points` (n, 3)."""
     points = np.asarray(points, dtype=np.float64)
