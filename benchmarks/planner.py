@@ -1,5 +1,5 @@
-"""Benchmark of the planner: map build, search, memory, the planning chain and the graph's start-up,
-each with baselines measured in the same run.
+"""Benchmark of the planner: map build, search, memory, the planning chain and the graph's
+start-up, each with baselines measured in the same run.
 
 Small scenes (the search's speed against a textbook A*):
 1. dense5: a dense 5 x 5 x 5 m block field at 0.1 m (50^3 voxels), corner to corner;
@@ -21,9 +21,10 @@ quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense st
 map build <= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k
 (city). On the city also: the whole planning chain (map, search, pruning, min-snap, repair)
 within 1 s; peak RSS of quad-plan <= 600 MB against today's map and search in the same kind of
-process; the incremental map update (a building removed, a box added) against a full rebuild;
-the graph's start-up (planner and trajectory server in one process, until the trajectory server
-holds the map) against the same with today's map build.
+process; the same crossing at 8 m (over most roofs); the incremental map update (a building
+removed, a box added; also on the default world) against a full rebuild, now and today's; the
+graph's start-up (planner and trajectory server in one process, until the trajectory server holds
+the map) against the same with today's map build.
 6. big: 100 x 100 x 10 m at 0.1 m (100 M voxels), four seeded cities side by side, crossed
    corner to corner at 5 m: quad-plan's figures and peak RSS (no baseline: today's search state
    alone would take 1.4 GB).
@@ -359,23 +360,38 @@ def planning_chain(world: World) -> dict:
     return min(runs, key=lambda run: run['total_s'])
 
 
-def incremental_update(world: World, grid: OccupancyMap) -> dict:
-    """The map after removing the building nearest the centre and adding a 2 x 2 x 3 m box on a
-    square: OccupancyMap.updated against a full rebuild (both best of LARGE_REPEATS)."""
+def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
+    """The map after removing the block nearest the centre of `world` and adding `added`:
+    OccupancyMap.updated against a full rebuild, now and as today's implementation built it
+    (best of LARGE_REPEATS, today's once)."""
     centre = world.bounds.reshape(3, 2).mean(axis=1)
     removed = min(world.blocks, key=lambda b: np.linalg.norm((b.low + b.high) / 2 - centre))
-    added = Block([24.0, 26.0, 30.0, 32.0, 0.0, 3.0], name='added')
     blocks = tuple(b for b in world.blocks if b is not removed) + (added,)
     after = World(bounds=world.bounds, blocks=blocks)
     update_time, updated = best_of(LARGE_REPEATS, lambda: grid.updated(after, [removed, added]))
     rebuild_time, rebuilt = best_of(
         LARGE_REPEATS, lambda: OccupancyMap.from_world(after, RESOLUTION_M, MARGIN_M))
+    today_time, _ = best_of(1, lambda: reference_map(after, RESOLUTION_M, MARGIN_M))
     regions = grid.update_regions([removed, added])
     copy_time, _ = best_of(LARGE_REPEATS, lambda: grid.padded_occupied.copy())
     return dict(update_s=update_time, rebuild_s=rebuild_time, speedup=rebuild_time / update_time,
+                today_rebuild_s=today_time, speedup_to_today=today_time / update_time,
                 grid_copy_s=copy_time,
                 region_voxels=int(sum(np.prod(last - first + 1) for first, last in regions)),
                 equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)))
+
+
+def over_the_roofs(world: World, grid: OccupancyMap, height_m: float) -> dict:
+    """A* across the city corner to corner at `height_m` instead, against today's search."""
+    start, goal = (np.array([*world.start[:2], height_m]), np.array([*world.goal[:2], height_m]))
+    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, start, goal))
+    start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0]) for p in (start, goal))
+    today_time, (_, today_expanded, today_cost, _) = best_of(
+        1, lambda: reference_search.search(grid, start_cell, goal_cell))
+    return dict(height_m=height_m, time_s=search_time, expanded_nodes=found.expanded_nodes,
+                cost_m=found.cost_m, octile_m=float(np.linalg.norm(goal - start)),
+                today_time_s=today_time, today_expanded_nodes=int(today_expanded),
+                costs_equal=equal_costs(found.cost_m, today_cost))
 
 
 TODAYS_QUAD_PLAN = '''
@@ -569,15 +585,25 @@ def report_city_extras(figures):
     print(f'  quad-plan: peak RSS {memory["peak_rss_mb"]:.0f} MB in {memory["wall_s"]:.2f} s '
           f'(today\'s map and search: {memory["today_peak_rss_mb"]:.0f} MB in '
           f'{memory["today_wall_s"]:.2f} s)')
-    update = figures['update']
-    print(f'  incremental update {ms(update["update_s"])} ({update["region_voxels"]} voxels '
-          f're-inflated; copying the grid alone {ms(update["grid_copy_s"])}) vs full rebuild '
-          f'{ms(update["rebuild_s"])}: {update["speedup"]:.1f}x; equal: {update["equal"]}')
+    roofs = figures['over_the_roofs']
+    print(f'  A* at {roofs["height_m"]:g} m instead: {ms(roofs["time_s"])}, '
+          f'{roofs["expanded_nodes"]} expanded (today {roofs["today_time_s"]:.3f} s, '
+          f'{roofs["today_expanded_nodes"]}); cost {roofs["cost_m"]:.3f} m for a straight '
+          f'{roofs["octile_m"]:.3f} m, equal: {roofs["costs_equal"]}')
+    report_update('city', figures['update'])
     if 'startup' in figures:
         startup = figures['startup']
         print(f'  graph start-up (planner + trajectory server, until the map is shared): '
               f'{startup["startup_s"]:.3f} s vs today\'s {startup["today_startup_s"]:.3f} s '
               f'({startup["speedup"]:.1f}x)')
+
+
+def report_update(name: str, update: dict) -> None:
+    print(f'  {name}: incremental update {ms(update["update_s"])} ({update["region_voxels"]} '
+          f'voxels looked at; copying the grid alone {ms(update["grid_copy_s"])}) vs full '
+          f'rebuild {ms(update["rebuild_s"])} ({update["speedup"]:.1f}x) and today\'s '
+          f'{ms(update["today_rebuild_s"])} ({update["speedup_to_today"]:.0f}x); equal: '
+          f'{update["equal"]}')
 
 
 def check_targets(results: dict) -> list:
@@ -613,6 +639,12 @@ def main(argv=None) -> int:
         repeats = 1 if name == 'grid100' else BASELINE_REPEATS
         results['scenes'][name] = measure_small_scene(name, world, start, goal, repeats)
         report_small(name, results['scenes'][name])
+    default = load_world(DEFAULT_WORLD)
+    results['default_update'] = incremental_update(
+        default, OccupancyMap.from_world(default, RESOLUTION_M, MARGIN_M),
+        Block([2.0, 2.4, 3.0, 3.4, 0.0, 1.5], name='added'))
+    print('\nmap updates (a block removed, one added):')
+    report_update('default', results['default_update'])
     for name, make in (('open', open_world), ('city', city_world)):
         world = make()
         figures, grid = measure_large_world(world)
@@ -621,7 +653,9 @@ def main(argv=None) -> int:
         if name == 'city':
             figures['chain'] = planning_chain(world)
             figures['quad_plan'] = quad_plan_memory(world, with_today=True)
-            figures['update'] = incremental_update(world, grid)
+            figures['over_the_roofs'] = over_the_roofs(world, grid, 8.0)
+            figures['update'] = incremental_update(
+                world, grid, Block([24.0, 26.0, 30.0, 32.0, 0.0, 3.0], name='added'))
             if not args.quick:
                 figures['startup'] = graph_startup(world)
             report_city_extras(figures)
@@ -646,9 +680,11 @@ def main(argv=None) -> int:
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
     failures += [f'{name}: costs differ from today\'s' for name, f in results['large'].items()
                  if 'search' in f and not f['search']['costs_equal']]
+    if not results['large']['city']['over_the_roofs']['costs_equal']:
+        failures.append('city over the roofs: costs differ from today\'s')
     failures += [f'{name}: map differs from today\'s' for name, f in results['large'].items()
                  if 'map' in f and not f['map']['equal_to_today']]
-    if not results['large']['city']['update']['equal']:
+    if not (results['large']['city']['update']['equal'] and results['default_update']['equal']):
         failures.append('the updated map differs from a rebuild')
     if 'grid100' in results['scenes'] and \
             results['scenes']['grid100']['speedup_astar'] < SPEEDUP_TARGET:

@@ -8,9 +8,41 @@ OccupancyMap.padded_free was): free_padded(grid) makes it.
 import numba
 import numpy as np
 
-from quad_planner.kernels import move_boxes, neighbour_offsets
+from quad_planner.kernels import neighbour_offsets
 
 _INITIAL_HEAP = 4096
+MOVE_BOX_CELLS = 7
+"""Voxels of the 2 x 2 x 2 box a 3-D diagonal move spans, besides the one it starts from."""
+
+
+@numba.njit(cache=True)
+def move_boxes(padded_shape, steps):
+    """For each of the 26 `steps` (26, 3), the flat offsets of the voxels the straight move
+    from a voxel centre to that neighbour's centre touches besides its own: every voxel of the
+    box spanned by the move (1 for a face move, 3 for an edge diagonal, 7 for a corner
+    diagonal; the target first). A move is allowed only when all of them are free: no corner
+    cutting, so the centre-to-centre segment never touches an occupied voxel, not even at an
+    edge or a corner. Returns (offsets (26, MOVE_BOX_CELLS), counts (26,))."""
+    ny, nz = padded_shape[1], padded_shape[2]
+    offsets = np.zeros((26, MOVE_BOX_CELLS), dtype=np.int64)
+    counts = np.zeros(26, dtype=np.int64)
+    for d in range(26):
+        di, dj, dk = steps[d, 0], steps[d, 1], steps[d, 2]
+        offsets[d, 0] = (di * ny + dj) * nz + dk
+        count = 1
+        # The other corners of the box: each axis either moved (d) or not (0).
+        for mi in range(2):
+            for mj in range(2):
+                for mk in range(2):
+                    ci, cj, ck = mi * di, mj * dj, mk * dk
+                    if (ci == 0 and cj == 0 and ck == 0) or (ci == di and cj == dj and ck == dk):
+                        continue
+                    if (mi and di == 0) or (mj and dj == 0) or (mk and dk == 0):
+                        continue  # the same corner as with that factor 0
+                    offsets[d, count] = (ci * ny + cj) * nz + ck
+                    count += 1
+        counts[d] = count
+    return offsets, counts
 
 
 def free_padded(grid) -> np.ndarray:

@@ -208,3 +208,14 @@ def test_costs_equal_the_search_it_replaced():
             continue
         result = plan(grid, grid.center_of(start_cell)[0], grid.center_of(goal_cell)[0])
         assert result.cost_m == pytest.approx(cost, rel=1e-12)
+
+
+def test_move_masks_are_the_boxes_of_the_moves():
+    from quad_planner import kernels
+    _, _, steps = kernels.neighbour_offsets(np.array([5, 5, 5]))
+    masks = kernels.move_masks(steps)
+    for step, mask in zip(steps, masks):
+        bits = {int(b) for b in range(27) if mask >> b & 1}
+        box = {int((o[0] + 1) * 9 + (o[1] + 1) * 3 + o[2] + 1) for o in move_box(step)
+               if any(o)}
+        assert bits == box, step

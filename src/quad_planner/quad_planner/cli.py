@@ -5,9 +5,9 @@
               [--output FILE]
 
 Prints one JSON object (and writes it to FILE with --output): the full grid path and the pruned
-waypoints [m], their lengths, the expanded nodes and the timings. Start, goal, resolution and
-margin default to the world file's (then 0.1 m and 0.2 m). Any error: exit code 2 and one line
-on stderr.
+waypoints [m], their lengths, the expanded nodes, the search's memory and the timings. Start,
+goal, resolution and margin default to the world file's (then 0.1 m and 0.2 m). Any error: exit
+code 2 and one line on stderr.
 """
 import argparse
 import json
@@ -62,6 +62,7 @@ def result_document(result, compile_time_s: float) -> dict:
         'length_m': result.path_length_m,
         'waypoints_length_m': result.waypoints_length_m,
         'expanded_nodes': result.expanded_nodes,
+        'search_memory_bytes': result.search_memory_bytes,
         'planning_time_s': result.planning_time_s,
         'search_time_s': result.search_time_s,
         'pruning_time_s': result.pruning_time_s,

@@ -39,6 +39,8 @@ class PlanResult:
     path_length_m: float
     waypoints_length_m: float
     expanded_nodes: int
+    search_memory_bytes: int
+    """[B] search state the request allocated (bricks touched, brick table, heap)."""
     map_time_s: float
     """[s] wall time of building the occupancy map (once per Planner)."""
     search_time_s: float
@@ -114,5 +116,6 @@ class Planner:
             start=start.copy(), goal=goal.copy(), cells=found.cells, path=found.points,
             waypoints=reduced.waypoints, path_length_m=found.length_m,
             waypoints_length_m=reduced.length_m, expanded_nodes=found.expanded_nodes,
-            map_time_s=self.map_time_s, search_time_s=found.time_s,
-            pruning_time_s=reduced.time_s, algorithm=algorithm, pruning=pruning)
+            search_memory_bytes=found.search_memory_bytes, map_time_s=self.map_time_s,
+            search_time_s=found.time_s, pruning_time_s=reduced.time_s, algorithm=algorithm,
+            pruning=pruning)
