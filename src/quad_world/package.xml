@@ -3,14 +3,13 @@
 <package format="3">
   <name>quad_world</name>
   <version>0.1.0</version>
-  <description>The world of quadflight: world files, the inflated 3-D occupancy map and its compiled segment tests (pure Python, no ROS).</description>
+  <description>The world of quadflight: world files, the inflated 3-D occupancy map and its compiled inflation and segment kernels (pure Python, no ROS).</description>
   <maintainer email="dev@quadflight.example.org">quadflight developers</maintainer>
   <license>MIT</license>
 
   <exec_depend>quad_config</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

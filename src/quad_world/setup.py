@@ -20,7 +20,7 @@ setup(
     maintainer='quadflight developers',
     maintainer_email='dev@quadflight.example.org',
     description=('The world of quadflight: world files, the inflated 3-D occupancy map and its '
-                 'compiled segment tests (pure Python, no ROS).'),
+                 'compiled inflation and segment kernels (pure Python, no ROS).'),
     license='MIT',
     entry_points={'console_scripts': []},
 )
