@@ -39,6 +39,8 @@ class PlanResult:
     path_length_m: float
     waypoints_length_m: float
     expanded_nodes: int
+    search_memory_bytes: int
+    """[B] search state the request allocated (bricks touched, brick table, heap)."""
     map_time_s: float
     """[s] wall time of building the occupancy map (once per Planner)."""
     search_time_s: float
@@ -78,13 +80,12 @@ class Planner:
         self.algorithm = _require_choice('algorithm', algorithm, ALGORITHMS)
         self.pruning = _require_choice('pruning', pruning, PRUNING_METHODS)
         resolution, margin = resolve_map_settings(world, resolution, margin)
+        # The first call of a numba kernel compiles it (or loads it from the disk cache); do it
+        # first, so that neither the map's timing nor any request's includes it.
+        self.compile_time_s = kernels.warm_up()
         began = time.perf_counter()
         self.map = OccupancyMap.from_world(world, resolution, margin)
-        _ = self.map.padded_free  # the search's grid, built now so requests do not pay for it
         self.map_time_s = time.perf_counter() - began
-        # The first call of a numba kernel compiles it (or loads it from the disk cache);
-        # do it here so that no request's timing includes it.
-        self.compile_time_s = kernels.warm_up()
 
     @classmethod
     def from_config(cls, config: PlannerConfig, world: typing.Optional[World] = None):
@@ -115,5 +116,6 @@ class Planner:
             start=start.copy(), goal=goal.copy(), cells=found.cells, path=found.points,
             waypoints=reduced.waypoints, path_length_m=found.length_m,
             waypoints_length_m=reduced.length_m, expanded_nodes=found.expanded_nodes,
-            map_time_s=self.map_time_s, search_time_s=found.time_s,
-            pruning_time_s=reduced.time_s, algorithm=algorithm, pruning=pruning)
+            search_memory_bytes=found.search_memory_bytes, map_time_s=self.map_time_s,
+            search_time_s=found.time_s, pruning_time_s=reduced.time_s, algorithm=algorithm,
+            pruning=pruning)
