@@ -145,7 +145,6 @@ class LivePlanner:
         world, changed = self.live.apply(update)
         self.planner.world = world
         self.planner.map = self.planner.map.updated(world, changed)
-        _ = self.planner.map.padded_free  # built now, not in the next request's timing
         self.update_time_s = time.perf_counter() - began
         return changed
 

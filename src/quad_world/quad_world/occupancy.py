@@ -192,15 +192,6 @@ class OccupancyMap:
               np.array(shape) - 1)
         return cls._from_padded(padded, resolution, margin, world.bounds)
 
-    def updated(self, world: World, changed_blocks) -> 'OccupancyMap':
-        """The map of `world`, the world after an update that added or removed
-        `changed_blocks`, at this map's resolution and margin.
-
-        This version rebuilds the whole map; the local one re-inflates only the region the
-        changed blocks' inflated boxes cover (issue 13)."""
-        del changed_blocks  # a full rebuild does not need them
-        return OccupancyMap.from_world(world, self.resolution, self.margin)
-
     @classmethod
     def from_grid(cls, occupied, resolution: float, margin: float, bounds) -> 'OccupancyMap':
         """A map of an occupancy grid built elsewhere (e.g. received from the planner):
