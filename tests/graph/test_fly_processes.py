@@ -50,21 +50,38 @@ def test_separate_processes_fly_record_and_leave_no_orphans(tmp_path):
         assert reader.message_count == sum(len(v) for v in messages.values())
 
 
-def test_goal_from_quad_topic_is_flown(tmp_path):
-    process = start_quad_fly('--in-process', '--wait-for-goal', '--out', tmp_path)
-    lines = []
-    read_until(process, 'waiting for a goal', lines)
-    sent = subprocess.run(
+def quad_topic_pub(values: str) -> subprocess.CompletedProcess:
+    """The README's command, exactly: quad-topic pub --once /goal_pose ..."""
+    return subprocess.run(
         [str(pathlib.Path(sys.prefix) / 'bin' / 'quad-topic'), 'pub', '--once', '/goal_pose',
-         'geometry_msgs/msg/PoseStamped',
-         '{header: {frame_id: map}, pose: {position: {x: 4.0, y: 4.0, z: 2.0}}}'],
-        capture_output=True, text=True, timeout=60)
-    assert sent.returncode == 0, sent.stderr
+         'geometry_msgs/msg/PoseStamped', values], capture_output=True, text=True, timeout=60)
+
+
+@pytest.mark.parametrize('mode', [['--in-process'], ['--record']],
+                         ids=['in-process', 'separate-processes-recorded'])
+def test_goals_from_quad_topic_are_flown_until_ctrl_c(tmp_path, mode):
+    # Separate processes with a recorder: /goal_pose has two subscribers besides the planner's
+    # ... and --once must still reach the planner.
+    process = start_quad_fly(*mode, '--wait-for-goal', '--out', tmp_path)
+    lines = []
+    read_until(process, 'flying the goals published on /goal_pose', lines)
+    for number, (x, y, z) in enumerate(((4.0, 4.0, 2.0), (4.5, 1.5, 1.0)), start=1):
+        sent = quad_topic_pub(f'{{header: {{frame_id: map}}, pose: {{position: '
+                              f'{{x: {x}, y: {y}, z: {z}}}}}}}')
+        assert sent.returncode == 0, sent.stderr
+        read_until(process, f'goal {number} ({x:g}, {y:g}, {z:g}) (graph) reached', lines)
+    bad = quad_topic_pub('{header: {frame_id: map}, pose: {position: {x: .nan, y: 1, z: 1}}}')
+    assert bad.returncode == 0, bad.stderr
+    read_until(process, 'goal 3 (nan, 1, 1) (graph) refused', lines)
+    assert process.poll() is None, 'a bad goal does not end the session'
+    process.send_signal(signal.SIGINT)
     output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
     assert process.returncode == 0, ''.join(lines) + output
     report = report_of(tmp_path)
-    assert report['goal'] == [4.0, 4.0, 2.0] and report['reached_goal']
+    assert report['goal'] == [4.5, 1.5, 1.0] and report['reached_goal']
+    assert [g['outcome'] for g in report['goals']] == ['reached', 'reached', 'refused']
     assert report['final_distance_to_goal_m'] <= 0.05
+    assert_no_survivors(report)
 
 
 @pytest.mark.parametrize('args, words', [

@@ -116,6 +116,42 @@ class Spinner:
         self.executor.shutdown()
 
 
+def test_pub_once_reaches_a_subscriber_that_matches_after_the_first(ros_context):
+    # quad-fly's recorder and the planner subscribe /goal_pose from different processes, which
+    # discovery matches one after the other: --once must not publish to the first one only.
+    first = rclpy.create_node('first_listener', context=ros_context)
+    received = {'first': [], 'second': []}
+    first.create_subscription(PoseStamped, '/tools_test/two_goals', received['first'].append,
+                              STREAM)
+    late_context = rclpy.Context()
+    rclpy.init(context=late_context)
+    try:
+        with Spinner(ros_context) as executor, Spinner(late_context) as late_executor:
+            executor.add_node(first)
+            tool = subprocess.Popen(
+                [str(BIN / 'quad-topic'), 'pub', '--once', '/tools_test/two_goals',
+                 'geometry_msgs/msg/PoseStamped', '{pose: {position: {x: 1.0}}}'],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            deadline = time.monotonic() + 30
+            while not first.count_publishers('/tools_test/two_goals'):
+                assert time.monotonic() < deadline, 'quad-topic never matched the first'
+                time.sleep(0.01)
+            second = rclpy.create_node('second_listener', context=late_context)
+            second.create_subscription(PoseStamped, '/tools_test/two_goals',
+                                       received['second'].append, STREAM)
+            late_executor.add_node(second)
+            _, errors = tool.communicate(timeout=60)
+            deadline = time.monotonic() + 5
+            while not all(received.values()) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            second.destroy_node()
+    finally:
+        first.destroy_node()
+        rclpy.shutdown(context=late_context)
+    assert tool.returncode == 0, errors
+    assert [len(messages) for messages in received.values()] == [1, 1]
+
+
 def test_pub_once_delivers_the_readme_goal(ros_context):
     node = rclpy.create_node('goal_listener', context=ros_context)
     goals = []

@@ -174,9 +174,10 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
         raise MissionError(str(error)) from None
     world = scene.world
     world_path = pathlib.Path(world.source)
+    own_goal = not goals and not wait_for_goal and world.goal is not None
     if total_time_s is None:
         # The world file's time is for its own start and goal.
-        total_time_s = None if goals else _world_total_time(world_path)
+        total_time_s = _world_total_time(world_path) if own_goal else None
     elif not (math.isfinite(total_time_s) and total_time_s > 0):
         raise MissionError(f'--total-time must be > 0, got {total_time_s}')
     if real_time_factor is not None and not (math.isfinite(real_time_factor)
