@@ -19,6 +19,8 @@ from quad_model.rotations import quaternion_to_matrix
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
 from quad_sim.conversions import odometry_from_state
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.config import TrajectoryConfig
 from tests.quad_control.test_reference import line
 from tests.ros_helpers import spin_until
 
@@ -229,3 +231,58 @@ def test_without_a_description_the_controller_flies_only_when_told_to(
         sim.description_pub.publish(String(data=MEAM620.description))
         assert spin_until(ros_executor, lambda: controller.vehicle_check.received)
         assert sim.step(PERIOD_NS)
+
+
+def continuation(trajectory, t: float, goal):
+    """A min-snap trajectory from `trajectory`'s reference at t [s] (position to jerk) to `goal`:
+    what the trajectory server builds for a replan switching then."""
+    start = [trajectory.evaluate(t, order)[:3] for order in range(4)]
+    return build_trajectory(np.array([start[0], goal]), TrajectoryConfig(time_budget_s=1e9),
+                            start_velocity=start[1], start_acceleration=start[2],
+                            start_jerk=start[3]).trajectory
+
+
+def test_a_replan_takes_over_exactly_at_its_switch_time(rig):
+    controller, sim = rig
+    first = line(START, (2.0, 2.0, 1.5), 2.0)  # 0.5 m/s along x
+    sim.step(0)
+    sim.trajectory_pub.publish(trajectory_to_msg(first, nanoseconds_to_stamp(2 * PERIOD_NS)))
+    assert sim.wait_for_status(lambda s: 'trajectory received' in s.message)
+    switch_ns = 2 * PERIOD_NS + 201_000_000  # 0.201 s in: between two odometry stamps
+    second = continuation(first, 0.201, (2.0, 2.5, 1.5))
+    sim.trajectory_pub.publish(trajectory_to_msg(second, nanoseconds_to_stamp(switch_ns)))
+    assert sim.wait_for_status(lambda s: s.accepted_stamp.nanosec == switch_ns)
+    assert sim.statuses[-1].accepted_start_s == pytest.approx(switch_ns * 1e-9, abs=1e-12)
+    for stamp in (switch_ns - 1_000_000, switch_ns, switch_ns + 1_000_000):
+        sim.step(stamp)
+        assert spin_until(sim.executor, lambda: stamp_ns(sim.references[-1]) == stamp)
+        in_force = second if stamp >= switch_ns else first
+        start_ns = switch_ns if stamp >= switch_ns else 2 * PERIOD_NS
+        expected = in_force.evaluate((stamp - start_ns) * 1e-9)[:3]
+        p = sim.references[-1].pose.pose.position
+        np.testing.assert_allclose((p.x, p.y, p.z), expected, atol=1e-12)
+        assert sim.wait_for_status(lambda s: s.trajectory_stamp.nanosec == start_ns)
+    assert controller.dropped_trajectories == 0
+
+
+def test_replans_that_come_late_or_do_not_continue_the_reference_are_dropped(rig):
+    controller, sim = rig
+    first = line(START, (3.0, 2.0, 1.5), 1.0)
+    sim.step(0)
+    sim.trajectory_pub.publish(trajectory_to_msg(first, nanoseconds_to_stamp(PERIOD_NS)))
+    assert sim.wait_for_status(lambda s: 'trajectory received' in s.message)
+    sim.step(50 * PERIOD_NS)  # t = 0.1 s, tracking
+    late = continuation(first, 0.05, (2.0, 3.0, 1.5))
+    sim.trajectory_pub.publish(trajectory_to_msg(late, seconds_to_stamp(0.05 + 0.002)))
+    assert sim.wait_for_status(lambda s: s.dropped_trajectories == 1)
+    assert stamp_ns(sim.statuses[-1]) == 50 * PERIOD_NS
+    assert sim.statuses[-1].last_dropped_stamp.nanosec == 52_000_000
+    assert 'after its switch time' in sim.statuses[-1].message
+    jump = line((1.5, 2.0, 1.5), (2.0, 3.0, 1.5), 1.0)  # 0.3 m off the reference at 0.2 s
+    sim.trajectory_pub.publish(trajectory_to_msg(jump, seconds_to_stamp(0.2 + 0.002)))
+    assert sim.wait_for_status(lambda s: s.dropped_trajectories == 2)
+    assert 'starts 0.100 m' in sim.statuses[-1].message, sim.statuses[-1].message
+    sim.step(150 * PERIOD_NS)  # t = 0.3 s: still the first trajectory
+    assert spin_until(sim.executor, lambda: stamp_ns(sim.references[-1]) == 150 * PERIOD_NS)
+    assert sim.references[-1].pose.pose.position.x == pytest.approx(1.0 + 2.0 * 0.298)
+    assert controller.schedule.active.stamp_ns == PERIOD_NS

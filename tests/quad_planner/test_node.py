@@ -8,7 +8,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
-from quad_msgs.msg import PlannerStatus
+from quad_msgs.msg import PlannerStatus, PolynomialTrajectory, TrajectoryStatus, WorldUpdate
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -16,10 +16,17 @@ from visualization_msgs.msg import MarkerArray
 from quad_common import names
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.trajectories import trajectory_to_msg
+from quad_common.world_updates import world_update_to_msg
 from quad_config.fields import ConfigError
+from quad_model.schedule import ScheduledTrajectory
 from quad_planner.conversions import path_from_msg
 from quad_planner.node import PlannerNode
-from quad_world.world import load_world
+from quad_trajectory.builder import build_trajectory
+from quad_trajectory.config import TrajectoryConfig
+from quad_world.updates import WorldUpdate as WorldUpdate_
+from quad_world.world import Block, load_world
 from tests.fixtures import BLOCK_FIELD
 from tests.ros_helpers import spin_until
 
@@ -207,3 +214,100 @@ def test_path_is_stamped_with_sim_time(ros_context, ros_executor):
 def test_bad_parameters_are_rejected_at_start_up(ros_context, overrides, error, words):
     with pytest.raises(error, match=words):
         PlannerNode(context=ros_context, parameter_overrides=overrides)
+
+
+class Graph(Probe):
+    """The probe playing the rest of the graph as well: the trajectory server's /trajectory and
+    status, and /world_updates."""
+
+    def __init__(self, context, executor):
+        super().__init__(context, executor)
+        self.trajectories = self.node.create_publisher(PolynomialTrajectory, names.TRAJECTORY,
+                                                       LATCHED)
+        self.trajectory_status = self.node.create_publisher(
+            TrajectoryStatus, names.TRAJECTORY_STATUS, LATCHED)
+        self.updates = self.node.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+
+    def fly(self, path_msg):
+        """Smooth the planner's path as the trajectory server would and put it in force."""
+        stamp_ns = stamp_to_nanoseconds(path_msg.header.stamp)
+        waypoints = path_from_msg(path_msg)
+        trajectory = build_trajectory(waypoints, TrajectoryConfig(time_budget_s=1e9)).trajectory
+        self.trajectories.publish(trajectory_to_msg(trajectory, nanoseconds_to_stamp(stamp_ns)))
+        return ScheduledTrajectory(trajectory, stamp_ns * 1e-9, stamp_ns)
+
+    def update(self, add=(), remove=()):
+        """Publish a world update; return the planner's answer (a status with a newer stamp)."""
+        count = len(self.statuses)
+        blocks = tuple(Block(extents=np.array(e, dtype=float), name=n) for n, e in add)
+        self.updates.publish(world_update_to_msg(WorldUpdate_(0, blocks, tuple(remove))))
+        answers = (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED, PlannerStatus.BLOCKED,
+                   PlannerStatus.UPDATED)
+        self.spin_until(lambda: any(s.state in answers for s in self.statuses[count:]))
+        return next(s for s in self.statuses[count:] if s.state in answers)
+
+
+def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
+        planner, ros_context, ros_executor):
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    graph.spin_until(lambda: graph.paths)
+    flown = graph.fly(graph.paths[-1])
+    graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0)
+
+    far = graph.update(add=[('crate', (0.0, 0.2, 4.8, 5.0, 0.0, 0.2))])
+    assert (far.state, far.world_version) == (PlannerStatus.UPDATED, 1), far.message
+    # A block on the rest of the trajectory: planned again from the reference at a switch time
+    # ahead, around the block.
+    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
+    box = [v for c in ahead for v in (c - 0.1, c + 0.1)]
+    count = len(graph.paths)
+    replan = graph.update(add=[('rock', box)])
+    assert replan.state == PlannerStatus.SUCCEEDED, replan.message
+    assert (replan.trigger, replan.world_version) == (PlannerStatus.TRIGGER_MAP, 2)
+    switch_ns = stamp_to_nanoseconds(replan.switch_time)
+    assert switch_ns > stamp_to_nanoseconds(replan.header.stamp)
+    graph.spin_until(lambda: len(graph.paths) > count)
+    path = graph.paths[-1]
+    assert stamp_to_nanoseconds(path.header.stamp) == switch_ns
+    np.testing.assert_allclose(path_from_msg(path)[0],
+                               flown.reference_at(switch_ns * 1e-9).position, atol=1e-9)
+    flown = graph.fly(path)
+    # A wall across the room: no path remains, so the node asks for a stop (an empty path at a
+    # switch time) and says BLOCKED; a bad update changes nothing; the wall's removal frees it.
+    count = len(graph.paths)
+    blocked = graph.update(add=[('wall', (3.9, 4.0, 0.0, 5.0, 0.0, 5.0))])
+    assert (blocked.state, blocked.error_code) == (PlannerStatus.BLOCKED,
+                                                   PlannerStatus.ERROR_UNREACHABLE)
+    graph.spin_until(lambda: len(graph.paths) > count)
+    assert not graph.paths[-1].poses
+    assert stamp_to_nanoseconds(graph.paths[-1].header.stamp) == stamp_to_nanoseconds(
+        blocked.switch_time)
+    bad = graph.update(remove=['no_such_block'])
+    assert bad.error_code == PlannerStatus.ERROR_INVALID_UPDATE and 'no_such_block' in bad.message
+    assert bad.world_version == 3
+    freed = graph.update(remove=['wall'])
+    assert (freed.state, freed.trigger) == (PlannerStatus.SUCCEEDED, PlannerStatus.TRIGGER_MAP)
+    assert freed.world_version == 4
+
+
+def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
+        planner, ros_context, ros_executor):
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    first = graph.request(WORLD.goal)
+    assert first.state == PlannerStatus.SUCCEEDED
+    count = len(graph.statuses)
+    graph.trajectory_status.publish(TrajectoryStatus(
+        state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
+        switch_time=first.switch_time, message='ready 0.01 s after its switch time'))
+    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
+                                 for s in graph.statuses[count:]))
+    retry = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+    assert retry.trigger == PlannerStatus.TRIGGER_RETRY
+    budget = [stamp_to_nanoseconds(s.switch_time) - stamp_to_nanoseconds(s.header.stamp)
+              for s in (first, retry)]
+    assert budget[1] > budget[0]

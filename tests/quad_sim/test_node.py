@@ -1,8 +1,9 @@
 """The quad_sim node on a private Context: lock-step with a fake controller, timeouts, reset."""
+import numpy as np
 import pytest
 import rclpy
 from nav_msgs.msg import Odometry
-from quad_msgs.msg import RotorSpeeds, SimStatus
+from quad_msgs.msg import RotorSpeeds, SimStatus, WorldUpdate
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from std_srvs.srv import Trigger
@@ -10,9 +11,12 @@ from std_srvs.srv import Trigger
 from quad_common import names
 from quad_common.odometry import decode_odometry
 from quad_common.qos import LATCHED, STREAM
+from quad_common.world_updates import world_update_to_msg
 from quad_model.vehicle import load_vehicle
 from quad_sim.conversions import rotor_speeds_to_msg
 from quad_sim.node import SimulatorNode
+from quad_world.updates import WorldUpdate as WorldUpdateCore
+from quad_world.world import Block
 from tests.ros_helpers import spin_until
 
 MEAM620 = load_vehicle('meam620')
@@ -154,6 +158,30 @@ def test_a_crash_is_reported_in_the_status(ros_context, ros_executor, tmp_path):
     count = len(controller.odometry)
     assert spin_until(ros_executor, lambda: len(controller.odometry) > count + 20, timeout_s=5)
     assert controller.odometry[-1].pose.pose.position.z == frozen  # frozen, clock goes on
+
+
+def test_a_block_appearing_on_the_vehicle_crashes_it_and_a_bad_update_is_refused(
+        ros_context, ros_executor, tmp_path):
+    world = tmp_path / 'room.json'
+    world.write_text('{"bounds": {"extents": [0, 3, 0, 3, 0, 3]}, "blocks": []}')
+    hover = [MEAM620.hover_rotor_speed] * 4
+    controller = FakeController(ros_context, ros_executor, hover)
+    sim = make_sim(ros_context, ros_executor, world_file=str(world))
+    updates = controller.node.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+    assert spin_until(ros_executor, lambda: len(controller.odometry) > 10
+                      and updates.get_subscription_count() > 0)
+    updates.publish(world_update_to_msg(WorldUpdateCore(0, remove_blocks=('ghost',))))
+    assert spin_until(ros_executor, lambda: 'world update refused' in
+                      controller.statuses[-1].message and 'ghost' in
+                      controller.statuses[-1].message)
+    assert controller.statuses[-1].state != SimStatus.CRASHED
+    x, y, z = START
+    box = Block(extents=np.array([x - 0.5, x + 0.5, y - 0.5, y + 0.5, z - 0.5, z + 0.5]),
+                name='box')
+    updates.publish(world_update_to_msg(WorldUpdateCore(0, add_blocks=(box,))))
+    assert spin_until(ros_executor, lambda: controller.statuses[-1].state == SimStatus.CRASHED)
+    assert 'inside obstacle block 0' in controller.statuses[-1].message
+    assert len(sim.loop.world.world.blocks) == 1
 
 
 def test_console_script_rejects_bad_parameters_with_exit_code_2():

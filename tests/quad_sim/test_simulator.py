@@ -1,4 +1,5 @@
 """QuadrotorSimulator against analytic cases: hover, free fall, yaw torque, invariants, order."""
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ from quad_model.rotations import quaternion_to_matrix
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
+from quad_world.world import Block, World
 
 MEAM620 = load_vehicle('meam620')
 
@@ -283,3 +285,16 @@ def test_reset_sets_state_and_time_and_checks_limits():
         sim.reset(VehicleState(rotor_speeds=[3000.0] * 4))
     with pytest.raises(SimulatorError, match='time'):
         sim.reset(VehicleState(), time=-1.0)
+
+
+def test_a_new_world_changes_the_blocks_of_the_crash_check_not_its_bounds():
+    room = World(bounds=np.array([0.0, 4.0, 0.0, 4.0, 0.0, 4.0]))
+    simulator = QuadrotorSimulator(MEAM620, SimulatorConfig(), room,
+                                   VehicleState(position=(2.0, 2.0, 2.0),
+                                                rotor_speeds=[MEAM620.hover_rotor_speed] * 4))
+    assert not simulator.step([MEAM620.hover_rotor_speed] * 4, 0.01).crashed
+    simulator.set_world(dataclasses.replace(room, blocks=(
+        Block(extents=np.array([1.5, 2.5, 1.5, 2.5, 1.5, 2.5])),)))
+    assert simulator.step([MEAM620.hover_rotor_speed] * 4, 0.01).crashed
+    with pytest.raises(ValueError, match='keeps the world bounds'):
+        simulator.set_world(World(bounds=np.array([0.0, 5.0, 0.0, 4.0, 0.0, 4.0])))

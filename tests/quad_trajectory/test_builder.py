@@ -172,6 +172,22 @@ def test_a_moving_start_keeps_its_state_through_the_stretch():
     assert error.value.code == TrajectoryErrorCode.INVALID_PATH
 
 
+@pytest.mark.parametrize('goal', [(0.6, 1.0, 0.0), (-1.0, 0.5, 0.0), (-0.5, 0.0, 0.3)],
+                         ids=['sideways', 'behind', 'back-and-up'])
+def test_a_replan_that_turns_a_fast_start_round_meets_the_limits(goal):
+    # 2 m/s along x and a goal beside or behind: the acceleration of the re-solved curve falls
+    # only as 1/stretch, which a stretch assuming pure time scaling never catches up with.
+    velocity, jerk = np.array([2.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    result = build_trajectory(np.array([(0.0, 0.0, 0.0), goal]), CONFIG, start_velocity=velocity,
+                              start_jerk=jerk)
+    start = result.trajectory.evaluate_derivatives(0.0, 3)
+    np.testing.assert_allclose(start[1, :3], velocity, atol=1e-9)
+    np.testing.assert_allclose(start[3, :3], jerk, atol=1e-9)
+    assert result.max_acceleration_mps2 <= CONFIG.max_acceleration_mps2 * 1.01
+    np.testing.assert_allclose(result.trajectory.evaluate(result.total_time_s)[:3], goal,
+                               atol=1e-9)
+
+
 def test_free_end_keeps_moving_at_the_goal():
     config = dataclasses.replace(CONFIG, free_end=True, check_feasibility=False,
                                  total_time_s=8.0)

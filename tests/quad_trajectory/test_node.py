@@ -7,7 +7,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
-from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
+from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus, WorldUpdate
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -15,13 +15,16 @@ from std_msgs.msg import String
 from quad_common import names
 from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.parameters import ParameterError
-from quad_common.qos import LATCHED
-from quad_common.stamps import stamp_to_seconds
+from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds, stamp_to_seconds
 from quad_common.trajectories import trajectory_from_msg
+from quad_common.world_updates import world_update_to_msg
 from quad_config.fields import ConfigError
 from quad_model.vehicle import load_vehicle
 from quad_trajectory.node import TrajectoryNode
 from quad_world.occupancy import load_occupancy_map
+from quad_world.updates import WorldUpdate as WorldUpdateCore
+from quad_world.world import Block
 from tests.fixtures import BLOCK_FIELD
 from tests.ros_helpers import spin_until
 
@@ -213,4 +216,91 @@ def test_a_simulator_flying_another_vehicle_fails_every_build(ros_context, ros_e
     assert 'rotor_layout' in status.message and not planner.trajectories
     planner.vehicle_pub.publish(String(data=load_vehicle('meam620').description))
     assert planner.wait(lambda: not node.vehicle_check.problem)
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+
+
+def stamped(msg, stamp_ns: int):
+    msg.header.stamp = nanoseconds_to_stamp(stamp_ns)
+    return msg
+
+
+def derivatives_at(trajectory, t: float) -> np.ndarray:
+    """(4, 3) position, velocity, acceleration and jerk at time t [s] of a trajectory."""
+    return np.array([trajectory.evaluate(t, order)[:3] for order in range(4)])
+
+
+def test_replans_continue_the_trajectory_in_force_at_their_switch_time(
+        ros_context, ros_executor, planner):
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0
+                        and node.occupancy_map is not None)
+    assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+    assert planner.wait(lambda: planner.trajectories)
+    first_ns = stamp_to_nanoseconds(planner.trajectories[-1].header.stamp)
+    first = trajectory_from_msg(planner.trajectories[-1])
+    # A new goal taking over 2 s into the first trajectory, in the future of the node's clock:
+    # its first waypoint is where the planner saw the reference; the build starts at the
+    # reference itself, with its velocity, acceleration and jerk.
+    switch_ns = first_ns + 2_000_000_000
+    status = planner.send(stamped(path_msg([(1.5, 1.0, 1.5), (2.75, 1.95, 2.45)]), switch_ns))
+    assert status.state == TrajectoryStatus.SUCCEEDED, status.message
+    assert status.kind == TrajectoryStatus.KIND_PLAN
+    assert stamp_to_nanoseconds(status.switch_time) == switch_ns
+    assert planner.wait(lambda: len(planner.trajectories) == 2)
+    second = trajectory_from_msg(planner.trajectories[-1])
+    assert stamp_to_nanoseconds(planner.trajectories[-1].header.stamp) == switch_ns
+    np.testing.assert_allclose(derivatives_at(second, 0.0), derivatives_at(first, 2.0),
+                               atol=1e-9)
+    np.testing.assert_allclose(second.evaluate(second.duration)[:3], (2.75, 1.95, 2.45))
+    # An empty path: brake along the trajectory in force, from its reference, to rest.
+    stop_ns = switch_ns + 1_000_000_000
+    status = planner.send(stamped(path_msg([]), stop_ns))
+    assert (status.state, status.kind) == (TrajectoryStatus.SUCCEEDED,
+                                           TrajectoryStatus.KIND_STOP), status.message
+    assert planner.wait(lambda: len(planner.trajectories) == 3)
+    stop = trajectory_from_msg(planner.trajectories[-1])
+    np.testing.assert_allclose(derivatives_at(stop, 0.0), derivatives_at(second, 1.0),
+                               atol=1e-9)
+    np.testing.assert_allclose(derivatives_at(stop, stop.duration)[1:], 0.0, atol=1e-9)
+    # A goal where the reference is: hold there.
+    hold_ns = stop_ns + 2_000_000_000
+    here = stop.evaluate(stop.duration)[:3]
+    status = planner.send(stamped(path_msg([here, here]), hold_ns))
+    assert (status.state, status.kind) == (TrajectoryStatus.SUCCEEDED,
+                                           TrajectoryStatus.KIND_HOLD), status.message
+
+
+def test_a_path_ready_after_its_switch_time_is_late_and_publishes_nothing(
+        ros_context, ros_executor, planner):
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0
+                        and node.occupancy_map is not None)
+    past_ns = node.get_clock().now().nanoseconds - 1_000_000_000
+    status = planner.send(stamped(path_msg(WAYPOINTS), past_ns))
+    assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
+                                                 TrajectoryStatus.ERROR_LATE)
+    assert stamp_to_nanoseconds(status.switch_time) == past_ns and 'after its switch' in \
+        status.message
+    assert not planner.trajectories
+
+
+def test_world_updates_reach_the_map_the_paths_are_checked_against(
+        ros_context, ros_executor, planner):
+    node = start_node(ros_context, ros_executor)
+    updates = planner.node.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+    assert planner.wait(lambda: node.occupancy_map is not None
+                        and updates.get_subscription_count() > 0)
+    # On the straight segment from the 3rd to the 4th waypoint.
+    x, y, z = np.mean([WAYPOINTS[2], WAYPOINTS[3]], axis=0)
+    rock = Block(extents=np.array([x - 0.1, x + 0.1, y - 0.1, y + 0.1, z - 0.1, z + 0.1]),
+                 name='rock')
+    now_ns = node.get_clock().now().nanoseconds
+    updates.publish(world_update_to_msg(WorldUpdateCore(now_ns, add_blocks=(rock,))))
+    assert planner.wait(lambda: node.map_version == 1)
+    assert node.occupancy_map.is_occupied([(x, y, z)])[0]
+    status = planner.send(path_msg(WAYPOINTS))
+    assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
+                                                 TrajectoryStatus.ERROR_COLLISION)
+    updates.publish(world_update_to_msg(WorldUpdateCore(now_ns + 1, remove_blocks=('rock',))))
+    assert planner.wait(lambda: node.map_version == 2)
     assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED

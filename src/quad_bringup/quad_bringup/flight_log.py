@@ -90,6 +90,8 @@ class ReplanRecord:
     switch_ns: int
     """[ns] the switch time t_s, the plan's identity across the graph"""
     attempt: int = 1
+    answered_wall_s: typing.Optional[float] = None
+    """[s] time.monotonic() when the planner's answer came"""
     search_s: float = 0.0
     """[s] wall time of the planner's search and pruning"""
     build_s: typing.Optional[float] = None

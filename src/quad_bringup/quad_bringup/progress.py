@@ -189,7 +189,7 @@ class MissionProgress:
         replan = self._replan(switch_ns)
         if replan is None:
             trigger_ns = record.sent_ns if trigger == 'goal' and record.sent_ns else now_ns
-            replan = ReplanRecord(trigger, trigger_ns, origin_wall, switch_ns, attempt)
+            replan = ReplanRecord(trigger, trigger_ns, origin_wall, switch_ns, attempt, wall_s)
             self.replans.append(replan)
         replan.search_s = float(msg.search_time_s + msg.pruning_time_s)
         if msg.start_adjusted:
@@ -223,7 +223,8 @@ class MissionProgress:
         switch_ns = _stamp_ns(msg.switch_time)
         if self._replan(switch_ns) is None:
             origin = self.last_update_wall if self.last_update_wall is not None else wall_s
-            self.replans.append(ReplanRecord('map', now_ns, origin, switch_ns, outcome='stop'))
+            self.replans.append(ReplanRecord('map', now_ns, origin, switch_ns,
+                                             answered_wall_s=wall_s, outcome='stop'))
         record.outcome, record.reason = Outcome.BLOCKED, msg.message
         record.hovering = False  # a new stop: hovering again once it has ended
         self._settled_since_ns = None
@@ -240,10 +241,10 @@ class MissionProgress:
                                        + msg.feasibility_time_s + msg.repair_time_s)
                 replan.kind = KINDS.get(msg.kind, str(msg.kind))
         elif msg.state == TrajectoryStatus.FAILED:
-            self._mark_replan(switch_ns, f'failed: {msg.message}')
+            late = msg.error_code == TrajectoryStatus.ERROR_LATE
+            self._mark_replan(switch_ns, f'{"late" if late else "failed"}: {msg.message}')
             record = self.current
-            if (record is not None and record.switch_ns == switch_ns
-                    and msg.error_code != TrajectoryStatus.ERROR_LATE):
+            if record is not None and record.switch_ns == switch_ns and not late:
                 self._unfit(record, msg.message)
 
     def _unfit(self, record: GoalRecord, why: str) -> None:
@@ -409,7 +410,7 @@ class MissionProgress:
         for replan in self.replans[-3:]:
             if (replan.outcome in ('planned', 'stop') and replan.build_s is None
                     and replan.switch_ns not in self.flown
-                    and wall_s - replan.trigger_wall_s > limit):
+                    and wall_s - replan.answered_wall_s > limit):
                 return (f'no trajectory came within {limit:g} s for the plan switching at '
                         f'{replan.switch_ns * 1e-9:.3f} s')
         return ''

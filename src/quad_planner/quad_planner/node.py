@@ -230,8 +230,12 @@ class PlannerNode(Node):
             self.config.frame_id))
 
     def _fail(self, code, message: str, start, goal, request=None, blocked=False) -> None:
-        log = self.get_logger().error if blocked else self.get_logger().warning
-        log(f'planning failed ({PlanningErrorCode(code).name}): {message}')
+        text = f'planning failed ({PlanningErrorCode(code).name}): {message}'
+        # rclpy fixes a logging call site's severity at its first call: one site per severity.
+        if blocked:
+            self.get_logger().error(text)
+        else:
+            self.get_logger().warning(text)
         self._status_publisher.publish(conversions.status_from_error(
             code, message, start, goal, self.live.planner.map_time_s, self._now(),
             self.config.frame_id, request, self.live.version, blocked))

@@ -12,6 +12,7 @@ raises TrajectoryError whose code is the TrajectoryStatus ERROR_* of the stage.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -348,18 +349,39 @@ def _stretch_moving_start(problem, times, result, vehicle, config, check,
         repair_rounds += 1
 
 
+def _next_stretch(previous, log_scale: float, log_excess: float) -> float:
+    """The factor to stretch by after a check found `log_excess` at `log_scale`.
+
+    The check's own stretch assumes pure time scaling (acceleration falling as 1/alpha^2), but
+    the start state is held: a curve that must turn a fast start round re-solves with an
+    acceleration falling only about as 1/alpha, and the pure stretch creeps up on the limit.
+    From the second round on, a secant step in log-log through the last two rounds, between
+    the pure stretch and its square."""
+    if previous is None:
+        return math.exp(log_excess)
+    last_scale, last_excess = previous
+    decrease = last_excess - log_excess
+    if log_scale <= last_scale or decrease <= 0.0:
+        return math.exp(2.0 * log_excess)
+    step = log_excess * (log_scale - last_scale) / decrease
+    return math.exp(min(max(step, log_excess), 2.0 * log_excess))
+
+
 def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
     """(solution at times * stretch meeting the limits, its envelope, the binding limit)."""
     limits = config.feasibility_limits().covering(problem.start_derivatives)
+    previous = None  # (log of the stretch, log of the excess the check found there)
     for _ in range(MAX_RESOLVED_STRETCHES):
         solution = _solve(problem, times * scale, config)
         check = make_feasible(solution.trajectory, vehicle, limits)
         if check.time_scale == 1.0:
             return solution, check.envelope, binding
         binding = check.binding_limit
-        # The start state pulls the re-solved curve back towards the limit a little each time;
-        # stretching by the tolerance more lands on the feasible side.
-        scale *= check.time_scale * (1.0 + limits.scale_tolerance)
+        checked = (math.log(scale), math.log(check.time_scale))
+        scale *= _next_stretch(previous, *checked)
+        previous = checked
+        # Stretching by the tolerance more lands on the feasible side.
+        scale *= 1.0 + limits.scale_tolerance
     raise TrajectoryError(TrajectoryErrorCode.INFEASIBLE,
                           f'the {binding} limit is still violated after stretching time '
                           f'{scale:.3g}x from the given start state')

@@ -63,6 +63,7 @@ class TrajectoryNode(Node):
         self.occupancy_map = None
         self.live = None            # LiveWorld of the map's blocks, to apply updates to
         self.map_version = 0        # world updates the map holds
+        self._map_stamp_ns = 0      # [ns] when the planner made the map: older updates are in it
         self._dropped = 0
         self._trajectory_publisher = self.create_publisher(PolynomialTrajectory,
                                                            names.TRAJECTORY, LATCHED)
@@ -106,6 +107,7 @@ class TrajectoryNode(Node):
             self.get_logger().warning(f'ignored an unusable {names.OCCUPANCY_MAP}: {error}')
             return
         self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
+        self._map_stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
         self.get_logger().info(f'occupancy map from {msg.source or "the planner"} (version '
                                f'{msg.version}): {"x".join(map(str, grid.shape))} at '
                                f'{grid.resolution:g} m, margin {grid.margin:g} m')
@@ -114,7 +116,10 @@ class TrajectoryNode(Node):
         if self.live is None:
             return  # the map still to come carries the updates
         try:
-            world, changed = self.live.apply(world_update_from_msg(msg))
+            update = world_update_from_msg(msg)
+            if update.stamp_ns <= self._map_stamp_ns:
+                return  # made before the planner's map, which holds it already
+            world, changed = self.live.apply(update)
         except WorldUpdateError as error:
             self.get_logger().warning(f'world update refused: {error}')
             return
