@@ -11,6 +11,7 @@ from quad_bringup.flight_log import Outcome
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_bringup.progress import MissionProgress, Phase
 from quad_common.stamps import nanoseconds_to_stamp
+from quad_common.trajectories import trajectory_to_msg
 from quad_trajectory.builder import build_trajectory
 from quad_world.updates import WorldEvent
 from quad_world.world import Block
@@ -46,7 +47,7 @@ def planned(progress, goal, switch_ns, start, wall=0.0, trigger=PlannerStatus.TR
     progress.on_planner_status(planner_status(PlannerStatus.SUCCEEDED, goal, switch_ns, trigger),
                                switch_ns, wall)
     trajectory = line(start, goal)
-    progress.on_trajectory(switch_ns, trajectory)
+    progress.on_trajectory(trajectory_to_msg(trajectory, nanoseconds_to_stamp(switch_ns)))
     progress.on_trajectory_status(TrajectoryStatus(state=TrajectoryStatus.SUCCEEDED,
                                                    switch_time=nanoseconds_to_stamp(switch_ns)))
     progress.on_control_status(control_status(switch_ns), wall + 0.01)
@@ -134,7 +135,8 @@ def test_a_blocked_goal_brakes_hovers_and_waits_for_the_events_still_to_come():
         PlannerStatus.BLOCKED, G2, 2_100_000_000, PlannerStatus.TRIGGER_MAP, version=1,
         error=PlannerStatus.ERROR_UNREACHABLE, message='no path remains'), 2_000_000_000, 2.02)
     assert progress.events[0].outcome == 'applied' and progress.phase is Phase.BRAKING
-    progress.on_trajectory(2_100_000_000, line((0.8, 0.0, 1.0), (0.9, 0.0, 1.0)))
+    progress.on_trajectory(trajectory_to_msg(line((0.8, 0.0, 1.0), (0.9, 0.0, 1.0)),
+                                             nanoseconds_to_stamp(2_100_000_000)))
     progress.on_control_status(control_status(2_100_000_000), 2.05)
     stop = progress.replans[-1]
     assert (stop.trigger, stop.outcome) == ('map', 'stop')
@@ -182,12 +184,13 @@ def test_a_dropped_trajectory_leaves_the_schedule():
     progress = MissionProgress([G1], criteria=CRITERIA)
     progress.next_goal(0, 0.0)
     planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
-    progress.on_trajectory(500_000_000, line((0.2, 0.0, 1.0), G1))
+    progress.on_trajectory(trajectory_to_msg(line((0.2, 0.0, 1.0), G1),
+                                             nanoseconds_to_stamp(500_000_000)))
     progress.on_planner_status(planner_status(PlannerStatus.SUCCEEDED, G1, 500_000_000,
                                               PlannerStatus.TRIGGER_MAP), 0, 1.0)
     progress.on_control_status(control_status(100_000_000, 100_000_000, dropped=1,
                                               dropped_ns=500_000_000), 1.1)
-    assert [entry.stamp_ns for entry in progress.flown.schedule()] == [100_000_000]
+    assert [entry.stamp_ns for entry in progress.flown.schedule] == [100_000_000]
     assert progress.replans[-1].outcome.startswith('dropped')
 
 

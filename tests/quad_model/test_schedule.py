@@ -1,5 +1,5 @@
 """The trajectory schedule every node shares: in force from the start until the next start,
-replacement of later starts, removal, memory bounded."""
+replacement of later starts, removal, late starts, memory bounded."""
 import numpy as np
 import pytest
 
@@ -38,6 +38,17 @@ def test_a_dropped_trajectory_is_removed_by_its_stamp():
     schedule.add(line([0, 1, 0], [1, 1, 0], 1.0), 2.0, stamp_ns=2_000_000_001)
     assert not schedule.remove(7) and schedule.remove(2_000_000_001)
     assert schedule.in_force(5.0) is first
+
+
+def test_a_late_start_moves_a_trajectory_as_adding_it_then_would():
+    schedule = TrajectorySchedule()
+    first = schedule.add(line([0, 0, 0], [1, 0, 0], 1.0), 1.0, stamp_ns=1)
+    assert schedule.move(1, 1.0) and schedule.latest is first, 'the same start: unchanged'
+    assert schedule.move(1, 1.5) and not schedule.move(2, 3.0)
+    assert schedule.in_force(1.2) is None
+    moved = schedule.in_force(1.5)
+    assert moved.stamp_ns == 1 and moved.start_time == 1.5 and moved.end_time == 2.5
+    assert schedule.reference_at(1.5).position == pytest.approx((0.0, 0.0, 0.0))
 
 
 def test_forget_before_keeps_what_is_in_force():

@@ -188,6 +188,20 @@ def test_a_replan_that_turns_a_fast_start_round_meets_the_limits(goal):
                                atol=1e-9)
 
 
+def test_a_start_speeding_up_at_the_speed_limit_is_flown_down_from_its_peak():
+    # At the 1.5 m/s limit and still accelerating along x: no stretch keeps it under 1.5 m/s
+    # (the start acceleration and jerk are held), so the peak it must reach is allowed.
+    velocity, acceleration = np.array([1.5, 0.0, 0.0]), np.array([2.0, 0.0, 0.0])
+    result = build_trajectory(np.array([(0.0, 0.0, 0.0), (3.0, 1.0, 0.0)]), CONFIG,
+                              start_velocity=velocity, start_acceleration=acceleration)
+    start = result.trajectory.evaluate_derivatives(0.0, 3)
+    np.testing.assert_allclose(start[2, :3], acceleration, atol=1e-9)
+    # Measured: a peak of 2.29 m/s over 3.87 s (the unstretched curve peaks at 2.23 m/s, and
+    # every stretch raises the peak: the acceleration is held longer).
+    assert CONFIG.max_speed_mps < result.max_speed_mps < 1.1 * 2.29
+    assert result.binding_limit == 'speed' and result.total_time_s < 1.1 * 3.87
+
+
 def test_free_end_keeps_moving_at_the_goal():
     config = dataclasses.replace(CONFIG, free_end=True, check_feasibility=False,
                                  total_time_s=8.0)

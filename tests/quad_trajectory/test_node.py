@@ -270,18 +270,24 @@ def test_replans_continue_the_trajectory_in_force_at_their_switch_time(
                                            TrajectoryStatus.KIND_HOLD), status.message
 
 
-def test_a_path_ready_after_its_switch_time_is_late_and_publishes_nothing(
+def test_a_path_ready_after_its_switch_time_is_late_while_moving_not_at_rest(
         ros_context, ros_executor, planner):
     node = start_node(ros_context, ros_executor)
     assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0
                         and node.occupancy_map is not None)
+    # At rest (nothing in force): the controller starts a late trajectory on arrival.
     past_ns = node.get_clock().now().nanoseconds - 1_000_000_000
     status = planner.send(stamped(path_msg(WAYPOINTS), past_ns))
+    assert status.state == TrajectoryStatus.SUCCEEDED, status.message
+    assert planner.wait(lambda: planner.trajectories)
+    # Once that one flies, a replan for a switch time already past is late: nothing is sent.
+    past_ns = node.get_clock().now().nanoseconds - 50_000_000
+    status = planner.send(stamped(path_msg([(0.5, 0.5, 1.0), (1.35, 0.65, 1.25)]), past_ns))
     assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
                                                  TrajectoryStatus.ERROR_LATE)
     assert stamp_to_nanoseconds(status.switch_time) == past_ns and 'after its switch' in \
         status.message
-    assert not planner.trajectories
+    assert len(planner.trajectories) == 1
 
 
 def test_world_updates_reach_the_map_the_paths_are_checked_against(

@@ -150,8 +150,11 @@ def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
 
 
 def _flown_spans(monitor: FlightMonitor) -> list:
-    return [FlownSpan(trajectory, start, until, stamp)
-            for trajectory, start, until, stamp in monitor.progress.flown.in_force()]
+    """Each trajectory in force, until the next one took over."""
+    entries = list(monitor.progress.flown.schedule)
+    untils = [entry.start_time for entry in entries[1:]] + [math.inf]
+    return [FlownSpan(entry.trajectory, entry.start_time, until, entry.stamp_ns)
+            for entry, until in zip(entries, untils)]
 
 
 def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,

@@ -1,5 +1,5 @@
-"""What a mission did, as the orchestrator saw it (no rclpy): its goals, its scripted events, the
-replans of the graph and the trajectories in force, in the form the report writes them.
+"""What a mission did, as the orchestrator saw it (no rclpy): its goals, its scripted events and
+the replans of the graph, in the form the report writes them.
 
 The monitor fills these from the graph's status topics; they never trust a message further than
 its fields checked here, so that any message another node puts on the graph leaves the record
@@ -9,13 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import math
 import typing
 
 import numpy as np
-
-from quad_model.polynomial import PiecewisePolynomial
-from quad_model.schedule import TrajectorySchedule
 
 
 class Outcome(str, enum.Enum):
@@ -118,49 +114,6 @@ class ReplanRecord:
                 'planning_time_s': None if self.build_s is None else self.search_s + self.build_s,
                 'kind': self.kind, 'start_adjustment_m': self.start_adjustment_m,
                 'outcome': self.outcome}
-
-
-class FlownTrajectories:
-    """Every /trajectory the graph published, keyed by its stamp (the switch time), with the
-    start the controller used and whether it dropped it: the reference that was flown."""
-
-    def __init__(self):
-        self._received: dict = {}   # stamp -> trajectory, in arrival order
-        self.starts: dict = {}      # stamp -> [s] the start the controller reported using
-        self.dropped: set = set()
-
-    def __len__(self) -> int:
-        return len(self._received)
-
-    def __contains__(self, stamp_ns: int) -> bool:
-        return stamp_ns in self._received
-
-    def add(self, stamp_ns: int, trajectory: PiecewisePolynomial) -> None:
-        self._received[stamp_ns] = trajectory
-
-    def schedule(self) -> TrajectorySchedule:
-        """The trajectories in force, as the controller scheduled them."""
-        schedule = TrajectorySchedule()
-        for stamp_ns, trajectory in self._received.items():
-            if stamp_ns in self.dropped:
-                continue
-            start = self.starts.get(stamp_ns, stamp_ns * 1e-9)
-            schedule.add(trajectory, start, stamp_ns)
-        return schedule
-
-    def latest(self):
-        """The last ScheduledTrajectory in force, or None."""
-        return self.schedule().latest
-
-    def in_force(self) -> list:
-        """(trajectory, start [s], until [s], stamp [ns]) for each one flown: in force from its
-        start until the next one's (inf for the last)."""
-        entries = list(self.schedule())
-        spans = []
-        for index, entry in enumerate(entries):
-            until = entries[index + 1].start_time if index + 1 < len(entries) else math.inf
-            spans.append((entry.trajectory, entry.start_time, until, entry.stamp_ns))
-        return spans
 
 
 def _finite_or_none(values) -> typing.Optional[list]:

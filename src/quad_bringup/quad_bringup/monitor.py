@@ -25,8 +25,6 @@ from quad_common import names
 from quad_common.cdr import header_stamp_ns
 from quad_common.odometry import decode_odometry
 from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
-from quad_common.stamps import stamp_to_nanoseconds
-from quad_common.trajectories import trajectory_from_msg
 from quad_common.world_updates import world_update_from_msg, world_update_to_msg
 from quad_planner.conversions import path_from_msg
 from quad_world.updates import LiveWorld
@@ -186,8 +184,7 @@ class FlightMonitor(Node):
         self.grid_path = path_from_msg(msg)
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
-        self.progress.on_trajectory(stamp_to_nanoseconds(msg.header.stamp),
-                                    trajectory_from_msg(msg))
+        self.progress.on_trajectory(msg)
 
     def _on_world_update(self, msg: WorldUpdate) -> None:
         update = world_update_from_msg(msg)

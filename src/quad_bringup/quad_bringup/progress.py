@@ -16,9 +16,9 @@ import typing
 import numpy as np
 from quad_msgs.msg import ControlStatus, PlannerStatus, SimStatus, TrajectoryStatus
 
-from quad_bringup.flight_log import (EventRecord, FlownTrajectories, GoalRecord, Outcome,
-                                     ReplanRecord)
+from quad_bringup.flight_log import EventRecord, GoalRecord, Outcome, ReplanRecord
 from quad_bringup.monitor_criteria import SettleCriteria
+from quad_common.flown import FlownSchedule
 from quad_world.updates import WorldEvent, in_time_order
 
 TRIGGERS = {PlannerStatus.TRIGGER_GOAL: 'goal', PlannerStatus.TRIGGER_MAP: 'map',
@@ -67,7 +67,8 @@ class MissionProgress:
         self._unconfirmed = collections.deque()  # events whose update the planner has not
         self._world_version = 0                  # answered; the planner's update count
         self.replans: list = []      # ReplanRecord
-        self.flown = FlownTrajectories()
+        self.flown = FlownSchedule()  # every trajectory in force, as the controller flew it
+        self.received: set = set()  # stamps [ns] of the trajectories that came
         self.first_goal_ns = None    # [ns] sim time of the first goal: the events' origin
         self.last_update_wall = None  # [s] wall time the last world update was published
         self.plan_status = self.trajectory_status = None  # the last successful ones
@@ -77,7 +78,6 @@ class MissionProgress:
         self.failure = ''
         self.crashed = False
         self._settled_since_ns = None
-        self._dropped = 0
         self.planning = False        # the planner said PLANNING and has not answered yet
 
     # -- what quad-fly sends ------------------------------------------------------------------
@@ -266,25 +266,21 @@ class MissionProgress:
         if replan is not None and replan.in_force_wall_s is None:
             replan.outcome = outcome
 
-    def on_trajectory(self, stamp_ns: int, trajectory) -> None:
-        self.flown.add(stamp_ns, trajectory)
+    def on_trajectory(self, msg) -> None:
+        """A /trajectory message; TrajectoryMessageError for a malformed one."""
+        self.received.add(self.flown.add(msg))
 
     def on_control_status(self, msg, wall_s: float) -> None:
         if msg.state == ControlStatus.FAULT and not self.finished:
             self._fail(f'the controller refuses to fly: {msg.message}')
             return
-        accepted = _stamp_ns(msg.accepted_stamp)
-        if accepted and math.isfinite(msg.accepted_start_s):
-            self.flown.starts[accepted] = msg.accepted_start_s
-        for stamp in {accepted, _stamp_ns(msg.trajectory_stamp)} - {0}:
+        dropped = self.flown.follow(msg)
+        for stamp in {_stamp_ns(msg.accepted_stamp), _stamp_ns(msg.trajectory_stamp)} - {0}:
             replan = self._replan(stamp)
             if replan is not None and replan.in_force_wall_s is None:
                 replan.in_force_wall_s = wall_s
                 replan.outcome = 'in force' if replan.outcome == 'planned' else replan.outcome
-        if msg.dropped_trajectories != self._dropped:
-            self._dropped = msg.dropped_trajectories
-            dropped = _stamp_ns(msg.last_dropped_stamp)
-            self.flown.dropped.add(dropped)
+        if dropped is not None:
             replan = self._replan(dropped)
             if replan is not None:
                 replan.in_force_wall_s = None
@@ -307,7 +303,7 @@ class MissionProgress:
         active = (Outcome.FLYING, Outcome.BLOCKED)
         if self.finished or record is None or record.outcome not in active:
             return
-        latest = self.flown.latest()
+        latest = self.flown.schedule.latest
         if latest is None or (latest.stamp_ns < record.switch_ns
                               and record.outcome is Outcome.FLYING):
             return  # its trajectory has not come yet
@@ -409,7 +405,7 @@ class MissionProgress:
                         f'{limit:g} s')
         for replan in self.replans[-3:]:
             if (replan.outcome in ('planned', 'stop') and replan.build_s is None
-                    and replan.switch_ns not in self.flown
+                    and replan.switch_ns not in self.received
                     and wall_s - replan.answered_wall_s > limit):
                 return (f'no trajectory came within {limit:g} s for the plan switching at '
                         f'{replan.switch_ns * 1e-9:.3f} s')

@@ -73,6 +73,17 @@ class TrajectorySchedule:
                 return True
         return False
 
+    def move(self, stamp_ns: int, start_time: float) -> bool:
+        """Put the trajectory of message stamp `stamp_ns` in force from `start_time` [s] instead
+        (a late one the controller started on arrival), as add() would; False if unknown."""
+        for entry in self._entries:
+            if entry.stamp_ns == stamp_ns:
+                if entry.start_time != start_time:
+                    self.remove(stamp_ns)
+                    self.add(entry.trajectory, start_time, stamp_ns)
+                return True
+        return False
+
     def in_force(self, t: float) -> typing.Optional[ScheduledTrajectory]:
         """The trajectory in force at time t [s] (the latest started by then), or None."""
         index = bisect.bisect_right(self._starts, t) - 1

@@ -29,16 +29,16 @@ from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from quad_common import names
+from quad_common.flown import FlownSchedule
 from quad_common.node_main import run_node
 from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
-from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
+from quad_common.trajectories import TrajectoryMessageError
 from quad_common.world_updates import world_update_from_msg
 from quad_config.fields import ConfigError
-from quad_model.schedule import TrajectorySchedule
 from quad_planner import conversions
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
@@ -63,12 +63,11 @@ class PlannerNode(Node):
         super().__init__(names.PLANNER_NODE, **node_kwargs)
         self.config = declare_parameters(self, PlannerConfig)
         self.live = LivePlanner(self._build_planner(self.config))
-        self.schedule = TrajectorySchedule()  # the trajectories in force, as the graph flies
+        self.flown = FlownSchedule()  # the trajectories in force, as the controller flies them
         self.goal = None             # (3,) [m] the goal being planned for
         self.flown_goal = None       # (3,) [m] the goal of the last plan a trajectory came for
         self.blocked = False         # no path remained to the goal at the last attempt
         self.request = None          # the PlanRequest last sent
-        self._dropped = 0            # the controller's count of dropped trajectories
         self._waiting_goal = None    # a goal waiting for its start from /odom
         self._odometry = None        # the /odom subscription, only while a goal waits
         self._odometry_deadline = None
@@ -148,7 +147,7 @@ class PlannerNode(Node):
                                f'{1e3 * self.live.update_time_s:.1f} ms)')
         now_s = self._now_ns() * 1e-9
         if self.goal is not None and (
-                self.blocked or self.live.first_collision(self.schedule, now_s) is not None):
+                self.blocked or self.live.first_collision(self.flown.schedule, now_s) is not None):
             self._replan(self.goal, Trigger.MAP)
             return
         self._status_publisher.publish(conversions.updated_status(
@@ -174,7 +173,7 @@ class PlannerNode(Node):
         now_ns = self._now_ns()
         request = PlanRequest(goal, trigger, switch_time_ns(
             now_ns, self.config.latency_budget_s, self.rate.rate, attempt), attempt)
-        reference = self.schedule.reference_at(request.switch_time_ns * 1e-9)
+        reference = self.flown.schedule.reference_at(request.switch_time_ns * 1e-9)
         if reference is None:
             self._wait_for_odometry(request)
             return
@@ -287,23 +286,18 @@ class PlannerNode(Node):
 
     def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
         try:
-            trajectory = trajectory_from_msg(msg)
+            stamp_ns = self.flown.add(msg)
         except TrajectoryMessageError as error:
             self.get_logger().warning(f'ignored a trajectory: {error}')
             return
-        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
-        self.schedule.add(trajectory, stamp_ns * 1e-9, stamp_ns)
-        self.schedule.forget_before(self._now_ns() * 1e-9)
+        self.flown.schedule.forget_before(self._now_ns() * 1e-9)
         if self.request is not None and stamp_ns == self.request.switch_time_ns:
             self.flown_goal = self.request.goal
 
     def _on_control_status(self, msg: ControlStatus) -> None:
-        if msg.dropped_trajectories == self._dropped:
-            return
-        self._dropped = msg.dropped_trajectories
-        dropped = stamp_to_nanoseconds(msg.last_dropped_stamp)
-        self.schedule.remove(dropped)
-        self._retry_if_mine(dropped, f'the controller dropped it: {msg.message}')
+        dropped = self.flown.follow(msg)
+        if dropped is not None:
+            self._retry_if_mine(dropped, f'the controller dropped it: {msg.message}')
 
     def _on_trajectory_status(self, msg: TrajectoryStatus) -> None:
         if msg.state != TrajectoryStatus.FAILED or self.request is None:

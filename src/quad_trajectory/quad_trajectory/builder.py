@@ -23,7 +23,8 @@ from quad_trajectory.allocation import durations_from_limits, proportional_durat
 from quad_trajectory.collision import check_waypoint_path, insert_midpoints, rounds_needed_message
 from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.feasibility import Envelope, FlightSamples, make_feasible
+from quad_trajectory.feasibility import (ACCELERATION, SPEED, Envelope, FlightSamples,
+                                         make_feasible)
 from quad_trajectory.minsnap import SNAP, MinSnapError, MinSnapProblem, solve_min_snap
 from quad_trajectory.time_optimization import optimize_segment_durations
 from quad_trajectory.waypoints import POSITION_AXES, prepare_waypoints
@@ -360,15 +361,35 @@ def _next_stretch(previous, log_scale: float, log_excess: float) -> float:
     if previous is None:
         return math.exp(log_excess)
     last_scale, last_excess = previous
-    decrease = last_excess - log_excess
-    if log_scale <= last_scale or decrease <= 0.0:
-        return math.exp(2.0 * log_excess)
-    step = log_excess * (log_scale - last_scale) / decrease
+    step = log_excess * (log_scale - last_scale) / (last_excess - log_excess)
     return math.exp(min(max(step, log_excess), 2.0 * log_excess))
 
 
+def _inherent(previous, log_excess: float) -> bool:
+    """Whether the last stretch left the excess as it was: it comes from the start state."""
+    return previous is not None and previous[1] - log_excess <= 0.1 * previous[1]
+
+
+def _raised(limits, binding: str, trajectory, vehicle):
+    """`limits` with the kinematic `binding` limit raised to what `trajectory` reaches; None
+    for a limit of the vehicle itself (thrust, rotor speed), which is never raised."""
+    envelope = Envelope.of(FlightSamples.of(trajectory, limits.samples_per_segment), vehicle)
+    margin = 1.0 + limits.scale_tolerance
+    if binding == SPEED:
+        return dataclasses.replace(limits, max_speed_mps=envelope.max_speed_mps * margin)
+    if binding == ACCELERATION:
+        return dataclasses.replace(
+            limits, max_acceleration_mps2=envelope.max_acceleration_mps2 * margin)
+    return None
+
+
 def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
-    """(solution at times * stretch meeting the limits, its envelope, the binding limit)."""
+    """(solution at times * stretch meeting the limits, its envelope, the binding limit).
+
+    A start state above a speed or acceleration limit, or moving towards it (accelerating
+    along its velocity, jerking along its acceleration), passes it whatever the stretch: once
+    a stretch leaves the excess as it was, that limit is raised to what the trajectory reaches,
+    and it is flown down from there."""
     limits = config.feasibility_limits().covering(problem.start_derivatives)
     previous = None  # (log of the stretch, log of the excess the check found there)
     for _ in range(MAX_RESOLVED_STRETCHES):
@@ -378,6 +399,15 @@ def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
             return solution, check.envelope, binding
         binding = check.binding_limit
         checked = (math.log(scale), math.log(check.time_scale))
+        if _inherent(previous, checked[1]):
+            # Back to the shorter stretch, whose peak was the lower one, and allow that peak.
+            scale = math.exp(previous[0])
+            limits = _raised(limits, binding, _solve(problem, times * scale, config).trajectory,
+                             vehicle)
+            if limits is None:
+                break
+            previous = None
+            continue
         scale *= _next_stretch(previous, *checked)
         previous = checked
         # Stretching by the tolerance more lands on the feasible side.

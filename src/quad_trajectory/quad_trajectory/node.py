@@ -30,6 +30,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from quad_common import names
+from quad_common.flown import FlownSchedule
 from quad_common.node_main import run_node
 from quad_common.occupancy_maps import (OccupancyMapMessageError, occupancy_map_from_msg,
                                         world_from_msg)
@@ -40,7 +41,6 @@ from quad_common.trajectories import trajectory_to_msg
 from quad_common.vehicle_description import VehicleCheck
 from quad_common.world_updates import world_update_from_msg
 from quad_model.flat_outputs import FlatOutputs
-from quad_model.schedule import TrajectorySchedule
 from quad_model.vehicle import load_vehicle
 from quad_trajectory import conversions
 from quad_trajectory.builder import build_trajectory, warm_up
@@ -59,12 +59,11 @@ class TrajectoryNode(Node):
         self.config = declare_parameters(self, TrajectoryConfig)
         self.vehicle = load_vehicle(self.config.vehicle)
         self.vehicle_check = VehicleCheck(self.vehicle)
-        self.schedule = TrajectorySchedule()
+        self.flown = FlownSchedule()  # what this node published, as the controller flies it
         self.occupancy_map = None
         self.live = None            # LiveWorld of the map's blocks, to apply updates to
         self.map_version = 0        # world updates the map holds
         self._map_stamp_ns = 0      # [ns] when the planner made the map: older updates are in it
-        self._dropped = 0
         self._trajectory_publisher = self.create_publisher(PolynomialTrajectory,
                                                            names.TRAJECTORY, LATCHED)
         self._path_publisher = self.create_publisher(Path, names.TRAJECTORY_PATH, LATCHED)
@@ -127,11 +126,8 @@ class TrajectoryNode(Node):
         self.map_version += 1
 
     def _on_control_status(self, msg: ControlStatus) -> None:
-        if msg.dropped_trajectories == self._dropped:
-            return
-        self._dropped = msg.dropped_trajectories
-        dropped = stamp_to_nanoseconds(msg.last_dropped_stamp)
-        if self.schedule.remove(dropped):
+        dropped = self.flown.follow(msg)
+        if dropped is not None:
             self._fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
                        f'switch time {dropped * 1e-9:.3f} s: {msg.message}', 0, dropped)
 
@@ -169,16 +165,22 @@ class TrajectoryNode(Node):
                        switch_ns, kind)
             return
         late_ns = self._now_ns() - switch_ns
-        if late_ns >= 0:
+        if late_ns >= 0 and self._moving_at(switch_ns * 1e-9):
             self._fail(TrajectoryErrorCode.LATE, f'ready {late_ns * 1e-9:.3f} s after its switch '
                        f'time (built in {1e3 * result.solve_time_s:.1f} ms): the trajectory in '
                        'force goes on', count, switch_ns, kind)
             return
         self._publish(result, switch_ns, kind, note)
 
+    def _moving_at(self, t: float) -> bool:
+        """Whether a trajectory is flown (not yet ended) at time t [s]: a plan late for a switch
+        then is dropped; at rest the controller starts it on arrival."""
+        entry = self.flown.schedule.in_force(t)
+        return entry is not None and t < entry.end_time
+
     def _build(self, kind: Kind, waypoints: np.ndarray, switch_time: float):
         """(TrajectoryResult, a note for the status) of one path, from the reference in force."""
-        entry = self.schedule.in_force(switch_time)
+        entry = self.flown.schedule.in_force(switch_time)
         start = None if entry is None else entry.reference_at(switch_time)
         grid = self.occupancy_map if self.config.collision_check else None
         if kind is Kind.STOP:
@@ -221,8 +223,8 @@ class TrajectoryNode(Node):
     def _publish(self, result, switch_ns: int, kind: Kind, note: str) -> None:
         stamp = nanoseconds_to_stamp(switch_ns)
         self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, stamp))
-        self.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
-        self.schedule.forget_before(self._now_ns() * 1e-9)
+        self.flown.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
+        self.flown.schedule.forget_before(self._now_ns() * 1e-9)
         self._path_publisher.publish(conversions.path_from_trajectory(
             result.trajectory, stamp, self.config.path_sample_step_s))
         self._status_publisher.publish(conversions.status_from_result(
