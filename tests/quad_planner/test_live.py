@@ -5,7 +5,7 @@ import pytest
 
 from quad_model.schedule import TrajectorySchedule
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.live import LivePlanner, nearest_free_point
+from quad_planner.live import LatencyBudget, LivePlanner, nearest_free_point
 from quad_planner.planner import Planner
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
 from quad_world.occupancy import OccupancyMap
@@ -77,3 +77,14 @@ def test_the_trajectories_in_force_are_checked_only_while_in_force(live):
                           [1.0]).trajectory
     schedule.add(away, hit - 0.5)
     assert live.first_collision(schedule, 10.0) is None
+
+
+def test_the_latency_budget_widens_to_the_slowest_recent_plan():
+    budget = LatencyBudget(least_s=0.05, margin=1.5, history=3)
+    assert budget.seconds == 0.05
+    for latency in (0.02, 0.06, 0.03):
+        budget.observe(latency)
+    assert budget.seconds == pytest.approx(0.09)
+    for latency in (0.01, 0.01, 0.01):
+        budget.observe(latency)
+    assert budget.seconds == 0.05, 'the slow plan has left the history'

@@ -255,7 +255,8 @@ def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
     assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
     graph.spin_until(lambda: graph.paths)
     flown = graph.fly(graph.paths[-1])
-    graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0)
+    graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0
+                     and planner.flown.schedule.latest is not None)
 
     far = graph.update(add=[('crate', (0.0, 0.2, 4.8, 5.0, 0.0, 0.2))])
     assert (far.state, far.world_version) == (PlannerStatus.UPDATED, 1), far.message
@@ -311,3 +312,41 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     budget = [stamp_to_nanoseconds(s.switch_time) - stamp_to_nanoseconds(s.header.stamp)
               for s in (first, retry)]
     assert budget[1] > budget[0]
+
+
+def test_a_replan_around_a_new_obstacle_that_stays_late_brakes_then_plans_again(
+        planner, ros_context, ros_executor):
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    graph.spin_until(lambda: graph.paths)
+    flown = graph.fly(graph.paths[-1])
+    graph.spin_until(lambda: planner.flown.schedule.latest is not None)
+    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
+    status = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
+    for attempt in range(planner.config.max_attempts):
+        assert status.state == PlannerStatus.SUCCEEDED, status.message
+        count = len(graph.statuses)
+        graph.trajectory_status.publish(TrajectoryStatus(
+            state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
+            switch_time=status.switch_time, message='ready 0.01 s after its switch time'))
+        answers = (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED)
+        graph.spin_until(lambda: any(s.state in answers for s in graph.statuses[count:]))
+        status = next(s for s in graph.statuses[count:] if s.state in answers)
+    assert (status.state, status.error_code) == (PlannerStatus.BLOCKED,
+                                                 PlannerStatus.ERROR_LATE)
+    assert 'braking to a hover, then planning again' in status.message
+    graph.spin_until(lambda: not graph.paths[-1].poses)
+    stop = graph.paths[-1]
+    assert stamp_to_nanoseconds(stop.header.stamp) == stamp_to_nanoseconds(status.switch_time)
+    # The stop in force, the goal is planned again from it.
+    count = len(graph.statuses)
+    stopped = build_trajectory(np.array([flown.reference_at(
+        stamp_to_nanoseconds(stop.header.stamp) * 1e-9).position, (0.5, 0.5, 1.0)]),
+        TrajectoryConfig(time_budget_s=1e9)).trajectory
+    graph.trajectories.publish(trajectory_to_msg(stopped, stop.header.stamp))
+    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
+                                 for s in graph.statuses[count:]))
+    again = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+    assert again.trigger == PlannerStatus.TRIGGER_RETRY

@@ -4,6 +4,8 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from quad_model.vehicle import load_vehicle
 from quad_trajectory.builder import build_trajectory
@@ -199,7 +201,42 @@ def test_a_start_speeding_up_at_the_speed_limit_is_flown_down_from_its_peak():
     # Measured: a peak of 2.29 m/s over 3.87 s (the unstretched curve peaks at 2.23 m/s, and
     # every stretch raises the peak: the acceleration is held longer).
     assert CONFIG.max_speed_mps < result.max_speed_mps < 1.1 * 2.29
-    assert result.binding_limit == 'speed' and result.total_time_s < 1.1 * 3.87
+    assert result.binding_limit == 'speed (start state)'
+    assert result.total_time_s < 1.1 * 3.87
+
+
+def vector_of_norm(draw, largest: float) -> np.ndarray:
+    direction = np.array([draw(st.floats(-1.0, 1.0)) for _ in range(3)]) + 1e-3
+    return direction / np.linalg.norm(direction) * draw(st.floats(0.0, largest))
+
+
+@st.composite
+def moving_starts(draw):
+    """A reference within the limits (speed <= 1.5 m/s, acceleration <= 3 m/s^2), its jerk,
+    and a goal 0.1 m to 3 m away on each axis (a goal where the reference is is a hold, not a
+    build): what a replan starts from."""
+    goal = np.array([draw(st.floats(-3.0, 3.0)) for _ in range(3)])
+    assume(np.linalg.norm(goal) >= 0.1)
+    return (vector_of_norm(draw, CONFIG.max_speed_mps),
+            vector_of_norm(draw, CONFIG.max_acceleration_mps2), vector_of_norm(draw, 5.0), goal)
+
+
+@given(moving_starts())
+@settings(max_examples=60, derandomize=True, deadline=None)
+def test_every_replan_from_a_state_within_the_limits_is_built(start):
+    # Measured on 300 seeded starts before this rule: 12 raised INFEASIBLE (4 %).
+    velocity, acceleration, jerk, goal = start
+    result = build_trajectory(np.array([np.zeros(3), goal]), CONFIG, start_velocity=velocity,
+                              start_acceleration=acceleration, start_jerk=jerk)
+    held = result.trajectory.evaluate_derivatives(0.0, 3)[1:, :3]
+    np.testing.assert_allclose(held, [velocity, acceleration, jerk], atol=1e-9)
+    limits = CONFIG.feasibility_limits().covering(np.array([velocity, acceleration, jerk]))
+    envelope = Envelope.of(FlightSamples.of(result.trajectory, limits.samples_per_segment),
+                           VEHICLE)
+    assert envelope.violated(VEHICLE, limits) == '', 'the vehicle limits hold always'
+    if not result.binding_limit.endswith('(start state)'):
+        assert envelope.max_speed_mps <= limits.max_speed_mps * 1.001
+        assert envelope.max_acceleration_mps2 <= limits.max_acceleration_mps2 * 1.001
 
 
 def test_free_end_keeps_moving_at_the_goal():

@@ -29,7 +29,11 @@ class PlannerConfig:
         'ERROR_NO_ODOMETRY; the node listens to /odom only while a goal waits')
     latency_budget_s: float = documented(
         0.05, '[s] wall time a replan may take from its trigger to the trajectory in force: its '
-        'switch time is now plus this at the sim rate measured (sim seconds per wall second)')
+        'switch time is now plus this at the sim rate measured (sim seconds per wall second); '
+        'the least budget, widened by budget_margin')
+    budget_margin: float = documented(
+        1.5, 'the budget is at least this many times the slowest of the last 5 plans, from '
+        'the request to their trajectory arriving (1.5: half as much again to spare)')
     max_attempts: int = documented(
         3, 'plans tried for one trigger when they miss their switch time (each retry doubles '
         'the budget); then the old trajectory goes on and the status says so')
@@ -47,6 +51,8 @@ class PlannerConfig:
         require(math.isfinite(self.odometry_timeout_s) and self.odometry_timeout_s > 0,
                 f'odometry_timeout_s must be a finite number > 0, got {self.odometry_timeout_s!r}')
         require_positive(self, 'latency_budget_s')
+        require(math.isfinite(self.budget_margin) and self.budget_margin >= 1.0,
+                f'budget_margin must be a finite number >= 1, got {self.budget_margin!r}')
         require(self.max_attempts >= 1, f'max_attempts must be >= 1, got {self.max_attempts}')
 
     @property

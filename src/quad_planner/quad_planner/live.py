@@ -74,6 +74,24 @@ class SimRate:
         return (sim_b - sim_a) / (wall_b - wall_a)
 
 
+class LatencyBudget:
+    """[s] the wall time a plan is given from its request to its trajectory in force: the
+    configured least, widened to `margin` times the slowest of the last `history` plans (from
+    the request to their trajectory's arrival), so that a graph slower than the configured
+    budget (a loaded machine, a large world) is not late plan after plan."""
+
+    def __init__(self, least_s: float, margin: float, history: int = 5):
+        self.least_s, self.margin = least_s, margin
+        self._observed = collections.deque(maxlen=history)
+
+    def observe(self, latency_s: float) -> None:
+        self._observed.append(latency_s)
+
+    @property
+    def seconds(self) -> float:
+        return max([self.least_s] + [self.margin * s for s in self._observed])
+
+
 def switch_time_ns(now_ns: int, latency_budget_s: float, rate: float, attempt: int = 1) -> int:
     """[ns] t_s = now + the latency budget at the sim's rate; doubled for each retry."""
     return now_ns + round(latency_budget_s * rate * 2 ** (attempt - 1) * 1e9)

@@ -42,7 +42,8 @@ from quad_config.fields import ConfigError
 from quad_planner import conversions
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
-from quad_planner.live import LivePlanner, PlanRequest, SimRate, Trigger, switch_time_ns
+from quad_planner.live import (LatencyBudget, LivePlanner, PlanRequest, SimRate, Trigger,
+                               switch_time_ns)
 from quad_planner.planner import Planner
 from quad_world.occupancy import OccupancyMapError
 from quad_world.updates import WorldUpdateError
@@ -51,6 +52,8 @@ from quad_world.world import WorldFileError
 PLAN_SERVICE = '~/plan'
 RATE_PERIOD_S = 0.1
 """[s] wall period of the samples of the sim's rate"""
+REQUESTS_KEPT = 8
+"""requests whose trajectory may still come, for the latency budget"""
 # A goal that is no longer a request but the vehicle's task: kept while it is replanned.
 GOAL_ERRORS = (PlanningErrorCode.INVALID_GOAL, PlanningErrorCode.GOAL_OUT_OF_BOUNDS,
                PlanningErrorCode.GOAL_OCCUPIED, PlanningErrorCode.UNREACHABLE)
@@ -72,6 +75,10 @@ class PlannerNode(Node):
         self._odometry = None        # the /odom subscription, only while a goal waits
         self._odometry_deadline = None
         self.rate = SimRate()
+        self.budget = LatencyBudget(self.config.latency_budget_s, self.config.budget_margin)
+        self._requested = {}         # switch time [ns] -> wall time [s] of the request
+        self._cause = Trigger.GOAL   # the trigger of the current chain of attempts
+        self._after_stop = None      # a stop for a late plan: plan again once it has come
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._steady = steady
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
@@ -170,14 +177,24 @@ class PlannerNode(Node):
     def _replan(self, goal, trigger: Trigger, attempt: int = 1) -> None:
         """Plan `goal` from the reference at a new switch time (from the next /odom when no
         trajectory is in force yet)."""
-        now_ns = self._now_ns()
-        request = PlanRequest(goal, trigger, switch_time_ns(
-            now_ns, self.config.latency_budget_s, self.rate.rate, attempt), attempt)
+        request = self._request(goal, trigger, attempt)
+        if attempt == 1:
+            self._cause = trigger  # what started this chain of attempts
         reference = self.flown.schedule.reference_at(request.switch_time_ns * 1e-9)
         if reference is None:
             self._wait_for_odometry(request)
             return
         self._plan(request, np.array(reference.position))
+
+    def _request(self, goal, trigger: Trigger, attempt: int) -> PlanRequest:
+        """A request switching the budget ahead of now (at the sim's rate); its wall time is
+        kept to measure how long the graph takes to bring its trajectory."""
+        request = PlanRequest(goal, trigger, switch_time_ns(
+            self._now_ns(), self.budget.seconds, self.rate.rate, attempt), attempt)
+        self._requested[request.switch_time_ns] = time.monotonic()
+        while len(self._requested) > REQUESTS_KEPT:
+            del self._requested[next(iter(self._requested))]
+        return request
 
     def _plan(self, request: PlanRequest, start) -> None:
         frame_id = self.config.frame_id
@@ -206,7 +223,7 @@ class PlannerNode(Node):
             f'planned ({request.trigger.name.lower()}, attempt {request.attempt}): '
             f'{plan.result.num_waypoints} waypoints, {plan.result.waypoints_length_m:.2f} m, '
             f'{1e3 * plan.result.planning_time_s:.1f} ms, switching at '
-            f'{request.switch_time_ns * 1e-9:.3f} s')
+            f'{request.switch_time_ns * 1e-9:.3f} s (budget {1e3 * self.budget.seconds:.0f} ms)')
 
     def _in_flight(self, goal) -> bool:
         return self.flown_goal is not None and np.array_equal(goal, self.flown_goal)
@@ -270,9 +287,7 @@ class PlannerNode(Node):
                        waiting)
             return
         # The switch time counts from now: the wait for /odom is not the plan's.
-        self._plan(PlanRequest(waiting.goal, waiting.trigger, switch_time_ns(
-            self._now_ns(), self.config.latency_budget_s, self.rate.rate, waiting.attempt),
-            waiting.attempt), start)
+        self._plan(self._request(waiting.goal, waiting.trigger, waiting.attempt), start)
 
     def _on_odometry_timeout(self) -> None:
         waiting, self._waiting_goal = self._waiting_goal, None
@@ -291,6 +306,12 @@ class PlannerNode(Node):
             self.get_logger().warning(f'ignored a trajectory: {error}')
             return
         self.flown.schedule.forget_before(self._now_ns() * 1e-9)
+        requested = self._requested.pop(stamp_ns, None)
+        if requested is not None:
+            self.budget.observe(time.monotonic() - requested)
+        if stamp_ns == self._after_stop:
+            self._after_stop = None
+            self._replan(self.goal, Trigger.RETRY)
         if self.request is not None and stamp_ns == self.request.switch_time_ns:
             self.flown_goal = self.request.goal
 
@@ -323,10 +344,20 @@ class PlannerNode(Node):
             return
         if request.attempt < self.config.max_attempts:
             self._replan(request.goal, Trigger.RETRY, request.attempt + 1)
-        else:
-            self._fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
-                       f'time ({why}): the trajectory in force goes on', None, request.goal,
-                       request)
+            return
+        missed = f'{request.attempt} attempts missed their switch time ({why})'
+        if self._cause is not Trigger.MAP:
+            self._fail(PlanningErrorCode.LATE, f'{missed}: the trajectory in force goes on',
+                       None, request.goal, request)
+            return
+        # The trajectory in force meets the changed map: going on would fly into it. A stop
+        # is quick to build; the goal is planned again from the hover.
+        stop = self._request(request.goal, Trigger.MAP, 1)
+        self.request, self.blocked, self._after_stop = stop, True, stop.switch_time_ns
+        self._stop(stop)
+        self._fail(PlanningErrorCode.LATE, f'{missed} and the trajectory in force meets the '
+                   'changed map: braking to a hover, then planning again', None, request.goal,
+                   stop, blocked=True)
 
     # -- GetPlan ----------------------------------------------------------------------------
 

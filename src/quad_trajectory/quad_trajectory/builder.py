@@ -365,53 +365,39 @@ def _next_stretch(previous, log_scale: float, log_excess: float) -> float:
     return math.exp(min(max(step, log_excess), 2.0 * log_excess))
 
 
-def _inherent(previous, log_excess: float) -> bool:
-    """Whether the last stretch left the excess as it was: it comes from the start state."""
-    return previous is not None and previous[1] - log_excess <= 0.1 * previous[1]
-
-
-def _raised(limits, binding: str, trajectory, vehicle):
-    """`limits` with the kinematic `binding` limit raised to what `trajectory` reaches; None
-    for a limit of the vehicle itself (thrust, rotor speed), which is never raised."""
-    envelope = Envelope.of(FlightSamples.of(trajectory, limits.samples_per_segment), vehicle)
-    margin = 1.0 + limits.scale_tolerance
-    if binding == SPEED:
-        return dataclasses.replace(limits, max_speed_mps=envelope.max_speed_mps * margin)
-    if binding == ACCELERATION:
-        return dataclasses.replace(
-            limits, max_acceleration_mps2=envelope.max_acceleration_mps2 * margin)
-    return None
-
-
 def _resolve_until_feasible(problem, times, scale, binding, vehicle, config):
     """(solution at times * stretch meeting the limits, its envelope, the binding limit).
 
     A start state above a speed or acceleration limit, or moving towards it (accelerating
-    along its velocity, jerking along its acceleration), passes it whatever the stretch: once
-    a stretch leaves the excess as it was, that limit is raised to what the trajectory reaches,
-    and it is flown down from there."""
+    along its velocity, jerking along its acceleration), may pass it whatever the stretch (a
+    longer stretch can even raise the peak: the held acceleration lasts longer). The vehicle's
+    own limits (thrust, rotor speeds) are never given up; when only the speed or acceleration
+    limit is still passed after the last round, the stretch that passed it least is kept, and
+    the binding limit says it comes from the start state."""
     limits = config.feasibility_limits().covering(problem.start_derivatives)
     previous = None  # (log of the stretch, log of the excess the check found there)
+    least = None     # (excess, solution, envelope, limit) of the kinematic excess least passed
     for _ in range(MAX_RESOLVED_STRETCHES):
         solution = _solve(problem, times * scale, config)
         check = make_feasible(solution.trajectory, vehicle, limits)
         if check.time_scale == 1.0:
             return solution, check.envelope, binding
         binding = check.binding_limit
+        if binding in (SPEED, ACCELERATION) and (least is None or check.time_scale < least[0]):
+            envelope = Envelope.of(FlightSamples.of(solution.trajectory,
+                                                    limits.samples_per_segment), vehicle)
+            if not envelope.violated(vehicle, limits):
+                least = (check.time_scale, solution, envelope, binding)
         checked = (math.log(scale), math.log(check.time_scale))
-        if _inherent(previous, checked[1]):
-            # Back to the shorter stretch, whose peak was the lower one, and allow that peak.
-            scale = math.exp(previous[0])
-            limits = _raised(limits, binding, _solve(problem, times * scale, config).trajectory,
-                             vehicle)
-            if limits is None:
-                break
-            previous = None
-            continue
+        if previous is not None and checked[1] >= previous[1]:
+            break  # a longer stretch no longer helps
         scale *= _next_stretch(previous, *checked)
         previous = checked
         # Stretching by the tolerance more lands on the feasible side.
         scale *= 1.0 + limits.scale_tolerance
+    if least is not None:
+        _, solution, envelope, limit = least
+        return solution, envelope, f'{limit} (start state)'
     raise TrajectoryError(TrajectoryErrorCode.INFEASIBLE,
                           f'the {binding} limit is still violated after stretching time '
                           f'{scale:.3g}x from the given start state')
