@@ -6,9 +6,11 @@ against a full rebuild of the map.
 The events come from this benchmark's own node, as from any other node of the graph (a
 perception node, RViz): quad-fly runs with --wait-for-goal, and for each event the benchmark
 notes the wall time it published it, the planner's answer (its switch time and planning time)
-and the controller's /control/status naming that switch time as accepted. Goal events alternate
-between free goals across the room; obstacle events put a 0.2 m cube on the trajectory in force
-at least 1 s of sim time and 0.8 m ahead of the vehicle (and take the previous one away).
+and the controller's /control/status naming that switch time (or a retry's) as accepted. Goal
+events send the free goal farthest from the vehicle; obstacle events, alternating with them,
+put a 0.2 m cube on the trajectory in force at least 1 s of sim time and 1.5 m ahead of the
+vehicle (and take the previous one away). A replan around a cube that comes late brakes and
+plans again: its latency is the one of the plan after the stop.
 Targets (issue 10): median <= 50 ms and worst <= 100 ms in both modes.
 
     .venv/bin/python benchmarks/replanning.py [--events N] [--runs R] [--out DIR]
@@ -38,7 +40,7 @@ MODES = {'separate processes': [], 'one process': ['--in-process']}
 GOALS = ((4.6, 4.6, 2.5), (0.4, 0.4, 1.0), (4.5, 1.5, 1.0), (4.6, 0.4, 1.5), (4.6, 2.5, 4.0),
          (2.0, 2.0, 4.5), (3.0, 3.0, 1.0))  # free at the default world's margin
 AHEAD_S = 1.0           # [s] sim time ahead of the vehicle that an obstacle appears, at least
-AHEAD_M = 0.8           # [m] and at least this far along the trajectory
+AHEAD_M = 1.5           # [m] and at least this far along the trajectory (more than a stop needs)
 CUBE_HALF_M = 0.1       # [m] half the edge of an obstacle
 SETTLE_S = 0.8          # [s] sim time between an event's trajectory in force and the next event
 ANSWER_TIMEOUT_S = 10.0  # [s] wall time an event may wait for its trajectory
@@ -100,6 +102,12 @@ class EventSource:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.005)
 
+    def farthest_goal(self):
+        """The goal of GOALS farthest from where the reference is now: a long way to fly."""
+        entry = self.schedule.in_force(self.sim_time_s)
+        here = np.zeros(3) if entry is None else entry.reference_at(self.sim_time_s).position
+        return max(GOALS, key=lambda goal: np.linalg.norm(np.subtract(goal, here)))
+
     def send_goal(self, goal) -> float:
         msg = self.PoseStamped()
         msg.header.frame_id = 'map'
@@ -131,25 +139,28 @@ class EventSource:
         return time.monotonic()
 
     def answer(self, since: float, trigger: int):
-        """(planner's status, wall time the controller accepted its trajectory) of the first
-        plan with `trigger` after wall time `since`; (status, None) when it failed or the
-        trajectory never came; (None, None) when no plan came."""
+        """(the planner's first answer with `trigger` after wall time `since`, wall time the
+        controller accepted a trajectory of that plan or of its retries); (answer, None) when
+        it was no plan or none came in force; (None, None) when the planner never answered."""
         from quad_common.stamps import stamp_to_nanoseconds
+        retry, states = self.PlannerStatus.TRIGGER_RETRY, self.PlannerStatus
         deadline = time.monotonic() + ANSWER_TIMEOUT_S
-        status = None
         while time.monotonic() < deadline:
             self.spin(0.002)
-            if status is None:
-                status = next((m for wall, m in self.planner_statuses if wall >= since
-                               and m.trigger == trigger and m.state in self._answers()), None)
-                if status is not None and status.state != self.PlannerStatus.SUCCEEDED:
-                    return status, None
-            if status is not None:
-                switch = stamp_to_nanoseconds(status.switch_time)
-                for wall, msg in self.accepted:
-                    if wall >= since and stamp_to_nanoseconds(msg.accepted_stamp) == switch:
-                        return status, wall
-        return status, None
+            answers = [m for wall, m in self.planner_statuses
+                       if wall >= since and m.state in self._answers()]
+            first = next((m for m in answers if m.trigger == trigger), None)
+            if first is None:
+                continue
+            if first.state != states.SUCCEEDED:
+                return first, None
+            switches = {stamp_to_nanoseconds(m.switch_time) for m in answers
+                        if m.state == states.SUCCEEDED and m.trigger in (trigger, retry)}
+            accepted = next((wall for wall, m in self.accepted if wall >= since
+                             and stamp_to_nanoseconds(m.accepted_stamp) in switches), None)
+            if accepted is not None:
+                return first, accepted
+        return None, None
 
     def _answers(self):
         states = self.PlannerStatus
@@ -201,7 +212,7 @@ def _events(source: EventSource, count: int) -> list:
     source.spin_sim(SETTLE_S)
     for index in range(count):
         if index % 2:
-            sent = source.send_goal(GOALS[1 + (index // 2) % (len(GOALS) - 1)])
+            sent = source.send_goal(source.farthest_goal())
             records.append(_record('goal', sent, *source.answer(sent, goal_trigger)))
         else:
             cube = source.obstacle_ahead()

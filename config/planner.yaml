@@ -14,5 +14,6 @@ quad_planner:
     frame_id: map           # frame of goals, odometry, /planned_path and /world_markers
     odometry_timeout_s: 2.0 # [s] wall time a goal waits for the next /odom (its start)
     latency_budget_s: 0.05  # [s] wall time from a replan's trigger to its trajectory in force
-    budget_margin: 1.5      # the budget is >= this x the slowest of the last 5 plans' wall time
-    max_attempts: 3         # plans tried when they miss their switch time (budget doubled each)
+    budget_margin: 2.0      # the budget is >= this x the slowest of the last 10 plans' wall time
+    max_attempts: 3         # plans tried for a new goal when late (budget doubled each); a late
+                            # replan around a changed map brakes instead

@@ -314,7 +314,7 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     assert budget[1] > budget[0]
 
 
-def test_a_replan_around_a_new_obstacle_that_stays_late_brakes_then_plans_again(
+def test_a_replan_around_a_new_obstacle_that_is_late_brakes_then_plans_again(
         planner, ros_context, ros_executor):
     graph = Graph(ros_context, ros_executor)
     graph.connect()
@@ -325,7 +325,8 @@ def test_a_replan_around_a_new_obstacle_that_stays_late_brakes_then_plans_again(
     graph.spin_until(lambda: planner.flown.schedule.latest is not None)
     ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
     status = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
-    for attempt in range(planner.config.max_attempts):
+    # Late once: a later switch would fly on towards the rock, so it brakes at once.
+    for attempt in range(1):
         assert status.state == PlannerStatus.SUCCEEDED, status.message
         count = len(graph.statuses)
         graph.trajectory_status.publish(TrajectoryStatus(

@@ -15,9 +15,9 @@ from quad_world.world import World
 CONFIG = TrajectoryConfig(time_budget_s=1e9)
 OPEN = OccupancyMap.from_world(World.from_dict({'bounds': {'extents': [0, 10, 0, 3, 0, 3]}}),
                                0.1, 0.2)
-WALLED = OccupancyMap.from_world(World.from_dict({
-    'bounds': {'extents': [0, 10, 0, 3, 0, 3]},
-    'blocks': [{'extents': [4.0, 4.2, 0, 3, 0, 3]}]}), 0.1, 0.2)
+WALLED_WORLD = World.from_dict({'bounds': {'extents': [0, 10, 0, 3, 0, 3]},
+                                'blocks': [{'extents': [4.0, 4.2, 0, 3, 0, 3]}]})
+WALLED = OccupancyMap.from_world(WALLED_WORLD, 0.1, 0.2)
 
 
 def cruise():
@@ -66,6 +66,23 @@ def test_a_stop_ends_short_of_an_obstacle_ahead_and_keeps_clear_of_it():
     samples = result.trajectory.sample(0.01)[1][:, :3]
     assert not WALLED.is_occupied(samples).any() and samples[:, 0].max() < 3.8
     assert_starts_at_the_reference_and_ends_at_rest(result, reference)
+
+
+def test_a_stop_inside_the_margin_brakes_at_the_limit_and_short_of_the_wall():
+    entry = cruise()
+    # A 0.5 m margin, and the reference 0.1 m inside it at 1.46 m/s: the wall appeared too
+    # close ahead for a stop at half the limit (0.71 m), not for one at the limit (0.36 m).
+    walled = OccupancyMap.from_world(WALLED_WORLD, 0.1, 0.5)
+    times = np.linspace(100.0, 112.0, 12001)
+    switch = times[np.searchsorted(entry.trajectory.evaluate(times - 100.0)[:, 0], 3.6)]
+    reference = entry.reference_at(switch)
+    assert walled.is_occupied([reference.position])[0]
+    result, plan = build_stop(entry, switch, CONFIG, walled, escape_radius=0.6)
+    assert_starts_at_the_reference_and_ends_at_rest(result, reference)
+    speed = np.linalg.norm(reference.velocity)
+    assert plan.distance_m == pytest.approx(speed ** 2 / (2 * CONFIG.max_acceleration_mps2))
+    samples = result.trajectory.sample(0.01)[1][:, :3]
+    assert samples[:, 0].max() < 4.0, 'it stops short of the wall itself'
 
 
 def test_a_hold_at_rest_is_the_point_itself():

@@ -173,13 +173,12 @@ class MissionProgress:
                 self._unconfirmed.popleft().outcome = 'applied'
 
     def _goal_answered(self, goal, now_ns: int, wall_s: float) -> GoalRecord:
-        """The record of the goal the planner answers: one sent and not yet answered, else
-        the current one, else a goal another node published."""
+        """The record of the goal the planner answers (a goal trigger answers a goal message):
+        one sent and not yet answered, else a goal another node published, even one equal to
+        the current goal (the planner plans it again)."""
         for record in reversed(self.goals):
             if record.outcome is Outcome.PENDING and record.matches(goal):
                 return record
-        if self.current is not None and self.current.matches(goal):
-            return self.current
         return self._record(goal, 'graph', now_ns, wall_s)
 
     def _planned(self, record: GoalRecord, msg, now_ns: int, wall_s: float) -> None:

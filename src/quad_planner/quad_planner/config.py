@@ -32,11 +32,13 @@ class PlannerConfig:
         'switch time is now plus this at the sim rate measured (sim seconds per wall second); '
         'the least budget, widened by budget_margin')
     budget_margin: float = documented(
-        1.5, 'the budget is at least this many times the slowest of the last 5 plans, from '
-        'the request to their trajectory arriving (1.5: half as much again to spare)')
+        2.0, 'the budget is at least this many times the slowest of the last 10 plans, from '
+        'the request to their trajectory arriving (2: as much again to spare, for the '
+        'scheduling jitter of a loaded machine)')
     max_attempts: int = documented(
-        3, 'plans tried for one trigger when they miss their switch time (each retry doubles '
-        'the budget); then the old trajectory goes on and the status says so')
+        3, 'plans tried for a new goal when they miss their switch time (each retry doubles '
+        'the budget); then the old trajectory goes on and the status says so. A replan around '
+        'a changed map is not retried: when late, the vehicle brakes, then plans again')
 
     def __post_init__(self):
         require(math.isfinite(self.resolution) and self.resolution >= 0,

@@ -80,7 +80,7 @@ class LatencyBudget:
     the request to their trajectory's arrival), so that a graph slower than the configured
     budget (a loaded machine, a large world) is not late plan after plan."""
 
-    def __init__(self, least_s: float, margin: float, history: int = 5):
+    def __init__(self, least_s: float, margin: float, history: int = 10):
         self.least_s, self.margin = least_s, margin
         self._observed = collections.deque(maxlen=history)
 

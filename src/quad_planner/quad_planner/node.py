@@ -79,6 +79,7 @@ class PlannerNode(Node):
         self._requested = {}         # switch time [ns] -> wall time [s] of the request
         self._cause = Trigger.GOAL   # the trigger of the current chain of attempts
         self._after_stop = None      # a stop for a late plan: plan again once it has come
+        self._stopping = False       # the last request was a stop (an empty path)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._steady = steady
         self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
@@ -212,6 +213,7 @@ class PlannerNode(Node):
                        request.goal, request)
             return
         self.goal, self.blocked, self.request = request.goal, False, request
+        self._stopping = False
         stamp = nanoseconds_to_stamp(request.switch_time_ns)
         self._grid_path_publisher.publish(
             conversions.path_to_msg(plan.result.path, stamp, frame_id))
@@ -234,16 +236,17 @@ class PlannerNode(Node):
         if not self._in_flight(request.goal) or error.code not in GOAL_ERRORS:
             self._fail(error.code, error.message, start, request.goal, request)
             return
-        self.request, self.blocked = request, True
-        self._stop(request)
-        self._fail(error.code, f'no path remains to the goal: braking to a hover ({error})',
-                   start, request.goal, request, blocked=True)
+        self._brake(request.goal, error.code,
+                    f'no path remains to the goal: braking to a hover ({error})', start)
 
-    def _stop(self, request: PlanRequest) -> None:
-        """Ask the trajectory server to brake along the trajectory in force: an empty path."""
+    def _brake(self, goal, code, message: str, start=None, attempt: int = 1) -> None:
+        """Ask the trajectory server to brake along the trajectory in force, from a switch time
+        ahead of now (an empty path), and report BLOCKED; a late stop is asked again."""
+        stop = self._request(goal, Trigger.MAP, attempt)
+        self.request, self.blocked, self._stopping = stop, True, True
         self._path_publisher.publish(conversions.path_to_msg(
-            np.empty((0, 3)), nanoseconds_to_stamp(request.switch_time_ns),
-            self.config.frame_id))
+            np.empty((0, 3)), nanoseconds_to_stamp(stop.switch_time_ns), self.config.frame_id))
+        self._fail(code, message, start, goal, stop, blocked=True)
 
     def _fail(self, code, message: str, start, goal, request=None, blocked=False) -> None:
         text = f'planning failed ({PlanningErrorCode(code).name}): {message}'
@@ -330,34 +333,33 @@ class PlannerNode(Node):
             return
         elif not self._in_flight(self.request.goal):
             self.goal = self.flown_goal  # the new goal cannot be flown: the old one goes on
-        elif self.request.trigger is Trigger.MAP:
+        elif self.request.trigger is Trigger.MAP and not self._stopping:
             # The way around a new obstacle cannot be flown: stop short of it instead.
-            self.blocked = True
-            self._stop(self.request)
-            self._fail(PlanningErrorCode.UNREACHABLE, f'the replan around the changed map '
-                       f'failed ({msg.message}): braking to a hover', None, self.request.goal,
-                       self.request, blocked=True)
+            self._brake(self.request.goal, PlanningErrorCode.UNREACHABLE,
+                        f'the replan around the changed map failed ({msg.message}): braking '
+                        'to a hover')
 
     def _retry_if_mine(self, switch_time_ns: int, why: str) -> None:
         request = self.request
         if request is None or switch_time_ns != request.switch_time_ns:
             return
-        if request.attempt < self.config.max_attempts:
+        if self._stopping:  # a late stop: ask again, with more time
+            self._brake(request.goal, PlanningErrorCode.LATE, f'the stop missed its switch '
+                        f'time ({why}): braking from a later one', attempt=request.attempt + 1)
+        elif self._cause is Trigger.MAP:
+            # The trajectory in force meets the changed map: a later switch would fly on
+            # towards the obstacle. A stop is quick to build; the goal is planned again once
+            # it is in force.
+            self._brake(request.goal, PlanningErrorCode.LATE,
+                        f'the replan around the changed map missed its switch time ({why}): '
+                        'braking to a hover, then planning again')
+            self._after_stop = self.request.switch_time_ns
+        elif request.attempt < self.config.max_attempts:
             self._replan(request.goal, Trigger.RETRY, request.attempt + 1)
-            return
-        missed = f'{request.attempt} attempts missed their switch time ({why})'
-        if self._cause is not Trigger.MAP:
-            self._fail(PlanningErrorCode.LATE, f'{missed}: the trajectory in force goes on',
-                       None, request.goal, request)
-            return
-        # The trajectory in force meets the changed map: going on would fly into it. A stop
-        # is quick to build; the goal is planned again from the hover.
-        stop = self._request(request.goal, Trigger.MAP, 1)
-        self.request, self.blocked, self._after_stop = stop, True, stop.switch_time_ns
-        self._stop(stop)
-        self._fail(PlanningErrorCode.LATE, f'{missed} and the trajectory in force meets the '
-                   'changed map: braking to a hover, then planning again', None, request.goal,
-                   stop, blocked=True)
+        else:
+            self._fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
+                       f'time ({why}): the trajectory in force goes on', None, request.goal,
+                       request)
 
     # -- GetPlan ----------------------------------------------------------------------------
 

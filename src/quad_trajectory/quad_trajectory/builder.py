@@ -158,9 +158,14 @@ class CollisionCheck:
                                   self.escape_radius)
 
     def check_waypoints(self, waypoints: np.ndarray) -> None:
-        """The repair's precondition; an escaping start's first segment is the way out."""
-        check_waypoint_path(waypoints[1:] if self.escape_radius > 0 else waypoints,
-                            self.occupancy_map)
+        """The repair's precondition; waypoints within the escape radius of an escaping start
+        are on the way out, and are not checked."""
+        if self.escape_radius > 0:
+            positions = waypoints[:, :POSITION_AXES]
+            waypoints = waypoints[np.linalg.norm(positions - positions[0], axis=1)
+                                  > self.escape_radius]
+        if len(waypoints):
+            check_waypoint_path(waypoints, self.occupancy_map)
 
 
 def _collision_check(occupancy_map, config: TrajectoryConfig, escape_radius: float):

@@ -7,7 +7,8 @@ and go through the same repair and limits as any build (builder.build_with_durat
 - Stop: the vehicle brakes along the path it is already flying, which is free except where the
   new obstacle blocks it: points along that path up to the braking distance at
   STOP_DECELERATION_SHARE of the acceleration limit, or short of the first occupied voxel ahead
-  when that comes first (then harder), timed by a constant deceleration to rest.
+  when that comes first (then harder), timed by a constant deceleration to rest. A stop that
+  starts inside the margin (the obstacle appeared close ahead) brakes at the whole limit.
 - Hold: a goal within the merge distance of the start. At rest, the vehicle holds the point
   for HOLD_DURATION_S; moving, one segment takes it back there to rest.
 """
@@ -94,9 +95,11 @@ def plan_stop(entry: ScheduledTrajectory, switch_time: float, occupancy_map,
     start = entry.reference_at(switch_time)
     here = np.asarray(start.position)
     speed = math.hypot(*start.velocity)
-    # In open space at most a share of the limit, and gently enough to take STOP_MIN_DURATION_S.
-    open_deceleration = min(STOP_DECELERATION_SHARE * max_acceleration,
-                            speed / STOP_MIN_DURATION_S)
+    inside = occupancy_map is not None and bool(occupancy_map.is_occupied([here])[0])
+    # In open space at most a share of the limit, and gently enough to take STOP_MIN_DURATION_S;
+    # inside the margin already (the obstacle appeared close ahead), as hard as the limit.
+    open_deceleration = max_acceleration if inside else min(
+        STOP_DECELERATION_SHARE * max_acceleration, speed / STOP_MIN_DURATION_S)
     braking = speed ** 2 / (2.0 * open_deceleration) if speed > 0 else 0.0
     local = min(max(switch_time - entry.start_time, 0.0), entry.trajectory.duration)
     times = np.append(np.arange(local, entry.trajectory.duration, STOP_SAMPLE_STEP_S),
@@ -105,13 +108,14 @@ def plan_stop(entry: ScheduledTrajectory, switch_time: float, occupancy_map,
     steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     arc = np.concatenate([[0.0], np.cumsum(steps)])
     reach = min(braking, arc[-1])
-    if occupancy_map is not None:
+    if occupancy_map is not None and not inside:
         ahead = np.flatnonzero(occupancy_map.is_occupied(positions) & (arc > 0))
         if ahead.size:  # stop a voxel short of the first occupied sample ahead
             reach = min(reach, max(arc[ahead[0]] - occupancy_map.resolution, 0.0))
     if speed < AT_REST_SPEED_MPS or reach <= 0.0:
         return StopPlan(np.array([here, here]), np.array([HOLD_DURATION_S]), 0.0, braking)
-    targets = np.linspace(0.0, reach, STOP_POINTS)
+    # Inside the margin, one segment: the way out of the margin is the start's first segment.
+    targets = np.linspace(0.0, reach, 2 if inside else STOP_POINTS)
     waypoints = np.column_stack([np.interp(targets, arc, positions[:, axis])
                                  for axis in range(3)])
     waypoints[0] = here
@@ -127,6 +131,8 @@ def build_stop(entry: ScheduledTrajectory, switch_time: float, config: Trajector
     """(TrajectoryResult, StopPlan): brake to a hover along `entry` from `switch_time` [s]."""
     plan = plan_stop(entry, switch_time, occupancy_map, config.max_acceleration_mps2)
     start = entry.reference_at(switch_time)
+    if escape_radius > 0.0:  # braking inside the margin: the whole stop is the way out
+        escape_radius = max(escape_radius, plan.distance_m + occupancy_map.resolution)
     result = build_with_durations(plan.waypoints, plan.segment_durations, _ending(config),
                                   occupancy_map, vehicle, escape_radius=escape_radius,
                                   **_derivatives(start))
