@@ -1,6 +1,7 @@
 # One set-up path for quadflight. Every target is idempotent: stamps in .venv record what was
 # done, and make redoes a step only when its inputs changed.
-#   make setup   create .venv, install the packages and dependencies, build quad_msgs
+#   make setup   create .venv, install the packages and dependencies, build the interface
+#                packages (quad_msgs, tf2_msgs)
 #   make demo    set up if needed, then fly the default world, record it and write the report
 #                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
 #   make test    set up if needed, then run the whole test suite
@@ -11,8 +12,10 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check --quiet
 DEPS_STAMP := $(VENV)/.stamp-deps
-MSGS_STAMP := $(VENV)/.stamp-quad-msgs
-MSG_SOURCES := $(wildcard src/quad_msgs/msg/*.msg) src/quad_msgs/CMakeLists.txt src/quad_msgs/package.xml
+MSGS_STAMP := $(VENV)/.stamp-msgs
+# The CMake interface packages under src/, built into the venv in this order.
+MSG_PACKAGES := quad_msgs tf2_msgs
+MSG_SOURCES := $(foreach p,$(MSG_PACKAGES),$(wildcard src/$(p)/msg/*.msg) src/$(p)/CMakeLists.txt src/$(p)/package.xml)
 DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
 
@@ -28,7 +31,7 @@ $(DEPS_STAMP): pyproject.toml | $(PY)
 	touch $@
 
 $(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SOURCES) tools/build_msgs.sh tools/patch_cmake_includes.py
-	tools/build_msgs.sh $(VENV)
+	tools/build_msgs.sh $(VENV) $(MSG_PACKAGES)
 	touch $@
 
 demo: setup

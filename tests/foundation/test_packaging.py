@@ -18,6 +18,7 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 SRC = REPOSITORY / 'src'
 SCRIPTS = tomllib.loads((REPOSITORY / 'pyproject.toml').read_text())['project']['scripts']
 CONFIG_PACKAGE = 'quadflight_config'
+INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs')  # CMake packages built by tools/build_msgs.sh
 # The manifest key of each third-party module the code imports (rosdep's python3-* keys; osqp,
 # numba's llvmlite and rosbags come from pip where the distribution lacks them: README).
 THIRD_PARTY_KEYS = {
@@ -46,14 +47,14 @@ def test_console_script_is_installed_and_imports(script):
     assert (pathlib.Path(sys.prefix) / 'bin' / script).exists(), f'{script} not in the venv'
 
 
-@pytest.mark.parametrize('package', PYTHON_PACKAGES + ['quad_msgs'])
+@pytest.mark.parametrize('package', PYTHON_PACKAGES + list(INTERFACE_PACKAGES))
 def test_package_manifest_names_the_package(package):
     root = manifest(package)
     assert root.get('format') == '3'
     assert root.findtext('name') == package
     assert root.findtext('description').strip()
     build_type = root.find('export/build_type').text
-    assert build_type == ('ament_cmake' if package == 'quad_msgs' else 'ament_python')
+    assert build_type == ('ament_cmake' if package in INTERFACE_PACKAGES else 'ament_python')
     if build_type == 'ament_python':
         assert (SRC / package / 'resource' / package).exists()
         assert (SRC / package / package / '__init__.py').exists()

@@ -1,0 +1,16 @@
+# tf2_msgs/msg/TFMessage as ROS 2 Jazzy defines it (its type hash equals Jazzy's), built here
+# because the ros-jazzy-* wheels do not ship tf2_msgs. Only the message of /tf and /tf_static.
+cmake_minimum_required(VERSION 3.8)
+project(tf2_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/TFMessage.msg"
+  DEPENDENCIES geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
