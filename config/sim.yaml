@@ -21,3 +21,7 @@ quad_sim:
     drag: true                 # model the vehicle's drag, if it has one
     ground: true               # the floor stops a descent
     status_period_s: 1.0       # [s] /sim/status period besides every change
+    tf_rate_hz: 100.0          # [Hz of sim time] map -> base_link on /tf; 0 = none
+    flown_path_rate_hz: 10.0   # [Hz of sim time] poses per second of /flown_path; 0 = none
+    flown_path_publish_rate_hz: 2.0  # [Hz of sim time] /flown_path republished
+    flown_path_duration_s: 300.0     # [s of sim time] the newest poses kept in /flown_path

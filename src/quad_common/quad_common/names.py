@@ -1,9 +1,18 @@
 """Topic, service and frame names of the node graph: the one home of the README's topic table
 (docs/architecture.md draws the graph)."""
 
-# Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU).
+# Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU); `odom`
+# coincides with `map` (the simulated odometry does not drift); rotor_1..rotor_4 sit at the rotor
+# hubs, rotor i + 1 being entry i of quad_msgs/RotorSpeeds.
 MAP_FRAME = 'map'
+ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
+
+
+def rotor_frame(index: int) -> str:
+    """The tf frame of rotor `index` (0-based, as in RotorSpeeds): 'rotor_1' for index 0."""
+    return f'rotor_{index + 1}'
+
 
 GOAL_POSE = '/goal_pose'
 PLANNED_PATH = '/planned_path'
@@ -18,6 +27,11 @@ CMD_ROTOR_SPEEDS = '/cmd_rotor_speeds'
 REFERENCE = '/reference'
 TRACKING_ERROR = '/tracking_error'
 CLOCK = '/clock'
+TF = '/tf'                  # map -> base_link (tf2_msgs/TFMessage), stamped as /odom
+TF_STATIC = '/tf_static'    # map -> odom, base_link -> rotor_i (latched)
+VEHICLE_MARKER = '/vehicle_marker'      # body and rotors in base_link (MarkerArray, latched)
+FLOWN_PATH = '/flown_path'              # the track flown so far (nav_msgs/Path, latched)
+REFERENCE_MARKER = '/reference_marker'  # the controller's reference position (Marker)
 PLANNER_STATUS = '/planner/status'
 TRAJECTORY_STATUS = '/trajectory/status'
 SIM_STATUS = '/sim/status'

@@ -32,3 +32,14 @@ STREAM_LOSSLESS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+# tf2_ros's own profiles, so that every tf listener (RViz, Foxglove, tf2_echo) matches: /tf is a
+# reliable, volatile stream 100 deep (DynamicBroadcasterQoS), /tf_static reliable and
+# transient-local, 1 deep (StaticBroadcasterQoS), which is LATCHED.
+TF = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+TF_STATIC = LATCHED

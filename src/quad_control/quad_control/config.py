@@ -98,11 +98,14 @@ class ControllerNodeConfig:
     base_frame: str = documented('base_link', 'body frame, child frame of /reference')
     status_period_s: float = documented(
         1.0, '[s] sim time between periodic /control/status messages (changes are immediate)')
+    reference_marker_rate_hz: float = documented(
+        50.0, '[Hz of sim time] rate of /reference_marker, the reference position drawn for '
+              'viewers (decimated: lock-step pays a comparison per step); 0: none')
 
     def __post_init__(self):
         require(bool(self.map_frame) and bool(self.base_frame),
                 'map_frame and base_frame must not be empty')
-        require_non_negative(self, 'status_period_s')
+        require_non_negative(self, 'status_period_s', 'reference_marker_rate_hz')
 
 
 def load_controller_config(path, node_name: str = 'quad_control'

@@ -10,7 +10,9 @@ odometry message, at its stamp t (sim time):
 2. the control law; /cmd_rotor_speeds stamped t is published *first*, because in lock-step the
    simulator waits for exactly that stamp and steps while this node finishes;
 3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
-4. /control/status (LATCHED): WAITING at start-up, then on every state change, on every received
+4. /reference_marker (quad_common.scene), the reference position for viewers, decimated to
+   reference_marker_rate_hz of sim time;
+5. /control/status (LATCHED): WAITING at start-up, then on every state change, on every received
    or rejected trajectory, and every status_period_s of sim time, with the RMS and maximum of
    the position error over the current trajectory from its start to its end (before any
    trajectory: over the hover; while holding the end: the figures of the finished trajectory).
@@ -35,6 +37,7 @@ from quad_common.node_main import run_node
 from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_common.scene import ReferenceMarkerPublisher
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
 from quad_common.vehicle_description import VehicleCheck
@@ -83,6 +86,9 @@ class ControllerNode(Node):
         self._reference_pub = self.create_publisher(Odometry, names.REFERENCE, STREAM)
         self._error_pub = self.create_publisher(TrackingError, names.TRACKING_ERROR, STREAM)
         self._status_pub = self.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
+        self._reference_marker = ReferenceMarkerPublisher(
+            self, self.controller.params, self.config.reference_marker_rate_hz,
+            self.config.map_frame)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
         self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
@@ -184,6 +190,7 @@ class ControllerNode(Node):
         self._reference_pub.publish(self._reference_msg)
         fill_tracking_error(self._error_msg, output, stamp_ns)
         self._error_pub.publish(self._error_msg)
+        self._reference_marker.update(stamp_ns, reference.position)
         self._account(stamp_ns, output.saturated, self._error_msg.position_error_norm)
 
     # -- status ---------------------------------------------------------------------------------

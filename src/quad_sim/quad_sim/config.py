@@ -7,7 +7,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from quad_config.fields import ConfigError, documented, require, require_choice, require_positive
+from quad_config.fields import (ConfigError, documented, require, require_choice,
+                                require_non_negative, require_positive)
 from quad_model.rotations import quaternion_from_yaw
 from quad_model.state import VehicleState
 from quad_model.vehicle import VehicleParams, load_vehicle, vehicle_field
@@ -53,11 +54,24 @@ class SimNodeConfig:
     ground: bool = documented(True, 'the floor stops a descent')
     status_period_s: float = documented(
         1.0, '[s] wall period of /sim/status besides publishing on every change')
+    # What viewers draw (quad_common.scene): decimated, so that lock-step pays a comparison per
+    # period for them, and a publish only when one is due.
+    tf_rate_hz: float = documented(
+        100.0, '[Hz of sim time] rate of map -> base_link on /tf, each stamped as the /odom of '
+               'the same state; 0: no /tf')
+    flown_path_rate_hz: float = documented(
+        10.0, '[Hz of sim time] poses per second in /flown_path; 0: no track')
+    flown_path_publish_rate_hz: float = documented(
+        2.0, '[Hz of sim time] rate at which /flown_path is republished with its new poses')
+    flown_path_duration_s: float = documented(
+        300.0, '[s of sim time] /flown_path keeps the newest poses of this long')
 
     def __post_init__(self):
         require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
                          'real_time_factor',
-                         'command_timeout_s', 'status_period_s')
+                         'command_timeout_s', 'status_period_s', 'flown_path_publish_rate_hz',
+                         'flown_path_duration_s')
+        require_non_negative(self, 'tf_rate_hz', 'flown_path_rate_hz')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
         require(len(self.initial_position) in (0, 3),
                 f'initial_position must be empty or x, y, z, got {self.initial_position}')

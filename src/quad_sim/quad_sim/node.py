@@ -4,7 +4,8 @@ Publishes /odom (stamped with the sim time, STREAM QoS) once per control period,
 clock_rate_hz of sim time (the state it goes with is published in the same period), and
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
 /vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
-trajectory server check theirs against);
+trajectory server check theirs against), and what viewers draw of the vehicle (quad_common.scene:
+/tf decimated to tf_rate_hz, /tf_static, /vehicle_marker, /flown_path);
 subscribes /cmd_rotor_speeds; service ~/reset (std_srvs/Trigger) puts the vehicle back at its
 start without turning the clock back.
 
@@ -39,6 +40,7 @@ from quad_common import names
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_common.scene import VehicleScene
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
@@ -71,6 +73,10 @@ class SimulatorNode(Node):
         self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
         self._vehicle_pub = self.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
         self._vehicle_pub.publish(String(data=self.loop.simulator.params.description))
+        self._scene = VehicleScene(
+            self, self.loop.simulator.params, self.config.tf_rate_hz,
+            self.config.flown_path_rate_hz, self.config.flown_path_publish_rate_hz,
+            self.config.flown_path_duration_s)
         self._command_sub = self.create_subscription(
             RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -112,10 +118,12 @@ class SimulatorNode(Node):
             fill_clock(self._clock_msg, now_ns)
             self._clock_pub.publish(self._clock_msg)
             self._next_clock_ns = now_ns + self._clock_period_ns
-        fill_odometry(self._odom_msg, self.loop.simulator.rigid_body, now_ns)
+        state = self.loop.simulator.rigid_body
+        fill_odometry(self._odom_msg, state, now_ns)
         self._odom_pub.publish(self._odom_msg)
         self._awaiting_ns = now_ns
         self._published_at = time.monotonic()
+        self._scene.update(now_ns, state)  # after /odom: the controller is computing meanwhile
 
     def _advance(self, command) -> None:
         """One control period with `command` (None: hold the last), then publish the state."""
