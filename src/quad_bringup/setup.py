@@ -27,5 +27,6 @@ setup(
         'quad-record = quad_bringup.record:main',
         'quad-bag = quad_bringup.bag:main',
         'quad-topic = quad_bringup.topic:main',
+        'quad-foxglove = quad_bringup.foxglove_bridge:main',
     ]},
 )

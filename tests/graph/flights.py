@@ -16,7 +16,8 @@ QUAD_FLY = pathlib.Path(sys.prefix) / 'bin' / 'quad-fly'
 GRAPH_TOPICS = ('/goal_pose', '/planned_path', '/planner/grid_path', '/world_markers',
                 '/trajectory', '/trajectory_path', '/odom', '/cmd_rotor_speeds', '/reference',
                 '/tracking_error', '/clock', '/planner/status', '/trajectory/status',
-                '/sim/status', '/control/status')
+                '/sim/status', '/control/status', '/tf', '/tf_static', '/vehicle_marker',
+                '/flown_path', '/reference_marker')
 
 
 def start_quad_fly(*args) -> subprocess.Popen:

@@ -1,25 +1,55 @@
 """Whole graph in one process on a private Context and this run's domain: the default world is
-flown, and the report agrees with the recorded bag."""
+flown, the report agrees with the recorded bag, the bag holds what viewers draw (/tf equal to
+/odom), and a Foxglove protocol client watching the flight live receives and decodes /odom and
+/tf; the bag then replays into the same view."""
+import threading
+import time
+
 import numpy as np
 import pytest
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message
+from tf2_msgs.msg import TFMessage
+
+from quad_bringup import bagtypes
+from quad_bringup.bag import play
 
 from quad_bringup.flight import EXIT_OK, run_flight
+from quad_bringup.foxglove_view import FoxgloveView
 from quad_bringup.mission import build_mission, write_parameters
 from quad_bringup.report import StreamSamples, paired_tracking_errors
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
+from quad_model.vehicle import load_vehicle
+from tests.foxglove_client import FoxgloveClient, WatchInBackground, free_port
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 
+# What the live client waits for: every topic advertised, and this many of the streams.
+WATCHED_STREAMS, WATCHED_COUNT = ('/odom', '/tf'), 100
+
+
 @pytest.fixture(scope='module')
-def flight(tmp_path_factory):
-    """One recorded in-process flight of the default world, shared by the tests below."""
+def watched_flight(tmp_path_factory):
+    """One recorded in-process lock-step flight of the default world with the Foxglove view on,
+    watched by a protocol client from start-up; shared by the tests below."""
     out_dir = tmp_path_factory.mktemp('flight')
-    mission = build_mission(out_dir=out_dir, record=True, in_process=True)
+    port = free_port()
+    mission = build_mission(out_dir=out_dir, record=True, in_process=True, foxglove_port=port,
+                            lock_step=True)
+    watcher = WatchInBackground(f'ws://127.0.0.1:{port}', WATCHED_STREAMS, WATCHED_COUNT,
+                                expected_topics=GRAPH_TOPICS)
+    watcher.start()
     code = run_flight(mission, write_parameters(mission))
-    return code, report_of(out_dir), bag_messages(mission.bag_path)
+    watcher.join(timeout=30)
+    return code, report_of(out_dir), bag_messages(mission.bag_path), watcher, mission.bag_path
+
+
+@pytest.fixture(scope='module')
+def flight(watched_flight):
+    return watched_flight[:3]
 
 
 def test_default_world_reaches_the_goal(flight):
@@ -60,3 +90,117 @@ def test_bag_holds_every_topic_of_the_graph(flight):
     assert len(planned.poses) == report['num_waypoints']
     goal = messages['/goal_pose'][-1][1].pose.position
     assert [goal.x, goal.y, goal.z] == report['goal']
+
+
+def poses_by_stamp(messages) -> dict:
+    """Stamp [ns] -> (position, orientation) of recorded nav_msgs/Odometry messages."""
+    return {stamp_to_nanoseconds(m.header.stamp): (
+        (m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z),
+        (m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z,
+         m.pose.pose.orientation.w)) for _, m in messages}
+
+
+def transform_pose(transform):
+    t, q = transform.transform.translation, transform.transform.rotation
+    return (t.x, t.y, t.z), (q.x, q.y, q.z, q.w)
+
+
+def test_tf_equals_the_odometry_pose_at_the_same_stamps(flight):
+    _, report, messages = flight
+    odom = poses_by_stamp(messages['/odom'])
+    transforms = [m.transforms for _, m in messages['/tf']]
+    assert all(len(batch) == 1 for batch in transforms)
+    stamps = [stamp_to_nanoseconds(batch[0].header.stamp) for batch in transforms]
+    assert set(np.diff(stamps)) == {10_000_000}, '/tf at 100 Hz of sim time, none missing'
+    for (transform,), stamp in zip(transforms, stamps):
+        assert (transform.header.frame_id, transform.child_frame_id) == ('map', 'base_link')
+        assert transform_pose(transform) == odom[stamp]
+    static = {t.child_frame_id: t for t in messages['/tf_static'][-1][1].transforms}
+    assert set(static) == {'odom', 'rotor_1', 'rotor_2', 'rotor_3', 'rotor_4'}
+    hubs = [transform_pose(static[f'rotor_{i}'])[0] for i in range(1, 5)]
+    np.testing.assert_array_equal(hubs, load_vehicle(report['vehicle']).rotor_positions)
+
+
+def test_the_track_and_the_reference_marker_follow_the_flight(flight):
+    _, _, messages = flight
+    odom = poses_by_stamp(messages['/odom'])
+    track = messages['/flown_path'][-1][1].poses
+    assert len(track) > 10 * 14, 'the 14 s flight at 10 poses per second'
+    for pose in track:
+        assert (transform_pose_of(pose)) == odom[stamp_to_nanoseconds(pose.header.stamp)]
+    reference = poses_by_stamp(messages['/reference'])
+    markers = [m for _, m in messages['/reference_marker']]
+    assert len(markers) > 50 * 14
+    for marker in markers:
+        p = marker.pose.position
+        assert (p.x, p.y, p.z) == reference[stamp_to_nanoseconds(marker.header.stamp)][0]
+    vehicle = messages['/vehicle_marker'][-1][1].markers
+    assert {m.header.frame_id for m in vehicle} == {'base_link'}
+
+
+def transform_pose_of(pose):
+    p, q = pose.pose.position, pose.pose.orientation
+    return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+
+
+def test_a_foxglove_client_watches_the_flight_live(watched_flight):
+    _, _, messages, watcher, _ = watched_flight
+    client = watcher.client
+    assert client is not None and watcher.done(), (watcher.error, sorted(client.topics))
+    for topic in GRAPH_TOPICS:
+        channel = client.topics[topic]
+        assert (channel['encoding'], channel['schemaEncoding']) == ('cdr', 'ros2msg')
+        assert channel['schema'] == bagtypes.message_definition(channel['schemaName'])
+    recorded = {stamp_to_nanoseconds(m.header.stamp): m for _, m in messages['/odom']}
+    odom = client.messages['/odom']
+    for log_time, payload in odom:
+        msg = deserialize_message(payload, Odometry)
+        assert msg == recorded[stamp_to_nanoseconds(msg.header.stamp)]
+    stamps = [stamp_to_nanoseconds(deserialize_message(p, Odometry).header.stamp)
+              for _, p in odom]
+    assert min(np.diff(stamps)) >= 18_000_000, 'decimated to 50 Hz of sim time'
+    recorded_tf = {stamp_to_nanoseconds(m.transforms[0].header.stamp): m
+                   for _, m in messages['/tf']}
+    for _, payload in client.messages['/tf']:
+        msg = deserialize_message(payload, TFMessage)
+        assert msg == recorded_tf[stamp_to_nanoseconds(msg.transforms[0].header.stamp)]
+    # Times follow /clock: the server's times are recorded /clock values, and each message's
+    # time is the clock when it came (the clock runs at 100 Hz of sim time).
+    clock = {stamp_to_nanoseconds(m.clock) for _, m in messages['/clock']}
+    assert client.times and set(client.times) <= clock and client.times == sorted(client.times)
+    lags = [stamp - log_time for (log_time, _), stamp in zip(odom, stamps)]
+    assert 0 <= min(lags) and max(lags) <= 20_000_000, lags
+
+
+def test_the_bag_replays_into_the_same_view(watched_flight):
+    _, _, messages, _, bag_path = watched_flight
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    view = FoxgloveView(port=0)
+    topics = ['/odom', '/tf', '/tf_static', '/vehicle_marker', '/clock']
+    result = {}
+    player = threading.Thread(target=lambda: result.setdefault('count', play(
+        bag_path, rate=20.0, topics=topics, wait_s=0.0, context=context, view=view)))
+    player.start()
+    try:
+        client = FoxgloveClient(f'ws://127.0.0.1:{view.port}')
+        assert client.wait_for(lambda: set(topics) <= set(client.topics), 10.0)
+        client.subscribe(topics)
+        deadline = time.monotonic() + 60
+        while player.is_alive() and time.monotonic() < deadline:
+            client.poll(0.05)
+        client.poll(0.5)
+    finally:
+        view.close()
+        rclpy.try_shutdown(context=context)
+    assert result['count'] == sum(len(messages[t]) for t in topics)
+    static = deserialize_message(client.messages['/tf_static'][0][1], TFMessage)
+    assert static == messages['/tf_static'][-1][1]
+    recorded = {stamp_to_nanoseconds(m.transforms[0].header.stamp): m
+                for _, m in messages['/tf']}
+    replayed = [deserialize_message(p, TFMessage) for _, p in client.messages['/tf']]
+    assert len(replayed) >= 0.9 * len(recorded) / 2, 'the 100 Hz /tf at 50 Hz'
+    assert all(m == recorded[stamp_to_nanoseconds(m.transforms[0].header.stamp)]
+               for m in replayed)
+    assert client.times == sorted(client.times) and client.times[-1] >= max(recorded)

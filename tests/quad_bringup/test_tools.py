@@ -9,6 +9,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
 from rosbags.rosbag2 import StoragePlugin, Writer
 from std_msgs.msg import String
 
@@ -17,6 +18,7 @@ from quad_bringup.bag import BagError, format_summary, play, summarize
 from quad_bringup.graph import to_bag_qos
 from quad_bringup.topic import rate_statistics
 from quad_common.qos import LATCHED, STREAM
+from quad_common.stamps import stamp_to_nanoseconds
 from tests.ros_helpers import spin_until
 
 BIN = pathlib.Path(sys.prefix) / 'bin'
@@ -72,9 +74,11 @@ def test_play_republishes_with_timing_and_latching(ros_context, ros_executor, tm
     write_bag(tmp_path / 'bag')
     listener = rclpy.create_node('listener', context=ros_context)
     ros_executor.add_node(listener)
-    chatter = []
+    chatter, clock = [], []
     listener.create_subscription(String, '/tools_test/chatter',
                                  lambda m: chatter.append((time.monotonic(), m.data)), STREAM)
+    listener.create_subscription(Clock, '/clock',
+                                 lambda m: clock.append(stamp_to_nanoseconds(m.clock)), STREAM)
     result = {}
     player = threading.Thread(target=lambda: result.setdefault(
         'count', play(tmp_path / 'bag', rate=2.0, wait_s=1.0, context=ros_context)))
@@ -85,6 +89,12 @@ def test_play_republishes_with_timing_and_latching(ros_context, ros_executor, tm
     assert [data for _, data in chatter] == [f'chatter {i}' for i in range(10)]
     # At rate 2 the 0.45 s of recorded chatter take at least 0.225 s (sleeping is never early).
     assert chatter[-1][0] - chatter[0][0] >= 0.45 / 2 - 0.01
+    # /clock from the bag's timeline, from its first message to its last, at most one per
+    # 10 ms (100 Hz) of bag time and ticking while the player waits between messages.
+    spin_until(ros_executor, lambda: False, 0.2)
+    assert clock[0] == 1_000 and 450_000_000 <= clock[-1] <= 450_002_000
+    assert clock == sorted(clock) and len({c // 10_000_000 for c in clock}) == len(clock)
+    assert len(clock) > 30, 'the clock ticks between the 20 Hz messages too'
 
 
 def test_rate_statistics():

@@ -1,10 +1,13 @@
 """`quad-bag`: inspect and replay rosbag2 bags (what `ros2 bag info|play` do).
 
     quad-bag info BAG
-    quad-bag play BAG [--rate R] [--topics T ...] [--wait-s S]
+    quad-bag play BAG [--rate R] [--topics T ...] [--wait-s S] [--clock-hz HZ]
+                      [--foxglove [PORT]]
 
 `play` republishes the recorded bytes with the recorded timing (scaled by --rate) and the QoS the
-recorded publishers offered, so a recorded flight replays into RViz, Foxglove or the nodes.
+recorded publishers offered, and /clock from the bag's timeline, so a recorded flight replays
+into RViz or use_sim_time nodes; with --foxglove it also serves the same Foxglove view as
+quad-fly --foxglove and replays into it once the app is connected.
 """
 import dataclasses
 import pathlib
@@ -14,10 +17,18 @@ import time
 import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 
+from quad_bringup.foxglove_view import DEFAULT_PORT, FoxgloveView, FoxgloveViewError
 from quad_bringup.graph import publisher_qos
 from quad_bringup.messages import MessageTypeError, message_class
 from quad_common.cli import ArgumentParser, UsageError, bad_input
-from quad_common.stamps import NANOSECONDS_PER_SECOND
+from quad_common.decimation import Decimator
+from quad_common.names import CLOCK as CLOCK_TOPIC
+from quad_common.qos import STREAM as CLOCK_QOS
+from quad_common.stamps import NANOSECONDS_PER_SECOND, set_stamp
+
+DEFAULT_CLOCK_RATE_HZ = 100.0  # [Hz of bag time] the sim's own /clock rate (config/sim.yaml)
+VIEWER_POLL_S = 0.05           # [s] how often the player looks for a Foxglove client
+VIEWER_SETTLE_S = 1.0          # [s] from the first watched topic to the start of the replay
 
 
 class BagError(ValueError):
@@ -108,15 +119,24 @@ def format_summary(summary: BagSummary) -> str:
 
 
 def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None,
-         should_stop=lambda: False) -> int:
+         should_stop=lambda: False, clock_rate_hz: float = DEFAULT_CLOCK_RATE_HZ,
+         view=None) -> int:
     """Republish a bag; returns the number of messages published.
 
-    wait_s   wall time given to discovery before the first message, so that subscribers which
-             are already running match the new publishers (ros2 bag play --delay)
+    wait_s         wall time given to discovery before the first message, so that subscribers
+                   which are already running match the new publishers (ros2 bag play --delay)
+    clock_rate_hz  [Hz of bag time] /clock published from the bag's timeline (ros2 bag play
+                   --clock), in place of a recorded /clock; 0: none of its own, a recorded
+                   /clock is replayed as it is
+    view           a quad_bringup.foxglove_view.FoxgloveView to replay into as well: its time
+                   follows the same clock, and the replay starts once a client watches
     """
     import rclpy
+    from rosgraph_msgs.msg import Clock
     if not rate > 0:
         raise BagError(f'--rate must be > 0, got {rate}')
+    if not clock_rate_hz >= 0:
+        raise BagError(f'--clock-hz must be >= 0, got {clock_rate_hz}')
     reader = open_bag(path)
     try:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
@@ -127,6 +147,8 @@ def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None
         try:
             publishers = {}
             for connection in connections:
+                if connection.topic == CLOCK_TOPIC and clock_rate_hz > 0:
+                    continue  # the player's own /clock replaces it
                 try:
                     cls = message_class(connection.msgtype)
                 except MessageTypeError as error:
@@ -134,15 +156,76 @@ def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None
                 publishers[connection.id] = node.create_publisher(
                     cls, connection.topic,
                     publisher_qos(connection.ext.offered_qos_profiles))
+            clock = BagClock(node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+                             if clock_rate_hz > 0 else None, clock_rate_hz, view)
+            sinks = Sinks(publishers, clock, view, connections)
             time.sleep(wait_s)
-            return _replay(reader, connections, publishers, rate, should_stop)
+            if view is not None:
+                _wait_for_viewer(view, should_stop)
+            return _replay(reader, connections, sinks, rate, should_stop)
         finally:
             node.destroy_node()
     finally:
         reader.close()
 
 
-def _replay(reader, connections, publishers, rate, should_stop) -> int:
+class BagClock:
+    """/clock and the view's time from the bag's timeline, at most once per 1 / rate_hz."""
+
+    def __init__(self, publisher, rate_hz: float, view=None):
+        from rosgraph_msgs.msg import Clock
+        self._publisher, self._view = publisher, view
+        # Without /clock of its own the view still needs a time.
+        self._due = Decimator(rate_hz if rate_hz > 0 or view is None else DEFAULT_CLOCK_RATE_HZ)
+        self._msg = Clock()
+        self.period_s = self._due.period_ns * 1e-9
+
+    def advance(self, bag_time_ns: int) -> None:
+        if not self._due.due(bag_time_ns):
+            return
+        if self._publisher is not None:
+            set_stamp(self._msg.clock, bag_time_ns)
+            self._publisher.publish(self._msg)
+        if self._view is not None:
+            self._view.set_time(bag_time_ns)
+
+
+class Sinks:
+    """Where each recorded message goes: its ROS publisher, its Foxglove channel."""
+
+    def __init__(self, publishers: dict, clock: BagClock, view, connections):
+        from quad_bringup.foxglove_view import advertise_bag_topics
+        self.publishers, self.clock, self.view = publishers, clock, view
+        self.view_topics = advertise_bag_topics(view, connections) if view is not None else {}
+
+    def send(self, connection, stamp_ns: int, data) -> None:
+        self.clock.advance(stamp_ns)
+        publisher = self.publishers.get(connection.id)
+        if publisher is not None:
+            publisher.publish(data)
+        view_topic = self.view_topics.get(connection.id)
+        if view_topic is not None:
+            view_topic.forward(data, stamp_ns)
+
+    def idle(self, bag_time_ns: int) -> None:
+        """Between messages: the clock goes on, latched messages reach new viewers."""
+        self.clock.advance(bag_time_ns)
+        if self.view is not None:
+            self.view.take_events()
+
+
+def _wait_for_viewer(view, should_stop) -> None:
+    print(f'quad-bag: Foxglove view on {view.url}; the replay starts when a client watches a '
+          'topic (Ctrl-C to stop)', file=sys.stderr, flush=True)
+    while not should_stop() and not any(t.watched for t in view.topics.values()):
+        view.take_events()
+        time.sleep(VIEWER_POLL_S)
+    # The app subscribes to each panel's topics in turn: let them all come first.
+    time.sleep(VIEWER_SETTLE_S)
+    view.take_events()
+
+
+def _replay(reader, connections, sinks: Sinks, rate, should_stop) -> int:
     published = 0
     wall_start = time.monotonic()
     bag_start = None
@@ -150,10 +233,12 @@ def _replay(reader, connections, publishers, rate, should_stop) -> int:
         if should_stop():
             break
         bag_start = stamp if bag_start is None else bag_start
-        delay = wall_start + (stamp - bag_start) * 1e-9 / rate - time.monotonic()
-        if delay > 0:
-            time.sleep(delay)
-        publishers[connection.id].publish(data)
+        due = wall_start + (stamp - bag_start) * 1e-9 / rate
+        while (delay := due - time.monotonic()) > 0:
+            time.sleep(min(delay, sinks.clock.period_s / rate))
+            sinks.idle(bag_start + min(round((time.monotonic() - wall_start) * rate * 1e9),
+                                       stamp - bag_start))
+        sinks.send(connection, stamp, data)
         published += 1
     return published
 
@@ -169,13 +254,19 @@ def main(argv=None) -> int:
     player.add_argument('--topics', nargs='+', help='play only these topics')
     player.add_argument('--wait-s', type=float, default=1.0,
                         help='[s] discovery time before the first message')
+    player.add_argument('--clock-hz', type=float, default=DEFAULT_CLOCK_RATE_HZ,
+                        help='[Hz of bag time] rate of the /clock published from the bag '
+                        f'(default {DEFAULT_CLOCK_RATE_HZ:g}; 0: none, a recorded /clock as is)')
+    player.add_argument('--foxglove', type=int, nargs='?', const=DEFAULT_PORT, metavar='PORT',
+                        help='replay into a Foxglove view on ws://localhost:PORT as well '
+                        f'(default {DEFAULT_PORT}), starting when a client watches')
     try:
         args = parser.parse_args(sys.argv[1:] if argv is None else argv)
         if args.command == 'info':
             print(format_summary(summarize(args.bag)))
             return 0
         return _play_main(args)
-    except (UsageError, BagError) as error:
+    except (UsageError, BagError, FoxgloveViewError) as error:
         return bad_input('quad-bag', error)
 
 
@@ -187,11 +278,17 @@ def _play_main(args) -> int:
     configure_ros_environment()
     # Ctrl-C stops the replay between messages instead of tearing the context down mid-publish.
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    view = None
     try:
-        count = play(args.bag, args.rate, args.topics, args.wait_s)
+        if args.foxglove is not None:
+            view = FoxgloveView(args.foxglove, name='quadflight bag')
+        count = play(args.bag, args.rate, args.topics, args.wait_s,
+                     clock_rate_hz=args.clock_hz, view=view)
     except KeyboardInterrupt:
         count = None
     finally:
+        if view is not None:
+            view.close()
         rclpy.try_shutdown()
     if count is not None:
         print(f'quad-bag: published {count} messages', file=sys.stderr)

@@ -2,7 +2,8 @@
 
     quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z]
              [--goal X Y Z | --wait-for-goal] [--total-time T] [--out DIR] [--record]
-             [--in-process] [--realtime [FACTOR]] [--params FILE.yaml]
+             [--in-process] [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]]
+             [--params FILE.yaml]
 
 Exit code 0 only when the vehicle settled at the goal without a crash; 1 for a failed flight
 (the report says why), 2 for a mission that cannot start (bad world, goal, parameters), 130 when
@@ -15,6 +16,7 @@ import datetime
 import signal
 import sys
 
+from quad_bringup.foxglove_view import DEFAULT_PORT
 from quad_bringup.mission import MissionError, build_mission, write_parameters
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
@@ -53,7 +55,13 @@ def parse_arguments(argv):
     parser.add_argument('--in-process', action='store_true',
                         help='all nodes in this process on one executor')
     parser.add_argument('--realtime', type=float, nargs='?', const=1.0, metavar='FACTOR',
-                        help='pace the sim by the wall clock (default lock-step)')
+                        help='pace the sim by the wall clock (default lock-step, but real time '
+                        'with --foxglove or --wait-for-goal)')
+    parser.add_argument('--lock-step', action='store_true',
+                        help='lock-step even with --foxglove or --wait-for-goal')
+    parser.add_argument('--foxglove', type=int, nargs='?', const=DEFAULT_PORT, metavar='PORT',
+                        help='serve a live Foxglove view on ws://localhost:PORT (default '
+                        f'{DEFAULT_PORT}; layout: config/foxglove/quadflight.json)')
     parser.add_argument('--params', metavar='FILE.yaml',
                         help='ROS parameter file applied after config/<node>.yaml')
     return parser.parse_args(argv)
@@ -64,9 +72,14 @@ def main(argv=None) -> int:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
                                 args.record, args.in_process, args.realtime, args.params,
-                                args.wait_for_goal, args.vehicle)
+                                args.wait_for_goal, args.vehicle, args.foxglove,
+                                args.lock_step)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
+    if mission.foxglove_port is not None:
+        print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (open it in the '
+              'Foxglove app or app.foxglove.dev; layout config/foxglove/quadflight.json)',
+              flush=True)
     from quad_bringup.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -1,9 +1,12 @@
-"""Start the four nodes (and the recorder) of a mission: as separate processes, each its console
-script with --ros-args --params-file, or all in this process on the orchestrator's executor."""
+"""Start the four nodes (and the recorder and the Foxglove bridge) of a mission: as separate
+processes, each its console script with --ros-args --params-file, or all in this process on the
+orchestrator's executor."""
 from __future__ import annotations
 
 import pathlib
 
+from quad_bringup.foxglove_bridge import BRIDGE_NODE
+from quad_bringup.foxglove_bridge import ros_arguments as bridge_arguments
 from quad_bringup.mission import NODE_NAMES, Mission, parameter_files
 from quad_bringup.processes import NodeProcess, StopTimeouts, stop_all
 from quad_bringup.record import RECORDER_NODE
@@ -46,6 +49,11 @@ class ProcessGraph:
                     RECORDER_NODE, BRINGUP_PACKAGE, 'quad-record',
                     ['-o', mission.bag_path, '--use-sim-time'],
                     log_dir / f'{RECORDER_NODE}.log', env)
+            if mission.foxglove_port is not None:
+                self.nodes.append(NodeProcess(
+                    BRIDGE_NODE, BRINGUP_PACKAGE, 'quad-foxglove',
+                    ['--port', mission.foxglove_port, '--use-sim-time'],
+                    log_dir / f'{BRIDGE_NODE}.log', env))
         except FileNotFoundError as error:
             self.stop()
             raise GraphStartError(str(error)) from None
@@ -80,6 +88,8 @@ class InProcessGraph:
     def __init__(self, mission: Mission, generated: pathlib.Path, context):
         from rclpy.node import Node
 
+        from quad_bringup.foxglove_bridge import FoxgloveBridge
+        from quad_bringup.foxglove_view import FoxgloveViewError
         from quad_bringup.recorder import BagRecorder
         from quad_common.parameters import ParameterError
         from quad_config.fields import ConfigError
@@ -96,7 +106,11 @@ class InProcessGraph:
             for node_name in NODE_NAMES:
                 self.nodes.append(classes[node_name](
                     context=context, cli_args=ros_arguments(mission, node_name, generated)))
-        except (ConfigError, ParameterError) as error:
+            if mission.foxglove_port is not None:
+                node_name = BRIDGE_NODE
+                self.nodes.append(FoxgloveBridge(
+                    context=context, cli_args=bridge_arguments(mission.foxglove_port)))
+        except (ConfigError, ParameterError, FoxgloveViewError) as error:
             self.stop()
             raise GraphStartError(f'{node_name}: {error}') from None
         if mission.record:

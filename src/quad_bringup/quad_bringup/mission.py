@@ -68,6 +68,8 @@ class Mission:
     real_time_factor: typing.Optional[float] = None
     """None: lock-step; else sim seconds per wall second"""
     params_file: typing.Optional[pathlib.Path] = None
+    foxglove_port: typing.Optional[int] = None
+    """None: no live view; else the port of the Foxglove bridge (quad_bringup.foxglove_bridge)"""
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
 
@@ -80,7 +82,8 @@ class Mission:
         layout = 'in-process' if self.in_process else 'separate processes'
         timing = ('lock-step' if self.real_time_factor is None
                   else f'real-time x{self.real_time_factor:g}')
-        return f'{layout}, {timing}'
+        view = '' if self.foxglove_port is None else f', Foxglove on port {self.foxglove_port}'
+        return f'{layout}, {timing}{view}'
 
 
 def _point(name: str, value, world: World, source: str) -> np.ndarray:
@@ -117,10 +120,22 @@ def _out_dir(path: pathlib.Path, record: bool) -> pathlib.Path:
 
 def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
-                  params_file=None, wait_for_goal=False, vehicle=None) -> Mission:
-    """A checked Mission, or MissionError saying what is wrong."""
+                  params_file=None, wait_for_goal=False, vehicle=None, foxglove_port=None,
+                  lock_step=False) -> Mission:
+    """A checked Mission, or MissionError saying what is wrong.
+
+    A person watches a live view (foxglove_port) or picks the goal (wait_for_goal): then the sim
+    runs in real time unless `lock_step` or a real_time_factor says otherwise.
+    """
     if wait_for_goal and goal is not None:
         raise MissionError('give either --goal or --wait-for-goal, not both')
+    if lock_step and real_time_factor is not None:
+        raise MissionError('give either --lock-step or --realtime, not both')
+    if foxglove_port is not None and not 0 <= foxglove_port <= 65535:
+        raise MissionError(f'--foxglove port must be 0..65535, got {foxglove_port}')
+    if real_time_factor is None and not lock_step and (
+            wait_for_goal or foxglove_port is not None):
+        real_time_factor = 1.0
     try:
         world = load_world(world_file or DEFAULT_WORLD)
         vehicle_params = load_vehicle(vehicle or DEFAULT_VEHICLE)
@@ -153,7 +168,7 @@ def build_mission(world_file=None, start=None, goal=None, total_time_s=None, out
             'goal', goal if goal is not None else world.goal, world, source),
         total_time_s=total_time_s, out_dir=_out_dir(pathlib.Path(out_dir), record),
         record=record, in_process=in_process, real_time_factor=real_time_factor,
-        params_file=params_file)
+        params_file=params_file, foxglove_port=foxglove_port)
 
 
 def _vehicle_spec(spec: str) -> str:

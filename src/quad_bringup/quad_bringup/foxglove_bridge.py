@@ -1,0 +1,220 @@
+"""`quad-foxglove`: a live Foxglove view of the running graph, without C++ (quad-fly --foxglove
+starts it with the graph).
+
+    quad-foxglove [--port PORT] [--host HOST] [--stream-rate-hz HZ] [--use-sim-time]
+
+A foxglove-sdk WebSocket server (quad_bringup.foxglove_view) advertises every topic of the graph
+as it appears, with its ros2msg schema and CDR encoding, and forwards the raw bytes of each
+message. Latched topics are subscribed at once and forwarded whole. A stream is subscribed only
+while a client watches its channel, with one subscription whatever the number of clients, and its
+copy is decimated to stream_rate_hz of sim time: a lock-step graph pays nothing for a view nobody
+looks at, and one extra reader per watched stream otherwise. Message times and the server's time
+follow /clock (use_sim_time). Clients may publish (the 3-D panel's pose tool on /goal_pose picks
+the goal of quad-fly --wait-for-goal): their CDR bytes are republished as they are.
+Connect the Foxglove app or its browser version to ws://localhost:PORT (docs/visualisation.md).
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from quad_bringup import bagtypes
+from quad_bringup.foxglove_view import (DEFAULT_HOST, DEFAULT_PORT, DEFAULT_STREAM_RATE_HZ,
+                                        ClientAdvertisement, ClientMessage, FoxgloveView,
+                                        FoxgloveViewError)
+from quad_bringup.graph import subscription_qos, topic_types
+from quad_bringup.messages import MessageTypeError, message_class
+from quad_common import names
+from quad_common.cdr import CdrError, header_stamp_ns
+from quad_common.cli import ArgumentParser, UsageError, bad_input
+from quad_common.decimation import Decimator
+from quad_common.node_main import run_node
+from quad_common.parameters import declare_parameters
+from quad_config.fields import documented, require, require_positive
+
+BRIDGE_NODE = 'quad_foxglove'
+# What a client publishes goes out reliable and volatile, which reliable and best-effort
+# subscribers (the planner's /goal_pose) both match.
+CLIENT_PUBLISH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
+
+
+@dataclasses.dataclass(frozen=True)
+class FoxgloveBridgeConfig:
+    """Parameters of the quad_foxglove node."""
+
+    port: int = documented(DEFAULT_PORT, 'TCP port of the WebSocket server (0: any free port)')
+    host: str = documented(DEFAULT_HOST, "address to listen on ('0.0.0.0': every interface, "
+                           'for a browser on another machine)')
+    stream_rate_hz: float = documented(
+        DEFAULT_STREAM_RATE_HZ, '[Hz of sim time] each stream (volatile topic) reaches the view '
+        'at most once per 1 / rate: the first message of each period; latched topics whole')
+    discovery_period_s: float = documented(
+        0.1, '[s] wall time between looks for new topics, watched channels and client messages')
+    client_publish: bool = documented(
+        True, 'clients may publish on the graph (the 3-D panel\'s pose tool on /goal_pose)')
+
+    def __post_init__(self):
+        require(0 <= self.port <= 65535, f'port must be 0..65535, got {self.port}')
+        require_positive(self, 'stream_rate_hz', 'discovery_period_s')
+
+
+def _hidden(topic: str) -> bool:
+    return any(part.startswith('_') for part in topic.split('/'))
+
+
+class FoxgloveBridge(Node):
+    """quad_foxglove: see the module docstring."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(BRIDGE_NODE, **node_kwargs)
+        self.config = declare_parameters(self, FoxgloveBridgeConfig)
+        self.view = FoxgloveView(self.config.port, self.config.host, 'quadflight',
+                                 self.config.stream_rate_hz, self.config.client_publish)
+        self.subscriptions_by_topic = {}
+        self.skipped = {}
+        self._subscription_args = {}  # topic -> (message class, QoS)
+        self._client_publishers = {}  # (client id, client channel id) -> publisher
+        self._time_due = Decimator(self.config.stream_rate_hz)
+        self._timer = self.create_timer(self.config.discovery_period_s, self.update,
+                                        clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f'Foxglove view on {self.view.url}')
+        self.update()
+
+    def now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def update(self) -> None:
+        """Advertise new topics, follow what clients watch, republish what they send."""
+        self._discover()
+        self._follow_viewers()
+        self._serve_clients()
+
+    # -- graph to view ---------------------------------------------------------------------
+
+    def _discover(self) -> None:
+        for topic, type_name in topic_types(self).items():
+            if topic in self.view.topics or topic in self.skipped or _hidden(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if publishers:
+                self._advertise(topic, type_name, publishers)
+
+    def _advertise(self, topic: str, type_name: str, publishers) -> None:
+        try:
+            cls = message_class(type_name)
+            definition = bagtypes.message_definition(type_name)
+        except (MessageTypeError, KeyError) as error:
+            self.skipped[topic] = f'type {type_name} unknown here: {error}'
+            self.get_logger().warning(f'not forwarding {topic}: {self.skipped[topic]}')
+            return
+        qos = subscription_qos([info.qos_profile for info in publishers])
+        latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        self.view.advertise(topic, type_name, definition, latched)
+        self._subscription_args[topic] = (cls, qos)
+        if latched or topic == names.CLOCK:
+            self._subscribe(topic)
+
+    def _follow_viewers(self) -> None:
+        """Streams are subscribed while watched: one subscription however many clients."""
+        for topic, view_topic in self.view.topics.items():
+            if view_topic.latched or topic == names.CLOCK:
+                continue
+            subscribed = topic in self.subscriptions_by_topic
+            if view_topic.watched and not subscribed:
+                self._subscribe(topic)
+            elif subscribed and not view_topic.watched:
+                self.destroy_subscription(self.subscriptions_by_topic.pop(topic))
+
+    def _subscribe(self, topic: str) -> None:
+        cls, qos = self._subscription_args[topic]
+        view_topic = self.view.topics[topic]
+        callback = self._on_clock if topic == names.CLOCK else (
+            lambda data: view_topic.forward(data, self.now_ns()))
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, callback, qos, raw=True)
+
+    def _on_clock(self, data: bytes) -> None:
+        """The server's time is the graph's: the view's clock follows /clock."""
+        try:
+            time_ns = header_stamp_ns(data)  # rosgraph_msgs/Clock starts with its Time
+        except CdrError:
+            return
+        if self._time_due.due(time_ns):
+            self.view.set_time(time_ns)
+        self.view.topics[names.CLOCK].forward(data, time_ns)
+
+    # -- view to graph ---------------------------------------------------------------------
+
+    def _serve_clients(self) -> None:
+        for event in self.view.take_events():
+            if isinstance(event, ClientAdvertisement):
+                self._client_advertised(event)
+            elif isinstance(event, ClientMessage):
+                publisher = self._client_publishers.get((event.client_id, event.channel_id))
+                if publisher is not None:
+                    publisher.publish(event.data)
+            else:
+                publisher = self._client_publishers.pop(event[1], None)
+                if publisher is not None:
+                    self.destroy_publisher(publisher)
+
+    def _client_advertised(self, event: ClientAdvertisement) -> None:
+        if event.encoding != 'cdr':
+            self.get_logger().warning(f'a client offers {event.topic} in {event.encoding!r}; '
+                                      'only cdr is republished')
+            return
+        try:
+            cls = message_class(event.type_name)
+        except MessageTypeError as error:
+            self.get_logger().warning(f'a client offers {event.topic}: {error}')
+            return
+        self._client_publishers[(event.client_id, event.channel_id)] = self.create_publisher(
+            cls, event.topic, CLIENT_PUBLISH_QOS)
+        self.get_logger().info(f'a client publishes {event.topic} ({event.type_name})')
+
+    def close(self) -> None:
+        """Stop the server (quad_common.node_main and the orchestrator call this)."""
+        self._timer.cancel()
+        self.view.close()
+
+
+def parse_arguments(argv):
+    parser = ArgumentParser(prog='quad-foxglove', description=__doc__.splitlines()[0])
+    parser.add_argument('--port', type=int, default=DEFAULT_PORT,
+                        help=f'WebSocket port (default {DEFAULT_PORT}; 0: any free port)')
+    parser.add_argument('--host', default=DEFAULT_HOST,
+                        help=f'address to listen on (default {DEFAULT_HOST})')
+    parser.add_argument('--stream-rate-hz', type=float, default=DEFAULT_STREAM_RATE_HZ,
+                        help='[Hz of sim time] decimated rate of each stream (default '
+                             f'{DEFAULT_STREAM_RATE_HZ:g})')
+    parser.add_argument('--use-sim-time', action='store_true',
+                        help='message times from /clock (as quad-fly runs it)')
+    return parser.parse_args(argv)
+
+
+def ros_arguments(port: int, host: str = DEFAULT_HOST,
+                  stream_rate_hz: float = DEFAULT_STREAM_RATE_HZ, use_sim_time=True) -> list:
+    """The --ros-args that give the bridge node these options."""
+    return ['--ros-args', '-p', f'port:={port}', '-p', f'host:={host}',
+            '-p', f'stream_rate_hz:={float(stream_rate_hz)!r}',
+            '-p', f'use_sim_time:={str(bool(use_sim_time)).lower()}']
+
+
+def main(argv=None) -> int:
+    try:
+        args = parse_arguments(sys.argv[1:] if argv is None else argv)
+    except UsageError as error:
+        return bad_input('quad-foxglove', error)
+    return run_node(FoxgloveBridge, ['quad-foxglove', *ros_arguments(
+        args.port, args.host, args.stream_rate_hz, args.use_sim_time)],
+        startup_errors=(FoxgloveViewError,))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
