@@ -15,6 +15,7 @@ from quad_bringup import bagtypes
 from quad_bringup.bag import play
 
 from quad_bringup.flight import EXIT_OK, run_flight
+from quad_bringup.foxglove_layout import layout_topics, load_layout, plotted_fields
 from quad_bringup.foxglove_view import FoxgloveView
 from quad_bringup.mission import build_mission, write_parameters
 from quad_bringup.report import StreamSamples, paired_tracking_errors
@@ -204,3 +205,23 @@ def test_the_bag_replays_into_the_same_view(watched_flight):
     assert all(m == recorded[stamp_to_nanoseconds(m.transforms[0].header.stamp)]
                for m in replayed)
     assert client.times == sorted(client.times) and client.times[-1] >= max(recorded)
+
+
+def field_value(msg, path: str):
+    """The value at a Foxglove message path's field part, e.g. 'pose.pose.position.x' or
+    'rotor_speeds[2]'."""
+    for part in path.split('.'):
+        name, _, index = part.partition('[')
+        msg = getattr(msg, name)
+        if index:
+            msg = msg[int(index.rstrip(']'))]
+    return msg
+
+
+def test_the_layout_names_only_topics_and_fields_the_graph_publishes(flight):
+    _, _, messages = flight
+    layout = load_layout()
+    assert layout_topics(layout) <= set(messages), layout_topics(layout) - set(messages)
+    for panel, topic, field in plotted_fields(layout):
+        value = field_value(messages[topic][-1][1], field)
+        assert isinstance(value, (int, float)) and not isinstance(value, bool), (panel, field)

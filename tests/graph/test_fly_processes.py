@@ -64,6 +64,7 @@ def test_goal_from_quad_topic_is_flown(tmp_path):
     assert process.returncode == 0, ''.join(lines) + output
     report = report_of(tmp_path)
     assert report['goal'] == [4.0, 4.0, 2.0] and report['reached_goal']
+    assert report['mode'] == 'in-process, real-time x1', 'a person picks the goal: real time'
     assert report['final_distance_to_goal_m'] <= 0.05
 
 

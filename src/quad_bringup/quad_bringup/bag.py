@@ -17,6 +17,7 @@ import time
 import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 
+from quad_bringup.foxglove_layout import layout_path
 from quad_bringup.foxglove_view import DEFAULT_PORT, FoxgloveView, FoxgloveViewError
 from quad_bringup.graph import publisher_qos
 from quad_bringup.messages import MessageTypeError, message_class
@@ -215,8 +216,8 @@ class Sinks:
 
 
 def _wait_for_viewer(view, should_stop) -> None:
-    print(f'quad-bag: Foxglove view on {view.url}; the replay starts when a client watches a '
-          'topic (Ctrl-C to stop)', file=sys.stderr, flush=True)
+    print(f'quad-bag: Foxglove view on {view.url} (layout: {layout_path()}); the replay starts '
+          'when a client watches a topic (Ctrl-C to stop)', file=sys.stderr, flush=True)
     while not should_stop() and not any(t.watched for t in view.topics.values()):
         view.take_events()
         time.sleep(VIEWER_POLL_S)

@@ -16,6 +16,7 @@ import datetime
 import signal
 import sys
 
+from quad_bringup.foxglove_layout import layout_path
 from quad_bringup.foxglove_view import DEFAULT_PORT
 from quad_bringup.mission import MissionError, build_mission, write_parameters
 from quad_common.cli import ArgumentParser, UsageError, bad_input
@@ -77,9 +78,8 @@ def main(argv=None) -> int:
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
     if mission.foxglove_port is not None:
-        print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (open it in the '
-              'Foxglove app or app.foxglove.dev; layout config/foxglove/quadflight.json)',
-              flush=True)
+        print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (Foxglove app '
+              f'or browser: open a connection to it; layout: {layout_path()})', flush=True)
     from quad_bringup.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
