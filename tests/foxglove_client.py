@@ -19,6 +19,7 @@ from websockets.sync.client import connect
 
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 MESSAGE_DATA, TIME = 0x01, 0x02
+UNKNOWN_CHANNEL = 'Unknown channel ID: '
 
 
 def free_port() -> int:
@@ -49,6 +50,8 @@ class FoxgloveClient:
         self.messages = {}          # topic -> [(log time [ns], payload bytes)]
         self.times = []             # server times [ns]
         self.text_ops = []
+        self.statuses = []          # the server's status messages
+        self.refused = []           # channel ids a subscription to was refused as unknown
         self._next_subscription = 1
         self._next_client_channel = 1
 
@@ -81,6 +84,12 @@ class FoxgloveClient:
             elif message['op'] == 'unadvertise':
                 for channel_id in message['channelIds']:
                     self.channels.pop(channel_id, None)
+            elif message['op'] == 'status':
+                self.statuses.append(message)
+                # foxglove-sdk 0.30 can refuse a subscription sent within a millisecond of the
+                # channel's advertisement; the app subscribes later, a test client at once.
+                if message['message'].startswith(UNKNOWN_CHANNEL):
+                    self.refused.append(int(message['message'][len(UNKNOWN_CHANNEL):]))
             return
         if frame[0] == MESSAGE_DATA:
             subscription, log_time = struct.unpack_from('<IQ', frame, 1)
@@ -105,6 +114,17 @@ class FoxgloveClient:
             self.subscriptions[subscription] = self.topics[topic]['id']
             subscriptions.append({'id': subscription, 'channelId': self.topics[topic]['id']})
         self.socket.send(json.dumps({'op': 'subscribe', 'subscriptions': subscriptions}))
+
+    def subscribe_refused(self) -> None:
+        """Subscribe again to the channels whose subscription was refused as unknown."""
+        refused, self.refused = set(self.refused), []
+        for subscription, channel_id in list(self.subscriptions.items()):
+            if channel_id in refused:
+                del self.subscriptions[subscription]
+        topics = [self.channels[c]['topic'] for c in refused if c in self.channels]
+        if topics:
+            time.sleep(0.01)
+            self.subscribe(topics)
 
     def unsubscribe_all(self) -> None:
         self.socket.send(json.dumps({'op': 'unsubscribe',
@@ -150,6 +170,7 @@ class WatchInBackground(threading.Thread):
             subscribed = set()
             while not self.done() and time.monotonic() < deadline:
                 self.client.poll(0.05)
+                self.client.subscribe_refused()
                 new = set(self.client.topics) - subscribed
                 if new:
                     self.client.subscribe(sorted(new))

@@ -37,7 +37,7 @@ def spin_and_poll(executor, clients, predicate, timeout_s=20.0) -> bool:
 
 def bridge_subscriptions(node, topic) -> int:
     infos = node.get_subscriptions_info_by_topic(topic)
-    return sum(info.node_name == BRIDGE_NODE for info in infos)
+    return sum(info.node_name.startswith(BRIDGE_NODE) for info in infos)
 
 
 @pytest.fixture
@@ -81,7 +81,10 @@ def test_the_bridge_speaks_foxglove_to_every_client(graph, ros_executor):
     assert spin_and_poll(ros_executor, clients, lambda: all(
         c.messages.get(STATUS) for c in clients) and bridge_subscriptions(talker, ODOM) == 1
         and odom_pub.get_subscription_count() == 1)
-    assert [c.messages[STATUS][0][1] for c in clients] == [serialize_message(status)] * 2
+    # Compared decoded: CDR leaves its alignment padding unspecified (rmw's serializer does not
+    # zero it), so equal messages need not have equal bytes.
+    assert [deserialize_message(c.messages[STATUS][0][1], type(status)) for c in clients] == \
+        [status] * 2
 
     sent = []
     for step in range(100):  # 1 s of sim time: every odometry after the clock of its stamp
@@ -106,7 +109,7 @@ def test_the_bridge_speaks_foxglove_to_every_client(graph, ros_executor):
         decoded = [deserialize_message(payload, Odometry) for _, payload in received]
         assert [stamp_to_nanoseconds(m.header.stamp) for m in decoded] == \
             [log_time for log_time, _ in received] == list(range(0, 10 ** 9, 20_000_000))
-        assert [payload for _, payload in received] == [serialize_message(m) for m in sent[::2]]
+        assert decoded == sent[::2]
         assert client.times == sorted(client.times) and client.times[-1] == 98 * ODOM_PERIOD_NS
 
     goals = []
@@ -138,7 +141,7 @@ def test_a_late_client_gets_the_latched_messages(graph, ros_executor):
     assert spin_and_poll(ros_executor, [late], lambda: STATUS in late.topics)
     late.subscribe([STATUS])
     assert spin_and_poll(ros_executor, [late], lambda: late.messages.get(STATUS))
-    assert late.messages[STATUS][0][1] == serialize_message(status)
+    assert deserialize_message(late.messages[STATUS][0][1], type(status)) == status
     late.close()
 
 

@@ -178,3 +178,16 @@ def test_topic_errors_are_one_line_with_exit_code_2(args, words):
     assert len(result.stderr.strip().splitlines()) == 1 and 'Traceback' not in result.stderr
     for word in words:
         assert word in result.stderr
+
+
+def test_play_into_a_taken_foxglove_port_is_a_one_line_error(tmp_path):
+    import socket
+    write_bag(tmp_path / 'bag')
+    with socket.socket() as taken:
+        taken.bind(('127.0.0.1', 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        result = run_tool('quad-bag', 'play', str(tmp_path / 'bag'), '--foxglove', str(port))
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(f'quad-bag: cannot serve Foxglove on 127.0.0.1:{port}')
+    assert len(result.stderr.strip().splitlines()) == 1

@@ -8,8 +8,11 @@ as it appears, with its ros2msg schema and CDR encoding, and forwards the raw by
 message. Latched topics are subscribed at once and forwarded whole. A stream is subscribed only
 while a client watches its channel, with one subscription whatever the number of clients, and its
 copy is decimated to stream_rate_hz of sim time: a lock-step graph pays nothing for a view nobody
-looks at, and one extra reader per watched stream otherwise. Message times and the server's time
-follow /clock (use_sim_time). Clients may publish (the 3-D panel's pose tool on /goal_pose picks
+looks at, and one extra best-effort reader per watched stream otherwise. That reader is not on
+the executor: the bridge samples its newest message 2 x stream_rate_hz times per wall second, so
+the bridge's work does not grow with the control rate or a lock-step graph's speed (which then
+thins the copy below stream_rate_hz of sim time). Message times and the server's time follow
+/clock (use_sim_time). Clients may publish (the 3-D panel's pose tool on /goal_pose picks
 the goal of quad-fly --wait-for-goal): their CDR bytes are republished as they are.
 Connect the Foxglove app or its browser version to ws://localhost:PORT (docs/visualisation.md).
 """
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import time
 
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
@@ -42,6 +46,14 @@ BRIDGE_NODE = 'quad_foxglove'
 # subscribers (the planner's /goal_pose) both match.
 CLIENT_PUBLISH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
+# A watched stream is read best effort, newest only: the publishers (the lock-step loop) then
+# neither keep its messages for the bridge nor wait for its acknowledgements, and the middleware
+# keeps just the newest sample until the bridge samples it.
+STREAM_VIEW_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.VOLATILE)
+# Streams are sampled this many times per 1 / stream_rate_hz of wall time: enough for
+# stream_rate_hz of sim time in real time (a sample lands in every period of the grid).
+SAMPLES_PER_STREAM_PERIOD = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,6 +76,10 @@ class FoxgloveBridgeConfig:
         require_positive(self, 'stream_rate_hz', 'discovery_period_s')
 
 
+def _never_called(data) -> None:
+    """The callback of a reader that no executor spins (sample_streams takes its messages)."""
+
+
 def _hidden(topic: str) -> bool:
     return any(part.startswith('_') for part in topic.split('/'))
 
@@ -81,13 +97,26 @@ class FoxgloveBridge(Node):
         self._subscription_args = {}  # topic -> (message class, QoS)
         self._client_publishers = {}  # (client id, client channel id) -> publisher
         self._time_due = Decimator(self.config.stream_rate_hz)
+        self._sim_time = self.get_parameter('use_sim_time').value
+        self._clock_ns = 0  # the newest /clock [ns]
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self.config.discovery_period_s, self.update,
-                                        clock=RosClock(clock_type=ClockType.STEADY_TIME))
+                                        clock=steady)
+        # The streams' readers live on a node no executor spins: sample_streams() takes from
+        # them, so no message of a 500 Hz stream costs the bridge a callback.
+        self._stream_node = Node(f'{BRIDGE_NODE}_streams', context=self.context,
+                                 start_parameter_services=False)
+        self._sampler = self.create_timer(
+            1.0 / (SAMPLES_PER_STREAM_PERIOD * self.config.stream_rate_hz), self.sample_streams,
+            clock=steady)
         self.get_logger().info(f'Foxglove view on {self.view.url}')
         self.update()
 
     def now_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
+        """[ns] the graph's time: the newest /clock under use_sim_time, else the wall clock
+        (read from the bridge's own /clock subscription, cheaper per message than the node's
+        clock, which matters at the control rate)."""
+        return self._clock_ns if self._sim_time else time.time_ns()
 
     def update(self) -> None:
         """Advertise new topics, follow what clients watch, republish what they send."""
@@ -116,7 +145,7 @@ class FoxgloveBridge(Node):
         qos = subscription_qos([info.qos_profile for info in publishers])
         latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         self.view.advertise(topic, type_name, definition, latched)
-        self._subscription_args[topic] = (cls, qos)
+        self._subscription_args[topic] = (cls, qos if latched else STREAM_VIEW_QOS)
         if latched or topic == names.CLOCK:
             self._subscribe(topic)
 
@@ -129,15 +158,37 @@ class FoxgloveBridge(Node):
             if view_topic.watched and not subscribed:
                 self._subscribe(topic)
             elif subscribed and not view_topic.watched:
-                self.destroy_subscription(self.subscriptions_by_topic.pop(topic))
+                self._unsubscribe(topic)
 
     def _subscribe(self, topic: str) -> None:
         cls, qos = self._subscription_args[topic]
         view_topic = self.view.topics[topic]
-        callback = self._on_clock if topic == names.CLOCK else (
-            lambda data: view_topic.forward(data, self.now_ns()))
-        self.subscriptions_by_topic[topic] = self.create_subscription(
-            cls, topic, callback, qos, raw=True)
+        if view_topic.latched or topic == names.CLOCK:
+            callback = self._on_clock if topic == names.CLOCK else (
+                lambda data: view_topic.forward(data, self.now_ns()))
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                cls, topic, callback, qos, raw=True)
+        else:
+            self.subscriptions_by_topic[topic] = self._stream_node.create_subscription(
+                cls, topic, _never_called, qos, raw=True)
+
+    def _unsubscribe(self, topic: str) -> None:
+        subscription = self.subscriptions_by_topic.pop(topic)
+        owner = self if self.view.topics[topic].latched or topic == names.CLOCK else \
+            self._stream_node
+        owner.destroy_subscription(subscription)
+
+    def sample_streams(self) -> None:
+        """Forward the newest message of each watched stream (if its period is due)."""
+        now_ns = self.now_ns()
+        for topic, subscription in list(self.subscriptions_by_topic.items()):
+            view_topic = self.view.topics[topic]
+            if view_topic.latched or topic == names.CLOCK:
+                continue
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type, True)
+            if taken is not None:
+                view_topic.forward(taken[0], now_ns)
 
     def _on_clock(self, data: bytes) -> None:
         """The server's time is the graph's: the view's clock follows /clock."""
@@ -145,6 +196,7 @@ class FoxgloveBridge(Node):
             time_ns = header_stamp_ns(data)  # rosgraph_msgs/Clock starts with its Time
         except CdrError:
             return
+        self._clock_ns = time_ns
         if self._time_due.due(time_ns):
             self.view.set_time(time_ns)
         self.view.topics[names.CLOCK].forward(data, time_ns)
@@ -181,7 +233,9 @@ class FoxgloveBridge(Node):
     def close(self) -> None:
         """Stop the server (quad_common.node_main and the orchestrator call this)."""
         self._timer.cancel()
+        self._sampler.cancel()
         self.view.close()
+        self._stream_node.destroy_node()
 
 
 def parse_arguments(argv):

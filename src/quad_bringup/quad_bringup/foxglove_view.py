@@ -21,6 +21,7 @@ import foxglove
 from foxglove import Channel, Context, Schema
 from foxglove.websocket import Capability
 
+from quad_common.cdr import CdrError, header_stamp_ns
 from quad_common.decimation import Decimator
 
 SCHEMA_ENCODING = 'ros2msg'
@@ -43,10 +44,19 @@ class ViewTopic:
     channel: Channel
     latched: bool
     decimator: typing.Optional[Decimator]
+    stamped: bool = False
+    """the message starts with a std_msgs/Header: decimated on its stamp, else on its time"""
     last: typing.Optional[bytes] = None
     last_time_ns: int = 0
     offered: int = 0      # messages given to forward()
     forwarded: int = 0    # of them sent (not decimated away)
+
+    @staticmethod
+    def _stamp_ns(data) -> int:
+        try:
+            return header_stamp_ns(data)
+        except CdrError:
+            return 0
 
     @property
     def watched(self) -> bool:
@@ -58,7 +68,7 @@ class ViewTopic:
         self.offered += 1
         if self.latched:
             self.last, self.last_time_ns = bytes(data), time_ns
-        elif not self.decimator.due(time_ns):
+        elif not self.decimator.due(self._stamp_ns(data) if self.stamped else time_ns):
             return False
         self.channel.log(bytes(data), log_time=time_ns)
         self.forwarded += 1
@@ -106,6 +116,16 @@ class _Listener:
         self._events.append(ClientMessage(client.id, client_channel_id, bytes(data)))
 
 
+def _starts_with_header(definition: str) -> bool:
+    """Whether the first field of a ros2msg definition (constants take no bytes) is a
+    std_msgs/Header."""
+    for line in definition.splitlines():
+        words = line.split('#', 1)[0].split()
+        if len(words) >= 2 and '=' not in words[1] and not words[1].startswith('='):
+            return words[0] in ('std_msgs/Header', 'Header', 'std_msgs/msg/Header')
+    return False
+
+
 class FoxgloveView:
     """A running foxglove WebSocket server on `host`:`port` (0: any free port) and its topics."""
 
@@ -137,12 +157,14 @@ class FoxgloveView:
     def advertise(self, topic: str, type_name: str, definition: str,
                   latched: bool) -> ViewTopic:
         """A channel for `topic` of ROS type `type_name` ('pkg/msg/Type') with its ros2msg
-        `definition`; latched topics are never decimated."""
+        `definition`; latched topics are never decimated, streams whose definition starts with
+        a std_msgs/Header are decimated on its stamp (their own sim time)."""
         schema = Schema(name=type_name, encoding=SCHEMA_ENCODING, data=definition.encode())
         channel = Channel(topic, schema=schema, message_encoding=MESSAGE_ENCODING,
                           context=self._context)
         view_topic = ViewTopic(topic, type_name, channel, latched,
-                               None if latched else Decimator(self.stream_rate_hz))
+                               None if latched else Decimator(self.stream_rate_hz),
+                               _starts_with_header(definition))
         self.topics[topic] = view_topic
         return view_topic
 
