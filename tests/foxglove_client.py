@@ -52,6 +52,7 @@ class FoxgloveClient:
         self.text_ops = []
         self.statuses = []          # the server's status messages
         self.refused = []           # channel ids a subscription to was refused as unknown
+        self.stray = 0              # messages of subscriptions this client no longer has
         self._next_subscription = 1
         self._next_client_channel = 1
 
@@ -93,8 +94,12 @@ class FoxgloveClient:
             return
         if frame[0] == MESSAGE_DATA:
             subscription, log_time = struct.unpack_from('<IQ', frame, 1)
-            channel = self.channels[self.subscriptions[subscription]]
-            self.messages.setdefault(channel['topic'], []).append((log_time, bytes(frame[13:])))
+            channel_id = self.subscriptions.get(subscription)
+            if channel_id is None or channel_id not in self.channels:
+                self.stray += 1  # a subscription dropped meanwhile (subscribe_refused)
+                return
+            topic = self.channels[channel_id]['topic']
+            self.messages.setdefault(topic, []).append((log_time, bytes(frame[13:])))
         elif frame[0] == TIME:
             self.times.append(struct.unpack_from('<Q', frame, 1)[0])
 

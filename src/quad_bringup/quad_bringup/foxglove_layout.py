@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pathlib
 
+from quad_common import names
 from quad_config.files import read_json
 from quad_config.paths import config_file
 
@@ -39,10 +40,12 @@ def plotted_fields(layout: dict) -> list:
 
 
 def layout_topics(layout: dict) -> set:
-    """Every topic a panel of the layout shows or publishes."""
+    """Every topic a panel of the layout shows or publishes (a 3-D panel always reads the
+    transforms, /tf and /tf_static)."""
     topics = {topic for _, topic, _ in plotted_fields(layout)}
     for panel, config in layout['configById'].items():
         if panel.startswith('3D!'):
+            topics |= {names.TF, names.TF_STATIC}
             topics |= {t for t, settings in config['topics'].items() if settings.get('visible')}
             if 'publish' in config:
                 topics.add(config['publish']['poseTopic'])
