@@ -110,7 +110,9 @@ def test_the_bridge_speaks_foxglove_to_every_client(graph, ros_executor):
         assert [stamp_to_nanoseconds(m.header.stamp) for m in decoded] == \
             [log_time for log_time, _ in received] == list(range(0, 10 ** 9, 20_000_000))
         assert decoded == sent[::2]
-        assert client.times == sorted(client.times) and client.times[-1] == 98 * ODOM_PERIOD_NS
+        # The server's time: the bridge's clock when it sampled, at most one per 20 ms.
+        assert client.times == sorted(client.times) and client.times[-1] >= 98 * ODOM_PERIOD_NS
+        assert set(client.times) <= set(range(0, 10 ** 9, ODOM_PERIOD_NS))
 
     goals = []
     talker.create_subscription(PoseStamped, GOAL, goals.append, STREAM)

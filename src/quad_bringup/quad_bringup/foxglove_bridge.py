@@ -12,15 +12,15 @@ looks at, and one extra best-effort reader per watched stream otherwise. That re
 the executor: the bridge samples its newest message 2 x stream_rate_hz times per wall second, so
 the bridge's work does not grow with the control rate or a lock-step graph's speed (which then
 thins the copy below stream_rate_hz of sim time). Message times and the server's time follow
-/clock (use_sim_time). Clients may publish (the 3-D panel's pose tool on /goal_pose picks
-the goal of quad-fly --wait-for-goal): their CDR bytes are republished as they are.
+/clock (use_sim_time: the node's clock, read when the streams are sampled; /clock itself is a
+stream like the others). Clients may publish (the 3-D panel's pose tool on /goal_pose picks the
+goal of quad-fly --wait-for-goal): their CDR bytes are republished as they are.
 Connect the Foxglove app or its browser version to ws://localhost:PORT (docs/visualisation.md).
 """
 from __future__ import annotations
 
 import dataclasses
 import sys
-import time
 
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
@@ -33,8 +33,6 @@ from quad_bringup.foxglove_view import (DEFAULT_HOST, DEFAULT_PORT, DEFAULT_STRE
                                         FoxgloveViewError)
 from quad_bringup.graph import subscription_qos, topic_types
 from quad_bringup.messages import MessageTypeError, message_class
-from quad_common import names
-from quad_common.cdr import CdrError, header_stamp_ns
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.decimation import Decimator
 from quad_common.node_main import run_node
@@ -97,8 +95,6 @@ class FoxgloveBridge(Node):
         self._subscription_args = {}  # topic -> (message class, QoS)
         self._client_publishers = {}  # (client id, client channel id) -> publisher
         self._time_due = Decimator(self.config.stream_rate_hz)
-        self._sim_time = self.get_parameter('use_sim_time').value
-        self._clock_ns = 0  # the newest /clock [ns]
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self.config.discovery_period_s, self.update,
                                         clock=steady)
@@ -113,10 +109,8 @@ class FoxgloveBridge(Node):
         self.update()
 
     def now_ns(self) -> int:
-        """[ns] the graph's time: the newest /clock under use_sim_time, else the wall clock
-        (read from the bridge's own /clock subscription, cheaper per message than the node's
-        clock, which matters at the control rate)."""
-        return self._clock_ns if self._sim_time else time.time_ns()
+        """[ns] the graph's time: the newest /clock under use_sim_time, else the wall clock."""
+        return self.get_clock().now().nanoseconds
 
     def update(self) -> None:
         """Advertise new topics, follow what clients watch, republish what they send."""
@@ -146,13 +140,13 @@ class FoxgloveBridge(Node):
         latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         self.view.advertise(topic, type_name, definition, latched)
         self._subscription_args[topic] = (cls, qos if latched else STREAM_VIEW_QOS)
-        if latched or topic == names.CLOCK:
+        if latched:
             self._subscribe(topic)
 
     def _follow_viewers(self) -> None:
         """Streams are subscribed while watched: one subscription however many clients."""
         for topic, view_topic in self.view.topics.items():
-            if view_topic.latched or topic == names.CLOCK:
+            if view_topic.latched:
                 continue
             subscribed = topic in self.subscriptions_by_topic
             if view_topic.watched and not subscribed:
@@ -163,43 +157,32 @@ class FoxgloveBridge(Node):
     def _subscribe(self, topic: str) -> None:
         cls, qos = self._subscription_args[topic]
         view_topic = self.view.topics[topic]
-        if view_topic.latched or topic == names.CLOCK:
-            callback = self._on_clock if topic == names.CLOCK else (
-                lambda data: view_topic.forward(data, self.now_ns()))
+        if view_topic.latched:
             self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, callback, qos, raw=True)
+                cls, topic, lambda data: view_topic.forward(data, self.now_ns()), qos, raw=True)
         else:
             self.subscriptions_by_topic[topic] = self._stream_node.create_subscription(
                 cls, topic, _never_called, qos, raw=True)
 
     def _unsubscribe(self, topic: str) -> None:
         subscription = self.subscriptions_by_topic.pop(topic)
-        owner = self if self.view.topics[topic].latched or topic == names.CLOCK else \
-            self._stream_node
+        owner = self if self.view.topics[topic].latched else self._stream_node
         owner.destroy_subscription(subscription)
 
     def sample_streams(self) -> None:
-        """Forward the newest message of each watched stream (if its period is due)."""
+        """The view's time, and the newest message of each watched stream (if its period is
+        due)."""
         now_ns = self.now_ns()
+        if self._time_due.due(now_ns):
+            self.view.set_time(now_ns)
         for topic, subscription in list(self.subscriptions_by_topic.items()):
             view_topic = self.view.topics[topic]
-            if view_topic.latched or topic == names.CLOCK:
+            if view_topic.latched:
                 continue
             with subscription.handle:
                 taken = subscription.handle.take_message(subscription.msg_type, True)
             if taken is not None:
                 view_topic.forward(taken[0], now_ns)
-
-    def _on_clock(self, data: bytes) -> None:
-        """The server's time is the graph's: the view's clock follows /clock."""
-        try:
-            time_ns = header_stamp_ns(data)  # rosgraph_msgs/Clock starts with its Time
-        except CdrError:
-            return
-        self._clock_ns = time_ns
-        if self._time_due.due(time_ns):
-            self.view.set_time(time_ns)
-        self.view.topics[names.CLOCK].forward(data, time_ns)
 
     # -- view to graph ---------------------------------------------------------------------
 
