@@ -36,3 +36,7 @@ quad_sim:
     velocity_noise_density: 0.0          # [m/s/sqrt(Hz)]
     angular_velocity_noise_density: 0.0  # [rad/s/sqrt(Hz)]
     latency_periods: 0                   # [control periods]
+    tf_rate_hz: 100.0          # [Hz of sim time] map -> base_link on /tf; 0 = none
+    flown_path_rate_hz: 10.0   # [Hz of sim time] poses per second of /flown_path; 0 = none
+    flown_path_publish_rate_hz: 2.0  # [Hz of sim time] /flown_path republished
+    flown_path_duration_s: 300.0     # [s of sim time] the newest poses kept in /flown_path

@@ -18,12 +18,15 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 SRC = REPOSITORY / 'src'
 SCRIPTS = tomllib.loads((REPOSITORY / 'pyproject.toml').read_text())['project']['scripts']
 CONFIG_PACKAGE = 'quadflight_config'
+INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs')  # CMake packages built by tools/build_msgs.sh
 # The manifest key of each third-party module the code imports (rosdep's python3-* keys; osqp,
-# numba's llvmlite and rosbags come from pip where the distribution lacks them: README).
+# numba's llvmlite, rosbags and foxglove-sdk (module foxglove) come from pip where the
+# distribution lacks them: README).
 THIRD_PARTY_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mpl_toolkits': 'python3-matplotlib',
     'numba': 'python3-numba', 'osqp': 'python3-osqp', 'rosbags': 'python3-rosbags',
+    'foxglove': 'python3-foxglove-sdk',
 }
 # Run-time dependencies that are not imports: quad_config finds the shipped configuration, the
 # quadflight_config package (config/), through the ament index.
@@ -46,14 +49,14 @@ def test_console_script_is_installed_and_imports(script):
     assert (pathlib.Path(sys.prefix) / 'bin' / script).exists(), f'{script} not in the venv'
 
 
-@pytest.mark.parametrize('package', PYTHON_PACKAGES + ['quad_msgs'])
+@pytest.mark.parametrize('package', PYTHON_PACKAGES + list(INTERFACE_PACKAGES))
 def test_package_manifest_names_the_package(package):
     root = manifest(package)
     assert root.get('format') == '3'
     assert root.findtext('name') == package
     assert root.findtext('description').strip()
     build_type = root.find('export/build_type').text
-    assert build_type == ('ament_cmake' if package == 'quad_msgs' else 'ament_python')
+    assert build_type == ('ament_cmake' if package in INTERFACE_PACKAGES else 'ament_python')
     if build_type == 'ament_python':
         assert (SRC / package / 'resource' / package).exists()
         assert (SRC / package / package / '__init__.py').exists()

@@ -62,7 +62,8 @@ def quad_topic_pub(values: str) -> subprocess.CompletedProcess:
 def test_goals_from_quad_topic_are_flown_until_ctrl_c(tmp_path, mode):
     # Separate processes with a recorder: /goal_pose has two subscribers besides the planner's
     # ... and --once must still reach the planner.
-    process = start_quad_fly(*mode, '--wait-for-goal', '--out', tmp_path)
+    # Lock-step to keep the test short (--wait-for-goal alone runs in real time).
+    process = start_quad_fly(*mode, '--wait-for-goal', '--lock-step', '--out', tmp_path)
     lines = []
     read_until(process, 'flying the goals published on /goal_pose', lines)
     for number, (x, y, z) in enumerate(((4.0, 4.0, 2.0), (4.5, 1.5, 1.0)), start=1):

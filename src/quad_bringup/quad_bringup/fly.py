@@ -2,7 +2,7 @@
 
     quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z] [--goal X Y Z ...]
              [--wait-for-goal] [--total-time T] [--out DIR] [--record] [--in-process]
-             [--realtime [FACTOR]] [--params FILE.yaml]
+             [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
              [--odom-latency PERIODS]
 
@@ -22,6 +22,8 @@ import datetime
 import signal
 import sys
 
+from quad_bringup.foxglove_layout import layout_path
+from quad_bringup.foxglove_view import DEFAULT_PORT
 from quad_bringup.mission import MissionError, build_mission, write_parameters
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
@@ -62,7 +64,13 @@ def parse_arguments(argv):
     parser.add_argument('--in-process', action='store_true',
                         help='all nodes in this process on one executor')
     parser.add_argument('--realtime', type=float, nargs='?', const=1.0, metavar='FACTOR',
-                        help='pace the sim by the wall clock (default lock-step)')
+                        help='pace the sim by the wall clock (default lock-step, but real time '
+                        'with --foxglove or --wait-for-goal)')
+    parser.add_argument('--lock-step', action='store_true',
+                        help='lock-step even with --foxglove or --wait-for-goal')
+    parser.add_argument('--foxglove', type=int, nargs='?', const=DEFAULT_PORT, metavar='PORT',
+                        help='serve a live Foxglove view on ws://localhost:PORT (default '
+                        f'{DEFAULT_PORT}; layout: config/foxglove/quadflight.json)')
     parser.add_argument('--params', metavar='FILE.yaml',
                         help='ROS parameter file applied after config/<node>.yaml')
     parser.add_argument('--wind-speed', type=float, nargs=3, metavar=('VX', 'VY', 'VZ'),
@@ -85,9 +93,13 @@ def main(argv=None) -> int:
         mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
                                 args.record, args.in_process, args.realtime, args.params,
                                 args.wait_for_goal, args.vehicle, args.wind_speed,
-                                args.turbulence, args.seed, args.odom_noise, args.odom_latency)
+                                args.turbulence, args.seed, args.odom_noise, args.odom_latency,
+                                args.foxglove, args.lock_step)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
+    if mission.foxglove_port is not None:
+        print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (Foxglove app '
+              f'or browser: open a connection to it; layout: {layout_path()})', flush=True)
     from quad_bringup.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

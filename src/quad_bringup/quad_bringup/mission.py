@@ -74,6 +74,8 @@ class Mission:
     events: typing.Tuple[WorldEvent, ...] = ()
     """the world file's scripted events, timed from the first goal (from the start of the
     flight when the mission has no goal of its own)"""
+    foxglove_port: typing.Optional[int] = None
+    """None: no live view; else the port of the Foxglove bridge (quad_bringup.foxglove_bridge)"""
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
     environment: dict = dataclasses.field(default_factory=dict)
@@ -89,7 +91,8 @@ class Mission:
         layout = 'in-process' if self.in_process else 'separate processes'
         timing = ('lock-step' if self.real_time_factor is None
                   else f'real-time x{self.real_time_factor:g}')
-        return f'{layout}, {timing}'
+        view = '' if self.foxglove_port is None else f', Foxglove on port {self.foxglove_port}'
+        return f'{layout}, {timing}{view}'
 
 
 def _point(name: str, value, world: World, source: str) -> np.ndarray:
@@ -164,9 +167,21 @@ def _goals(goals, wait_for_goal: bool, scene: Scene, source: str) -> tuple:
 def build_mission(world_file=None, start=None, goals=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
                   params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
-                  turbulence=None, seed=None, odom_noise=None, odom_latency=None) -> Mission:
+                  turbulence=None, seed=None, odom_noise=None, odom_latency=None,
+                  foxglove_port=None, lock_step=False) -> Mission:
     """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
-    (None: the world file's)."""
+    (None: the world file's).
+
+    A person watches a live view (foxglove_port) or picks the goals (wait_for_goal): then the
+    sim runs in real time unless `lock_step` or a real_time_factor says otherwise.
+    """
+    if lock_step and real_time_factor is not None:
+        raise MissionError('give either --lock-step or --realtime, not both')
+    if foxglove_port is not None and not 0 <= foxglove_port <= 65535:
+        raise MissionError(f'--foxglove port must be 0..65535, got {foxglove_port}')
+    if real_time_factor is None and not lock_step and (
+            wait_for_goal or foxglove_port is not None):
+        real_time_factor = 1.0
     try:
         scene = load_scene(world_file or DEFAULT_WORLD)
         vehicle_params = load_vehicle(vehicle or DEFAULT_VEHICLE)
@@ -194,7 +209,7 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
         goals=_goals(goals, wait_for_goal, scene, source), total_time_s=total_time_s,
         out_dir=_out_dir(pathlib.Path(out_dir), record), record=record, in_process=in_process,
         real_time_factor=real_time_factor, params_file=params_file,
-        wait_for_goal=wait_for_goal, events=scene.events,
+        wait_for_goal=wait_for_goal, events=scene.events, foxglove_port=foxglove_port,
         environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency))
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from quad_config.fields import (ConfigError, documented, from_mapping, require, require_choice,
-                                require_positive)
+                                require_non_negative, require_positive)
 from quad_config.files import read_ros_parameters
 from quad_model.rotations import quaternion_from_yaw
 from quad_model.state import VehicleState
@@ -64,10 +64,23 @@ class SimNodeConfig:
     wind_rate_hz: float = documented(
         50.0, '[Hz of sim time] rate of /sim/wind (decimated from the control rate)')
 
+    # What viewers draw (quad_common.scene): decimated, so that lock-step pays a comparison per
+    # period for them, and a publish only when one is due.
+    tf_rate_hz: float = documented(
+        100.0, '[Hz of sim time] rate of map -> base_link on /tf, each stamped as the /odom of '
+               'the same state; 0: no /tf')
+    flown_path_rate_hz: float = documented(
+        10.0, '[Hz of sim time] poses per second in /flown_path; 0: no track')
+    flown_path_publish_rate_hz: float = documented(
+        2.0, '[Hz of sim time] rate at which /flown_path is republished with its new poses')
+    flown_path_duration_s: float = documented(
+        300.0, '[s of sim time] /flown_path keeps the newest poses of this long')
+
     def __post_init__(self):
         require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
                          'real_time_factor', 'command_timeout_s', 'status_period_s',
-                         'wind_rate_hz')
+                         'wind_rate_hz', 'flown_path_publish_rate_hz', 'flown_path_duration_s')
+        require_non_negative(self, 'tf_rate_hz', 'flown_path_rate_hz')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
         require(len(self.initial_position) in (0, 3),
                 f'initial_position must be empty or x, y, z, got {self.initial_position}')

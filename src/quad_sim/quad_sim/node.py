@@ -7,7 +7,8 @@ last period, world frame) at wind_rate_hz of sim time, /clock at
 clock_rate_hz of sim time (the state it goes with is published in the same period), and
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
 /vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
-trajectory server check theirs against);
+trajectory server check theirs against), and what viewers draw of the vehicle (quad_common.scene:
+/tf decimated to tf_rate_hz, /tf_static, /vehicle_marker, /flown_path);
 subscribes /cmd_rotor_speeds and /world_updates (blocks added and removed during the flight: the
 crash check uses the current world; a bad update is refused with a warning, the world unchanged);
 service ~/reset (std_srvs/Trigger) puts the vehicle back at its
@@ -45,6 +46,7 @@ from quad_common import names
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
+from quad_common.scene import VehicleScene
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from quad_common.world_updates import world_update_from_msg
 from quad_sim.config import SimNodeConfig, build_loop
@@ -92,6 +94,10 @@ class SimulatorNode(Node):
         self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
         self._vehicle_pub = self.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
         self._vehicle_pub.publish(String(data=self.loop.simulator.params.description))
+        self._scene = VehicleScene(
+            self, self.loop.simulator.params, self.config.tf_rate_hz,
+            self.config.flown_path_rate_hz, self.config.flown_path_publish_rate_hz,
+            self.config.flown_path_duration_s)
         self._command_sub = self.create_subscription(
             RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
         self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
@@ -136,7 +142,8 @@ class SimulatorNode(Node):
             self._clock_pub.publish(self._clock_msg)
             self._next_clock_ns = now_ns + self._clock_period_ns
         truth = self.loop.simulator.rigid_body
-        fill_odometry(self._odom_msg, self.loop.measured_rigid_body(truth), now_ns)
+        measured = self.loop.measured_rigid_body(truth)
+        fill_odometry(self._odom_msg, measured, now_ns)
         self._odom_pub.publish(self._odom_msg)
         self._awaiting_ns = now_ns
         # The rest is for observers: the controller can step already.
@@ -149,6 +156,7 @@ class SimulatorNode(Node):
             self._wind_pub.publish(self._wind_msg)
             self._next_wind_ns = now_ns + self._wind_period_ns
         self._published_at = time.monotonic()
+        self._scene.update(now_ns, measured)  # /tf: the pose of /odom, as an estimate would
 
     def _advance(self, command) -> None:
         """One control period with `command` (None: hold the last), then publish the state."""
