@@ -2,17 +2,14 @@
 or picks the goal (--wait-for-goal), --lock-step and --realtime overriding; bad options named."""
 import pytest
 
-from quad_bringup.fly import parse_arguments
+from quad_bringup.fly import mission_of, parse_arguments
 from quad_bringup.foxglove_view import DEFAULT_PORT
-from quad_bringup.mission import MissionError, build_mission, mission_parameters
+from quad_bringup.mission import MissionError, mission_parameters
 from quad_common import names
 
 
 def mission(tmp_path, argv):
-    args = parse_arguments(['--out', str(tmp_path), *argv])
-    return build_mission(args.world, args.start, args.goal, args.total_time, args.out,
-                         args.record, args.in_process, args.realtime, args.params,
-                         args.wait_for_goal, args.vehicle, args.foxglove, args.lock_step)
+    return mission_of(parse_arguments(['--out', str(tmp_path), *argv]))
 
 
 @pytest.mark.parametrize('argv, factor, port', [

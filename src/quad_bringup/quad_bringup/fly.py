@@ -24,7 +24,7 @@ import sys
 
 from quad_bringup.foxglove_layout import layout_path
 from quad_bringup.foxglove_view import DEFAULT_PORT
-from quad_bringup.mission import MissionError, build_mission, write_parameters
+from quad_bringup.mission import Mission, MissionError, build_mission, write_parameters
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 
@@ -87,14 +87,21 @@ def parse_arguments(argv):
     return parser.parse_args(argv)
 
 
+def mission_of(args) -> Mission:
+    """The checked Mission of parsed arguments (MissionError for a bad one)."""
+    return build_mission(
+        world_file=args.world, start=args.start, goals=args.goal, total_time_s=args.total_time,
+        out_dir=args.out, record=args.record, in_process=args.in_process,
+        real_time_factor=args.realtime, params_file=args.params,
+        wait_for_goal=args.wait_for_goal, vehicle=args.vehicle, wind_speed=args.wind_speed,
+        turbulence=args.turbulence, seed=args.seed, odom_noise=args.odom_noise,
+        odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step)
+
+
 def main(argv=None) -> int:
     try:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
-        mission = build_mission(args.world, args.start, args.goal, args.total_time, args.out,
-                                args.record, args.in_process, args.realtime, args.params,
-                                args.wait_for_goal, args.vehicle, args.wind_speed,
-                                args.turbulence, args.seed, args.odom_noise, args.odom_latency,
-                                args.foxglove, args.lock_step)
+        mission = mission_of(args)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
     if mission.foxglove_port is not None:

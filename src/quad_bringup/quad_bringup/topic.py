@@ -27,13 +27,16 @@ from quad_common.cli import ArgumentParser, UsageError, bad_input
 # --spin-time (an empty graph waits that long).
 DISCOVERY_MIN_S = 1.5
 DISCOVERY_SETTLE_S = 1.0
-# [s] how long `pub` keeps its publisher alive after the last message so reliable delivery ends
-# (it returns as soon as every matched reader has acknowledged it).
-DEFAULT_KEEP_ALIVE_S = 0.3
+# [s] the longest `pub` keeps its publisher alive after the last message so that reliable delivery
+# ends: it returns as soon as every matched reader has acknowledged it (a loaded machine can take
+# a second or more; a writer destroyed before that loses the message).
+DEFAULT_KEEP_ALIVE_S = 3.0
 # [s] after the wanted subscriptions matched, `pub` waits until no new one has matched for this
-# long: discovery matches the subscribers of a graph one participant at a time, and a message
-# published to the first of them only (a recorder, a monitor) would never reach the others.
-MATCH_SETTLE_S = 0.5
+# long, and until every subscription the graph lists has matched: discovery matches the
+# subscribers of a graph one participant at a time (measured here: up to 0.63 s between a
+# recorder's match and the planner's), and a message published to the first of them only would
+# never reach the others.
+MATCH_SETTLE_S = 1.0
 
 
 class TopicToolError(ValueError):
@@ -168,7 +171,7 @@ def command_pub(args) -> int:
         cls = message_class(args.type)
         message_from_yaml(args.type, args.values)  # reject bad values before waiting
         publisher = node.create_publisher(cls, args.topic, _publisher_qos(args))
-        _wait_for_subscriptions(publisher, executor, wait_for, args)
+        _wait_for_subscriptions(node, publisher, executor, wait_for, args)
         count = 0
         while times is None or count < times:
             msg = message_from_yaml(args.type, args.values, node.get_clock().now().nanoseconds)
@@ -181,15 +184,16 @@ def command_pub(args) -> int:
     return 0
 
 
-def _wait_for_subscriptions(publisher, executor, wanted: int, args) -> None:
-    """Until `wanted` subscriptions matched and no new one for MATCH_SETTLE_S (never longer
-    than --timeout once `wanted` is reached); TopicToolError when `wanted` never comes."""
+def _wait_for_subscriptions(node, publisher, executor, wanted: int, args) -> None:
+    """Until `wanted` subscriptions matched, every one the graph lists too, and no new one for
+    MATCH_SETTLE_S (never longer than --timeout once `wanted` is reached); TopicToolError when
+    `wanted` never comes."""
     start = time.monotonic()
     deadline = start + args.timeout
     matched, quiet_since = publisher.get_subscription_count(), start
-    while matched < wanted or (wanted and time.monotonic() - quiet_since < MATCH_SETTLE_S):
-        now = time.monotonic()
-        if now > deadline:
+    while wanted and not (matched >= wanted and matched >= node.count_subscribers(args.topic)
+                          and time.monotonic() - quiet_since >= MATCH_SETTLE_S):
+        if time.monotonic() > deadline:
             if matched >= wanted:
                 return
             raise TopicToolError(f'{wanted} matching subscription(s) on {args.topic} did '
@@ -209,6 +213,8 @@ def _deliver(publisher, executor, keep_alive_s: float) -> None:
         spin_for(executor, 0.02)
         if publisher.wait_for_all_acked(Duration(nanoseconds=1_000_000)):
             return
+    print(f'quad-topic: not every subscriber acknowledged within {keep_alive_s:g} s '
+          '(--keep-alive): it may not have received the message', file=sys.stderr, flush=True)
 
 
 def build_parser() -> ArgumentParser:
@@ -243,7 +249,8 @@ def build_parser() -> ArgumentParser:
     pub.add_argument('--timeout', type=float, default=30.0,
                      help='[s] longest wait for matching subscriptions')
     pub.add_argument('--keep-alive', type=float, default=DEFAULT_KEEP_ALIVE_S,
-                     help='[s] keep the publisher alive after the last message')
+                     help='[s] longest wait for every subscriber to acknowledge the last '
+                     'message')
     pub.add_argument('--qos-depth', type=int, default=1)
     pub.add_argument('--qos-reliability', choices=('reliable', 'best_effort'),
                      default='reliable')
