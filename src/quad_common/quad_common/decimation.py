@@ -8,6 +8,25 @@ divides T (500 Hz /odom, T = 10 ms) keeps exactly one sample in T.
 from __future__ import annotations
 
 from quad_common.stamps import NANOSECONDS_PER_SECOND
+from quad_config.fields import documented
+
+# [Hz of sim time] the rate at which viewers get the control-rate streams: the nodes' copies for
+# viewers (view_rate_hz of quad_sim and quad_control) and the Foxglove bridge's streams
+# (stream_rate_hz). 50 Hz draws a smooth plot and vehicle; a viewer needs no 500 Hz.
+DEFAULT_VIEW_RATE_HZ = 50.0
+# A viewer takes the newest sample of each stream this many times per 1 / view rate of wall time
+# (the Foxglove bridge's sampler): then in real time a sample lands in every period of the grid.
+# The copies for viewers are published at most that often in wall time (quad_common.view_copies).
+VIEW_SAMPLES_PER_PERIOD = 2
+
+
+def view_rate_field():
+    """The `view_rate_hz` parameter of every node that copies its control-rate streams for
+    viewers (quad_common.view_copies), with the same text everywhere."""
+    return documented(
+        DEFAULT_VIEW_RATE_HZ, '[Hz of sim time] rate of the decimated copies of this node\'s '
+        'control-rate streams for viewers (/_view/<topic>, published only while a viewer such '
+        'as the Foxglove bridge subscribes); 0: no copies (a viewer then reads the full stream)')
 
 
 class Decimator:

@@ -40,6 +40,29 @@ TRAJECTORY_STATUS = '/trajectory/status'
 SIM_STATUS = '/sim/status'
 CONTROL_STATUS = '/control/status'
 
+# Decimated copies of the control-rate streams, for viewers (quad_common.view_copies): the copy
+# of /odom is /_view/odom. A name with a token that starts with '_' is hidden in ROS (`ros2 topic
+# list`, rosbag2 and quad-record leave such topics out unless asked), so the copies are not
+# graph topics of their own: the Foxglove bridge shows each under its stream's name.
+VIEW_NAMESPACE = '/_view'
+
+
+def view_topic(topic: str) -> str:
+    """The hidden topic of `topic`'s copy for viewers: '/_view/odom' for '/odom'."""
+    return VIEW_NAMESPACE + topic
+
+
+def viewed_topic(name: str):
+    """The stream that `name` is the copy of ('/odom' for '/_view/odom'), else None."""
+    prefix = VIEW_NAMESPACE + '/'
+    return name[len(VIEW_NAMESPACE):] if name.startswith(prefix) else None
+
+
+def is_hidden(topic: str) -> bool:
+    """Whether a topic is hidden by the ROS convention: one of its tokens starts with '_'."""
+    return any(token.startswith('_') for token in topic.split('/'))
+
+
 # Node names (also the keys of their parameter YAML files in config/).
 PLANNER_NODE = 'quad_planner'
 TRAJECTORY_NODE = 'quad_trajectory'

@@ -43,3 +43,13 @@ TF = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 TF_STATIC = LATCHED
+
+# The decimated copies of the streams for viewers (quad_common.view_copies), and the Foxglove
+# bridge's readers: best effort, newest only. A viewer wants the newest sample; the writer then
+# keeps none for it and waits for no acknowledgement.
+VIEW = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
