@@ -40,3 +40,4 @@ quad_sim:
     flown_path_rate_hz: 10.0   # [Hz of sim time] poses per second of /flown_path; 0 = none
     flown_path_publish_rate_hz: 2.0  # [Hz of sim time] /flown_path republished
     flown_path_duration_s: 300.0     # [s of sim time] the newest poses kept in /flown_path
+    view_rate_hz: 50.0         # [Hz of sim time] copies for viewers: /_view/odom, ...; 0 = none

@@ -193,6 +193,9 @@ def test_bad_parameters_are_named(ros_context):
             Parameter('attitude_gain', value=[1.0, 2.0])])
     with pytest.raises(ParameterError, match='law'):
         ControllerNode(context=ros_context, parameter_overrides=[Parameter('law', value='pid')])
+    with pytest.raises(ParameterError, match='view_rate_hz must be a finite number >= 0'):
+        ControllerNode(context=ros_context, parameter_overrides=[
+            Parameter('view_rate_hz', value=float('inf'))])
     with pytest.raises(ConfigError, match='missing.yaml'):
         ControllerNode(context=ros_context, parameter_overrides=[
             Parameter('vehicle', value='/nonexistent/missing.yaml')])

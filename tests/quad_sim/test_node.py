@@ -142,6 +142,9 @@ def test_bad_parameter_is_a_parameter_error(ros_context):
     with pytest.raises(ParameterError, match='mode'):
         SimulatorNode(context=ros_context,
                       parameter_overrides=[Parameter('mode', value='fast')])
+    with pytest.raises(ParameterError, match='view_rate_hz must be a finite number >= 0'):
+        SimulatorNode(context=ros_context,
+                      parameter_overrides=[Parameter('view_rate_hz', value=-50.0)])
 
 
 def test_a_crash_is_reported_in_the_status(ros_context, ros_executor, tmp_path):

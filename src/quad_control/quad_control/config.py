@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from quad_common.decimation import view_rate_field
 from quad_config.fields import (ConfigError, documented, from_mapping, require, require_choice,
                                 require_non_negative, require_positive)
 from quad_config.files import read_ros_parameters
@@ -135,11 +136,15 @@ class ControllerNodeConfig:
     reference_marker_rate_hz: float = documented(
         50.0, '[Hz of sim time] rate of /reference_marker, the reference position drawn for '
               'viewers (decimated: lock-step pays a comparison per step); 0: none')
+    # The copies of /cmd_rotor_speeds, /reference and /tracking_error for viewers
+    # (quad_common.view_copies).
+    view_rate_hz: float = view_rate_field()
 
     def __post_init__(self):
         require(bool(self.map_frame) and bool(self.base_frame),
                 'map_frame and base_frame must not be empty')
-        require_non_negative(self, 'status_period_s', 'reference_marker_rate_hz')
+        require_non_negative(self, 'status_period_s', 'reference_marker_rate_hz',
+                             'view_rate_hz')
         require_positive(self, 'switch_tolerance_m', 'switch_tolerance_mps')
 
 

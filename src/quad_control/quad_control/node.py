@@ -11,7 +11,8 @@ odometry message, at its stamp t (sim time):
    simulator waits for exactly that stamp and steps while this node finishes;
 3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
 4. /reference_marker (quad_common.scene), the reference position for viewers, decimated to
-   reference_marker_rate_hz of sim time;
+   reference_marker_rate_hz of sim time, and the copies of /cmd_rotor_speeds, /reference and
+   /tracking_error for viewers (quad_common.view_copies: /_view/..., view_rate_hz);
 5. /control/status (LATCHED): WAITING at start-up, then on every state change, on every received
    or rejected trajectory, and every status_period_s of sim time, with the RMS and maximum of
    the position error over the current trajectory from its start to its end (before any
@@ -46,6 +47,7 @@ from quad_common.qos import LATCHED, STREAM
 from quad_common.scene import ReferenceMarkerPublisher
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from quad_common.trajectories import TrajectoryMessageError, trajectory_from_msg
+from quad_common.view_copies import ViewCopies
 from quad_common.vehicle_description import VehicleCheck
 from quad_control.config import ControllerGains, ControllerNodeConfig
 from quad_control.controller import SE3Controller
@@ -98,6 +100,9 @@ class ControllerNode(Node):
         self._reference_marker = ReferenceMarkerPublisher(
             self, self.controller.params, self.config.reference_marker_rate_hz,
             self.config.map_frame)
+        self._view = ViewCopies(self, self.config.view_rate_hz, {
+            names.CMD_ROTOR_SPEEDS: RotorSpeeds, names.REFERENCE: Odometry,
+            names.TRACKING_ERROR: TrackingError})
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
                                  LATCHED)
         self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
@@ -234,6 +239,10 @@ class ControllerNode(Node):
         fill_tracking_error(self._error_msg, output, stamp_ns)
         self._error_pub.publish(self._error_msg)
         self._reference_marker.update(stamp_ns, reference.position)
+        if self._view.due(stamp_ns):
+            self._view.publish(names.CMD_ROTOR_SPEEDS, command)
+            self._view.publish(names.REFERENCE, self._reference_msg)
+            self._view.publish(names.TRACKING_ERROR, self._error_msg)
         self._account(stamp_ns, output.saturated, self._error_msg.position_error_norm)
 
     # -- status ---------------------------------------------------------------------------------

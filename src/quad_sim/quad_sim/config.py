@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from quad_common.decimation import view_rate_field
 from quad_config.fields import (ConfigError, documented, from_mapping, require, require_choice,
                                 require_non_negative, require_positive)
 from quad_config.files import read_ros_parameters
@@ -75,12 +76,14 @@ class SimNodeConfig:
         2.0, '[Hz of sim time] rate at which /flown_path is republished with its new poses')
     flown_path_duration_s: float = documented(
         300.0, '[s of sim time] /flown_path keeps the newest poses of this long')
+    # The copies of /odom and /sim/ground_truth for viewers (quad_common.view_copies).
+    view_rate_hz: float = view_rate_field()
 
     def __post_init__(self):
         require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
                          'real_time_factor', 'command_timeout_s', 'status_period_s',
                          'wind_rate_hz', 'flown_path_publish_rate_hz', 'flown_path_duration_s')
-        require_non_negative(self, 'tf_rate_hz', 'flown_path_rate_hz')
+        require_non_negative(self, 'tf_rate_hz', 'flown_path_rate_hz', 'view_rate_hz')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
         require(len(self.initial_position) in (0, 3),
                 f'initial_position must be empty or x, y, z, got {self.initial_position}')

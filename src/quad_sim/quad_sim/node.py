@@ -48,6 +48,7 @@ from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
 from quad_common.scene import VehicleScene
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
+from quad_common.view_copies import ViewCopies
 from quad_common.world_updates import world_update_from_msg
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
@@ -94,6 +95,8 @@ class SimulatorNode(Node):
         self._status_pub = self.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
         self._vehicle_pub = self.create_publisher(String, names.VEHICLE_DESCRIPTION, LATCHED)
         self._vehicle_pub.publish(String(data=self.loop.simulator.params.description))
+        self._view = ViewCopies(self, self.config.view_rate_hz,
+                                {names.ODOM: Odometry, names.GROUND_TRUTH: Odometry})
         self._scene = VehicleScene(
             self, self.loop.simulator.params, self.config.tf_rate_hz,
             self.config.flown_path_rate_hz, self.config.flown_path_publish_rate_hz,
@@ -149,6 +152,9 @@ class SimulatorNode(Node):
         # The rest is for observers: the controller can step already.
         fill_odometry(self._truth_msg, truth, now_ns)
         self._truth_pub.publish(self._truth_msg)
+        if self._view.due(now_ns):
+            self._view.publish(names.ODOM, self._odom_msg)
+            self._view.publish(names.GROUND_TRUTH, self._truth_msg)
         if now_ns >= self._next_wind_ns:
             set_stamp(self._wind_msg.header.stamp, now_ns)
             vector = self._wind_msg.vector
