@@ -153,13 +153,17 @@ class FoxgloveClient:
 class WatchInBackground(threading.Thread):
     """A client in a thread: connects (retrying) while a flight starts, subscribes to every
     channel as it is advertised, and keeps what arrives until each of `wanted` topics has
-    `count` messages and every one of `expected_topics` is advertised, or `timeout_s` passes."""
+    `count` messages and every one of `expected_topics` is advertised, or `timeout_s` passes.
+    Then, still subscribed, it calls `while_watching()` (if given) and keeps what it returned in
+    `seen_while_watching`."""
 
     def __init__(self, url: str, wanted, count: int, timeout_s: float = 120.0,
-                 expected_topics=()):
+                 expected_topics=(), while_watching=None):
         super().__init__(daemon=True)
         self.url, self.wanted, self.count, self.timeout_s = url, tuple(wanted), count, timeout_s
         self.expected_topics = set(expected_topics)
+        self.while_watching = while_watching
+        self.seen_while_watching = None
         self.client = None
         self.error = None
 
@@ -180,6 +184,8 @@ class WatchInBackground(threading.Thread):
                 if new:
                     self.client.subscribe(sorted(new))
                     subscribed |= new
+            if self.while_watching is not None and self.done():
+                self.seen_while_watching = self.while_watching()
             self.client.close()
         except (OSError, ConnectionClosed, InvalidHandshake, TimeoutError) as error:
             self.error = error

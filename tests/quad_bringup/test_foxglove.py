@@ -2,7 +2,8 @@
 with its ros2msg schema and CDR encoding, raw bytes forwarded, latched messages sent to late
 subscribers, one subscription per watched stream whatever the number of clients and none while
 nobody watches, streams decimated on the sim-time grid, times from /clock, client messages
-republished."""
+republished; a stream with a copy for viewers (/_view/...) is read from the copy, never from the
+full-rate stream, and from the stream again once the copy is gone."""
 import time
 
 import pytest
@@ -13,7 +14,8 @@ from rosgraph_msgs.msg import Clock
 
 from quad_bringup import bagtypes
 from quad_bringup.foxglove_bridge import BRIDGE_NODE, FoxgloveBridge, ros_arguments
-from quad_common.qos import LATCHED, STREAM
+from quad_common.names import view_topic
+from quad_common.qos import LATCHED, STREAM, VIEW
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from tests.foundation.msg_samples import sample
 from tests.foxglove_client import FoxgloveClient
@@ -131,6 +133,44 @@ def test_the_bridge_speaks_foxglove_to_every_client(graph, ros_executor):
     assert spin_and_poll(ros_executor, [], lambda: ODOM not in bridge.subscriptions_by_topic
                          and bridge_subscriptions(talker, ODOM) == 0)
     assert STATUS in bridge.subscriptions_by_topic, 'latched topics stay subscribed'
+
+
+def test_a_stream_with_a_copy_for_viewers_is_read_from_the_copy(graph, ros_executor):
+    bridge, talker = graph
+    copy = view_topic(ODOM)
+    odom_pub = talker.create_publisher(Odometry, ODOM, STREAM)
+    copy_pub = talker.create_publisher(Odometry, copy, VIEW)
+    assert spin_and_poll(ros_executor, [], lambda: ODOM in bridge.view.topics
+                         and bridge.copies.get(ODOM, ('',))[0] == copy)
+    client = FoxgloveClient(f'ws://127.0.0.1:{bridge.view.port}')
+    assert spin_and_poll(ros_executor, [client], lambda: ODOM in client.topics)
+    assert copy not in bridge.view.topics and copy not in client.topics, 'hidden: not advertised'
+    client.subscribe([ODOM])
+    assert spin_and_poll(ros_executor, [client], lambda: copy_pub.get_subscription_count() == 1)
+    assert bridge_subscriptions(talker, copy) == 1 and bridge.sources[ODOM] == copy
+    assert bridge_subscriptions(talker, ODOM) == 0 and odom_pub.get_subscription_count() == 0, \
+        'no reader of the view on the full-rate stream'
+
+    for step in range(10):  # the full-rate stream (x < 0) reaches the view only by its copy
+        full, decimated = Odometry(), Odometry()
+        set_stamp(full.header.stamp, step * ODOM_PERIOD_NS)
+        full.pose.pose.position.x = -1.0
+        odom_pub.publish(full)
+        if step % 2 == 0:
+            set_stamp(decimated.header.stamp, step * ODOM_PERIOD_NS)
+            decimated.pose.pose.position.x = float(step)
+            copy_pub.publish(decimated)
+            assert spin_and_poll(ros_executor, [client], lambda: bridge.view.topics[
+                ODOM].offered == step // 2 + 1, 5.0), step
+    assert spin_and_poll(ros_executor, [client], lambda: len(client.messages.get(ODOM, ())) >= 5)
+    received = [deserialize_message(p, Odometry) for _, p in client.messages[ODOM]]
+    assert [m.pose.pose.position.x for m in received] == [0.0, 2.0, 4.0, 6.0, 8.0]
+
+    talker.destroy_publisher(copy_pub)  # e.g. a node with view_rate_hz 0: the stream itself
+    assert spin_and_poll(ros_executor, [client], lambda: bridge.sources.get(ODOM) == ODOM
+                         and odom_pub.get_subscription_count() == 1)
+    assert bridge_subscriptions(talker, copy) == 0
+    client.close()
 
 
 def test_a_late_client_gets_the_latched_messages(graph, ros_executor):

@@ -7,15 +7,20 @@ A foxglove-sdk WebSocket server (quad_bringup.foxglove_view) advertises every to
 as it appears, with its ros2msg schema and CDR encoding, and forwards the raw bytes of each
 message. Latched topics are subscribed at once and forwarded whole. A stream is subscribed only
 while a client watches its channel, with one subscription whatever the number of clients, and its
-copy is decimated to stream_rate_hz of sim time: a lock-step graph pays nothing for a view nobody
-looks at, and one extra best-effort reader per watched stream otherwise. That reader is not on
-the executor: the bridge samples its newest message 2 x stream_rate_hz times per wall second, so
-the bridge's work does not grow with the control rate or a lock-step graph's speed (which then
-thins the copy below stream_rate_hz of sim time). Message times and the server's time follow
-/clock (use_sim_time: the node's clock, read when the streams are sampled; /clock itself is a
-stream like the others). Clients may publish (the 3-D panel's pose tool on /goal_pose picks the
-goal of quad-fly --wait-for-goal): their CDR bytes are republished as they are.
-Connect the Foxglove app or its browser version to ws://localhost:PORT (docs/visualisation.md).
+copy is decimated to stream_rate_hz of sim time. A stream that its node also copies for viewers
+(quad_common.view_copies: /_view/odom for /odom, already decimated) is read from that copy: the
+channel keeps the stream's name and the bytes are the stream's messages at the copy's stamps, and
+the full-rate stream gets no reader from the view, so a lock-step graph pays for a watched view
+one delivery per copy (50 Hz of sim time) instead of one per control period. Other streams get
+one best-effort reader of their own. Those readers are not on the executor: the bridge samples
+their newest message 2 x stream_rate_hz times per wall second, so its work does not grow with
+the control rate or a lock-step graph's speed (which then thins the copy below stream_rate_hz of
+sim time). Message times and the server's time follow /clock (use_sim_time: the node's clock,
+read when the streams are sampled; /clock itself is a stream like the others). Clients may
+publish (the 3-D panel's pose tool on /goal_pose picks the goal of quad-fly --wait-for-goal):
+their CDR bytes are republished as they are. Hidden topics (a token starting with '_') are not
+advertised. Connect the Foxglove app or its browser version to ws://localhost:PORT
+(docs/visualisation.md).
 """
 from __future__ import annotations
 
@@ -33,10 +38,12 @@ from quad_bringup.foxglove_view import (DEFAULT_HOST, DEFAULT_PORT, DEFAULT_STRE
                                         FoxgloveViewError)
 from quad_bringup.graph import subscription_qos, topic_types
 from quad_bringup.messages import MessageTypeError, message_class
+from quad_common import names
 from quad_common.cli import ArgumentParser, UsageError, bad_input
-from quad_common.decimation import Decimator
+from quad_common.decimation import VIEW_SAMPLES_PER_PERIOD, Decimator
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
+from quad_common.qos import VIEW
 from quad_config.fields import documented, require, require_positive
 
 BRIDGE_NODE = 'quad_foxglove'
@@ -44,14 +51,10 @@ BRIDGE_NODE = 'quad_foxglove'
 # subscribers (the planner's /goal_pose) both match.
 CLIENT_PUBLISH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
-# A watched stream is read best effort, newest only: the publishers (the lock-step loop) then
-# neither keep its messages for the bridge nor wait for its acknowledgements, and the middleware
-# keeps just the newest sample until the bridge samples it.
-STREAM_VIEW_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.VOLATILE)
 # Streams are sampled this many times per 1 / stream_rate_hz of wall time: enough for
-# stream_rate_hz of sim time in real time (a sample lands in every period of the grid).
-SAMPLES_PER_STREAM_PERIOD = 2
+# stream_rate_hz of sim time in real time (a sample lands in every period of the grid); the
+# nodes' copies for viewers come at most that often in wall time.
+SAMPLES_PER_STREAM_PERIOD = VIEW_SAMPLES_PER_PERIOD
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,10 +81,6 @@ def _never_called(data) -> None:
     """The callback of a reader that no executor spins (sample_streams takes its messages)."""
 
 
-def _hidden(topic: str) -> bool:
-    return any(part.startswith('_') for part in topic.split('/'))
-
-
 class FoxgloveBridge(Node):
     """quad_foxglove: see the module docstring."""
 
@@ -91,6 +90,8 @@ class FoxgloveBridge(Node):
         self.view = FoxgloveView(self.config.port, self.config.host, 'quadflight',
                                  self.config.stream_rate_hz, self.config.client_publish)
         self.subscriptions_by_topic = {}
+        self.sources = {}  # watched stream -> the topic its subscription reads (itself, a copy)
+        self.copies = {}   # stream -> its copy for viewers (names.view_topic) that has publishers
         self.skipped = {}
         self._subscription_args = {}  # topic -> (message class, QoS)
         self._client_publishers = {}  # (client id, client channel id) -> publisher
@@ -121,12 +122,21 @@ class FoxgloveBridge(Node):
     # -- graph to view ---------------------------------------------------------------------
 
     def _discover(self) -> None:
+        self.copies = {}
         for topic, type_name in topic_types(self).items():
-            if topic in self.view.topics or topic in self.skipped or _hidden(topic):
-                continue
-            publishers = self.get_publishers_info_by_topic(topic)
-            if publishers:
-                self._advertise(topic, type_name, publishers)
+            if names.is_hidden(topic):
+                self._note_copy(topic, type_name)
+            elif topic not in self.view.topics and topic not in self.skipped:
+                publishers = self.get_publishers_info_by_topic(topic)
+                if publishers:
+                    self._advertise(topic, type_name, publishers)
+
+    def _note_copy(self, topic: str, type_name: str) -> None:
+        """A copy for viewers is a source of its stream while it has publishers (a topic with
+        only the bridge's own reader left is not)."""
+        stream = names.viewed_topic(topic)
+        if stream is not None and self.count_publishers(topic):
+            self.copies[stream] = (topic, type_name)
 
     def _advertise(self, topic: str, type_name: str, publishers) -> None:
         try:
@@ -139,20 +149,33 @@ class FoxgloveBridge(Node):
         qos = subscription_qos([info.qos_profile for info in publishers])
         latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         self.view.advertise(topic, type_name, definition, latched)
-        self._subscription_args[topic] = (cls, qos if latched else STREAM_VIEW_QOS)
+        # A stream (or its copy) is read best effort, newest only (qos.VIEW): the publishers
+        # (the lock-step loop) then neither keep its messages for the bridge nor wait for its
+        # acknowledgements, and the middleware keeps just the newest until it is sampled.
+        self._subscription_args[topic] = (cls, qos if latched else VIEW)
         if latched:
             self._subscribe(topic)
 
     def _follow_viewers(self) -> None:
-        """Streams are subscribed while watched: one subscription however many clients."""
+        """Streams are subscribed while watched, one subscription however many clients, to the
+        stream's copy for viewers when it has one."""
         for topic, view_topic in self.view.topics.items():
             if view_topic.latched:
                 continue
             subscribed = topic in self.subscriptions_by_topic
+            if subscribed and (not view_topic.watched or self.sources[topic] != self._source(
+                    topic)):
+                self._unsubscribe(topic)  # nobody watches, or a copy (dis)appeared
+                subscribed = False
             if view_topic.watched and not subscribed:
                 self._subscribe(topic)
-            elif subscribed and not view_topic.watched:
-                self._unsubscribe(topic)
+
+    def _source(self, topic: str) -> str:
+        """The topic a watched stream is read from: its copy for viewers, if of its type."""
+        copy = self.copies.get(topic)
+        if copy is not None and copy[1] == self.view.topics[topic].type_name:
+            return copy[0]
+        return topic
 
     def _subscribe(self, topic: str) -> None:
         cls, qos = self._subscription_args[topic]
@@ -161,11 +184,13 @@ class FoxgloveBridge(Node):
             self.subscriptions_by_topic[topic] = self.create_subscription(
                 cls, topic, lambda data: view_topic.forward(data, self.now_ns()), qos, raw=True)
         else:
+            source = self.sources[topic] = self._source(topic)
             self.subscriptions_by_topic[topic] = self._stream_node.create_subscription(
-                cls, topic, _never_called, qos, raw=True)
+                cls, source, _never_called, qos, raw=True)
 
     def _unsubscribe(self, topic: str) -> None:
         subscription = self.subscriptions_by_topic.pop(topic)
+        self.sources.pop(topic, None)
         owner = self if self.view.topics[topic].latched else self._stream_node
         owner.destroy_subscription(subscription)
 

@@ -22,13 +22,13 @@ from foxglove import Channel, Context, Schema
 from foxglove.websocket import Capability
 
 from quad_common.cdr import CdrError, header_stamp_ns
-from quad_common.decimation import Decimator
+from quad_common.decimation import DEFAULT_VIEW_RATE_HZ, Decimator
 
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
 DEFAULT_PORT = 8765
 DEFAULT_HOST = '127.0.0.1'
-DEFAULT_STREAM_RATE_HZ = 50.0
+DEFAULT_STREAM_RATE_HZ = DEFAULT_VIEW_RATE_HZ  # the rate of the nodes' copies for viewers
 
 
 class FoxgloveViewError(RuntimeError):
