@@ -2,7 +2,9 @@
 
     quad-record [-o DIR] [--topics T ...] [--exclude T ...] [--use-sim-time]
 
-Stops on Ctrl-C or SIGTERM and then closes the bag (a bag exists only once closed).
+Records every topic but the hidden ones (a token starting with '_', such as the copies for
+viewers /_view/...), unless --topics names them. Stops on Ctrl-C or SIGTERM and then closes the
+bag (a bag exists only once closed).
 """
 import datetime
 import sys
@@ -39,7 +41,8 @@ def parse_arguments(argv):
     stamp = datetime.datetime.now().strftime('%Y_%m_%d-%H_%M_%S')
     parser.add_argument('-o', '--output', default=f'rosbag2_{stamp}',
                         help='bag directory to create (must not exist)')
-    parser.add_argument('--topics', nargs='+', help='record only these topics (default: all)')
+    parser.add_argument('--topics', nargs='+',
+                        help='record only these topics (default: all but the hidden ones)')
     parser.add_argument('--exclude', nargs='+', default=(), help='topics not to record')
     parser.add_argument('--use-sim-time', action='store_true',
                         help='stamp messages with /clock time instead of the wall clock')

@@ -18,6 +18,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from quad_bringup import bagtypes
 from quad_bringup.graph import subscription_qos, to_bag_qos, topic_types
 from quad_bringup.messages import MessageTypeError, message_class
+from quad_common import names
 
 # How often the recorder looks for new topics [s] (ros2 bag record polls every 100 ms).
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
@@ -50,7 +51,9 @@ class BagRecorder:
     node      the rclpy node to subscribe with; its clock stamps the messages (sim time when the
               node uses sim time, as `ros2 bag record --use-sim-time`)
     path      the bag directory; must not exist yet
-    topics    topic names to record, or None for every topic of the graph
+    topics    topic names to record, or None for every topic of the graph except the hidden ones
+              (a token starting with '_', as rosbag2: the nodes' decimated copies for viewers,
+              /_view/..., which the full-rate streams already hold); named, they are recorded
     """
 
     def __init__(self, node, path, topics=None, exclude=(),
@@ -86,7 +89,7 @@ class BagRecorder:
             return False
         if self._wanted is not None:
             return name in self._wanted
-        return not any(part.startswith('_') for part in name.split('/'))  # hidden topics
+        return not names.is_hidden(name)  # the copies for viewers (/_view/...), ros2cli's own
 
     def _record(self, name: str, type_name: str, publishers) -> None:
         try:

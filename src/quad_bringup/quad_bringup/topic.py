@@ -1,7 +1,7 @@
 """`quad-topic`: the `ros2 topic` commands a user of this graph needs, with the same type names
 (geometry_msgs/msg/PoseStamped) and the same YAML message syntax.
 
-    quad-topic list [-t]
+    quad-topic list [-t] [--include-hidden-topics]
     quad-topic echo TOPIC [TYPE] [--once] [--timeout S]
     quad-topic hz TOPIC [--window N] [--duration S]
     quad-topic pub TOPIC TYPE [VALUES] [--once | --times N] [--rate HZ] [-w N]
@@ -20,6 +20,7 @@ import time
 from quad_bringup.graph import subscription_qos, topic_types, wait_for_publishers
 from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
                                    message_class, message_from_yaml, message_to_yaml)
+from quad_common import names
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 # [s] `list` listens for discovery (no ros2 daemon keeps a graph cache here) until another node
@@ -88,7 +89,8 @@ def discovered_topics(node, executor, max_wait_s: float) -> dict:
 def command_list(args) -> int:
     with ros_session('quad_topic_list') as (node, executor):
         for name, type_name in sorted(discovered_topics(node, executor, args.spin_time).items()):
-            print(f'{name} [{type_name}]' if args.show_types else name)
+            if args.include_hidden_topics or not names.is_hidden(name):
+                print(f'{name} [{type_name}]' if args.show_types else name)
     return 0
 
 
@@ -224,6 +226,9 @@ def build_parser() -> ArgumentParser:
     commands = parser.add_subparsers(dest='command', required=True)
     listing = commands.add_parser('list', help='topics of the running graph')
     listing.add_argument('-t', '--show-types', action='store_true')
+    listing.add_argument('--include-hidden-topics', action='store_true',
+                         help="also topics with a token starting with '_' (as ros2 topic list), "
+                              'such as the copies for viewers /_view/...')
     listing.add_argument('--spin-time', type=float, default=5.0,
                          help='[s] longest wait for discovery to settle')
     for name, text in (('echo', 'print messages of a topic'), ('hz', 'rate of a topic')):
