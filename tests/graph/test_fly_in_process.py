@@ -1,7 +1,8 @@
 """Whole graph in one process on a private Context and this run's domain: the default world is
 flown, the report agrees with the recorded bag, the bag holds what viewers draw (/tf equal to
 /odom), and a Foxglove protocol client watching the flight live receives and decodes /odom and
-/tf; the bag then replays into the same view."""
+/tf, read by the bridge from the nodes' copies for viewers (no reader of the view on a full-rate
+stream); the bag then replays into the same view."""
 import math
 import threading
 import time
@@ -14,13 +15,18 @@ from rclpy.serialization import deserialize_message
 from quad_bringup import bagtypes
 from quad_bringup.bag import play
 from quad_bringup.flight import EXIT_OK, run_flight
+from quad_bringup.foxglove_bridge import BRIDGE_NODE
 from quad_bringup.foxglove_layout import layout_topics, load_layout, plotted_fields
 from quad_bringup.foxglove_view import FoxgloveView
 from quad_bringup.mission import build_mission, write_parameters
+from quad_bringup.record import RECORDER_NODE
 from quad_bringup.report import StreamSamples, paired_tracking_errors
-from quad_common.stamps import stamp_to_nanoseconds
+from quad_common import names
+from quad_common.decimation import DEFAULT_VIEW_RATE_HZ, VIEW_SAMPLES_PER_PERIOD
+from quad_common.stamps import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
 from quad_model.vehicle import load_vehicle
+from tests.conftest import TEST_DOMAIN_ID
 from tests.fixtures import default_world as pinned
 from tests.foxglove_client import FoxgloveClient, WatchInBackground, free_port
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
@@ -31,21 +37,43 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 # What the live client waits for: every topic advertised, and this many of the streams.
 WATCHED_STREAMS, WATCHED_COUNT = ('/odom', '/tf'), 100
+GRID_NS = round(NANOSECONDS_PER_SECOND / DEFAULT_VIEW_RATE_HZ)  # the view's 50 Hz of sim time
+CLOCK_PERIOD_NS = 10_000_000  # /clock at 100 Hz of sim time (config/sim.yaml)
+# The control-rate streams, which the sim and the controller copy for viewers.
+CONTROL_RATE_STREAMS = (names.ODOM, names.GROUND_TRUTH, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
+                        names.TRACKING_ERROR)
+
+
+def subscriber_nodes(probe) -> dict:
+    """Topic -> the nodes subscribed to it, for the control-rate streams and their copies."""
+    topics = CONTROL_RATE_STREAMS + tuple(names.view_topic(t) for t in CONTROL_RATE_STREAMS)
+    return {topic: sorted(info.node_name for info in probe.get_subscriptions_info_by_topic(
+        topic)) for topic in topics}
 
 
 @pytest.fixture(scope='module')
 def watched_flight(tmp_path_factory):
     """One recorded in-process lock-step flight of the default world with the Foxglove view on,
-    watched by a protocol client from start-up; shared by the tests below."""
+    watched by a protocol client from start-up; shared by the tests below. While every channel
+    is watched, a probe (a node of its own context) lists who subscribes to the streams."""
+    import rclpy
     out_dir = tmp_path_factory.mktemp('flight')
     port = free_port()
     mission = build_mission(out_dir=out_dir, record=True, in_process=True, foxglove_port=port,
                             lock_step=True)
+    probe_context = rclpy.Context()
+    rclpy.init(context=probe_context, domain_id=TEST_DOMAIN_ID)
+    probe = rclpy.create_node('reader_probe', context=probe_context)
     watcher = WatchInBackground(f'ws://127.0.0.1:{port}', WATCHED_STREAMS, WATCHED_COUNT,
-                                expected_topics=GRAPH_TOPICS)
+                                expected_topics=GRAPH_TOPICS,
+                                while_watching=lambda: subscriber_nodes(probe))
     watcher.start()
-    code = run_flight(mission, write_parameters(mission))
-    watcher.join(timeout=30)
+    try:
+        code = run_flight(mission, write_parameters(mission))
+        watcher.join(timeout=30)
+    finally:
+        probe.destroy_node()
+        rclpy.try_shutdown(context=probe_context)
     return code, report_of(out_dir), bag_messages(mission.bag_path), watcher, mission.bag_path
 
 
@@ -176,7 +204,7 @@ def test_a_foxglove_client_watches_the_flight_live(watched_flight):
         assert msg == recorded[stamp_to_nanoseconds(msg.header.stamp)]
     stamps = [stamp_to_nanoseconds(deserialize_message(p, Odometry).header.stamp)
               for _, p in odom]
-    assert len({s // 20_000_000 for s in stamps}) == len(stamps), \
+    assert len({s // GRID_NS for s in stamps}) == len(stamps), \
         'decimated to one per 20 ms (50 Hz) of sim time'
     recorded_tf = {stamp_to_nanoseconds(m.transforms[0].header.stamp): m
                    for _, m in messages['/tf']}
@@ -187,10 +215,33 @@ def test_a_foxglove_client_watches_the_flight_live(watched_flight):
     # time is the clock when it came (the clock runs at 100 Hz of sim time).
     clock = {stamp_to_nanoseconds(m.clock) for _, m in messages['/clock']}
     assert client.times and set(client.times) <= clock and client.times == sorted(client.times)
-    # Measured: from 0 to 10 ms, the /clock period (the newest /odom is up to a period newer
-    # than the newest /clock); the bounds allow one more period either way.
+    # The /odom the bridge forwards is the newest copy for viewers when it samples. A copy is at
+    # most one sampling period of wall time plus one period of the grid old when the next one
+    # comes, and is sampled within a sampling period: at most the grid period and two sampling
+    # periods of wall time (in sim time: times the real-time factor), plus a /clock period
+    # (10 ms) since log times are /clock values. The newest /odom is up to a /clock period newer
+    # than the newest /clock; the bounds allow one more. Measured at a real-time factor of 5.3:
+    # from -50 ms to +10 ms.
+    _, report, _, _, _ = watched_flight
+    sampling_period_ns = NANOSECONDS_PER_SECOND / (VIEW_SAMPLES_PER_PERIOD * DEFAULT_VIEW_RATE_HZ)
+    oldest_ns = GRID_NS + 2 * sampling_period_ns * report['real_time_factor'] + 2 * CLOCK_PERIOD_NS
     lags = [stamp - log_time for (log_time, _), stamp in zip(odom, stamps)]
-    assert -10_000_000 <= min(lags) and max(lags) <= 20_000_000, lags
+    assert -oldest_ns <= min(lags) and max(lags) <= 2 * CLOCK_PERIOD_NS, (lags, oldest_ns)
+
+
+def test_the_watched_view_reads_the_copies_and_the_bag_the_full_rate_streams(watched_flight):
+    _, _, messages, watcher, _ = watched_flight
+    readers = watcher.seen_while_watching
+    assert readers is not None, 'the probe ran while every channel was watched'
+    for topic in CONTROL_RATE_STREAMS:
+        assert not [n for n in readers[topic] if n.startswith(BRIDGE_NODE)], readers
+        assert RECORDER_NODE in readers[topic], readers
+        copy = names.view_topic(topic)
+        assert [n for n in readers[copy] if n.startswith(BRIDGE_NODE)], readers
+        assert RECORDER_NODE not in readers[copy], readers
+    assert not [topic for topic in messages if names.is_hidden(topic)], 'copies not recorded'
+    stamps = [stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/odom']]
+    assert set(np.diff(stamps)) == {2_000_000}, 'the bag holds every 500 Hz /odom'
 
 
 def test_the_bag_replays_into_the_same_view(watched_flight):
