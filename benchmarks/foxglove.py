@@ -1,12 +1,14 @@
 """Benchmark of what the live Foxglove view costs a lock-step flight: the real-time factor of
-quad-fly on the default world (separate processes, lock-step) with --foxglove against the same
-flight without it, in the same run, flights of the modes alternating.
+quad-fly on the default world (lock-step) with --foxglove against the same flight without it, in
+the same run, flights of the modes alternating; with the nodes as separate processes and all in
+one process (--in-process).
 
-Two views are measured: the bridge with nobody connected (it then subscribes to no stream), and
-the worst case, a client (the tests' protocol client) that subscribes to every channel as it is
-advertised and reads everything until the flight ends. The target (issue 12): the watched view
-costs the lock-step real-time factor at most 10 %. Also reported: what the client received per
-second of sim time on the control-rate streams (decimated to 50 Hz).
+Three views are measured in each: the bridge with nobody connected (it then subscribes to no
+stream, and the nodes publish none of their copies for viewers), a client (the tests' protocol
+client) watching the shipped layout's channels, and one watching every channel as it is
+advertised; the clients read everything until the flight ends. The target (issue 12): a watched
+view costs the lock-step real-time factor at most 10 %. Also reported: what the client received
+per second of sim time on the streams (the copies for viewers, decimated to 50 Hz of sim time).
 
     .venv/bin/python benchmarks/foxglove.py [--runs N]
 
@@ -18,6 +20,7 @@ import argparse
 import json
 import os
 import pathlib
+import resource
 import statistics
 import subprocess
 import sys
@@ -35,7 +38,8 @@ from websockets.exceptions import ConnectionClosed  # noqa: E402
 QUAD_FLY = pathlib.Path(sys.executable).parent / 'quad-fly'
 FLIGHT_TIMEOUT_S = 600
 TARGET_COST = 0.10
-STREAMS = ('/odom', '/cmd_rotor_speeds', '/reference', '/tracking_error', '/tf')
+STREAMS = ('/odom', '/sim/ground_truth', '/cmd_rotor_speeds', '/reference', '/tracking_error',
+           '/tf')
 ALL = 'every channel'
 
 
@@ -80,16 +84,25 @@ def fly(arguments, env, watch=None, tries: int = 3) -> tuple:
     return fly_once(arguments, env, watch)
 
 
+def children_cpu_s() -> float:
+    """[s] CPU time (user + system) of the ended child processes and their waited-for ones."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def fly_once(arguments, env, watch=None) -> tuple:
     """One quad-fly run; `watch`: None, or (port, the topics to watch or None for every
-    channel). Its report and, when watched, messages per second of sim time per topic."""
+    channel). Its report (with 'cpu_s': the CPU time of quad-fly and its node processes, start-up
+    included) and, when watched, messages per second of sim time per topic."""
     with tempfile.TemporaryDirectory() as directory:
         out = pathlib.Path(directory) / 'flight'
         watcher = Watcher(*watch) if watch is not None else None
         if watcher is not None:
             watcher.start()
+        cpu_before = children_cpu_s()
         done = subprocess.run([str(QUAD_FLY), '--out', str(out), *arguments], env=env,
                               capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S)
+        cpu_s = children_cpu_s() - cpu_before
         if done.returncode != 0:
             raise RuntimeError(f'quad-fly {" ".join(arguments)} failed ({done.returncode}):\n'
                                + done.stdout[-2000:])
@@ -98,7 +111,9 @@ def fly_once(arguments, env, watch=None) -> tuple:
             watcher.join(timeout=30)
             received = {topic: _rate(messages)
                         for topic, messages in watcher.client.messages.items()}
-        return json.loads((out / 'report.json').read_text()), received
+        report = json.loads((out / 'report.json').read_text())
+        report['cpu_s'] = cpu_s
+        return report, received
 
 
 def _rate(messages) -> float:
@@ -108,56 +123,78 @@ def _rate(messages) -> float:
     return (len(times) - 1) / span if span > 0 else 0.0
 
 
+# name: (quad-fly options, watched topics: None nobody, ALL every channel, LAYOUT the layout's)
+LAYOUT = 'the layout'
+MODES = {}
+for _prefix, _options in (('', []), ('one process, ', ['--in-process'])):
+    MODES[f'{_prefix}without the view'] = (_options, None)
+    MODES[f'{_prefix}view, nobody watching'] = (_options + ['--foxglove'], None)
+    MODES[f'{_prefix}view, the layout watched'] = (_options + ['--foxglove'], LAYOUT)
+    MODES[f'{_prefix}view, every channel watched'] = (_options + ['--foxglove'], ALL)
+WATCHED = [mode for mode, (_, topics) in MODES.items() if topics is not None]
+
+
+def baseline_of(mode: str) -> str:
+    return 'one process, without the view' if mode.startswith('one process') \
+        else 'without the view'
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=3, help='flights per mode')
+    parser.add_argument('--graph', choices=('both', 'separate', 'one-process'), default='both',
+                        help='separate processes, one process, or both (default)')
     args = parser.parse_args(argv)
+    modes = {mode: value for mode, value in MODES.items() if args.graph == 'both'
+             or (args.graph == 'one-process') == mode.startswith('one process')}
     env = closed_loop.ros_environment()
     env['ROS_DOMAIN_ID'] = os.environ.get('ROS_DOMAIN_ID', env['ROS_DOMAIN_ID'])
     layout = layout_topics(load_layout())
-    # name: (quad-fly options, watched topics: None nobody, ALL every channel, or a set)
-    modes = {'without the view': ([], None),
-             'view, nobody watching': (['--foxglove'], None),
-             'view, the layout watched': (['--foxglove'], layout),
-             'view, every channel watched': (['--foxglove'], ALL),
-             'one process, without the view': (['--in-process'], None),
-             'one process, every channel watched': (['--in-process', '--foxglove'], ALL)}
     factors = {mode: [] for mode in modes}
-    received = []
+    cpu = {mode: [] for mode in modes}
+    received = {mode: [] for mode in WATCHED if mode in modes}
     for _ in range(args.runs):
         for mode, (arguments, topics) in modes.items():
             port = free_port()
             extra = ['--lock-step'] + sum((['--foxglove', str(port)] if a == '--foxglove'
                                            else [a] for a in arguments), [])
-            watch = None if topics is None else (port, None if topics is ALL else topics)
+            watch = None if topics is None else (port, layout if topics is LAYOUT else None)
             report, counts = fly(extra, env, watch)
             factors[mode].append(report['real_time_factor'])
-            if topics is ALL and '--in-process' not in arguments:
-                received.append({topic: counts.get(topic, 0.0) for topic in STREAMS})
-    results = {'target_cost': TARGET_COST, 'layout_topics': sorted(layout), 'modes': {}}
+            cpu[mode].append(report['cpu_s'])
+            if mode in received:
+                received[mode].append(counts)
+    results = {'target_cost': TARGET_COST, 'layout_topics': sorted(layout), 'runs': args.runs,
+               'graph': args.graph, 'modes': {}}
     print(f'lock-step flights of the default world, {args.runs} per mode, modes alternating')
     for mode, values in factors.items():
-        baseline = statistics.median(factors['one process, without the view'
-                                             if mode.startswith('one process')
-                                             else 'without the view'])
+        baseline = statistics.median(factors[baseline_of(mode)])
         median = statistics.median(values)
-        cost = 1.0 - median / baseline
+        ratio = median / baseline
+        cpu_s = statistics.median(cpu[mode])
+        extra_cpu_s = cpu_s - statistics.median(cpu[baseline_of(mode)])
         results['modes'][mode] = {'real_time_factor': median, 'real_time_factors': values,
-                                  'cost': cost}
-        print(f'{mode:>36}: real-time factor {median:.2f} (runs '
-              f'{", ".join(f"{v:.2f}" for v in values)}), cost {cost:+.1%} of its baseline')
-    rates = {topic: statistics.median(r[topic] for r in received) for topic in STREAMS}
+                                  'baseline': baseline_of(mode), 'ratio': ratio,
+                                  'cost': 1.0 - ratio, 'cpu_s': cpu_s, 'cpu_s_runs': cpu[mode],
+                                  'extra_cpu_s': extra_cpu_s}
+        print(f'{mode:>42}: real-time factor {median:.2f} (runs '
+              f'{", ".join(f"{v:.2f}" for v in values)}), {ratio:.3f} of its baseline '
+              f'(cost {1.0 - ratio:+.1%}); CPU {cpu_s:.1f} s per flight ({extra_cpu_s:+.2f} s)')
+    rates = {mode: {topic: statistics.median(r.get(topic, 0.0) for r in received[mode])
+                    for topic in STREAMS} for mode in received}
     results['watched_messages_per_sim_second'] = rates
-    print('the watching client received per second of sim time: '
-          + ', '.join(f'{topic} {rate:.1f}' for topic, rate in rates.items()))
-    watched_modes = ('view, the layout watched', 'view, every channel watched')
-    watched = max(results['modes'][m]['cost'] for m in watched_modes)
+    for mode in received:
+        print(f'{mode}: the client received per second of sim time '
+              + ', '.join(f'{topic} {rate:.1f}' for topic, rate in rates[mode].items()
+                          if rate))
+    watched = max(results['modes'][m]['cost'] for m in received)
+    results['worst_watched_cost'] = watched
     results['within_target'] = watched <= TARGET_COST
     results['failed_flights_flown_again'] = FAILED_FLIGHTS
-    print(f'watched view (the worse of layout and every channel, separate processes): '
-          f'{watched:+.1%} of the lock-step real-time factor '
+    print(f'watched view (the worst of layout and every channel, separate processes and one '
+          f'process): {watched:+.1%} of the lock-step real-time factor '
           f'({"within" if watched <= TARGET_COST else "OVER"} the {TARGET_COST:.0%} target)')
-    write_results('foxglove', results)
+    write_results('foxglove' if args.graph == 'both' else f'foxglove_{args.graph}', results)
     return 0
 
 
