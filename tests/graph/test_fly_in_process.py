@@ -4,6 +4,7 @@ flown, the report agrees with the recorded bag, the bag holds what viewers draw 
 /tf, read by the bridge from the nodes' copies for viewers (no reader of the view on a full-rate
 stream); the bag then replays into the same view."""
 import math
+import os
 import threading
 import time
 
@@ -26,7 +27,6 @@ from quad_common.decimation import DEFAULT_VIEW_RATE_HZ, VIEW_SAMPLES_PER_PERIOD
 from quad_common.stamps import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
 from quad_model.vehicle import load_vehicle
-from tests.conftest import TEST_DOMAIN_ID
 from tests.fixtures import default_world as pinned
 from tests.foxglove_client import FoxgloveClient, WatchInBackground, free_port
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
@@ -39,14 +39,14 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 WATCHED_STREAMS, WATCHED_COUNT = ('/odom', '/tf'), 100
 GRID_NS = round(NANOSECONDS_PER_SECOND / DEFAULT_VIEW_RATE_HZ)  # the view's 50 Hz of sim time
 CLOCK_PERIOD_NS = 10_000_000  # /clock at 100 Hz of sim time (config/sim.yaml)
-# The control-rate streams, which the sim and the controller copy for viewers.
-CONTROL_RATE_STREAMS = (names.ODOM, names.GROUND_TRUTH, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
-                        names.TRACKING_ERROR)
+# The streams that the sim and the controller copy for viewers: the control-rate ones and /tf.
+COPIED_STREAMS = (names.ODOM, names.GROUND_TRUTH, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
+                  names.TRACKING_ERROR, names.TF)
 
 
 def subscriber_nodes(probe) -> dict:
-    """Topic -> the nodes subscribed to it, for the control-rate streams and their copies."""
-    topics = CONTROL_RATE_STREAMS + tuple(names.view_topic(t) for t in CONTROL_RATE_STREAMS)
+    """Topic -> the nodes subscribed to it, for the copied streams and their copies."""
+    topics = COPIED_STREAMS + tuple(names.view_topic(t) for t in COPIED_STREAMS)
     return {topic: sorted(info.node_name for info in probe.get_subscriptions_info_by_topic(
         topic)) for topic in topics}
 
@@ -62,7 +62,7 @@ def watched_flight(tmp_path_factory):
     mission = build_mission(out_dir=out_dir, record=True, in_process=True, foxglove_port=port,
                             lock_step=True)
     probe_context = rclpy.Context()
-    rclpy.init(context=probe_context, domain_id=TEST_DOMAIN_ID)
+    rclpy.init(context=probe_context, domain_id=int(os.environ['ROS_DOMAIN_ID']))  # the flight's
     probe = rclpy.create_node('reader_probe', context=probe_context)
     watcher = WatchInBackground(f'ws://127.0.0.1:{port}', WATCHED_STREAMS, WATCHED_COUNT,
                                 expected_topics=GRAPH_TOPICS,
@@ -215,16 +215,16 @@ def test_a_foxglove_client_watches_the_flight_live(watched_flight):
     # time is the clock when it came (the clock runs at 100 Hz of sim time).
     clock = {stamp_to_nanoseconds(m.clock) for _, m in messages['/clock']}
     assert client.times and set(client.times) <= clock and client.times == sorted(client.times)
-    # The /odom the bridge forwards is the newest copy for viewers when it samples. A copy is at
-    # most one sampling period of wall time plus one period of the grid old when the next one
-    # comes, and is sampled within a sampling period: at most the grid period and two sampling
-    # periods of wall time (in sim time: times the real-time factor), plus a /clock period
-    # (10 ms) since log times are /clock values. The newest /odom is up to a /clock period newer
-    # than the newest /clock; the bounds allow one more. Measured at a real-time factor of 5.3:
-    # from -50 ms to +10 ms.
+    # The /odom the bridge forwards is the newest copy for viewers when it samples. Copies come
+    # once per period of the grid and at most once per view period (20 ms) of wall time, and the
+    # bridge samples every half view period: a copy is at most a grid period, a view period and
+    # a sampling period of wall time (in sim time: times the real-time factor) old, plus a
+    # /clock period (10 ms) since log times are /clock values. The newest /odom is up to a
+    # /clock period newer than the newest /clock; the bounds allow one more. Measured at a
+    # real-time factor of 5.3 (copies at most twice per view period): from -50 ms to +10 ms.
     _, report, _, _, _ = watched_flight
-    sampling_period_ns = NANOSECONDS_PER_SECOND / (VIEW_SAMPLES_PER_PERIOD * DEFAULT_VIEW_RATE_HZ)
-    oldest_ns = GRID_NS + 2 * sampling_period_ns * report['real_time_factor'] + 2 * CLOCK_PERIOD_NS
+    wall_ns = GRID_NS * (1 + 1 / VIEW_SAMPLES_PER_PERIOD)  # a view and a sampling period
+    oldest_ns = GRID_NS + wall_ns * report['real_time_factor'] + 2 * CLOCK_PERIOD_NS
     lags = [stamp - log_time for (log_time, _), stamp in zip(odom, stamps)]
     assert -oldest_ns <= min(lags) and max(lags) <= 2 * CLOCK_PERIOD_NS, (lags, oldest_ns)
 
@@ -233,7 +233,7 @@ def test_the_watched_view_reads_the_copies_and_the_bag_the_full_rate_streams(wat
     _, _, messages, watcher, _ = watched_flight
     readers = watcher.seen_while_watching
     assert readers is not None, 'the probe ran while every channel was watched'
-    for topic in CONTROL_RATE_STREAMS:
+    for topic in COPIED_STREAMS:
         assert not [n for n in readers[topic] if n.startswith(BRIDGE_NODE)], readers
         assert RECORDER_NODE in readers[topic], readers
         copy = names.view_topic(topic)

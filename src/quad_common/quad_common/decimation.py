@@ -15,8 +15,9 @@ from quad_config.fields import documented
 # (stream_rate_hz). 50 Hz draws a smooth plot and vehicle; a viewer needs no 500 Hz.
 DEFAULT_VIEW_RATE_HZ = 50.0
 # A viewer takes the newest sample of each stream this many times per 1 / view rate of wall time
-# (the Foxglove bridge's sampler): then in real time a sample lands in every period of the grid.
-# The copies for viewers are published at most that often in wall time (quad_common.view_copies).
+# (the Foxglove bridge's sampler): then in real time a sample lands in every period of the grid,
+# and it takes every one of the copies for viewers, which come at most once per 1 / view rate of
+# wall time on average (quad_common.view_copies).
 VIEW_SAMPLES_PER_PERIOD = 2
 
 

@@ -133,16 +133,21 @@ def fill_reference_marker(marker: Marker, position, stamp_ns: int) -> None:
 class VehicleScene:
     """The simulator's share of the scene: /tf, /tf_static, /vehicle_marker and /flown_path.
 
-    update(stamp_ns, state) after each published /odom; `state` is the 13 floats of the rigid
-    body (position, world velocity, quaternion x y z w, body rates), as fill_odometry takes them.
+    update(stamp_ns, state, copy) after each published /odom; `state` is the 13 floats of the
+    rigid body (position, world velocity, quaternion x y z w, body rates), as fill_odometry takes
+    them; `copy`: whether `view_copies` (quad_common.view_copies.ViewCopies, the node's copies for
+    viewers) copies this step, which then copies its /tf too (/_view/tf).
     """
 
     def __init__(self, node, params: VehicleParams, tf_rate_hz: float, path_rate_hz: float,
-                 path_publish_rate_hz: float, path_duration_s: float):
+                 path_publish_rate_hz: float, path_duration_s: float, view_copies=None):
         self._tf_due = Decimator(tf_rate_hz)
         self._path_due = Decimator(path_rate_hz)
         self._path_publish_due = Decimator(path_publish_rate_hz)
         self._tf_pub = node.create_publisher(TFMessage, names.TF, TF)
+        self._view_copies = view_copies
+        if view_copies is not None:
+            view_copies.add_stream(names.TF, TFMessage)
         self._path_pub = node.create_publisher(Path, names.FLOWN_PATH, LATCHED)
         node.create_publisher(TFMessage, names.TF_STATIC, TF_STATIC).publish(
             static_transforms(params))
@@ -156,11 +161,13 @@ class VehicleScene:
         self._poses = collections.deque(maxlen=length)
         self._path_changed = False
 
-    def update(self, stamp_ns: int, state) -> None:
+    def update(self, stamp_ns: int, state, copy: bool = False) -> None:
         if self._tf_due.due(stamp_ns):
             set_stamp(self._transform.header.stamp, stamp_ns)
             fill_transform(self._transform, state[0:3], state[6:10])
             self._tf_pub.publish(self._tf_msg)
+            if copy and self._view_copies is not None:
+                self._view_copies.publish(names.TF, self._tf_msg)
         if self._path_due.due(stamp_ns):
             self._poses.append(self._pose(stamp_ns, state))
             self._path_changed = True

@@ -8,7 +8,8 @@ clock_rate_hz of sim time (the state it goes with is published in the same perio
 /sim/status (LATCHED: IDLE at start-up, then on every change and every status_period_s) and
 /vehicle_description (LATCHED: the YAML of the simulated vehicle, which the controller and the
 trajectory server check theirs against), and what viewers draw of the vehicle (quad_common.scene:
-/tf decimated to tf_rate_hz, /tf_static, /vehicle_marker, /flown_path);
+/tf decimated to tf_rate_hz, /tf_static, /vehicle_marker, /flown_path), and the copies of /odom,
+/sim/ground_truth and /tf for viewers (quad_common.view_copies: /_view/..., view_rate_hz);
 subscribes /cmd_rotor_speeds and /world_updates (blocks added and removed during the flight: the
 crash check uses the current world; a bad update is refused with a warning, the world unchanged);
 service ~/reset (std_srvs/Trigger) puts the vehicle back at its
@@ -100,7 +101,7 @@ class SimulatorNode(Node):
         self._scene = VehicleScene(
             self, self.loop.simulator.params, self.config.tf_rate_hz,
             self.config.flown_path_rate_hz, self.config.flown_path_publish_rate_hz,
-            self.config.flown_path_duration_s)
+            self.config.flown_path_duration_s, self._view)
         self._command_sub = self.create_subscription(
             RotorSpeeds, names.CMD_ROTOR_SPEEDS, self._on_command, STREAM)
         self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
@@ -152,7 +153,8 @@ class SimulatorNode(Node):
         # The rest is for observers: the controller can step already.
         fill_odometry(self._truth_msg, truth, now_ns)
         self._truth_pub.publish(self._truth_msg)
-        if self._view.due(now_ns):
+        copy = self._view.due(now_ns)
+        if copy:
             self._view.publish(names.ODOM, self._odom_msg)
             self._view.publish(names.GROUND_TRUTH, self._truth_msg)
         if now_ns >= self._next_wind_ns:
@@ -162,7 +164,7 @@ class SimulatorNode(Node):
             self._wind_pub.publish(self._wind_msg)
             self._next_wind_ns = now_ns + self._wind_period_ns
         self._published_at = time.monotonic()
-        self._scene.update(now_ns, measured)  # /tf: the pose of /odom, as an estimate would
+        self._scene.update(now_ns, measured, copy)  # /tf: the pose of /odom, as an estimate would
 
     def _advance(self, command) -> None:
         """One control period with `command` (None: hold the last), then publish the state."""
