@@ -84,25 +84,28 @@ def fly(arguments, env, watch=None, tries: int = 3) -> tuple:
     return fly_once(arguments, env, watch)
 
 
-def children_cpu_s() -> float:
-    """[s] CPU time (user + system) of the ended child processes and their waited-for ones."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+def cpu_s(who=resource.RUSAGE_CHILDREN) -> float:
+    """[s] CPU time (user + system) of the ended child processes and their waited-for ones, or
+    (RUSAGE_SELF) of this process: the watching client's thread, the rest of it idle."""
+    usage = resource.getrusage(who)
     return usage.ru_utime + usage.ru_stime
 
 
 def fly_once(arguments, env, watch=None) -> tuple:
     """One quad-fly run; `watch`: None, or (port, the topics to watch or None for every
     channel). Its report (with 'cpu_s': the CPU time of quad-fly and its node processes, start-up
-    included) and, when watched, messages per second of sim time per topic."""
+    included; 'client_cpu_s': this process's, the client's) and, when watched, messages per
+    second of sim time per topic."""
     with tempfile.TemporaryDirectory() as directory:
         out = pathlib.Path(directory) / 'flight'
         watcher = Watcher(*watch) if watch is not None else None
         if watcher is not None:
             watcher.start()
-        cpu_before = children_cpu_s()
+        cpu_before, client_before = cpu_s(), cpu_s(resource.RUSAGE_SELF)
         done = subprocess.run([str(QUAD_FLY), '--out', str(out), *arguments], env=env,
                               capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S)
-        cpu_s = children_cpu_s() - cpu_before
+        flight_cpu_s = cpu_s() - cpu_before
+        client_cpu_s = cpu_s(resource.RUSAGE_SELF) - client_before
         if done.returncode != 0:
             raise RuntimeError(f'quad-fly {" ".join(arguments)} failed ({done.returncode}):\n'
                                + done.stdout[-2000:])
@@ -112,7 +115,7 @@ def fly_once(arguments, env, watch=None) -> tuple:
             received = {topic: _rate(messages)
                         for topic, messages in watcher.client.messages.items()}
         report = json.loads((out / 'report.json').read_text())
-        report['cpu_s'] = cpu_s
+        report['cpu_s'], report['client_cpu_s'] = flight_cpu_s, client_cpu_s
         return report, received
 
 
@@ -152,6 +155,7 @@ def main(argv=None) -> int:
     layout = layout_topics(load_layout())
     factors = {mode: [] for mode in modes}
     cpu = {mode: [] for mode in modes}
+    client_cpu = {mode: [] for mode in modes}
     received = {mode: [] for mode in WATCHED if mode in modes}
     for _ in range(args.runs):
         for mode, (arguments, topics) in modes.items():
@@ -162,24 +166,32 @@ def main(argv=None) -> int:
             report, counts = fly(extra, env, watch)
             factors[mode].append(report['real_time_factor'])
             cpu[mode].append(report['cpu_s'])
+            client_cpu[mode].append(report['client_cpu_s'])
             if mode in received:
                 received[mode].append(counts)
     results = {'target_cost': TARGET_COST, 'layout_topics': sorted(layout), 'runs': args.runs,
                'graph': args.graph, 'modes': {}}
     print(f'lock-step flights of the default world, {args.runs} per mode, modes alternating')
     for mode, values in factors.items():
-        baseline = statistics.median(factors[baseline_of(mode)])
+        baselines = factors[baseline_of(mode)]
         median = statistics.median(values)
-        ratio = median / baseline
-        cpu_s = statistics.median(cpu[mode])
-        extra_cpu_s = cpu_s - statistics.median(cpu[baseline_of(mode)])
+        ratio = median / statistics.median(baselines)
+        # Each flight against the baseline flight of its round (flown just before it): the
+        # machine's load drifts over minutes, so adjacent flights compare better.
+        paired = statistics.median(v / b for v, b in zip(values, baselines))
+        flight_cpu_s = statistics.median(cpu[mode])
+        extra_cpu_s = flight_cpu_s - statistics.median(cpu[baseline_of(mode)])
         results['modes'][mode] = {'real_time_factor': median, 'real_time_factors': values,
                                   'baseline': baseline_of(mode), 'ratio': ratio,
-                                  'cost': 1.0 - ratio, 'cpu_s': cpu_s, 'cpu_s_runs': cpu[mode],
-                                  'extra_cpu_s': extra_cpu_s}
+                                  'cost': 1.0 - ratio, 'paired_ratio': paired,
+                                  'paired_cost': 1.0 - paired, 'cpu_s': flight_cpu_s,
+                                  'cpu_s_runs': cpu[mode], 'extra_cpu_s': extra_cpu_s,
+                                  'client_cpu_s': statistics.median(client_cpu[mode])}
         print(f'{mode:>42}: real-time factor {median:.2f} (runs '
               f'{", ".join(f"{v:.2f}" for v in values)}), {ratio:.3f} of its baseline '
-              f'(cost {1.0 - ratio:+.1%}); CPU {cpu_s:.1f} s per flight ({extra_cpu_s:+.2f} s)')
+              f'(cost {1.0 - ratio:+.1%}; paired by round {1.0 - paired:+.1%}); CPU '
+              f'{flight_cpu_s:.1f} s per flight ({extra_cpu_s:+.2f} s), client '
+              f'{statistics.median(client_cpu[mode]):.2f} s')
     rates = {mode: {topic: statistics.median(r.get(topic, 0.0) for r in received[mode])
                     for topic in STREAMS} for mode in received}
     results['watched_messages_per_sim_second'] = rates
