@@ -1,8 +1,10 @@
 """One mission from start-up to report: the orchestrator's main loop (imports rclpy)."""
 from __future__ import annotations
 
+import collections
 import contextlib
 import math
+import statistics
 import time
 import traceback
 
@@ -194,6 +196,21 @@ def _bag_summary(mission: Mission):
     return {'path': str(mission.bag_path), 'lost_messages': lost_messages(mission.bag_path)}
 
 
+def _goals_line(report: dict) -> str:
+    """How many goals ended how, and the replans by trigger with their latencies."""
+    outcomes = collections.Counter(goal['outcome'] for goal in report['goals'])
+    triggers = collections.Counter(replan['trigger'] for replan in report['replans'])
+    latencies = sorted(r['latency_s'] for r in report['replans'] if r['latency_s'] is not None)
+    line = ('  goals: ' + (', '.join(f'{n} {outcome}' for outcome, n in outcomes.items()) or
+                           'none')
+            + '; replans: ' + (', '.join(f'{trigger} {n}' for trigger, n in triggers.items())
+                               or 'none'))
+    if latencies:
+        line += (f' (latency median {1e3 * statistics.median(latencies):.0f} ms, worst '
+                 f'{1e3 * latencies[-1]:.0f} ms)')
+    return line
+
+
 def _summary(report: dict, out_dir) -> str:
     timings = report['stage_timings_s']
 
@@ -210,7 +227,8 @@ def _summary(report: dict, out_dir) -> str:
     return '\n'.join([
         f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
         + (f': {report["failure"]}' if report['failure'] else ''),
-        f'  planning chain {ms(timings.get("total_without_map"))} for the goal ({stages}); '
+        _goals_line(report),
+        f'  planning chain {ms(timings.get("total_without_map"))} for the last plan ({stages}); '
         f'map {ms(timings["map"])} at start-up',
         f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '
         f'trajectory {number(report["trajectory_duration_s"], "s")}',
