@@ -2,8 +2,10 @@
 import json
 import os
 import pathlib
+import signal
 import subprocess
 import sys
+import threading
 
 import numpy as np
 from rclpy.serialization import deserialize_message
@@ -20,18 +22,62 @@ GRAPH_TOPICS = ('/goal_pose', '/planned_path', '/planner/grid_path', '/world_mar
                 '/flown_path', '/reference_marker')
 
 
+# [s] the longest read_until waits for a line: a stuck graph fails its test with its output
+# instead of running into pytest's timeout (which leaves the graph running).
+READ_TIMEOUT_S = 120
+# [s] how long a graph still running when its test ends gets to end on SIGINT before SIGKILL
+END_GRACE_S = 20
+# quad-fly processes started by this test (ended by end_survivors)
+_started: list = []
+
+
 def start_quad_fly(*args) -> subprocess.Popen:
-    return subprocess.Popen([str(QUAD_FLY), *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    """quad-fly in its own session, so that end_survivors can end its whole process group."""
+    process = subprocess.Popen([str(QUAD_FLY), *map(str, args)], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    _started.append(process)
+    return process
 
 
-def read_until(process: subprocess.Popen, needle: str, lines: list) -> str:
-    """Lines of the process's output until one containing `needle` (collected in `lines`)."""
-    for line in process.stdout:
-        lines.append(line)
-        if needle in line:
-            return line
-    raise AssertionError(f'{needle!r} never printed:\n{"".join(lines)}')
+def _kill_group(process: subprocess.Popen, sig: int) -> None:
+    try:
+        os.killpg(process.pid, sig)
+    except ProcessLookupError:
+        pass
+
+
+def end_survivors() -> None:
+    """End every quad-fly this test started that still runs (and the nodes in its group): a
+    failed test must not leave a graph that later tests would talk to."""
+    while _started:
+        process = _started.pop()
+        if process.poll() is None:
+            _kill_group(process, signal.SIGINT)
+            try:
+                process.wait(timeout=END_GRACE_S)
+            except subprocess.TimeoutExpired:
+                pass
+        _kill_group(process, signal.SIGKILL)
+        if process.stdout:
+            process.stdout.close()
+        process.wait()
+
+
+def read_until(process: subprocess.Popen, needle: str, lines: list,
+               timeout_s: float = READ_TIMEOUT_S) -> str:
+    """Lines of the process's output until one containing `needle` (collected in `lines`);
+    after `timeout_s` the process group is killed and the test fails with what it printed."""
+    watchdog = threading.Timer(timeout_s, _kill_group, (process, signal.SIGKILL))
+    watchdog.start()
+    try:
+        for line in process.stdout:
+            lines.append(line)
+            if needle in line:
+                return line
+    finally:
+        watchdog.cancel()
+    raise AssertionError(f'{needle!r} never printed (within {timeout_s:g} s):\n'
+                         f'{"".join(lines)}')
 
 
 def report_of(out_dir) -> dict:

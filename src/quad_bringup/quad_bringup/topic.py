@@ -29,13 +29,14 @@ DISCOVERY_MIN_S = 1.5
 DISCOVERY_SETTLE_S = 1.0
 # [s] the longest `pub` keeps its publisher alive after the last message so that reliable delivery
 # ends: it returns as soon as every matched reader has acknowledged it (a loaded machine can take
-# a second or more; a writer destroyed before that loses the message).
-DEFAULT_KEEP_ALIVE_S = 3.0
-# [s] after the wanted subscriptions matched, `pub` waits until no new one has matched for this
-# long, and until every subscription the graph lists has matched: discovery matches the
-# subscribers of a graph one participant at a time (measured here: up to 0.63 s between a
-# recorder's match and the planner's), and a message published to the first of them only would
-# never reach the others.
+# several seconds when a lock-step flight keeps every core busy; a writer destroyed before that
+# loses the message).
+DEFAULT_KEEP_ALIVE_S = 10.0
+# [s] after the wanted subscriptions matched, `pub` waits until no new one has matched and no new
+# node appeared for this long, and until every subscription the graph lists has matched:
+# discovery matches the subscribers of a graph one participant at a time (measured here: up to
+# 0.63 s between a recorder's match and the planner's), and a message published to the first of
+# them only would never reach the others.
 MATCH_SETTLE_S = 1.0
 
 
@@ -185,23 +186,29 @@ def command_pub(args) -> int:
 
 
 def _wait_for_subscriptions(node, publisher, executor, wanted: int, args) -> None:
-    """Until `wanted` subscriptions matched, every one the graph lists too, and no new one for
-    MATCH_SETTLE_S (never longer than --timeout once `wanted` is reached); TopicToolError when
-    `wanted` never comes."""
+    """Until `wanted` subscriptions matched, every one the graph lists too, and neither the
+    matches nor the nodes discovered changed for MATCH_SETTLE_S (never longer than --timeout
+    once `wanted` is reached); TopicToolError when `wanted` never comes."""
     start = time.monotonic()
     deadline = start + args.timeout
-    matched, quiet_since = publisher.get_subscription_count(), start
-    while wanted and not (matched >= wanted and matched >= node.count_subscribers(args.topic)
+    seen, quiet_since = _discovered(node, publisher), start
+    while wanted and not (seen[0] >= wanted and seen[0] >= node.count_subscribers(args.topic)
                           and time.monotonic() - quiet_since >= MATCH_SETTLE_S):
         if time.monotonic() > deadline:
-            if matched >= wanted:
+            if seen[0] >= wanted:
                 return
             raise TopicToolError(f'{wanted} matching subscription(s) on {args.topic} did '
                                  f'not appear within {args.timeout:g} s')
         spin_for(executor, 0.05)
-        count = publisher.get_subscription_count()
-        if count != matched:
-            matched, quiet_since = count, time.monotonic()
+        now_seen = _discovered(node, publisher)
+        if now_seen != seen:
+            seen, quiet_since = now_seen, time.monotonic()
+
+
+def _discovered(node, publisher) -> tuple:
+    """(subscriptions matched, nodes in the graph): a loaded machine discovers a graph's
+    participants one at a time, so a node still arriving may bring a subscriber."""
+    return publisher.get_subscription_count(), len(node.get_node_names_and_namespaces())
 
 
 def _deliver(publisher, executor, keep_alive_s: float) -> None:
