@@ -1,6 +1,10 @@
 """Benchmark of the planner: map build, search, memory, the planning chain and the graph's
 start-up, each with baselines measured in the same run.
 
+Shipped worlds (config/worlds/*.json, what users fly; each from its start to its goal on its map
+as the planner builds it): the search against today's implementation (below), interleaved in the
+same run, expanded nodes and path costs (must be equal); target: not slower than today's on any.
+
 Small scenes (the search's speed against a textbook A*):
 1. dense5: a dense 5 x 5 x 5 m block field at 0.1 m (50^3 voxels), corner to corner;
 2. default: config/worlds/default.json, from its start to its goal;
@@ -61,19 +65,24 @@ QUAD_PLAN = pathlib.Path(sys.executable).parent / 'quad-plan'
 RESOLUTION_M = 0.1
 MARGIN_M = 0.2
 FAST_REPEATS = 5       # best of, for the compiled search
+SHIPPED_REPEATS = 9    # best of, interleaved with today's search, on the shipped worlds
 BASELINE_REPEATS = 3   # best of, for the baseline on the small scenes (once on grid100)
 LARGE_REPEATS = 3      # best of, for map builds and searches on the large worlds
 COST_TOLERANCE = 1e-9  # relative: equal path costs
 SPEEDUP_TARGET = 20.0  # issue 4's requirement on the 100^3 grid
 TARGETS = {            # issue 13
     'map_to_edt': 0.1, 'search_to_edt': 0.05, 'expanded_open': 50_000,
-    'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0}
+    'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0,
+    'shipped_to_today': 1.0}  # the search on every shipped world: not slower than today's
+WORLDS_DIR = ROOT / 'config' / 'worlds'
+SHIPPED_ALGORITHMS = ('astar',)
+
 
 from common import write_results  # noqa: E402
 from quad_planner import kernels  # noqa: E402
 from quad_planner.pruning import prune  # noqa: E402
 from quad_planner.search import plan  # noqa: E402
-from quad_world.occupancy import OccupancyMap  # noqa: E402
+from quad_world.occupancy import OccupancyMap, resolve_map_settings  # noqa: E402
 from quad_world.world import Block, World, load_world  # noqa: E402
 from tests.quad_planner import reference_search  # noqa: E402
 from tests.quad_world.reference_map import edt_time_s, reference_map  # noqa: E402
@@ -298,6 +307,44 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
             ratio_to_astar=(build + solve) / fast['astar']['time_s'])
         figures['costs_equal'] &= equal_costs(cost * grid.resolution, baseline_cost_m)
     return figures
+
+
+def measure_shipped_world(world: World) -> dict:
+    """The search from the world's start to its goal, on its map as the planner builds it (the
+    world file's resolution and margin): each algorithm against today's search, interleaved
+    (one run of each in turn, best of SHIPPED_REPEATS), so that both see the same load."""
+    resolution, margin = resolve_map_settings(world)
+    grid = OccupancyMap.from_world(world, resolution, margin)
+    start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0])
+                             for p in (world.start, world.goal))
+    times = {name: [] for name in ('today', *SHIPPED_ALGORITHMS)}
+    found = {}
+    for _ in range(SHIPPED_REPEATS):
+        began = time.perf_counter()
+        today = reference_search.search(grid, start_cell, goal_cell)
+        times['today'].append(time.perf_counter() - began)
+        for algorithm in SHIPPED_ALGORITHMS:
+            began = time.perf_counter()
+            found[algorithm] = plan(grid, world.start, world.goal, algorithm)
+            times[algorithm].append(time.perf_counter() - began)
+    _, today_expanded, today_cost, _ = today
+    figures = dict(shape=list(grid.shape), voxels=int(grid.occupied.size), resolution_m=resolution,
+                   margin_m=margin, today=dict(time_s=min(times['today']),
+                                               expanded_nodes=int(today_expanded),
+                                               cost_m=today_cost))
+    for algorithm, result in found.items():
+        figures[algorithm] = dict(
+            time_s=min(times[algorithm]), expanded_nodes=result.expanded_nodes,
+            cost_m=result.cost_m, path_length_m=result.length_m,
+            search_memory_mb=result.search_memory_bytes / 1e6,
+            to_today=min(times[algorithm]) / min(times['today']),
+            costs_equal=equal_costs(result.cost_m, today_cost))
+    return figures
+
+
+def shipped_worlds():
+    for path in sorted(WORLDS_DIR.glob('*.json')):
+        yield path.stem, load_world(path)
 
 
 def measure_large_world(world: World) -> tuple:
@@ -560,6 +607,22 @@ def report_small(name, figures):
               f'cost {cs["cost_m"]:.6f} m')
 
 
+def report_shipped(results: dict) -> None:
+    print(f'\nshipped worlds (config/worlds/, start to goal, the world\'s resolution and margin; '
+          f'best of {SHIPPED_REPEATS}, interleaved with today\'s search):')
+    print(f'  {"world":<9}{"voxels":>10}  {"search":<10}{"time [ms]":>10}{"expanded":>10}'
+          f'{"/ today":>9}{"cost [m]":>12}  equal')
+    for name, figures in results.items():
+        today = figures['today']
+        print(f'  {name:<9}{figures["voxels"]:>10}  {"today":<10}{1e3 * today["time_s"]:>10.2f}'
+              f'{today["expanded_nodes"]:>10}{"":>9}{today["cost_m"]:>12.6f}')
+        for algorithm in SHIPPED_ALGORITHMS:
+            row = figures[algorithm]
+            print(f'  {"":<9}{"":>10}  {algorithm:<10}{1e3 * row["time_s"]:>10.2f}'
+                  f'{row["expanded_nodes"]:>10}{row["to_today"]:>8.2f}x{row["cost_m"]:>12.6f}  '
+                  f'{row["costs_equal"]}')
+
+
 def report_large(name, figures):
     m, s = figures['map'], figures['search']
     print(f'\n{name}: {"x".join(map(str, figures["shape"]))} = {figures["voxels"] / 1e6:.2f} M '
@@ -620,6 +683,10 @@ def check_targets(results: dict) -> list:
                  TARGETS['quad_plan_peak_rss_mb']))
     rows.append(('city: planning chain [s]', large['city']['chain']['total_s'],
                  TARGETS['chain_s']))
+    for name, figures in results['shipped'].items():
+        for algorithm in SHIPPED_ALGORITHMS:
+            rows.append((f'{name}: {algorithm} / today\'s', figures[algorithm]['to_today'],
+                         TARGETS['shipped_to_today']))
     return [dict(target=name, value=value, limit=limit, met=bool(value <= limit))
             for name, value, limit in rows]
 
@@ -634,7 +701,10 @@ def main(argv=None) -> int:
           f'(import {import_s:.2f} s)')
     results = dict(machine=platform.platform(), python=platform.python_version(),
                    compile=dict(cold_s=cold, cached_s=warm, import_s=import_s), scenes={},
-                   large={}, targets=TARGETS)
+                   large={}, targets=TARGETS, shipped={})
+    for name, world in shipped_worlds():
+        results['shipped'][name] = measure_shipped_world(world)
+    report_shipped(results['shipped'])
     for name, world, start, goal in small_scenes(args.quick):
         repeats = 1 if name == 'grid100' else BASELINE_REPEATS
         results['scenes'][name] = measure_small_scene(name, world, start, goal, repeats)
@@ -680,6 +750,9 @@ def main(argv=None) -> int:
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
     failures += [f'{name}: costs differ from today\'s' for name, f in results['large'].items()
                  if 'search' in f and not f['search']['costs_equal']]
+    failures += [f'{name} ({algorithm}): costs differ from today\'s'
+                 for name, f in results['shipped'].items() for algorithm in SHIPPED_ALGORITHMS
+                 if not f[algorithm]['costs_equal']]
     if not results['large']['city']['over_the_roofs']['costs_equal']:
         failures.append('city over the roofs: costs differ from today\'s')
     failures += [f'{name}: map differs from today\'s' for name, f in results['large'].items()

@@ -13,6 +13,16 @@ from tests.quad_world.maps import free_cells, move_box, random_map, reference_co
 MAPS = [(seed, 0.3) for seed in range(8)] + [(seed, 0.8) for seed in range(8, 14)]
 
 
+@pytest.fixture(params=['dense', 'bricks'])
+def state_layout(request, monkeypatch):
+    """Run a test with the search state dense (the small maps' own) and in bricks (what grids
+    above kernels.DENSE_VOXELS use), by moving the threshold."""
+    from quad_planner import kernels
+    if request.param == 'bricks':
+        monkeypatch.setattr(kernels, 'DENSE_VOXELS', 0)
+    return request.param
+
+
 def check_path(grid, result, start, goal):
     cells = result.cells
     assert not grid.occupied[tuple(cells.T)].any(), 'a path cell is occupied'
@@ -32,7 +42,7 @@ def check_path(grid, result, start, goal):
 
 @pytest.mark.parametrize('seed, fill', MAPS)
 @pytest.mark.parametrize('algorithm', ['astar', 'dijkstra'])
-def test_path_cost_equals_scipy_dijkstra(seed, fill, algorithm):
+def test_path_cost_equals_scipy_dijkstra(seed, fill, algorithm, state_layout):
     grid = random_map(seed, fill=fill)
     rng = np.random.default_rng(100 + seed)
     start_cell, goal_cell = free_cells(grid, rng, 2)
@@ -174,9 +184,9 @@ def test_astar_follows_one_cheapest_path_on_open_ground():
 
 
 @pytest.mark.parametrize('algorithm', ['astar', 'dijkstra'])
-def test_search_state_grows_beyond_its_first_bricks_and_heap(algorithm):
+def test_search_state_grows_beyond_its_first_bricks_and_heap(algorithm, state_layout):
     # 48 x 40 x 36 voxels: Dijkstra touches far more than the 64 bricks and 4096 heap rows the
-    # search starts with, so both grow while it runs.
+    # search starts with, so both grow while it runs (in bricks; dense, the heap grows).
     grid = random_map(31, shape=(48, 40, 36), fill=0.2)
     free = np.argwhere(~grid.occupied)
     start_cell, goal_cell = (free[np.argmin(np.abs(free - corner).sum(axis=1))]
@@ -186,7 +196,18 @@ def test_search_state_grows_beyond_its_first_bricks_and_heap(algorithm):
     assert result.cost_m == pytest.approx(costs[tuple(goal_cell)], rel=1e-9)
     check_path(grid, result, grid.center_of(start_cell)[0], grid.center_of(goal_cell)[0])
     if algorithm == 'dijkstra':
-        assert result.expanded_nodes > 64 * 512
+        from quad_planner import kernels
+        assert result.expanded_nodes > kernels._INITIAL_BRICKS * kernels.BRICK_VOXELS
+
+
+def test_small_grids_search_with_a_dense_state():
+    # The state of every padded voxel (17 B), the brick table's one entry and the first heap.
+    from quad_planner import kernels
+    grid = OccupancyMap.from_world(World(bounds=[0, 3, 0, 2, 0, 1]), 0.1, 0.0)
+    assert kernels.uses_dense_state(grid.padded_occupied.shape)
+    result = plan(grid, [0.05, 0.05, 0.05], [2.95, 1.95, 0.95])
+    assert result.search_memory_bytes == (32 * 22 * 12 * kernels.STATE_BYTES_PER_VOXEL + 4 +
+                                          4096 * kernels.HEAP_ENTRY_BYTES)
 
 
 def test_search_memory_follows_what_the_search_touches():

@@ -13,6 +13,7 @@ import time
 import numba
 import numpy as np
 
+from quad_planner import open_list
 from quad_world import kernels as segment_kernels
 from quad_world.kernels import segment_is_free
 
@@ -99,36 +100,44 @@ def _cost(n1, n2, n3):
 def _octile_counts(di, dj, dk):
     """The moves (face, edge, corner) of a cheapest path across the offset (di, dj, dk) on the
     empty 26-connected grid: the 3-D octile distance, exact there, admissible and consistent on
-    any grid (obstacles and the corner rule only remove edges)."""
+    any grid (obstacles and the corner rule only remove edges). Sorted by min/max, not by
+    branches: the signs of the offsets are a coin toss to the branch predictor."""
     a, b, c = abs(di), abs(dj), abs(dk)
-    if a < b:
-        a, b = b, a
-    if b < c:
-        b, c = c, b
-    if a < b:
-        a, b = b, a
-    return a - b, b - c, c
+    large = max(a, max(b, c))
+    small = min(a, min(b, c))
+    middle = a + b + c - large - small
+    return large - middle, middle - small, small
 
 
-# -- search state: lazily allocated bricks --------------------------------------------------------
+# -- search state: dense, or in lazily allocated bricks -------------------------------------------
 #
-# The padded grid is cut into bricks of BRICK_EDGE^3 voxels; a brick's per-voxel state is
-# allocated when the search first touches one of its voxels, so memory follows what the search
-# reaches, not the grid (the brick table costs 4 B per brick). A state is addressed by brick slot
-# * BRICK_VOXELS + local index. Its record is four int32 in one row, read together for every
-# neighbour (one cache line): the move counts n1, n2, n3 and LINK, the state's open-list row
-# (>= 0), _UNSEEN or _CLOSED; the entry direction is a byte of its own, written when the cost
-# improves and read only to trace the path back.
+# A search state's parts live in three arrays indexed by the state: the move counts (int32 x 3),
+# LINK (int32: the state's open-list row, _UNSEEN or _CLOSED) and the entry direction (uint8,
+# written when the cost improves, read only to trace the path back).
+#
+# Dense (a padded grid of at most DENSE_VOXELS): the state is the voxel's flat padded index, every
+# neighbour a fixed offset away; allocated and initialised per search (17 B per voxel).
+#
+# Bricks (larger grids): the padded grid is cut into bricks of BRICK_EDGE^3 voxels, and a brick's
+# states are allocated when the search first reaches its neighbourhood, so memory follows what the
+# search reaches, not the grid (the brick table costs 4 B per brick). A state is its brick's slot *
+# BRICK_VOXELS + its index in the brick. The (at most 8) bricks around a voxel on a brick's border
+# are allocated before its neighbours are looked at, so the neighbour loop never allocates, and a
+# voxel inside a brick finds its neighbours at fixed offsets as in the dense state.
+#
+# Why not bricks for every grid: their strides are powers of two, so the 3 x 3 x 3 neighbourhood
+# of a voxel falls into few cache sets, and the brick addressing costs on every border voxel; on
+# the shipped worlds (at most 0.5 M voxels) the dense state searches 1.5 to 2x faster.
 
 BRICK_BITS = 3
 BRICK_EDGE = 1 << BRICK_BITS
 BRICK_VOXELS = BRICK_EDGE ** 3
 _LOCAL_MASK = BRICK_EDGE - 1
-STATE_BYTES_PER_VOXEL = 4 * 4 + 1
-"""Search state of a touched voxel: move counts and open-list link (4 int32), entry direction."""
-HEAP_ENTRY_BYTES = 3 * 8
-"""An open-list entry: estimate, cost so far, state."""
-_LINK = 3
+DENSE_VOXELS = 1 << 21
+"""Padded grids up to 2 M voxels (36 MB of state) search with a dense state."""
+STATE_BYTES_PER_VOXEL = 3 * 4 + 4 + 1
+"""Search state of a voxel (dense, or of an allocated brick): move counts, link, entry."""
+HEAP_ENTRY_BYTES = open_list.ENTRY_BYTES
 _UNSEEN = -1
 _CLOSED = -2
 
@@ -136,7 +145,7 @@ HEURISTIC_NONE = 0     # Dijkstra
 HEURISTIC_OCTILE = 1   # A*
 
 # _search's results and requests.
-FOUND, UNREACHABLE, GROW_HEAP, GROW_BRICKS = 0, 1, 2, 3
+FOUND, UNREACHABLE, GROW = 0, 1, 2
 # counters[...]: the search's scalars, kept between calls.
 HEAP_SIZE, BRICKS_USED, EXPANDED, GOAL_STATE = 0, 1, 2, 3
 
@@ -144,145 +153,110 @@ _INITIAL_HEAP = 4096
 _INITIAL_BRICKS = 64
 
 
-@numba.njit(cache=True, inline='always')
-def _before(heap, a, f, g):
-    """Whether heap entry a comes before an entry (f, g): lower estimate first; among equal
-    estimates the deeper one (larger cost so far), which on open ground follows one of the many
-    equal-cost paths instead of widening over all of them."""
-    return heap[a, 0] < f or (heap[a, 0] == f and heap[a, 1] > g)
+def uses_dense_state(padded_shape) -> bool:
+    """Whether a search on a padded grid of this shape keeps a dense state (else bricks)."""
+    return int(np.prod(padded_shape)) <= DENSE_VOXELS
 
 
-@numba.njit(cache=True)
-def _sift_up(heap, records, i, f, g, state):
-    """Place (f, g, state) at heap row i or above, keeping each state's LINK to its row."""
-    while i > 0:
-        parent = (i - 1) >> 1
-        if not (f < heap[parent, 0] or (f == heap[parent, 0] and g > heap[parent, 1])):
-            break
-        heap[i, 0], heap[i, 1], heap[i, 2] = heap[parent, 0], heap[parent, 1], heap[parent, 2]
-        records[int(heap[i, 2]), _LINK] = i
-        i = parent
-    heap[i, 0], heap[i, 1], heap[i, 2] = f, g, state
-    records[state, _LINK] = i
-
-
-@numba.njit(cache=True)
-def _pop(heap, records, size):
-    """Remove the first of `size` > 0 entries; returns its state."""
-    top = int(heap[0, 2])
-    size -= 1
-    if size > 0:
-        f, g, state = heap[size, 0], heap[size, 1], heap[size, 2]
-        i = 0
-        while True:
-            child = 2 * i + 1
-            if child >= size:
-                break
-            if child + 1 < size and _before(heap, child + 1, heap[child, 0], heap[child, 1]):
-                child += 1
-            if not _before(heap, child, f, g):
-                break
-            heap[i, 0], heap[i, 1], heap[i, 2] = heap[child, 0], heap[child, 1], heap[child, 2]
-            records[int(heap[i, 2]), _LINK] = i
-            i = child
-        heap[i, 0], heap[i, 1], heap[i, 2] = f, g, state
-        records[int(state), _LINK] = i
-    return top
+def bricks_shape(padded_shape) -> np.ndarray:
+    """(3,) int64: bricks along each axis of the padded grid."""
+    return (np.asarray(padded_shape, dtype=np.int64) + BRICK_EDGE - 1) // BRICK_EDGE
 
 
 @numba.njit(cache=True, inline='always')
-def _brick_of(i, j, k, bricks_shape):
-    return ((i >> BRICK_BITS) * bricks_shape[1] + (j >> BRICK_BITS)) * bricks_shape[2] + \
-        (k >> BRICK_BITS)
+def _state_of(i, j, k, dense, ny, nz, bricks_j, bricks_k, brick_table):
+    """The state of padded voxel (i, j, k) (its brick allocated)."""
+    if dense:
+        return (i * ny + j) * nz + k
+    brick = ((i >> BRICK_BITS) * bricks_j + (j >> BRICK_BITS)) * bricks_k + (k >> BRICK_BITS)
+    return brick_table[brick] * BRICK_VOXELS + \
+        ((((i & _LOCAL_MASK) << BRICK_BITS) | (j & _LOCAL_MASK)) << BRICK_BITS | (k & _LOCAL_MASK))
 
 
 @numba.njit(cache=True, inline='always')
-def _local_of(i, j, k):
-    return (((i & _LOCAL_MASK) << BRICK_BITS) | (j & _LOCAL_MASK)) << BRICK_BITS | \
-        (k & _LOCAL_MASK)
-
-
-@numba.njit(cache=True)
-def _state_of(i, j, k, bricks_shape, brick_table, brick_ids, records, counters):
-    """The state index of padded voxel (i, j, k), allocating its brick on first touch (the
-    caller made sure a free brick remains)."""
-    brick = _brick_of(i, j, k, bricks_shape)
-    used = brick_table[brick]
-    if used < 0:
-        used = counters[BRICKS_USED]
-        counters[BRICKS_USED] += 1
-        brick_table[brick] = used
-        brick_ids[used] = brick
-        records[used * BRICK_VOXELS:(used + 1) * BRICK_VOXELS, _LINK] = _UNSEEN
-    return used * BRICK_VOXELS + _local_of(i, j, k)
-
-
-@numba.njit(cache=True, inline='always')
-def _voxel_of(state, bricks_shape, brick_ids):
-    """Padded (i, j, k) of a state index."""
+def _voxel_of(state, dense, ny, nz, bricks_j, bricks_k, brick_ids):
+    """Padded (i, j, k) of a state."""
+    if dense:
+        return state // (ny * nz), (state // nz) % ny, state % nz
     brick = brick_ids[state >> (3 * BRICK_BITS)]
     local = state & (BRICK_VOXELS - 1)
-    i = (brick // (bricks_shape[1] * bricks_shape[2])) << BRICK_BITS | \
-        (local >> (2 * BRICK_BITS))
-    j = ((brick // bricks_shape[2]) % bricks_shape[1]) << BRICK_BITS | \
-        ((local >> BRICK_BITS) & _LOCAL_MASK)
-    k = (brick % bricks_shape[2]) << BRICK_BITS | (local & _LOCAL_MASK)
+    i = (brick // (bricks_j * bricks_k)) << BRICK_BITS | (local >> (2 * BRICK_BITS))
+    j = ((brick // bricks_k) % bricks_j) << BRICK_BITS | ((local >> BRICK_BITS) & _LOCAL_MASK)
+    k = (brick % bricks_k) << BRICK_BITS | (local & _LOCAL_MASK)
     return i, j, k
 
 
-@numba.njit(cache=True, inline='always')
-def _estimate(heuristic, m1, m2, m3, i, j, k, goal):
-    if heuristic == HEURISTIC_NONE:
-        return _cost(m1, m2, m3)
-    h1, h2, h3 = _octile_counts(i - goal[0], j - goal[1], k - goal[2])
-    return _cost(m1 + h1, m2 + h2, m3 + h3)
+@numba.njit(cache=True)
+def _allocate_around(i, j, k, bricks_j, bricks_k, brick_table, brick_ids, link, used):
+    """Allocate the bricks the 3 x 3 x 3 neighbourhood of padded voxel (i, j, k) reaches into
+    (the caller made sure 8 free slots remain); returns the new number of slots used."""
+    for bi in range((i - 1) >> BRICK_BITS, ((i + 1) >> BRICK_BITS) + 1):
+        for bj in range((j - 1) >> BRICK_BITS, ((j + 1) >> BRICK_BITS) + 1):
+            for bk in range((k - 1) >> BRICK_BITS, ((k + 1) >> BRICK_BITS) + 1):
+                brick = (bi * bricks_j + bj) * bricks_k + bk
+                if brick_table[brick] < 0:
+                    brick_table[brick] = used
+                    brick_ids[used] = brick
+                    link[used * BRICK_VOXELS:(used + 1) * BRICK_VOXELS] = _UNSEEN
+                    used += 1
+    return used
 
 
 @numba.njit(cache=True)
-def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_table,
-            brick_ids, records, came_by, heap, counters):
+def _search(occupied, padded_shape, start, goal, heuristic, dense, bricks, brick_table,
+            brick_ids, counts, link, came_by, estimates, costs, items, counters):
     """Best-first search from padded voxel `start` (3,) to `goal` (3,) on the flat padded grid
-    `occupied`, resumable: every piece of state is in the arrays, and the search returns
-    GROW_HEAP or GROW_BRICKS (before expanding a node) when the heap or the brick pool may not
-    hold what the next expansion adds; the caller grows that array and calls again. FOUND
-    (counters[GOAL_STATE] is the goal's state) or UNREACHABLE when done.
+    `occupied`, resumable: every piece of state is in the arrays, and the search returns GROW
+    (before expanding a node) when the heap or the brick pool may not hold what the next
+    expansion adds; the caller grows them and calls again. FOUND (counters[GOAL_STATE] is the
+    goal's state) or UNREACHABLE when done. `dense`: the state layout (`bricks`: bricks along
+    each axis, when not dense).
 
-    The open list is a binary heap of (estimate, cost so far, state) rows with decrease-key
-    (a state's LINK is its row), so each open state is in it once."""
+    The open list is quad_planner.open_list's heap with decrease-key (LINK is a state's row)."""
     ny, nz = padded_shape[1], padded_shape[2]
-    _, _, steps = neighbour_offsets(padded_shape)
+    offsets, _, steps = neighbour_offsets(padded_shape)
     masks = move_masks(steps)
     moved = np.abs(steps).sum(axis=1)
-    # State offset of each move within a brick, for voxels whose neighbours all share it.
-    local_steps = (steps[:, 0] * BRICK_EDGE + steps[:, 1]) * BRICK_EDGE + steps[:, 2]
-    size = counters[HEAP_SIZE]
-    if size == 0 and counters[EXPANDED] == 0:
-        first = _state_of(start[0], start[1], start[2], bricks_shape, brick_table, brick_ids,
-                          records, counters)
-        records[first, 0] = records[first, 1] = records[first, 2] = 0
-        _sift_up(heap, records, 0,
-                 _estimate(heuristic, 0, 0, 0, start[0], start[1], start[2], goal), 0.0, first)
+    bricks_j, bricks_k = bricks[1], bricks[2]
+    # State offset of each move, for voxels whose neighbours all share their brick.
+    local_steps = offsets if dense else \
+        (steps[:, 0] * BRICK_EDGE + steps[:, 1]) * BRICK_EDGE + steps[:, 2]
+    gi, gj, gk = goal[0], goal[1], goal[2]
+    size, used, expanded = counters[HEAP_SIZE], counters[BRICKS_USED], counters[EXPANDED]
+    if size == 0 and expanded == 0:
+        if dense:
+            link[:] = _UNSEEN
+        else:
+            used = _allocate_around(start[0], start[1], start[2], bricks_j, bricks_k,
+                                    brick_table, brick_ids, link, used)
+        first = _state_of(start[0], start[1], start[2], dense, ny, nz, bricks_j, bricks_k,
+                          brick_table)
+        counts[first, 0] = counts[first, 1] = counts[first, 2] = 0
+        h1, h2, h3 = _octile_counts(start[0] - gi, start[1] - gj, start[2] - gk)
+        open_list.sift_up(estimates, costs, items, link, 0,
+                          _cost(h1, h2, h3) if heuristic == HEURISTIC_OCTILE else 0.0, 0.0,
+                          first)
         size = 1
     while size > 0:
-        if size + 26 > heap.shape[0]:
-            counters[HEAP_SIZE] = size
-            return GROW_HEAP
-        if counters[BRICKS_USED] + 8 > brick_ids.size:  # 26 neighbours span <= 8 bricks
-            counters[HEAP_SIZE] = size
-            return GROW_BRICKS
-        state = _pop(heap, records, size)
+        if size + 26 > items.size or (not dense and used + 8 > brick_ids.size):
+            counters[HEAP_SIZE], counters[BRICKS_USED], counters[EXPANDED] = size, used, expanded
+            return GROW
+        state = open_list.pop(estimates, costs, items, link, size)
         size -= 1
-        records[state, _LINK] = _CLOSED
-        counters[EXPANDED] += 1
-        i, j, k = _voxel_of(state, bricks_shape, brick_ids)
-        if i == goal[0] and j == goal[1] and k == goal[2]:
-            counters[HEAP_SIZE] = size
+        link[state] = _CLOSED
+        expanded += 1
+        i, j, k = _voxel_of(state, dense, ny, nz, bricks_j, bricks_k, brick_ids)
+        if i == gi and j == gj and k == gk:
+            counters[HEAP_SIZE], counters[BRICKS_USED], counters[EXPANDED] = size, used, expanded
             counters[GOAL_STATE] = state
             return FOUND
         around = _occupied_around(occupied, (i * ny + j) * nz + k, ny, nz)
-        inside = ((i + 1) & _LOCAL_MASK) > 1 and ((j + 1) & _LOCAL_MASK) > 1 and \
-            ((k + 1) & _LOCAL_MASK) > 1
-        n1, n2, n3 = records[state, 0], records[state, 1], records[state, 2]
+        inside = dense or (((i + 1) & _LOCAL_MASK) > 1 and ((j + 1) & _LOCAL_MASK) > 1 and
+                           ((k + 1) & _LOCAL_MASK) > 1)
+        if not inside:
+            used = _allocate_around(i, j, k, bricks_j, bricks_k, brick_table, brick_ids, link,
+                                    used)
+        n1, n2, n3 = counts[state, 0], counts[state, 1], counts[state, 2]
         for d in range(26):
             if around & masks[d]:
                 continue
@@ -290,53 +264,57 @@ def _search(occupied, padded_shape, start, goal, heuristic, bricks_shape, brick_
             if inside:
                 neighbour = state + local_steps[d]
             else:
-                neighbour = _state_of(ni, nj, nk, bricks_shape, brick_table, brick_ids,
-                                      records, counters)
-            link = records[neighbour, _LINK]
-            if link == _CLOSED:
+                neighbour = _state_of(ni, nj, nk, False, ny, nz, bricks_j, bricks_k,
+                                      brick_table)
+            row = link[neighbour]
+            if row == _CLOSED:
                 continue
             m1, m2, m3 = n1 + (moved[d] == 1), n2 + (moved[d] == 2), n3 + (moved[d] == 3)
             cost = _cost(m1, m2, m3)
-            if link != _UNSEEN and not cost < _cost(records[neighbour, 0],
-                                                    records[neighbour, 1],
-                                                    records[neighbour, 2]):
+            if row != _UNSEEN and not cost < _cost(counts[neighbour, 0],
+                                                   counts[neighbour, 1], counts[neighbour, 2]):
                 continue
-            records[neighbour, 0], records[neighbour, 1], records[neighbour, 2] = m1, m2, m3
+            counts[neighbour, 0], counts[neighbour, 1], counts[neighbour, 2] = m1, m2, m3
             came_by[neighbour] = d
-            estimate = _estimate(heuristic, m1, m2, m3, ni, nj, nk, goal)
-            if link != _UNSEEN:
-                _sift_up(heap, records, link, estimate, cost, neighbour)
+            if heuristic == HEURISTIC_OCTILE:
+                h1, h2, h3 = _octile_counts(ni - gi, nj - gj, nk - gk)
+                estimate = _cost(m1 + h1, m2 + h2, m3 + h3)
             else:
-                _sift_up(heap, records, size, estimate, cost, neighbour)
+                estimate = cost
+            if row != _UNSEEN:
+                open_list.sift_up(estimates, costs, items, link, row, estimate, cost, neighbour)
+            else:
+                open_list.sift_up(estimates, costs, items, link, size, estimate, cost, neighbour)
                 size += 1
-    counters[HEAP_SIZE] = 0
+    counters[HEAP_SIZE], counters[BRICKS_USED], counters[EXPANDED] = 0, used, expanded
     return UNREACHABLE
 
 
 @numba.njit(cache=True)
-def _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, brick_ids, came_by):
+def _trace_back(start, goal_state, padded_shape, dense, bricks, brick_table, brick_ids,
+                came_by):
     """The flat padded indices of the path start..goal, from each node's entry direction."""
     ny, nz = padded_shape[1], padded_shape[2]
     _, _, steps = neighbour_offsets(padded_shape)
-    length = 1
-    state = goal_state
-    i, j, k = _voxel_of(state, bricks_shape, brick_ids)
-    while not (i == start[0] and j == start[1] and k == start[2]):
-        d = came_by[state]
-        i, j, k = i - steps[d, 0], j - steps[d, 1], k - steps[d, 2]
-        state = brick_table[_brick_of(i, j, k, bricks_shape)] * BRICK_VOXELS + \
-            _local_of(i, j, k)
-        length += 1
-    path = np.empty(length, dtype=np.int64)
-    state = goal_state
-    i, j, k = _voxel_of(state, bricks_shape, brick_ids)
-    for n in range(length - 1, -1, -1):
-        path[n] = (i * ny + j) * nz + k
-        if n > 0:
+    goal_i, goal_j, goal_k = _voxel_of(goal_state, dense, ny, nz, bricks[1], bricks[2],
+                                       brick_ids)
+    length = 0
+    path = np.empty(0, dtype=np.int64)
+    for write in range(2):  # count the cells, then write them from the goal back
+        i, j, k, state = goal_i, goal_j, goal_k, goal_state
+        n = length
+        while True:
+            n -= 1
+            if write:
+                path[n] = (i * ny + j) * nz + k
+            if i == start[0] and j == start[1] and k == start[2]:
+                break
             d = came_by[state]
             i, j, k = i - steps[d, 0], j - steps[d, 1], k - steps[d, 2]
-            state = brick_table[_brick_of(i, j, k, bricks_shape)] * BRICK_VOXELS + \
-                _local_of(i, j, k)
+            state = _state_of(i, j, k, dense, ny, nz, bricks[1], bricks[2], brick_table)
+        if not write:
+            length = -n
+            path = np.empty(length, dtype=np.int64)
     return path
 
 
@@ -356,32 +334,38 @@ def grid_search(occupied, padded_shape, start, goal, heuristic):
     padded_shape = np.asarray(padded_shape, dtype=np.int64)
     start = np.asarray(start, dtype=np.int64)
     goal = np.asarray(goal, dtype=np.int64)
-    bricks_shape = (padded_shape + BRICK_EDGE - 1) // BRICK_EDGE
-    brick_table = np.full(int(np.prod(bricks_shape)), -1, dtype=np.int32)
-    brick_ids = np.empty(_INITIAL_BRICKS, dtype=np.int64)
-    records = np.empty((_INITIAL_BRICKS * BRICK_VOXELS, 4), dtype=np.int32)
-    came_by = np.empty(_INITIAL_BRICKS * BRICK_VOXELS, dtype=np.uint8)
-    heap = np.empty((_INITIAL_HEAP, 3))
+    dense = uses_dense_state(padded_shape)
+    bricks = bricks_shape(padded_shape)
+    brick_table = np.full(1 if dense else int(np.prod(bricks)), -1, dtype=np.int32)
+    slots = 1 if dense else _INITIAL_BRICKS
+    states = int(np.prod(padded_shape)) if dense else _INITIAL_BRICKS * BRICK_VOXELS
+    brick_ids = np.empty(slots, dtype=np.int64)
+    counts = np.empty((states, 3), dtype=np.int32)
+    link = np.empty(states, dtype=np.int32)
+    came_by = np.empty(states, dtype=np.uint8)
+    heap = [np.empty(_INITIAL_HEAP), np.empty(_INITIAL_HEAP), np.empty(_INITIAL_HEAP, np.int64)]
     counters = np.zeros(4, dtype=np.int64)
     while True:
-        status = _search(occupied, padded_shape, start, goal, heuristic, bricks_shape,
-                         brick_table, brick_ids, records, came_by, heap, counters)
-        if status == GROW_HEAP:
-            heap = _grown(heap, heap.shape[0])
-        elif status == GROW_BRICKS:
-            bricks = brick_ids.size
-            brick_ids = _grown(brick_ids, bricks)
-            records, came_by = (_grown(a, bricks * BRICK_VOXELS) for a in (records, came_by))
-        else:
+        status = _search(occupied, padded_shape, start, goal, heuristic, dense, bricks,
+                         brick_table, brick_ids, counts, link, came_by, *heap, counters)
+        if status != GROW:
             break
-    memory = (brick_table.nbytes + counters[BRICKS_USED] * BRICK_VOXELS * STATE_BYTES_PER_VOXEL
-              + heap.nbytes)
+        if counters[HEAP_SIZE] + 26 > heap[0].size:
+            heap = [_grown(array, array.size) for array in heap]
+        if not dense and counters[BRICKS_USED] + 8 > brick_ids.size:
+            more = brick_ids.size
+            brick_ids = _grown(brick_ids, more)
+            counts, link, came_by = (_grown(a, more * BRICK_VOXELS)
+                                     for a in (counts, link, came_by))
+    state_voxels = link.size if dense else int(counters[BRICKS_USED]) * BRICK_VOXELS
+    memory = (brick_table.nbytes + state_voxels * STATE_BYTES_PER_VOXEL +
+              heap[0].size * HEAP_ENTRY_BYTES)
     if status == UNREACHABLE:
         return np.empty(0, dtype=np.int64), int(counters[EXPANDED]), np.inf, int(memory)
     goal_state = counters[GOAL_STATE]
-    path = _trace_back(start, goal_state, padded_shape, bricks_shape, brick_table, brick_ids,
+    path = _trace_back(start, goal_state, padded_shape, dense, bricks, brick_table, brick_ids,
                        came_by)
-    cost = _cost(*(int(n) for n in records[goal_state, :3]))
+    cost = _cost(*(int(n) for n in counts[goal_state]))
     return path, int(counters[EXPANDED]), float(cost), int(memory)
 
 
