@@ -1,13 +1,14 @@
 """quad-plan: plan a path through a world file from the command line (no ROS).
 
     quad-plan WORLD.json [--start X Y Z] [--goal X Y Z] [--resolution R] [--margin M]
-              [--algorithm astar|dijkstra] [--pruning line-of-sight|every-third|none]
+              [--algorithm astar|jps|dijkstra] [--pruning line-of-sight|every-third|none]
               [--output FILE]
 
 Prints one JSON object (and writes it to FILE with --output): the full grid path and the pruned
-waypoints [m], their lengths, the expanded nodes, the search's memory and the timings. Start,
-goal, resolution and margin default to the world file's (then 0.1 m and 0.2 m). Any error: exit
-code 2 and one line on stderr.
+waypoints [m], their lengths, the expanded nodes (jps: jump points, and the cells its scans
+passed), the search's memory and the timings (index_time_s: building the map's jump index, jps
+only). Start, goal, resolution and margin default to the world file's (then 0.1 m and 0.2 m). Any
+error: exit code 2 and one line on stderr.
 """
 import argparse
 import json
@@ -28,8 +29,9 @@ DECIMALS = 9
 
 def _parser() -> argparse.ArgumentParser:
     parser = ArgumentParser(
-        prog=PROGRAM, description='Plan a collision-free path through a world file (A*/Dijkstra '
-        'on the inflated voxel grid, then waypoint pruning) and print it as JSON.')
+        prog=PROGRAM, description='Plan a collision-free path through a world file (A*, jump '
+        'point search or Dijkstra on the inflated voxel grid, then waypoint pruning) and print '
+        'it as JSON.')
     parser.add_argument('world', metavar='WORLD.json', help='world file (MEAM 620 format)')
     parser.add_argument('--start', nargs=3, type=float, metavar=('X', 'Y', 'Z'),
                         help="[m] start position (default: the world file's)")
@@ -54,19 +56,22 @@ def _endpoint(world, name: str, given):
     return value.tolist()
 
 
-def result_document(result, compile_time_s: float) -> dict:
-    """The JSON object quad-plan prints for a PlanResult."""
+def result_document(result, compile_time_s: float, index_time_s: float = 0.0) -> dict:
+    """The JSON object quad-plan prints for a PlanResult (`index_time_s`: the jump index built
+    with the map, besides any the request built)."""
     return {
         'path': result.path.round(DECIMALS).tolist(),
         'waypoints': result.waypoints.round(DECIMALS).tolist(),
         'length_m': result.path_length_m,
         'waypoints_length_m': result.waypoints_length_m,
         'expanded_nodes': result.expanded_nodes,
+        'scanned_cells': result.scanned_cells,
         'search_memory_bytes': result.search_memory_bytes,
         'planning_time_s': result.planning_time_s,
         'search_time_s': result.search_time_s,
         'pruning_time_s': result.pruning_time_s,
         'map_time_s': result.map_time_s,
+        'index_time_s': index_time_s + result.index_time_s,
         'compile_time_s': compile_time_s,
         'start': result.start.tolist(),
         'goal': result.goal.tolist(),
@@ -81,7 +86,8 @@ def run(argv) -> dict:
     world = load_world(args.world)
     start, goal = _endpoint(world, 'start', args.start), _endpoint(world, 'goal', args.goal)
     planner = Planner(world, args.resolution, args.margin, args.algorithm, args.pruning)
-    document = result_document(planner.plan(start, goal), planner.compile_time_s)
+    document = result_document(planner.plan(start, goal), planner.compile_time_s,
+                               planner.index_time_s)
     if args.output:
         try:
             with open(args.output, 'w') as stream:

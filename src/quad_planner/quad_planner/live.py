@@ -143,8 +143,7 @@ class LivePlanner:
         WorldUpdateError (nothing changed) for an update that cannot be applied."""
         began = time.perf_counter()
         world, changed = self.live.apply(update)
-        self.planner.world = world
-        self.planner.map = self.planner.map.updated(world, changed)
+        self.planner.update_map(world, changed)
         self.update_time_s = time.perf_counter() - began
         return changed
 

@@ -12,7 +12,7 @@ import typing
 
 import numpy as np
 
-from quad_planner import kernels
+from quad_planner import search
 from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_planner.pruning import PRUNING_METHODS, prune
@@ -39,14 +39,20 @@ class PlanResult:
     path_length_m: float
     waypoints_length_m: float
     expanded_nodes: int
+    """Voxels expanded (jps: jump points)."""
     search_memory_bytes: int
-    """[B] search state the request allocated (bricks touched, brick table, heap)."""
+    """[B] search state the request allocated (see search.SearchResult)."""
     map_time_s: float
     """[s] wall time of building the occupancy map (once per Planner)."""
     search_time_s: float
     pruning_time_s: float
     algorithm: str
     pruning: str
+    scanned_cells: int = 0
+    """Voxels the scans of jump point search passed over (0 for astar and dijkstra)."""
+    index_time_s: float = 0.0
+    """[s] wall time of building the map's jump index (jps; once per map, 0 when the map
+    already had it or another algorithm ran)."""
 
     @property
     def planning_time_s(self) -> float:
@@ -82,10 +88,15 @@ class Planner:
         resolution, margin = resolve_map_settings(world, resolution, margin)
         # The first call of a numba kernel compiles it (or loads it from the disk cache); do it
         # first, so that neither the map's timing nor any request's includes it.
-        self.compile_time_s = kernels.warm_up()
+        self.compile_time_s = search.warm_up()
         began = time.perf_counter()
         self.map = OccupancyMap.from_world(world, resolution, margin)
         self.map_time_s = time.perf_counter() - began
+        self.index_time_s = 0.0
+        if self.algorithm == 'jps':  # its index is part of getting the map ready
+            began = time.perf_counter()
+            search.jump_index(self.map)
+            self.index_time_s = time.perf_counter() - began
 
     @classmethod
     def from_config(cls, config: PlannerConfig, world: typing.Optional[World] = None):
@@ -95,6 +106,14 @@ class Planner:
             world = load_world(config.world_file)
         return cls(world, config.map_resolution, config.map_margin, config.algorithm,
                    config.pruning)
+
+    def update_map(self, world: World, changed_blocks) -> None:
+        """Make `world` (this planner's world with `changed_blocks` added or removed) the
+        planner's: the map updated where those blocks reach (OccupancyMap.updated), and so is
+        its jump index if it has one."""
+        updated = self.map.updated(world, changed_blocks)
+        search.carry_jump_index(self.map, updated, self.map.update_regions(changed_blocks))
+        self.world, self.map = world, updated
 
     def plan(self, start, goal, algorithm: typing.Optional[str] = None,
              pruning: typing.Optional[str] = None) -> PlanResult:
@@ -110,6 +129,11 @@ class Planner:
             raise PlanningError(PlanningErrorCode.INVALID_GOAL,
                                 f'start and goal must be 3 coordinates, got shapes '
                                 f'{start.shape} and {goal.shape}')
+        index_time_s = 0.0
+        if algorithm == 'jps' and not search.has_jump_index(self.map):  # a new (updated) map
+            began = time.perf_counter()
+            search.jump_index(self.map)
+            index_time_s = time.perf_counter() - began
         found = search_plan(self.map, start, goal, algorithm)
         reduced = prune(self.map, found.points, pruning)
         return PlanResult(
@@ -118,4 +142,4 @@ class Planner:
             waypoints_length_m=reduced.length_m, expanded_nodes=found.expanded_nodes,
             search_memory_bytes=found.search_memory_bytes, map_time_s=self.map_time_s,
             search_time_s=found.time_s, pruning_time_s=reduced.time_s, algorithm=algorithm,
-            pruning=pruning)
+            pruning=pruning, scanned_cells=found.scanned_cells, index_time_s=index_time_s)

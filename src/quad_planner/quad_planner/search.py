@@ -1,4 +1,5 @@
-"""A* and Dijkstra on the 26-connected voxel grid of an OccupancyMap (no rclpy).
+"""A*, jump point search and Dijkstra on the 26-connected voxel grid of an OccupancyMap (no
+rclpy).
 
 No corner cutting: a move to one of the 26 neighbours is an edge of the graph only when every
 voxel of the box it spans is free (the target for a face move; the two side neighbours too for
@@ -12,24 +13,29 @@ A* uses the 3-D octile distance to the goal as its heuristic: the cost of a chea
 empty 26-connected grid, so exact in open space, admissible and consistent everywhere (obstacles
 and the corner rule only remove edges). Among equal estimates the node with the larger cost so
 far comes first, so that on open ground the search follows one of the many cheapest paths
-instead of widening over all of them. Dijkstra is the same search without a heuristic; both
-return a cheapest path of the same graph (they may pick different ones among equals). The search
-state is allocated in bricks as the search reaches them (quad_planner.kernels), so its memory
-follows what it expands, not the grid. Start and goal are checked first; every failure is a
-PlanningError with its code.
+instead of widening over all of them. Jump point search ('jps', quad_planner.jump_kernels) is A*
+with the same heuristic that expands only the voxels where a cheapest path may turn and scans
+straight between them; it reads a bit index of the map (jump_index, built once per map and kept
+while the map lives). Dijkstra is A* without a heuristic. All three return a cheapest path of the
+same graph (they may pick different ones among equals). The search state of A* and Dijkstra is
+dense on small grids and allocated in bricks as the search reaches them on large ones
+(quad_planner.kernels), so its memory follows what it expands, not the grid; jump point search
+keeps the jump points it reaches in a hash table. Start and goal are checked first; every failure
+is a PlanningError with its code.
 """
 import dataclasses
 import time
+import weakref
 
 import numpy as np
 
-from quad_planner import kernels
+from quad_planner import jump_kernels, kernels
 from quad_planner.errors import PlanningError, PlanningErrorCode
 from quad_world.occupancy import OccupancyMap
 
 HEURISTICS = {'astar': kernels.HEURISTIC_OCTILE, 'dijkstra': kernels.HEURISTIC_NONE}
-"""The heuristic of each algorithm: Dijkstra is A* without one."""
-ALGORITHMS = tuple(HEURISTICS)
+"""The heuristic of each grid search: Dijkstra is A* without one."""
+ALGORITHMS = ('astar', 'jps', 'dijkstra')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,12 +53,16 @@ class SearchResult:
     length_m: float
     """[m] length of the polyline `points`."""
     expanded_nodes: int
-    """Voxels taken off the open list and expanded."""
+    """Voxels taken off the open list and expanded (for 'jps': jump points)."""
     search_memory_bytes: int
-    """[B] search state allocated (the bricks it touched, the brick table and the heap)."""
+    """[B] search state allocated (A*, Dijkstra: the dense state or the bricks it touched, the
+    brick table and the heap; jps: the jump points' states, their hash table and the heap)."""
     time_s: float
-    """[s] wall time of the search."""
+    """[s] wall time of the search (for 'jps' without building the map's jump index; see
+    jump_index)."""
     algorithm: str
+    scanned_cells: int = 0
+    """Voxels the scans of jump point search passed over (0 for the other algorithms)."""
 
 
 def octile_distance(offset) -> float:
@@ -107,18 +117,61 @@ def _metric_points(grid: OccupancyMap, cells: np.ndarray, start, goal) -> np.nda
     return points[~repeated]
 
 
+_JUMP_INDICES = weakref.WeakKeyDictionary()
+
+
+def jump_index(occupancy_map: OccupancyMap) -> tuple:
+    """The bit index jump point search reads (jump_kernels.build_index: 3 bits per voxel), built
+    on first use and kept as long as the map lives (maps are immutable; an updated map is a new
+    map and gets its own)."""
+    index = _JUMP_INDICES.get(occupancy_map)
+    if index is None:
+        index = jump_kernels.build_index(occupancy_map.padded_occupied)
+        _JUMP_INDICES[occupancy_map] = index
+    return index
+
+
+def carry_jump_index(old_map: OccupancyMap, new_map: OccupancyMap, regions) -> None:
+    """Give `new_map` (old_map.updated(...) with `regions` = old_map.update_regions(the changed
+    blocks)) its jump index from old_map's, updated where it can differ, if old_map has one."""
+    index = _JUMP_INDICES.get(old_map)
+    if index is not None:
+        _JUMP_INDICES[new_map] = jump_kernels.updated_index(index, new_map.padded_occupied,
+                                                            regions)
+
+
+def has_jump_index(occupancy_map: OccupancyMap) -> bool:
+    """Whether `occupancy_map`'s jump index is built already."""
+    return occupancy_map in _JUMP_INDICES
+
+
+def warm_up() -> float:
+    """Compile (or load from the on-disk cache) every kernel of the searches and the pruning,
+    and quad_world's segment tests; return the seconds it took."""
+    began = time.perf_counter()
+    kernels.warm_up()
+    jump_kernels.warm_up()
+    return time.perf_counter() - began
+
+
 def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> SearchResult:
     """The cheapest grid path (26-connected, no corner cutting) from `start` to `goal` [m] (3,),
     or PlanningError (out of bounds, occupied, unreachable); ValueError for an unknown
     algorithm."""
-    if algorithm not in HEURISTICS:
+    if algorithm not in ALGORITHMS:
         raise ValueError(f'algorithm must be one of {", ".join(ALGORITHMS)}, got {algorithm!r}')
     start, goal = check_endpoints(occupancy_map, start, goal)
+    index = jump_index(occupancy_map) if algorithm == 'jps' else None
     began = time.perf_counter()
     padded = occupancy_map.padded_occupied
     first, last = (occupancy_map.index_of(p)[0] + 1 for p in (start, goal))
-    flat_path, expanded, cost, memory = kernels.grid_search(
-        padded.ravel(), padded.shape, first, last, HEURISTICS[algorithm])
+    scanned = 0
+    if algorithm == 'jps':
+        flat_path, expanded, cost, memory, scanned = jump_kernels.jump_search(
+            padded.ravel(), padded.shape, first, last, index)
+    else:
+        flat_path, expanded, cost, memory = kernels.grid_search(
+            padded.ravel(), padded.shape, first, last, HEURISTICS[algorithm])
     elapsed = time.perf_counter() - began
     if flat_path.size == 0:
         raise PlanningError(PlanningErrorCode.UNREACHABLE,
@@ -129,4 +182,5 @@ def plan(occupancy_map: OccupancyMap, start, goal, algorithm: str = 'astar') -> 
     points = _metric_points(occupancy_map, cells, start, goal)
     return SearchResult(cells=cells, points=points, cost_m=float(cost) * occupancy_map.resolution,
                         length_m=polyline_length(points), expanded_nodes=int(expanded),
-                        search_memory_bytes=memory, time_s=elapsed, algorithm=algorithm)
+                        search_memory_bytes=memory, time_s=elapsed, algorithm=algorithm,
+                        scanned_cells=int(scanned))
