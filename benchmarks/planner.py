@@ -2,14 +2,16 @@
 start-up, each with baselines measured in the same run.
 
 Shipped worlds (config/worlds/*.json, what users fly; each from its start to its goal on its map
-as the planner builds it): the search against today's implementation (below), interleaved in the
-same run, expanded nodes and path costs (must be equal); target: not slower than today's on any.
+as the planner builds it): A* and jump point search against today's implementation (below),
+interleaved in the same run, expanded nodes and path costs (must be equal); target: not slower
+than today's on any.
 
 Small scenes (the search's speed against a textbook A*):
 1. dense5: a dense 5 x 5 x 5 m block field at 0.1 m (50^3 voxels), corner to corner;
 2. default: config/worlds/default.json, from its start to its goal;
 3. grid100: a 10 x 10 x 10 m scene at 0.1 m (100^3 voxels), corner to corner.
-Per scene: the compiled A* and Dijkstra (best of several runs after the kernels are loaded)
+Per scene: the compiled A*, jump point search and Dijkstra (best of several runs after the
+kernels are loaded)
 against a textbook A* with heapq, dicts and the same graph (26 neighbours without corner cutting,
 Euclidean costs and heuristic), expanded nodes, path costs (must be equal), line-of-sight pruning;
 on dense5 also scipy.sparse.csgraph's Dijkstra on the same graph built explicitly.
@@ -21,14 +23,16 @@ Large worlds (issue 13), generated here, seeded (no world file is shipped for th
    1.2 m streets, 2 to 10 m tall, crossed corner to corner at 5 m (half the height).
 Baselines: scipy's Euclidean distance transform of the same grid (what today's map build runs),
 and today's implementation, kept in tests/ (quad_world/reference_map.py: the EDT map;
-quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense state). Targets:
-map build <= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k
-(city). On the city also: the whole planning chain (map, search, pruning, min-snap, repair)
-within 1 s; peak RSS of quad-plan <= 600 MB against today's map and search in the same kind of
-process; the same crossing at 8 m (over most roofs); the incremental map update (a building
-removed, a box added; also on the default world) against a full rebuild, now and today's; the
-graph's start-up (planner and trajectory server in one process, until the trajectory server holds
-the map) against the same with today's map build.
+quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense state). Measured:
+the map build, the jump index, A* and jump point search (expanded nodes; for jps jump points,
+and the cells its scans passed). Targets, for each algorithm: map build (and map and index)
+<= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k (city). On
+the city also, with the planner's default algorithm: the whole planning chain (map, search,
+pruning, min-snap, repair) within 1 s; peak RSS of quad-plan <= 600 MB against today's map and
+search in the same kind of process; the same crossing at 8 m (over most roofs, both algorithms);
+the incremental map update (a building removed, a box added; also on the default world) against
+a full rebuild, now and today's; the graph's start-up (planner and trajectory server in one
+process, until the trajectory server holds the map) against the same with today's map build.
 6. big: 100 x 100 x 10 m at 0.1 m (100 M voxels), four seeded cities side by side, crossed
    corner to corner at 5 m: quad-plan's figures and peak RSS (no baseline: today's search state
    alone would take 1.4 GB).
@@ -75,11 +79,15 @@ TARGETS = {            # issue 13
     'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0,
     'shipped_to_today': 1.0}  # the search on every shipped world: not slower than today's
 WORLDS_DIR = ROOT / 'config' / 'worlds'
-SHIPPED_ALGORITHMS = ('astar',)
+SHIPPED_ALGORITHMS = ('astar', 'jps')
+LARGE_ALGORITHMS = ('astar', 'jps')
 
 
 from common import write_results  # noqa: E402
-from quad_planner import kernels  # noqa: E402
+from quad_planner import jump_kernels, kernels, search  # noqa: E402
+from quad_planner.config import PlannerConfig  # noqa: E402
+
+DEFAULT_ALGORITHM = PlannerConfig().algorithm  # what the chain, pruning and quad-plan run
 from quad_planner.pruning import prune  # noqa: E402
 from quad_planner.search import plan  # noqa: E402
 from quad_world.occupancy import OccupancyMap, resolve_map_settings  # noqa: E402
@@ -276,12 +284,12 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
         start = free_corner(grid, world.low)
         goal = free_corner(grid, world.high)
     fast = {}
-    for algorithm in ('astar', 'dijkstra'):
+    for algorithm in ('astar', 'jps', 'dijkstra'):
         seconds, result = best_of(FAST_REPEATS, lambda: plan(grid, start, goal, algorithm))
         fast[algorithm] = dict(time_s=seconds, expanded_nodes=result.expanded_nodes,
                                cost_m=result.cost_m, cells=len(result.cells),
                                search_memory_mb=result.search_memory_bytes / 1e6)
-    found = plan(grid, start, goal)
+    found = plan(grid, start, goal, DEFAULT_ALGORITHM)
     pruning_time, pruned = best_of(FAST_REPEATS, lambda: prune(grid, found.points))
     start_cell = tuple(int(v) for v in grid.index_of(start)[0])
     goal_cell = tuple(int(v) for v in grid.index_of(goal)[0])
@@ -297,6 +305,7 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
         costs_equal=all(equal_costs(fast[a]['cost_m'], baseline_cost_m) for a in fast),
         speedup_astar=baseline_time / fast['astar']['time_s'],
         speedup_dijkstra=baseline_time / fast['dijkstra']['time_s'],
+        speedup_jps=baseline_time / fast['jps']['time_s'],
         pruning=dict(time_s=pruning_time, waypoints=len(pruned.waypoints),
                      waypoints_length_m=pruned.length_m, path_length_m=found.length_m))
     if name == 'dense5':
@@ -347,38 +356,56 @@ def shipped_worlds():
         yield path.stem, load_world(path)
 
 
+def search_figures(grid: OccupancyMap, start, goal, algorithm: str, edt: float,
+                   today: dict) -> dict:
+    """One algorithm's search on `grid` (best of LARGE_REPEATS; jps on the map's index, built
+    before) against `today` (time_s, cost_m) and the EDT time `edt`."""
+    seconds, found = best_of(LARGE_REPEATS, lambda: plan(grid, start, goal, algorithm))
+    return dict(time_s=seconds, expanded_nodes=found.expanded_nodes,
+                scanned_cells=found.scanned_cells, cost_m=found.cost_m,
+                path_length_m=found.length_m, memory_mb=found.search_memory_bytes / 1e6,
+                to_edt=seconds / edt, speedup=today['time_s'] / seconds,
+                costs_equal=equal_costs(found.cost_m, today['cost_m']))
+
+
 def measure_large_world(world: World) -> tuple:
-    """Map build and search against the EDT and today's implementation: (figures, new map)."""
+    """Map build, jump index and searches against the EDT and today's implementation:
+    (figures, new map)."""
     edt = min(edt_time_s(world, RESOLUTION_M, MARGIN_M) for _ in range(2))
-    today_map_time, today = best_of(1, lambda: reference_map(world, RESOLUTION_M, MARGIN_M))
+    today_map_time, today_grid = best_of(1, lambda: reference_map(world, RESOLUTION_M,
+                                                                  MARGIN_M))
     map_time, grid = best_of(LARGE_REPEATS,
                              lambda: OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M))
+    index_time, index = best_of(LARGE_REPEATS,
+                                lambda: jump_kernels.build_index(grid.padded_occupied))
+    search.jump_index(grid)
     start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0])
                              for p in (world.start, world.goal))
-    today_time, (cells, today_expanded, today_cost, today_memory) = best_of(
-        1, lambda: reference_search.search(today, start_cell, goal_cell))
-    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, world.start, world.goal))
+    today_time, (_, today_expanded, today_cost, today_memory) = best_of(
+        1, lambda: reference_search.search(today_grid, start_cell, goal_cell))
+    today = dict(time_s=today_time, expanded_nodes=int(today_expanded), cost_m=today_cost,
+                 memory_mb=today_memory / 1e6, to_edt=today_time / edt)
     figures = dict(
         shape=list(grid.shape), voxels=int(grid.occupied.size), blocks=len(world.blocks),
         occupied_fraction=float(grid.occupied.mean()), start=world.start.tolist(),
         goal=world.goal.tolist(), edt_time_s=edt,
         map=dict(time_s=map_time, today_time_s=today_map_time, to_edt=map_time / edt,
                  today_to_edt=today_map_time / edt, speedup=today_map_time / map_time,
-                 equal_to_today=bool(np.array_equal(grid.occupied, today.occupied)),
+                 equal_to_today=bool(np.array_equal(grid.occupied, today_grid.occupied)),
                  memory_mb=grid.padded_occupied.nbytes / 1e6),
-        search=dict(time_s=search_time, expanded_nodes=found.expanded_nodes,
-                    cost_m=found.cost_m, path_length_m=found.length_m,
-                    memory_mb=found.search_memory_bytes / 1e6, to_edt=search_time / edt,
-                    today_time_s=today_time, today_expanded_nodes=int(today_expanded),
-                    today_cost_m=today_cost, today_memory_mb=today_memory / 1e6,
-                    today_to_edt=today_time / edt, speedup=today_time / search_time,
-                    costs_equal=equal_costs(found.cost_m, today_cost)))
+        jump_index=dict(time_s=index_time, to_edt=index_time / edt,
+                        map_and_index_to_edt=(map_time + index_time) / edt,
+                        memory_mb=index[0].nbytes / 1e6),
+        search=dict(today=today, **{algorithm: search_figures(
+            grid, world.start, world.goal, algorithm, edt, today)
+            for algorithm in LARGE_ALGORITHMS}))
     return figures, grid
 
 
 def planning_chain(world: World) -> dict:
-    """Map, search, pruning and the trajectory (min-snap, time optimisation, repair and
-    feasibility, as the trajectory server runs them with config/trajectory.yaml) on `world`."""
+    """Map (and, for jps, its jump index), search with the planner's default algorithm,
+    pruning and the trajectory (min-snap, time optimisation, repair and feasibility, as the
+    trajectory server runs them with config/trajectory.yaml) on `world`."""
     from quad_config.files import load_config
     from quad_model.vehicle import load_vehicle
     from quad_trajectory import builder
@@ -390,13 +417,16 @@ def planning_chain(world: World) -> dict:
     for _ in range(LARGE_REPEATS):
         began = time.perf_counter()
         grid = OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M)
+        if DEFAULT_ALGORITHM == 'jps':
+            search.jump_index(grid)
         mapped = time.perf_counter()
-        found = plan(grid, world.start, world.goal)
+        found = plan(grid, world.start, world.goal, DEFAULT_ALGORITHM)
         pruned = prune(grid, found.points)
         pruned_at = time.perf_counter()
         trajectory = builder.build_trajectory(pruned.waypoints, config, grid, vehicle)
         ended = time.perf_counter()
-        runs.append(dict(total_s=ended - began, map_s=mapped - began, search_s=found.time_s,
+        runs.append(dict(algorithm=DEFAULT_ALGORITHM, total_s=ended - began,
+                         map_s=mapped - began, search_s=found.time_s,
                          pruning_s=pruned.time_s, trajectory_s=ended - pruned_at,
                          min_snap_s=trajectory.min_snap_time_s,
                          time_optimization_s=trajectory.time_optimization_time_s,
@@ -428,17 +458,17 @@ def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
                 equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)))
 
 
-def over_the_roofs(world: World, grid: OccupancyMap, height_m: float) -> dict:
-    """A* across the city corner to corner at `height_m` instead, against today's search."""
+def over_the_roofs(world: World, grid: OccupancyMap, height_m: float, edt: float) -> dict:
+    """The city crossed corner to corner at `height_m` instead, each algorithm against today's
+    search."""
     start, goal = (np.array([*world.start[:2], height_m]), np.array([*world.goal[:2], height_m]))
-    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, start, goal))
     start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0]) for p in (start, goal))
     today_time, (_, today_expanded, today_cost, _) = best_of(
         1, lambda: reference_search.search(grid, start_cell, goal_cell))
-    return dict(height_m=height_m, time_s=search_time, expanded_nodes=found.expanded_nodes,
-                cost_m=found.cost_m, octile_m=float(np.linalg.norm(goal - start)),
-                today_time_s=today_time, today_expanded_nodes=int(today_expanded),
-                costs_equal=equal_costs(found.cost_m, today_cost))
+    today = dict(time_s=today_time, expanded_nodes=int(today_expanded), cost_m=today_cost)
+    return dict(height_m=height_m, octile_m=float(np.linalg.norm(goal - start)), today=today,
+                **{algorithm: search_figures(grid, start, goal, algorithm, edt, today)
+                   for algorithm in LARGE_ALGORITHMS})
 
 
 TODAYS_QUAD_PLAN = '''
@@ -495,7 +525,8 @@ def quad_plan_memory(world: World, with_today: bool) -> dict:
         figures = dict(peak_rss_mb=rss, wall_s=time.perf_counter() - began)
         document = json.loads(output)
         figures.update({key: document[key] for key in (
-            'expanded_nodes', 'map_time_s', 'search_time_s', 'pruning_time_s', 'length_m')})
+            'algorithm', 'expanded_nodes', 'scanned_cells', 'map_time_s', 'index_time_s',
+            'search_time_s', 'pruning_time_s', 'length_m')})
         figures['waypoints'] = len(document['waypoints'])
         if with_today:
             began = time.perf_counter()
@@ -589,13 +620,14 @@ def report_small(name, figures):
           f'{100 * figures["occupied_fraction"]:.1f}% occupied, map built in '
           f'{ms(figures["map_time_s"])}')
     print(f'  {"search":<22}{"time [ms]":>12}{"expanded":>12}{"cost [m]":>14}')
-    for label, row in (('A* (numba)', search['astar']), ('Dijkstra (numba)',
-                                                         search['dijkstra']),
+    for label, row in (('A* (numba)', search['astar']), ('jps (numba)', search['jps']),
+                       ('Dijkstra (numba)', search['dijkstra']),
                        ('A* (heapq baseline)', baseline)):
         print(f'  {label:<22}{1e3 * row["time_s"]:>12.2f}{row["expanded_nodes"]:>12}'
               f'{row["cost_m"]:>14.6f}')
-    print(f'  speed-up vs baseline: A* {figures["speedup_astar"]:.1f}x, Dijkstra '
-          f'{figures["speedup_dijkstra"]:.1f}x; equal costs: {figures["costs_equal"]}')
+    print(f'  speed-up vs baseline: A* {figures["speedup_astar"]:.1f}x, jps '
+          f'{figures["speedup_jps"]:.1f}x, Dijkstra {figures["speedup_dijkstra"]:.1f}x; equal '
+          f'costs: {figures["costs_equal"]}')
     pruning = figures['pruning']
     print(f'  line-of-sight pruning: {1e3 * pruning["time_s"]:.3f} ms, '
           f'{search["astar"]["cells"]} cells -> {pruning["waypoints"]} waypoints, '
@@ -623,36 +655,50 @@ def report_shipped(results: dict) -> None:
                   f'{row["costs_equal"]}')
 
 
+def report_search(label: str, row: dict, today: dict) -> None:
+    scanned = f', {row["scanned_cells"]} cells scanned' if row['scanned_cells'] else ''
+    print(f'  {label}: {ms(row["time_s"])} = {row["to_edt"]:.4f}x the EDT, '
+          f'{row["expanded_nodes"]} expanded{scanned}, {row["memory_mb"]:.1f} MB; '
+          f'{row["speedup"]:.1f}x today\'s speed; cost {row["cost_m"]:.6f} m, equal to '
+          f'today\'s: {row["costs_equal"]}')
+
+
 def report_large(name, figures):
-    m, s = figures['map'], figures['search']
+    m, index, s = figures['map'], figures['jump_index'], figures['search']
+    today = s['today']
     print(f'\n{name}: {"x".join(map(str, figures["shape"]))} = {figures["voxels"] / 1e6:.2f} M '
           f'voxels, {figures["blocks"]} blocks, {100 * figures["occupied_fraction"]:.1f}% '
           f'occupied; scipy EDT of the grid {figures["edt_time_s"]:.3f} s')
     print(f'  map: {ms(m["time_s"])} = {m["to_edt"]:.4f}x the EDT (today {m["today_time_s"]:.3f}'
           f' s = {m["today_to_edt"]:.2f}x; {m["speedup"]:.0f}x faster), {m["memory_mb"]:.1f} MB, '
           f'equal to today\'s: {m["equal_to_today"]}')
-    print(f'  A*: {ms(s["time_s"])} = {s["to_edt"]:.4f}x the EDT, {s["expanded_nodes"]} '
-          f'expanded, {s["memory_mb"]:.1f} MB; today {s["today_time_s"]:.3f} s, '
-          f'{s["today_expanded_nodes"]} expanded, {s["today_memory_mb"]:.0f} MB '
-          f'({s["speedup"]:.1f}x faster); cost {s["cost_m"]:.6f} m, equal: {s["costs_equal"]}')
+    print(f'  jump index: {ms(index["time_s"])} = {index["to_edt"]:.4f}x the EDT (map and index '
+          f'{index["map_and_index_to_edt"]:.4f}x), {index["memory_mb"]:.1f} MB')
+    print(f'  today\'s A*: {today["time_s"]:.3f} s = {today["to_edt"]:.3f}x the EDT, '
+          f'{today["expanded_nodes"]} expanded, {today["memory_mb"]:.0f} MB')
+    for algorithm in LARGE_ALGORITHMS:
+        report_search(algorithm, s[algorithm], today)
 
 
 def report_city_extras(figures):
     chain = figures['chain']
-    print(f'  planning chain {ms(chain["total_s"])}: map {ms(chain["map_s"])}, search '
+    index = 'and jump index ' if chain['algorithm'] == 'jps' else ''
+    print(f'  planning chain ({chain["algorithm"]}) {ms(chain["total_s"])}: map '
+          f'{index}{ms(chain["map_s"])}, search '
           f'{ms(chain["search_s"])}, pruning {ms(chain["pruning_s"])}, trajectory '
           f'{ms(chain["trajectory_s"])} (min-snap {ms(chain["min_snap_s"])}, time optimisation '
           f'{ms(chain["time_optimization_s"])}, repair {ms(chain["repair_s"])}, feasibility '
           f'{ms(chain["feasibility_s"])}); {chain["waypoints"]} waypoints')
     memory = figures['quad_plan']
-    print(f'  quad-plan: peak RSS {memory["peak_rss_mb"]:.0f} MB in {memory["wall_s"]:.2f} s '
+    print(f'  quad-plan ({memory["algorithm"]}): peak RSS {memory["peak_rss_mb"]:.0f} MB in '
+          f'{memory["wall_s"]:.2f} s '
           f'(today\'s map and search: {memory["today_peak_rss_mb"]:.0f} MB in '
           f'{memory["today_wall_s"]:.2f} s)')
     roofs = figures['over_the_roofs']
-    print(f'  A* at {roofs["height_m"]:g} m instead: {ms(roofs["time_s"])}, '
-          f'{roofs["expanded_nodes"]} expanded (today {roofs["today_time_s"]:.3f} s, '
-          f'{roofs["today_expanded_nodes"]}); cost {roofs["cost_m"]:.3f} m for a straight '
-          f'{roofs["octile_m"]:.3f} m, equal: {roofs["costs_equal"]}')
+    print(f'  at {roofs["height_m"]:g} m instead (a straight {roofs["octile_m"]:.3f} m): today '
+          f'{roofs["today"]["time_s"]:.3f} s, {roofs["today"]["expanded_nodes"]} expanded')
+    for algorithm in LARGE_ALGORITHMS:
+        report_search(f'  {algorithm}', roofs[algorithm], roofs['today'])
     report_update('city', figures['update'])
     if 'startup' in figures:
         startup = figures['startup']
@@ -675,10 +721,14 @@ def check_targets(results: dict) -> list:
     rows = []
     for name in ('open', 'city'):
         rows.append((f'{name}: map / EDT', large[name]['map']['to_edt'], TARGETS['map_to_edt']))
-        rows.append((f'{name}: search / EDT', large[name]['search']['to_edt'],
-                     TARGETS['search_to_edt']))
-        rows.append((f'{name}: expanded nodes', large[name]['search']['expanded_nodes'],
-                     TARGETS[f'expanded_{name}']))
+        rows.append((f'{name}: map and jump index / EDT',
+                     large[name]['jump_index']['map_and_index_to_edt'], TARGETS['map_to_edt']))
+        for algorithm in LARGE_ALGORITHMS:
+            found = large[name]['search'][algorithm]
+            rows.append((f'{name}: {algorithm} search / EDT', found['to_edt'],
+                         TARGETS['search_to_edt']))
+            rows.append((f'{name}: {algorithm} expanded nodes', found['expanded_nodes'],
+                         TARGETS[f'expanded_{name}']))
     rows.append(('city: quad-plan peak RSS [MB]', large['city']['quad_plan']['peak_rss_mb'],
                  TARGETS['quad_plan_peak_rss_mb']))
     rows.append(('city: planning chain [s]', large['city']['chain']['total_s'],
@@ -723,7 +773,7 @@ def main(argv=None) -> int:
         if name == 'city':
             figures['chain'] = planning_chain(world)
             figures['quad_plan'] = quad_plan_memory(world, with_today=True)
-            figures['over_the_roofs'] = over_the_roofs(world, grid, 8.0)
+            figures['over_the_roofs'] = over_the_roofs(world, grid, 8.0, figures['edt_time_s'])
             figures['update'] = incremental_update(
                 world, grid, Block([24.0, 26.0, 30.0, 32.0, 0.0, 3.0], name='added'))
             if not args.quick:
@@ -737,9 +787,11 @@ def main(argv=None) -> int:
                    blocks=len(world.blocks))
         results['large']['big'] = big
         print(f'\nbig: {big["voxels"] / 1e6:.0f} M voxels, {big["blocks"]} blocks: quad-plan '
-              f'peak RSS {big["peak_rss_mb"]:.0f} MB, map {big["map_time_s"]:.3f} s, search '
-              f'{big["search_time_s"]:.3f} s ({big["expanded_nodes"]} expanded), pruning '
-              f'{ms(big["pruning_time_s"])}, {big["wall_s"]:.1f} s in all')
+              f'({big["algorithm"]}) peak RSS {big["peak_rss_mb"]:.0f} MB, map '
+              f'{big["map_time_s"]:.3f} s, jump index {big["index_time_s"]:.3f} s, search '
+              f'{big["search_time_s"]:.3f} s ({big["expanded_nodes"]} expanded, '
+              f'{big["scanned_cells"]} cells scanned), pruning {ms(big["pruning_time_s"])}, '
+              f'{big["wall_s"]:.1f} s in all')
     results['target_checks'] = check_targets(results)
     print('\nissue 13 targets:')
     for row in results['target_checks']:
@@ -748,13 +800,15 @@ def main(argv=None) -> int:
     print()
     write_results('planner', results)
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
-    failures += [f'{name}: costs differ from today\'s' for name, f in results['large'].items()
-                 if 'search' in f and not f['search']['costs_equal']]
+    failures += [f'{name} ({algorithm}): costs differ from today\'s'
+                 for name, f in results['large'].items() if 'search' in f
+                 for algorithm in LARGE_ALGORITHMS if not f['search'][algorithm]['costs_equal']]
     failures += [f'{name} ({algorithm}): costs differ from today\'s'
                  for name, f in results['shipped'].items() for algorithm in SHIPPED_ALGORITHMS
                  if not f[algorithm]['costs_equal']]
-    if not results['large']['city']['over_the_roofs']['costs_equal']:
-        failures.append('city over the roofs: costs differ from today\'s')
+    failures += [f'city over the roofs ({algorithm}): costs differ from today\'s'
+                 for algorithm in LARGE_ALGORITHMS
+                 if not results['large']['city']['over_the_roofs'][algorithm]['costs_equal']]
     failures += [f'{name}: map differs from today\'s' for name, f in results['large'].items()
                  if 'map' in f and not f['map']['equal_to_today']]
     if not (results['large']['city']['update']['equal'] and results['default_update']['equal']):
