@@ -9,7 +9,7 @@ quad_planner:
     world_file: default     # world JSON file, or a shipped world's name (config/worlds/)
     resolution: 0.0         # [m] voxel edge; 0 = the world file's "resolution", else 0.1
     margin: -1.0            # [m] obstacle inflation; negative = the world file's "margin", else 0.2
-    algorithm: astar        # astar (3-D octile) | jps (jump point search) | dijkstra; same cost
+    algorithm: jps          # jps (jump point search) | astar (3-D octile) | dijkstra; same cost
     pruning: line-of-sight  # line-of-sight | every-third (the seed paper's) | none
     frame_id: map           # frame of goals, odometry, /planned_path and /world_markers
     odometry_timeout_s: 2.0 # [s] wall time a goal waits for the next /odom (its start)

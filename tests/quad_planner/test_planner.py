@@ -30,7 +30,7 @@ def test_default_world_plan(default_planner):
     assert default_planner.map.is_polyline_free(result.waypoints)
     assert result.map_time_s == default_planner.map_time_s > 0
     assert result.planning_time_s == result.search_time_s + result.pruning_time_s
-    assert (result.algorithm, result.pruning) == ('astar', 'line-of-sight')
+    assert (result.algorithm, result.pruning) == ('jps', 'line-of-sight')
 
 
 def test_per_request_options_and_equal_costs(default_planner):

@@ -1,7 +1,7 @@
 """quad-plan: plan a path through a world file from the command line (no ROS).
 
     quad-plan WORLD.json [--start X Y Z] [--goal X Y Z] [--resolution R] [--margin M]
-              [--algorithm astar|jps|dijkstra] [--pruning line-of-sight|every-third|none]
+              [--algorithm jps|astar|dijkstra] [--pruning line-of-sight|every-third|none]
               [--output FILE]
 
 Prints one JSON object (and writes it to FILE with --output): the full grid path and the pruned
@@ -15,6 +15,7 @@ import json
 import sys
 
 from quad_common.cli import ArgumentParser, UsageError, bad_input
+from quad_planner.config import PlannerConfig
 from quad_planner.errors import PlanningError
 from quad_planner.planner import Planner
 from quad_planner.pruning import PRUNING_METHODS
@@ -41,7 +42,7 @@ def _parser() -> argparse.ArgumentParser:
                         help="[m] voxel edge (default: the world file's, else 0.1)")
     parser.add_argument('--margin', type=float, metavar='M',
                         help="[m] obstacle inflation (default: the world file's, else 0.2)")
-    parser.add_argument('--algorithm', choices=ALGORITHMS, default='astar')
+    parser.add_argument('--algorithm', choices=ALGORITHMS, default=PlannerConfig.algorithm)
     parser.add_argument('--pruning', choices=PRUNING_METHODS, default='line-of-sight')
     parser.add_argument('--output', metavar='FILE', help='also write the JSON to FILE')
     return parser

@@ -18,9 +18,10 @@ class PlannerConfig:
         -1.0, "[m] obstacles are inflated by this (voxel centres closer are occupied); "
         "negative = the world file's 'margin', else 0.2")
     algorithm: str = documented(
-        'astar', "'astar' (3-D octile heuristic), 'jps' (jump point search: A* over the voxels "
-        "where a cheapest path may turn, scanning between them) or 'dijkstra' (no heuristic); "
-        "the same path cost")
+        'jps', "'jps' (jump point search: A* over the voxels where a cheapest path may turn, "
+        "scanning straight between them; the fastest on every shipped world and the large "
+        "ones, docs/planning-at-scale.md), 'astar' (3-D octile heuristic) or 'dijkstra' (no "
+        "heuristic); the same path cost")
     pruning: str = documented(
         'line-of-sight', "waypoint reduction: 'line-of-sight', 'every-third' (the seed paper's) "
         "or 'none'")

@@ -78,8 +78,8 @@ class Planner:
     """A world's inflated map, built and timed once, and the search/pruning on it."""
 
     def __init__(self, world: World, resolution: typing.Optional[float] = None,
-                 margin: typing.Optional[float] = None, algorithm: str = 'astar',
-                 pruning: str = 'line-of-sight'):
+                 margin: typing.Optional[float] = None,
+                 algorithm: str = PlannerConfig.algorithm, pruning: str = PlannerConfig.pruning):
         """Build the map of `world`; resolution/margin None take the world file's values, else
         the defaults (0.1 m, 0.2 m). OccupancyMapError (a ValueError) for unusable settings."""
         self.world = world

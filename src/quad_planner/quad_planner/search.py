@@ -127,6 +127,7 @@ def jump_index(occupancy_map: OccupancyMap) -> tuple:
     index = _JUMP_INDICES.get(occupancy_map)
     if index is None:
         index = jump_kernels.build_index(occupancy_map.padded_occupied)
+        jump_kernels.move_table(occupancy_map.padded_occupied.shape)  # cached per shape
         _JUMP_INDICES[occupancy_map] = index
     return index
 
