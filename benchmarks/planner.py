@@ -84,7 +84,7 @@ LARGE_ALGORITHMS = ('astar', 'jps')
 
 
 from common import write_results  # noqa: E402
-from quad_planner import jump_kernels, kernels, search  # noqa: E402
+from quad_planner import jump_kernels, search  # noqa: E402
 from quad_planner.config import PlannerConfig  # noqa: E402
 
 DEFAULT_ALGORITHM = PlannerConfig().algorithm  # what the chain, pruning and quad-plan run
@@ -439,8 +439,9 @@ def planning_chain(world: World) -> dict:
 
 def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
     """The map after removing the block nearest the centre of `world` and adding `added`:
-    OccupancyMap.updated against a full rebuild, now and as today's implementation built it
-    (best of LARGE_REPEATS, today's once)."""
+    OccupancyMap.updated against a full rebuild, now and as today's implementation built it, and
+    the jump index carried along (jump_kernels.updated_index) against building it again (best of
+    LARGE_REPEATS, today's once)."""
     centre = world.bounds.reshape(3, 2).mean(axis=1)
     removed = min(world.blocks, key=lambda b: np.linalg.norm((b.low + b.high) / 2 - centre))
     blocks = tuple(b for b in world.blocks if b is not removed) + (added,)
@@ -451,11 +452,18 @@ def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
     today_time, _ = best_of(1, lambda: reference_map(after, RESOLUTION_M, MARGIN_M))
     regions = grid.update_regions([removed, added])
     copy_time, _ = best_of(LARGE_REPEATS, lambda: grid.padded_occupied.copy())
+    index = search.jump_index(grid)
+    index_update_time, carried = best_of(LARGE_REPEATS, lambda: jump_kernels.updated_index(
+        index, updated.padded_occupied, regions))
+    index_build_time, built = best_of(LARGE_REPEATS,
+                                      lambda: jump_kernels.build_index(updated.padded_occupied))
     return dict(update_s=update_time, rebuild_s=rebuild_time, speedup=rebuild_time / update_time,
                 today_rebuild_s=today_time, speedup_to_today=today_time / update_time,
                 grid_copy_s=copy_time,
                 region_voxels=int(sum(np.prod(last - first + 1) for first, last in regions)),
-                equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)))
+                equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)),
+                index_update_s=index_update_time, index_build_s=index_build_time,
+                index_equal=bool(np.array_equal(carried[0], built[0])))
 
 
 def over_the_roofs(world: World, grid: OccupancyMap, height_m: float, edt: float) -> dict:
@@ -589,16 +597,16 @@ def graph_startup(world: World) -> dict:
 COLD_COMPILE = '''
 import time
 began = time.perf_counter()
-from quad_planner import kernels
+from quad_planner import search
 imported = time.perf_counter()
-compile_s = kernels.warm_up()
+compile_s = search.warm_up()
 print(imported - began, compile_s)
 '''
 
 
 def compile_times():
     """(cold compile [s] with an empty numba cache, warm load [s] from the project's cache)."""
-    kernels.warm_up()  # make sure the project's cache is filled
+    search.warm_up()  # make sure the project's cache is filled
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         output = subprocess.run([sys.executable, '-c', COLD_COMPILE], env=env, check=True,
@@ -713,6 +721,8 @@ def report_update(name: str, update: dict) -> None:
           f'rebuild {ms(update["rebuild_s"])} ({update["speedup"]:.1f}x) and today\'s '
           f'{ms(update["today_rebuild_s"])} ({update["speedup_to_today"]:.0f}x); equal: '
           f'{update["equal"]}')
+    print(f'  {name}: jump index carried along {ms(update["index_update_s"])} vs built again '
+          f'{ms(update["index_build_s"])}; equal: {update["index_equal"]}')
 
 
 def check_targets(results: dict) -> list:
@@ -813,6 +823,9 @@ def main(argv=None) -> int:
                  if 'map' in f and not f['map']['equal_to_today']]
     if not (results['large']['city']['update']['equal'] and results['default_update']['equal']):
         failures.append('the updated map differs from a rebuild')
+    if not (results['large']['city']['update']['index_equal'] and
+            results['default_update']['index_equal']):
+        failures.append('the carried jump index differs from a new one')
     if 'grid100' in results['scenes'] and \
             results['scenes']['grid100']['speedup_astar'] < SPEEDUP_TARGET:
         failures.append(f'grid100 speed-up below {SPEEDUP_TARGET:g}x')
