@@ -43,7 +43,7 @@ from quad_planner.kernels import (_cost, _occupied_around, _octile_counts, move_
 
 STATE_BYTES = 3 * 4 + 4 + 8 + 8 + 4 + 8
 """A jump point's state: move counts (int32 x 3), open-list link (int32), arrival and expanded
-moves (int64 each), parent (int32), voxel (int64); plus two hash-table entries (int32)."""
+moves (int64 each), parent (int32), voxel (int64): 44 B; the hash table adds two int32 entries."""
 HEAP_ENTRY_BYTES = open_list.ENTRY_BYTES
 _UNSEEN = -1
 _CLOSED = -2
