@@ -52,8 +52,16 @@ def test_a_block_appearing_on_the_path_ahead_is_flown_around(tmp_path):
     code, report, _ = fly(tmp_path, scene)
     assert code == EXIT_OK, report['failure']
     assert report['events'][0]['outcome'] == 'applied'
-    assert triggers(report) == [('goal', 'plan'), ('map', 'plan')]
-    assert all(replan['outcome'] == 'in force' for replan in report['replans'])
+    # Around the crate from where the vehicle is; or, when that way cannot be built from the
+    # moving start (it depends on where the latency puts the switch), a stop and then the way
+    # around from rest.
+    replans = report['replans']
+    assert triggers(report)[0] == ('goal', 'plan') and replans[1]['trigger'] == 'map'
+    assert replans[-1]['kind'] == 'plan' and replans[-1]['outcome'] == 'in force'
+    if len(replans) > 2:
+        assert 'stop' in [replan['kind'] for replan in replans], triggers(report)
+    else:
+        assert replans[1]['outcome'] == 'in force'
     # The replan starts ahead of the event, and the crate lay on the first trajectory's rest.
     assert report['replans'][1]['switch_time_s'] > report['events'][0]['published_time_s']
     assert report['min_clearance_m'] >= ARM_LENGTH_M, 'clearance to the crate once it was there'

@@ -314,8 +314,12 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     assert budget[1] > budget[0]
 
 
-def test_a_replan_around_a_new_obstacle_that_is_late_brakes_then_plans_again(
-        planner, ros_context, ros_executor):
+@pytest.mark.parametrize('error_code, planner_code', [
+    (TrajectoryStatus.ERROR_LATE, PlannerStatus.ERROR_LATE),
+    (TrajectoryStatus.ERROR_COLLISION, PlannerStatus.ERROR_UNREACHABLE),
+], ids=['late', 'not-flyable-from-the-moving-start'])
+def test_a_replan_around_a_new_obstacle_that_fails_brakes_then_plans_again(
+        planner, ros_context, ros_executor, error_code, planner_code):
     graph = Graph(ros_context, ros_executor)
     graph.connect()
     graph.stream_odometry(WORLD.start)
@@ -325,18 +329,17 @@ def test_a_replan_around_a_new_obstacle_that_is_late_brakes_then_plans_again(
     graph.spin_until(lambda: planner.flown.schedule.latest is not None)
     ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
     status = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
-    # Late once: a later switch would fly on towards the rock, so it brakes at once.
-    for attempt in range(1):
-        assert status.state == PlannerStatus.SUCCEEDED, status.message
-        count = len(graph.statuses)
-        graph.trajectory_status.publish(TrajectoryStatus(
-            state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
-            switch_time=status.switch_time, message='ready 0.01 s after its switch time'))
-        answers = (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED)
-        graph.spin_until(lambda: any(s.state in answers for s in graph.statuses[count:]))
-        status = next(s for s in graph.statuses[count:] if s.state in answers)
-    assert (status.state, status.error_code) == (PlannerStatus.BLOCKED,
-                                                 PlannerStatus.ERROR_LATE)
+    # Failed once (late, or not flyable from where the vehicle is): a later switch would fly
+    # on towards the rock, so it brakes at once.
+    assert status.state == PlannerStatus.SUCCEEDED, status.message
+    count = len(graph.statuses)
+    graph.trajectory_status.publish(TrajectoryStatus(
+        state=TrajectoryStatus.FAILED, error_code=error_code, switch_time=status.switch_time,
+        message='it failed'))
+    answers = (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED)
+    graph.spin_until(lambda: any(s.state in answers for s in graph.statuses[count:]))
+    status = next(s for s in graph.statuses[count:] if s.state in answers)
+    assert (status.state, status.error_code) == (PlannerStatus.BLOCKED, planner_code)
     assert 'braking to a hover, then planning again' in status.message
     graph.spin_until(lambda: not graph.paths[-1].poses)
     stop = graph.paths[-1]

@@ -243,8 +243,16 @@ class MissionProgress:
             late = msg.error_code == TrajectoryStatus.ERROR_LATE
             self._mark_replan(switch_ns, f'{"late" if late else "failed"}: {msg.message}')
             record = self.current
-            if record is not None and record.switch_ns == switch_ns and not late:
+            if record is None or late:
+                return
+            if record.switch_ns == switch_ns:
                 self._unfit(record, msg.message)
+            elif replan is not None and replan.trigger == 'retry':
+                # The planner's last try for the goal in flight (after a stop, from rest)
+                # cannot be flown either: nothing more will come for it.
+                record.outcome, record.reason = Outcome.FAILED, f'trajectory server: {msg.message}'
+                if not self.wait_for_goal:
+                    self._fail(f'goal {record.describe()} cannot be flown: {msg.message}')
 
     def _unfit(self, record: GoalRecord, why: str) -> None:
         """The trajectory server could not fly a new goal: the one before goes on."""

@@ -175,10 +175,10 @@ class PlannerNode(Node):
             return
         self._replan(goal, Trigger.GOAL)
 
-    def _replan(self, goal, trigger: Trigger, attempt: int = 1) -> None:
-        """Plan `goal` from the reference at a new switch time (from the next /odom when no
-        trajectory is in force yet)."""
-        request = self._request(goal, trigger, attempt)
+    def _replan(self, goal, trigger: Trigger, attempt: int = 1, not_before_ns: int = 0) -> None:
+        """Plan `goal` from the reference at a new switch time, `not_before_ns` at the earliest
+        (from the next /odom when no trajectory is in force yet)."""
+        request = self._request(goal, trigger, attempt, not_before_ns)
         if attempt == 1:
             self._cause = trigger  # what started this chain of attempts
         reference = self.flown.schedule.reference_at(request.switch_time_ns * 1e-9)
@@ -187,11 +187,13 @@ class PlannerNode(Node):
             return
         self._plan(request, np.array(reference.position))
 
-    def _request(self, goal, trigger: Trigger, attempt: int) -> PlanRequest:
-        """A request switching the budget ahead of now (at the sim's rate); its wall time is
-        kept to measure how long the graph takes to bring its trajectory."""
-        request = PlanRequest(goal, trigger, switch_time_ns(
-            self._now_ns(), self.budget.seconds, self.rate.rate, attempt), attempt)
+    def _request(self, goal, trigger: Trigger, attempt: int,
+                 not_before_ns: int = 0) -> PlanRequest:
+        """A request switching the budget ahead of now (at the sim's rate), `not_before_ns` at
+        the earliest; its wall time is kept to measure how long the graph takes to bring its
+        trajectory."""
+        request = PlanRequest(goal, trigger, max(not_before_ns, switch_time_ns(
+            self._now_ns(), self.budget.seconds, self.rate.rate, attempt)), attempt)
         self._requested[request.switch_time_ns] = time.monotonic()
         while len(self._requested) > REQUESTS_KEPT:
             del self._requested[next(iter(self._requested))]
@@ -313,8 +315,10 @@ class PlannerNode(Node):
         if requested is not None:
             self.budget.observe(time.monotonic() - requested)
         if stamp_ns == self._after_stop:
+            # From rest at the stop's end: a way the moving vehicle could not take may need it.
             self._after_stop = None
-            self._replan(self.goal, Trigger.RETRY)
+            stop_end_s = self.flown.schedule.latest.end_time
+            self._replan(self.goal, Trigger.RETRY, not_before_ns=round(stop_end_s * 1e9))
         if self.request is not None and stamp_ns == self.request.switch_time_ns:
             self.flown_goal = self.request.goal
 
@@ -334,10 +338,12 @@ class PlannerNode(Node):
         elif not self._in_flight(self.request.goal):
             self.goal = self.flown_goal  # the new goal cannot be flown: the old one goes on
         elif self.request.trigger is Trigger.MAP and not self._stopping:
-            # The way around a new obstacle cannot be flown: stop short of it instead.
+            # The way around a new obstacle cannot be flown from the moving start (it may need
+            # to turn harder than the limits allow): stop short of it, then plan from rest.
             self._brake(self.request.goal, PlanningErrorCode.UNREACHABLE,
                         f'the replan around the changed map failed ({msg.message}): braking '
-                        'to a hover')
+                        'to a hover, then planning again')
+            self._after_stop = self.request.switch_time_ns
 
     def _retry_if_mine(self, switch_time_ns: int, why: str) -> None:
         request = self.request
