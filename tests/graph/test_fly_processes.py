@@ -103,7 +103,10 @@ def test_a_node_killed_mid_flight_stops_the_rest_and_closes_the_bag(tmp_path):
     lines = []
     controller = read_until(process, 'started quad_control', lines)
     pid = int(controller.split('(pid ')[1].rstrip(')\n'))
-    read_until(process, '[flying]', lines)
+    # The second progress line: the recorder has had its time to find /trajectory, however
+    # loaded the machine (it polls discovery every 0.1 s of a starved executor).
+    for _ in range(2):
+        read_until(process, '[flying]', lines)
     os.kill(pid, signal.SIGKILL)
     output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
     assert process.returncode == 1, ''.join(lines) + output
