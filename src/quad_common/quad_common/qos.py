@@ -33,12 +33,15 @@ STREAM_LOSSLESS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
-# tf2_ros's own profiles, so that every tf listener (RViz, Foxglove, tf2_echo) matches: /tf is a
-# reliable, volatile stream 100 deep (DynamicBroadcasterQoS), /tf_static reliable and
-# transient-local, 1 deep (StaticBroadcasterQoS), which is LATCHED.
+# tf2_ros's profiles, so that every tf listener (RViz, Foxglove, tf2_echo) matches: /tf is a
+# reliable, volatile stream (DynamicBroadcasterQoS), /tf_static reliable and transient-local, 1
+# deep (StaticBroadcasterQoS), which is LATCHED. Depth is each side's own and does not affect
+# matching: tf2_ros's 100 is 0.25 s of 100 Hz /tf at a real-time factor of 4, and a recorder
+# starved longer lost samples (measured: 4-11 per flight on a loaded machine), so the
+# broadcaster keeps as many as the other streams.
 TF = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=STREAM.depth,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
