@@ -1,11 +1,17 @@
 """Benchmark of the planner: map build, search, memory, the planning chain and the graph's
 start-up, each with baselines measured in the same run.
 
+Shipped worlds (config/worlds/*.json, what users fly; each from its start to its goal on its map
+as the planner builds it): A* and jump point search against today's implementation (below),
+interleaved in the same run, expanded nodes and path costs (must be equal); target: not slower
+than today's on any.
+
 Small scenes (the search's speed against a textbook A*):
 1. dense5: a dense 5 x 5 x 5 m block field at 0.1 m (50^3 voxels), corner to corner;
 2. default: config/worlds/default.json, from its start to its goal;
 3. grid100: a 10 x 10 x 10 m scene at 0.1 m (100^3 voxels), corner to corner.
-Per scene: the compiled A* and Dijkstra (best of several runs after the kernels are loaded)
+Per scene: the compiled A*, jump point search and Dijkstra (best of several runs after the
+kernels are loaded)
 against a textbook A* with heapq, dicts and the same graph (26 neighbours without corner cutting,
 Euclidean costs and heuristic), expanded nodes, path costs (must be equal), line-of-sight pruning;
 on dense5 also scipy.sparse.csgraph's Dijkstra on the same graph built explicitly.
@@ -17,14 +23,16 @@ Large worlds (issue 13), generated here, seeded (no world file is shipped for th
    1.2 m streets, 2 to 10 m tall, crossed corner to corner at 5 m (half the height).
 Baselines: scipy's Euclidean distance transform of the same grid (what today's map build runs),
 and today's implementation, kept in tests/ (quad_world/reference_map.py: the EDT map;
-quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense state). Targets:
-map build <= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k
-(city). On the city also: the whole planning chain (map, search, pruning, min-snap, repair)
-within 1 s; peak RSS of quad-plan <= 600 MB against today's map and search in the same kind of
-process; the same crossing at 8 m (over most roofs); the incremental map update (a building
-removed, a box added; also on the default world) against a full rebuild, now and today's; the
-graph's start-up (planner and trajectory server in one process, until the trajectory server holds
-the map) against the same with today's map build.
+quad_planner/reference_search.py: A* with the Euclidean heuristic and a dense state). Measured:
+the map build, the jump index, A* and jump point search (expanded nodes; for jps jump points,
+and the cells its scans passed). Targets, for each algorithm: map build (and map and index)
+<= 0.1x and search <= 0.05x the EDT time, expanded nodes <= 50 k (open) and <= 200 k (city). On
+the city also, with the planner's default algorithm: the whole planning chain (map, search,
+pruning, min-snap, repair) within 1 s; peak RSS of quad-plan <= 600 MB against today's map and
+search in the same kind of process; the same crossing at 8 m (over most roofs, both algorithms);
+the incremental map update (a building removed, a box added; also on the default world) against
+a full rebuild, now and today's; the graph's start-up (planner and trajectory server in one
+process, until the trajectory server holds the map) against the same with today's map build.
 6. big: 100 x 100 x 10 m at 0.1 m (100 M voxels), four seeded cities side by side, crossed
    corner to corner at 5 m: quad-plan's figures and peak RSS (no baseline: today's search state
    alone would take 1.4 GB).
@@ -61,19 +69,28 @@ QUAD_PLAN = pathlib.Path(sys.executable).parent / 'quad-plan'
 RESOLUTION_M = 0.1
 MARGIN_M = 0.2
 FAST_REPEATS = 5       # best of, for the compiled search
+SHIPPED_REPEATS = 9    # best of, interleaved with today's search, on the shipped worlds
 BASELINE_REPEATS = 3   # best of, for the baseline on the small scenes (once on grid100)
 LARGE_REPEATS = 3      # best of, for map builds and searches on the large worlds
 COST_TOLERANCE = 1e-9  # relative: equal path costs
 SPEEDUP_TARGET = 20.0  # issue 4's requirement on the 100^3 grid
 TARGETS = {            # issue 13
     'map_to_edt': 0.1, 'search_to_edt': 0.05, 'expanded_open': 50_000,
-    'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0}
+    'expanded_city': 200_000, 'quad_plan_peak_rss_mb': 600.0, 'chain_s': 1.0,
+    'shipped_to_today': 1.0}  # the search on every shipped world: not slower than today's
+WORLDS_DIR = ROOT / 'config' / 'worlds'
+SHIPPED_ALGORITHMS = ('astar', 'jps')
+LARGE_ALGORITHMS = ('astar', 'jps')
+
 
 from common import write_results  # noqa: E402
-from quad_planner import kernels  # noqa: E402
+from quad_planner import jump_kernels, search  # noqa: E402
+from quad_planner.config import PlannerConfig  # noqa: E402
+
+DEFAULT_ALGORITHM = PlannerConfig().algorithm  # what the chain, pruning and quad-plan run
 from quad_planner.pruning import prune  # noqa: E402
 from quad_planner.search import plan  # noqa: E402
-from quad_world.occupancy import OccupancyMap  # noqa: E402
+from quad_world.occupancy import OccupancyMap, resolve_map_settings  # noqa: E402
 from quad_world.world import Block, World, load_world  # noqa: E402
 from tests.quad_planner import reference_search  # noqa: E402
 from tests.quad_world.reference_map import edt_time_s, reference_map  # noqa: E402
@@ -267,12 +284,12 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
         start = free_corner(grid, world.low)
         goal = free_corner(grid, world.high)
     fast = {}
-    for algorithm in ('astar', 'dijkstra'):
+    for algorithm in ('astar', 'jps', 'dijkstra'):
         seconds, result = best_of(FAST_REPEATS, lambda: plan(grid, start, goal, algorithm))
         fast[algorithm] = dict(time_s=seconds, expanded_nodes=result.expanded_nodes,
                                cost_m=result.cost_m, cells=len(result.cells),
                                search_memory_mb=result.search_memory_bytes / 1e6)
-    found = plan(grid, start, goal)
+    found = plan(grid, start, goal, DEFAULT_ALGORITHM)
     pruning_time, pruned = best_of(FAST_REPEATS, lambda: prune(grid, found.points))
     start_cell = tuple(int(v) for v in grid.index_of(start)[0])
     goal_cell = tuple(int(v) for v in grid.index_of(goal)[0])
@@ -288,6 +305,7 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
         costs_equal=all(equal_costs(fast[a]['cost_m'], baseline_cost_m) for a in fast),
         speedup_astar=baseline_time / fast['astar']['time_s'],
         speedup_dijkstra=baseline_time / fast['dijkstra']['time_s'],
+        speedup_jps=baseline_time / fast['jps']['time_s'],
         pruning=dict(time_s=pruning_time, waypoints=len(pruned.waypoints),
                      waypoints_length_m=pruned.length_m, path_length_m=found.length_m))
     if name == 'dense5':
@@ -300,38 +318,94 @@ def measure_small_scene(name, world, start, goal, baseline_repeats):
     return figures
 
 
-def measure_large_world(world: World) -> tuple:
-    """Map build and search against the EDT and today's implementation: (figures, new map)."""
-    edt = min(edt_time_s(world, RESOLUTION_M, MARGIN_M) for _ in range(2))
-    today_map_time, today = best_of(1, lambda: reference_map(world, RESOLUTION_M, MARGIN_M))
-    map_time, grid = best_of(LARGE_REPEATS,
-                             lambda: OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M))
+def measure_shipped_world(world: World) -> dict:
+    """The search from the world's start to its goal, on its map as the planner builds it (the
+    world file's resolution and margin): each algorithm against today's search, interleaved
+    (one run of each in turn, best of SHIPPED_REPEATS), so that both see the same load."""
+    resolution, margin = resolve_map_settings(world)
+    grid = OccupancyMap.from_world(world, resolution, margin)
     start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0])
                              for p in (world.start, world.goal))
-    today_time, (cells, today_expanded, today_cost, today_memory) = best_of(
-        1, lambda: reference_search.search(today, start_cell, goal_cell))
-    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, world.start, world.goal))
+    times = {name: [] for name in ('today', *SHIPPED_ALGORITHMS)}
+    found = {}
+    for _ in range(SHIPPED_REPEATS):
+        began = time.perf_counter()
+        today = reference_search.search(grid, start_cell, goal_cell)
+        times['today'].append(time.perf_counter() - began)
+        for algorithm in SHIPPED_ALGORITHMS:
+            began = time.perf_counter()
+            found[algorithm] = plan(grid, world.start, world.goal, algorithm)
+            times[algorithm].append(time.perf_counter() - began)
+    _, today_expanded, today_cost, _ = today
+    figures = dict(shape=list(grid.shape), voxels=int(grid.occupied.size), resolution_m=resolution,
+                   margin_m=margin, today=dict(time_s=min(times['today']),
+                                               expanded_nodes=int(today_expanded),
+                                               cost_m=today_cost))
+    for algorithm, result in found.items():
+        figures[algorithm] = dict(
+            time_s=min(times[algorithm]), expanded_nodes=result.expanded_nodes,
+            cost_m=result.cost_m, path_length_m=result.length_m,
+            search_memory_mb=result.search_memory_bytes / 1e6,
+            to_today=min(times[algorithm]) / min(times['today']),
+            costs_equal=equal_costs(result.cost_m, today_cost))
+    return figures
+
+
+def shipped_worlds():
+    for path in sorted(WORLDS_DIR.glob('*.json')):
+        yield path.stem, load_world(path)
+
+
+def search_figures(grid: OccupancyMap, start, goal, algorithm: str, edt: float,
+                   today: dict) -> dict:
+    """One algorithm's search on `grid` (best of LARGE_REPEATS; jps on the map's index, built
+    before) against `today` (time_s, cost_m) and the EDT time `edt`."""
+    seconds, found = best_of(LARGE_REPEATS, lambda: plan(grid, start, goal, algorithm))
+    return dict(time_s=seconds, expanded_nodes=found.expanded_nodes,
+                scanned_cells=found.scanned_cells, cost_m=found.cost_m,
+                path_length_m=found.length_m, memory_mb=found.search_memory_bytes / 1e6,
+                to_edt=seconds / edt, speedup=today['time_s'] / seconds,
+                costs_equal=equal_costs(found.cost_m, today['cost_m']))
+
+
+def measure_large_world(world: World) -> tuple:
+    """Map build, jump index and searches against the EDT and today's implementation:
+    (figures, new map)."""
+    edt = min(edt_time_s(world, RESOLUTION_M, MARGIN_M) for _ in range(2))
+    today_map_time, today_grid = best_of(1, lambda: reference_map(world, RESOLUTION_M,
+                                                                  MARGIN_M))
+    map_time, grid = best_of(LARGE_REPEATS,
+                             lambda: OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M))
+    index_time, index = best_of(LARGE_REPEATS,
+                                lambda: jump_kernels.build_index(grid.padded_occupied))
+    search.jump_index(grid)
+    start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0])
+                             for p in (world.start, world.goal))
+    today_time, (_, today_expanded, today_cost, today_memory) = best_of(
+        1, lambda: reference_search.search(today_grid, start_cell, goal_cell))
+    today = dict(time_s=today_time, expanded_nodes=int(today_expanded), cost_m=today_cost,
+                 memory_mb=today_memory / 1e6, to_edt=today_time / edt)
     figures = dict(
         shape=list(grid.shape), voxels=int(grid.occupied.size), blocks=len(world.blocks),
         occupied_fraction=float(grid.occupied.mean()), start=world.start.tolist(),
         goal=world.goal.tolist(), edt_time_s=edt,
         map=dict(time_s=map_time, today_time_s=today_map_time, to_edt=map_time / edt,
                  today_to_edt=today_map_time / edt, speedup=today_map_time / map_time,
-                 equal_to_today=bool(np.array_equal(grid.occupied, today.occupied)),
+                 equal_to_today=bool(np.array_equal(grid.occupied, today_grid.occupied)),
                  memory_mb=grid.padded_occupied.nbytes / 1e6),
-        search=dict(time_s=search_time, expanded_nodes=found.expanded_nodes,
-                    cost_m=found.cost_m, path_length_m=found.length_m,
-                    memory_mb=found.search_memory_bytes / 1e6, to_edt=search_time / edt,
-                    today_time_s=today_time, today_expanded_nodes=int(today_expanded),
-                    today_cost_m=today_cost, today_memory_mb=today_memory / 1e6,
-                    today_to_edt=today_time / edt, speedup=today_time / search_time,
-                    costs_equal=equal_costs(found.cost_m, today_cost)))
+        jump_index=dict(time_s=index_time, to_edt=index_time / edt,
+                        map_and_index_to_edt=(map_time + index_time) / edt,
+                        memory_mb=index[0].nbytes / 1e6),
+        search=dict(today=today, **{algorithm: search_figures(
+            grid, world.start, world.goal, algorithm, edt, today)
+            for algorithm in LARGE_ALGORITHMS}))
     return figures, grid
 
 
 def planning_chain(world: World) -> dict:
-    """Map, search, pruning and the trajectory (min-snap, time optimisation, repair and
-    feasibility, as the trajectory server runs them with config/trajectory.yaml) on `world`."""
+    """Map (and, for jps, its jump index), search with the planner's default algorithm,
+    pruning and the trajectory (min-snap, time optimisation, repair and feasibility, as the
+    trajectory server runs them with config/trajectory.yaml) on `world`."""
     from quad_config.files import load_config
     from quad_model.vehicle import load_vehicle
     from quad_trajectory import builder
@@ -343,13 +417,16 @@ def planning_chain(world: World) -> dict:
     for _ in range(LARGE_REPEATS):
         began = time.perf_counter()
         grid = OccupancyMap.from_world(world, RESOLUTION_M, MARGIN_M)
+        if DEFAULT_ALGORITHM == 'jps':
+            search.jump_index(grid)
         mapped = time.perf_counter()
-        found = plan(grid, world.start, world.goal)
+        found = plan(grid, world.start, world.goal, DEFAULT_ALGORITHM)
         pruned = prune(grid, found.points)
         pruned_at = time.perf_counter()
         trajectory = builder.build_trajectory(pruned.waypoints, config, grid, vehicle)
         ended = time.perf_counter()
-        runs.append(dict(total_s=ended - began, map_s=mapped - began, search_s=found.time_s,
+        runs.append(dict(algorithm=DEFAULT_ALGORITHM, total_s=ended - began,
+                         map_s=mapped - began, search_s=found.time_s,
                          pruning_s=pruned.time_s, trajectory_s=ended - pruned_at,
                          min_snap_s=trajectory.min_snap_time_s,
                          time_optimization_s=trajectory.time_optimization_time_s,
@@ -362,8 +439,9 @@ def planning_chain(world: World) -> dict:
 
 def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
     """The map after removing the block nearest the centre of `world` and adding `added`:
-    OccupancyMap.updated against a full rebuild, now and as today's implementation built it
-    (best of LARGE_REPEATS, today's once)."""
+    OccupancyMap.updated against a full rebuild, now and as today's implementation built it, and
+    the jump index carried along (jump_kernels.updated_index) against building it again (best of
+    LARGE_REPEATS, today's once)."""
     centre = world.bounds.reshape(3, 2).mean(axis=1)
     removed = min(world.blocks, key=lambda b: np.linalg.norm((b.low + b.high) / 2 - centre))
     blocks = tuple(b for b in world.blocks if b is not removed) + (added,)
@@ -374,24 +452,31 @@ def incremental_update(world: World, grid: OccupancyMap, added: Block) -> dict:
     today_time, _ = best_of(1, lambda: reference_map(after, RESOLUTION_M, MARGIN_M))
     regions = grid.update_regions([removed, added])
     copy_time, _ = best_of(LARGE_REPEATS, lambda: grid.padded_occupied.copy())
+    index = search.jump_index(grid)
+    index_update_time, carried = best_of(LARGE_REPEATS, lambda: jump_kernels.updated_index(
+        index, updated.padded_occupied, regions))
+    index_build_time, built = best_of(LARGE_REPEATS,
+                                      lambda: jump_kernels.build_index(updated.padded_occupied))
     return dict(update_s=update_time, rebuild_s=rebuild_time, speedup=rebuild_time / update_time,
                 today_rebuild_s=today_time, speedup_to_today=today_time / update_time,
                 grid_copy_s=copy_time,
                 region_voxels=int(sum(np.prod(last - first + 1) for first, last in regions)),
-                equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)))
+                equal=bool(np.array_equal(updated.occupied, rebuilt.occupied)),
+                index_update_s=index_update_time, index_build_s=index_build_time,
+                index_equal=bool(np.array_equal(carried[0], built[0])))
 
 
-def over_the_roofs(world: World, grid: OccupancyMap, height_m: float) -> dict:
-    """A* across the city corner to corner at `height_m` instead, against today's search."""
+def over_the_roofs(world: World, grid: OccupancyMap, height_m: float, edt: float) -> dict:
+    """The city crossed corner to corner at `height_m` instead, each algorithm against today's
+    search."""
     start, goal = (np.array([*world.start[:2], height_m]), np.array([*world.goal[:2], height_m]))
-    search_time, found = best_of(LARGE_REPEATS, lambda: plan(grid, start, goal))
     start_cell, goal_cell = (tuple(int(v) for v in grid.index_of(p)[0]) for p in (start, goal))
     today_time, (_, today_expanded, today_cost, _) = best_of(
         1, lambda: reference_search.search(grid, start_cell, goal_cell))
-    return dict(height_m=height_m, time_s=search_time, expanded_nodes=found.expanded_nodes,
-                cost_m=found.cost_m, octile_m=float(np.linalg.norm(goal - start)),
-                today_time_s=today_time, today_expanded_nodes=int(today_expanded),
-                costs_equal=equal_costs(found.cost_m, today_cost))
+    today = dict(time_s=today_time, expanded_nodes=int(today_expanded), cost_m=today_cost)
+    return dict(height_m=height_m, octile_m=float(np.linalg.norm(goal - start)), today=today,
+                **{algorithm: search_figures(grid, start, goal, algorithm, edt, today)
+                   for algorithm in LARGE_ALGORITHMS})
 
 
 TODAYS_QUAD_PLAN = '''
@@ -448,7 +533,8 @@ def quad_plan_memory(world: World, with_today: bool) -> dict:
         figures = dict(peak_rss_mb=rss, wall_s=time.perf_counter() - began)
         document = json.loads(output)
         figures.update({key: document[key] for key in (
-            'expanded_nodes', 'map_time_s', 'search_time_s', 'pruning_time_s', 'length_m')})
+            'algorithm', 'expanded_nodes', 'scanned_cells', 'map_time_s', 'index_time_s',
+            'search_time_s', 'pruning_time_s', 'length_m')})
         figures['waypoints'] = len(document['waypoints'])
         if with_today:
             began = time.perf_counter()
@@ -511,16 +597,16 @@ def graph_startup(world: World) -> dict:
 COLD_COMPILE = '''
 import time
 began = time.perf_counter()
-from quad_planner import kernels
+from quad_planner import search
 imported = time.perf_counter()
-compile_s = kernels.warm_up()
+compile_s = search.warm_up()
 print(imported - began, compile_s)
 '''
 
 
 def compile_times():
     """(cold compile [s] with an empty numba cache, warm load [s] from the project's cache)."""
-    kernels.warm_up()  # make sure the project's cache is filled
+    search.warm_up()  # make sure the project's cache is filled
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         output = subprocess.run([sys.executable, '-c', COLD_COMPILE], env=env, check=True,
@@ -542,13 +628,14 @@ def report_small(name, figures):
           f'{100 * figures["occupied_fraction"]:.1f}% occupied, map built in '
           f'{ms(figures["map_time_s"])}')
     print(f'  {"search":<22}{"time [ms]":>12}{"expanded":>12}{"cost [m]":>14}')
-    for label, row in (('A* (numba)', search['astar']), ('Dijkstra (numba)',
-                                                         search['dijkstra']),
+    for label, row in (('A* (numba)', search['astar']), ('jps (numba)', search['jps']),
+                       ('Dijkstra (numba)', search['dijkstra']),
                        ('A* (heapq baseline)', baseline)):
         print(f'  {label:<22}{1e3 * row["time_s"]:>12.2f}{row["expanded_nodes"]:>12}'
               f'{row["cost_m"]:>14.6f}')
-    print(f'  speed-up vs baseline: A* {figures["speedup_astar"]:.1f}x, Dijkstra '
-          f'{figures["speedup_dijkstra"]:.1f}x; equal costs: {figures["costs_equal"]}')
+    print(f'  speed-up vs baseline: A* {figures["speedup_astar"]:.1f}x, jps '
+          f'{figures["speedup_jps"]:.1f}x, Dijkstra {figures["speedup_dijkstra"]:.1f}x; equal '
+          f'costs: {figures["costs_equal"]}')
     pruning = figures['pruning']
     print(f'  line-of-sight pruning: {1e3 * pruning["time_s"]:.3f} ms, '
           f'{search["astar"]["cells"]} cells -> {pruning["waypoints"]} waypoints, '
@@ -560,36 +647,66 @@ def report_small(name, figures):
               f'cost {cs["cost_m"]:.6f} m')
 
 
+def report_shipped(results: dict) -> None:
+    print(f'\nshipped worlds (config/worlds/, start to goal, the world\'s resolution and margin; '
+          f'best of {SHIPPED_REPEATS}, interleaved with today\'s search):')
+    print(f'  {"world":<9}{"voxels":>10}  {"search":<10}{"time [ms]":>10}{"expanded":>10}'
+          f'{"/ today":>9}{"cost [m]":>12}  equal')
+    for name, figures in results.items():
+        today = figures['today']
+        print(f'  {name:<9}{figures["voxels"]:>10}  {"today":<10}{1e3 * today["time_s"]:>10.2f}'
+              f'{today["expanded_nodes"]:>10}{"":>9}{today["cost_m"]:>12.6f}')
+        for algorithm in SHIPPED_ALGORITHMS:
+            row = figures[algorithm]
+            print(f'  {"":<9}{"":>10}  {algorithm:<10}{1e3 * row["time_s"]:>10.2f}'
+                  f'{row["expanded_nodes"]:>10}{row["to_today"]:>8.2f}x{row["cost_m"]:>12.6f}  '
+                  f'{row["costs_equal"]}')
+
+
+def report_search(label: str, row: dict, today: dict) -> None:
+    scanned = f', {row["scanned_cells"]} cells scanned' if row['scanned_cells'] else ''
+    print(f'  {label}: {ms(row["time_s"])} = {row["to_edt"]:.4f}x the EDT, '
+          f'{row["expanded_nodes"]} expanded{scanned}, {row["memory_mb"]:.1f} MB; '
+          f'{row["speedup"]:.1f}x today\'s speed; cost {row["cost_m"]:.6f} m, equal to '
+          f'today\'s: {row["costs_equal"]}')
+
+
 def report_large(name, figures):
-    m, s = figures['map'], figures['search']
+    m, index, s = figures['map'], figures['jump_index'], figures['search']
+    today = s['today']
     print(f'\n{name}: {"x".join(map(str, figures["shape"]))} = {figures["voxels"] / 1e6:.2f} M '
           f'voxels, {figures["blocks"]} blocks, {100 * figures["occupied_fraction"]:.1f}% '
           f'occupied; scipy EDT of the grid {figures["edt_time_s"]:.3f} s')
     print(f'  map: {ms(m["time_s"])} = {m["to_edt"]:.4f}x the EDT (today {m["today_time_s"]:.3f}'
           f' s = {m["today_to_edt"]:.2f}x; {m["speedup"]:.0f}x faster), {m["memory_mb"]:.1f} MB, '
           f'equal to today\'s: {m["equal_to_today"]}')
-    print(f'  A*: {ms(s["time_s"])} = {s["to_edt"]:.4f}x the EDT, {s["expanded_nodes"]} '
-          f'expanded, {s["memory_mb"]:.1f} MB; today {s["today_time_s"]:.3f} s, '
-          f'{s["today_expanded_nodes"]} expanded, {s["today_memory_mb"]:.0f} MB '
-          f'({s["speedup"]:.1f}x faster); cost {s["cost_m"]:.6f} m, equal: {s["costs_equal"]}')
+    print(f'  jump index: {ms(index["time_s"])} = {index["to_edt"]:.4f}x the EDT (map and index '
+          f'{index["map_and_index_to_edt"]:.4f}x), {index["memory_mb"]:.1f} MB')
+    print(f'  today\'s A*: {today["time_s"]:.3f} s = {today["to_edt"]:.3f}x the EDT, '
+          f'{today["expanded_nodes"]} expanded, {today["memory_mb"]:.0f} MB')
+    for algorithm in LARGE_ALGORITHMS:
+        report_search(algorithm, s[algorithm], today)
 
 
 def report_city_extras(figures):
     chain = figures['chain']
-    print(f'  planning chain {ms(chain["total_s"])}: map {ms(chain["map_s"])}, search '
+    index = 'and jump index ' if chain['algorithm'] == 'jps' else ''
+    print(f'  planning chain ({chain["algorithm"]}) {ms(chain["total_s"])}: map '
+          f'{index}{ms(chain["map_s"])}, search '
           f'{ms(chain["search_s"])}, pruning {ms(chain["pruning_s"])}, trajectory '
           f'{ms(chain["trajectory_s"])} (min-snap {ms(chain["min_snap_s"])}, time optimisation '
           f'{ms(chain["time_optimization_s"])}, repair {ms(chain["repair_s"])}, feasibility '
           f'{ms(chain["feasibility_s"])}); {chain["waypoints"]} waypoints')
     memory = figures['quad_plan']
-    print(f'  quad-plan: peak RSS {memory["peak_rss_mb"]:.0f} MB in {memory["wall_s"]:.2f} s '
+    print(f'  quad-plan ({memory["algorithm"]}): peak RSS {memory["peak_rss_mb"]:.0f} MB in '
+          f'{memory["wall_s"]:.2f} s '
           f'(today\'s map and search: {memory["today_peak_rss_mb"]:.0f} MB in '
           f'{memory["today_wall_s"]:.2f} s)')
     roofs = figures['over_the_roofs']
-    print(f'  A* at {roofs["height_m"]:g} m instead: {ms(roofs["time_s"])}, '
-          f'{roofs["expanded_nodes"]} expanded (today {roofs["today_time_s"]:.3f} s, '
-          f'{roofs["today_expanded_nodes"]}); cost {roofs["cost_m"]:.3f} m for a straight '
-          f'{roofs["octile_m"]:.3f} m, equal: {roofs["costs_equal"]}')
+    print(f'  at {roofs["height_m"]:g} m instead (a straight {roofs["octile_m"]:.3f} m): today '
+          f'{roofs["today"]["time_s"]:.3f} s, {roofs["today"]["expanded_nodes"]} expanded')
+    for algorithm in LARGE_ALGORITHMS:
+        report_search(f'  {algorithm}', roofs[algorithm], roofs['today'])
     report_update('city', figures['update'])
     if 'startup' in figures:
         startup = figures['startup']
@@ -604,6 +721,8 @@ def report_update(name: str, update: dict) -> None:
           f'rebuild {ms(update["rebuild_s"])} ({update["speedup"]:.1f}x) and today\'s '
           f'{ms(update["today_rebuild_s"])} ({update["speedup_to_today"]:.0f}x); equal: '
           f'{update["equal"]}')
+    print(f'  {name}: jump index carried along {ms(update["index_update_s"])} vs built again '
+          f'{ms(update["index_build_s"])}; equal: {update["index_equal"]}')
 
 
 def check_targets(results: dict) -> list:
@@ -612,14 +731,22 @@ def check_targets(results: dict) -> list:
     rows = []
     for name in ('open', 'city'):
         rows.append((f'{name}: map / EDT', large[name]['map']['to_edt'], TARGETS['map_to_edt']))
-        rows.append((f'{name}: search / EDT', large[name]['search']['to_edt'],
-                     TARGETS['search_to_edt']))
-        rows.append((f'{name}: expanded nodes', large[name]['search']['expanded_nodes'],
-                     TARGETS[f'expanded_{name}']))
+        rows.append((f'{name}: map and jump index / EDT',
+                     large[name]['jump_index']['map_and_index_to_edt'], TARGETS['map_to_edt']))
+        for algorithm in LARGE_ALGORITHMS:
+            found = large[name]['search'][algorithm]
+            rows.append((f'{name}: {algorithm} search / EDT', found['to_edt'],
+                         TARGETS['search_to_edt']))
+            rows.append((f'{name}: {algorithm} expanded nodes', found['expanded_nodes'],
+                         TARGETS[f'expanded_{name}']))
     rows.append(('city: quad-plan peak RSS [MB]', large['city']['quad_plan']['peak_rss_mb'],
                  TARGETS['quad_plan_peak_rss_mb']))
     rows.append(('city: planning chain [s]', large['city']['chain']['total_s'],
                  TARGETS['chain_s']))
+    for name, figures in results['shipped'].items():
+        for algorithm in SHIPPED_ALGORITHMS:
+            rows.append((f'{name}: {algorithm} / today\'s', figures[algorithm]['to_today'],
+                         TARGETS['shipped_to_today']))
     return [dict(target=name, value=value, limit=limit, met=bool(value <= limit))
             for name, value, limit in rows]
 
@@ -634,7 +761,10 @@ def main(argv=None) -> int:
           f'(import {import_s:.2f} s)')
     results = dict(machine=platform.platform(), python=platform.python_version(),
                    compile=dict(cold_s=cold, cached_s=warm, import_s=import_s), scenes={},
-                   large={}, targets=TARGETS)
+                   large={}, targets=TARGETS, shipped={})
+    for name, world in shipped_worlds():
+        results['shipped'][name] = measure_shipped_world(world)
+    report_shipped(results['shipped'])
     for name, world, start, goal in small_scenes(args.quick):
         repeats = 1 if name == 'grid100' else BASELINE_REPEATS
         results['scenes'][name] = measure_small_scene(name, world, start, goal, repeats)
@@ -653,7 +783,7 @@ def main(argv=None) -> int:
         if name == 'city':
             figures['chain'] = planning_chain(world)
             figures['quad_plan'] = quad_plan_memory(world, with_today=True)
-            figures['over_the_roofs'] = over_the_roofs(world, grid, 8.0)
+            figures['over_the_roofs'] = over_the_roofs(world, grid, 8.0, figures['edt_time_s'])
             figures['update'] = incremental_update(
                 world, grid, Block([24.0, 26.0, 30.0, 32.0, 0.0, 3.0], name='added'))
             if not args.quick:
@@ -667,9 +797,11 @@ def main(argv=None) -> int:
                    blocks=len(world.blocks))
         results['large']['big'] = big
         print(f'\nbig: {big["voxels"] / 1e6:.0f} M voxels, {big["blocks"]} blocks: quad-plan '
-              f'peak RSS {big["peak_rss_mb"]:.0f} MB, map {big["map_time_s"]:.3f} s, search '
-              f'{big["search_time_s"]:.3f} s ({big["expanded_nodes"]} expanded), pruning '
-              f'{ms(big["pruning_time_s"])}, {big["wall_s"]:.1f} s in all')
+              f'({big["algorithm"]}) peak RSS {big["peak_rss_mb"]:.0f} MB, map '
+              f'{big["map_time_s"]:.3f} s, jump index {big["index_time_s"]:.3f} s, search '
+              f'{big["search_time_s"]:.3f} s ({big["expanded_nodes"]} expanded, '
+              f'{big["scanned_cells"]} cells scanned), pruning {ms(big["pruning_time_s"])}, '
+              f'{big["wall_s"]:.1f} s in all')
     results['target_checks'] = check_targets(results)
     print('\nissue 13 targets:')
     for row in results['target_checks']:
@@ -678,14 +810,22 @@ def main(argv=None) -> int:
     print()
     write_results('planner', results)
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
-    failures += [f'{name}: costs differ from today\'s' for name, f in results['large'].items()
-                 if 'search' in f and not f['search']['costs_equal']]
-    if not results['large']['city']['over_the_roofs']['costs_equal']:
-        failures.append('city over the roofs: costs differ from today\'s')
+    failures += [f'{name} ({algorithm}): costs differ from today\'s'
+                 for name, f in results['large'].items() if 'search' in f
+                 for algorithm in LARGE_ALGORITHMS if not f['search'][algorithm]['costs_equal']]
+    failures += [f'{name} ({algorithm}): costs differ from today\'s'
+                 for name, f in results['shipped'].items() for algorithm in SHIPPED_ALGORITHMS
+                 if not f[algorithm]['costs_equal']]
+    failures += [f'city over the roofs ({algorithm}): costs differ from today\'s'
+                 for algorithm in LARGE_ALGORITHMS
+                 if not results['large']['city']['over_the_roofs'][algorithm]['costs_equal']]
     failures += [f'{name}: map differs from today\'s' for name, f in results['large'].items()
                  if 'map' in f and not f['map']['equal_to_today']]
     if not (results['large']['city']['update']['equal'] and results['default_update']['equal']):
         failures.append('the updated map differs from a rebuild')
+    if not (results['large']['city']['update']['index_equal'] and
+            results['default_update']['index_equal']):
+        failures.append('the carried jump index differs from a new one')
     if 'grid100' in results['scenes'] and \
             results['scenes']['grid100']['speedup_astar'] < SPEEDUP_TARGET:
         failures.append(f'grid100 speed-up below {SPEEDUP_TARGET:g}x')
