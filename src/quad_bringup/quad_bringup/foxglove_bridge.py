@@ -11,7 +11,8 @@ copy is decimated to stream_rate_hz of sim time. A stream that its node also cop
 (quad_common.view_copies: /_view/odom for /odom, already decimated) is read from that copy: the
 channel keeps the stream's name and the bytes are the stream's messages at the copy's stamps, and
 the full-rate stream gets no reader from the view, so a lock-step graph pays for a watched view
-one delivery per copy (50 Hz of sim time) instead of one per control period. Other streams get
+one delivery per copy (50 Hz of sim time, and at most 50 per wall second) instead of one per
+control period. Other streams get
 one best-effort reader of their own. Those readers are not on the executor: the bridge samples
 their newest message 2 x stream_rate_hz times per wall second, so its work does not grow with
 the control rate or a lock-step graph's speed (which then thins the copy below stream_rate_hz of
@@ -52,8 +53,9 @@ BRIDGE_NODE = 'quad_foxglove'
 CLIENT_PUBLISH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
 # Streams are sampled this many times per 1 / stream_rate_hz of wall time: enough for
-# stream_rate_hz of sim time in real time (a sample lands in every period of the grid); the
-# nodes' copies for viewers come at most that often in wall time.
+# stream_rate_hz of sim time in real time (a sample lands in every period of the grid), and to
+# take every one of the nodes' copies for viewers (at most one per 1 / view_rate_hz of wall time
+# on average).
 SAMPLES_PER_STREAM_PERIOD = VIEW_SAMPLES_PER_PERIOD
 
 
