@@ -59,7 +59,7 @@ class EventSource:
         from rosgraph_msgs.msg import Clock
 
         from quad_common import names
-        from quad_common.qos import LATCHED, STREAM
+        from quad_common.qos import LATCHED_READER, STREAM
         from quad_model.schedule import TrajectorySchedule
         self.world = world
         self.context = rclpy.Context()
@@ -75,10 +75,10 @@ class EventSource:
         self.sim_time_s = 0.0
         subscribe = self.node.create_subscription
         subscribe(PlannerStatus, names.PLANNER_STATUS,
-                  lambda m: self.planner_statuses.append((time.monotonic(), m)), LATCHED)
+                  lambda m: self.planner_statuses.append((time.monotonic(), m)), LATCHED_READER)
         subscribe(ControlStatus, names.CONTROL_STATUS,
-                  lambda m: self.accepted.append((time.monotonic(), m)), LATCHED)
-        subscribe(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory, LATCHED)
+                  lambda m: self.accepted.append((time.monotonic(), m)), LATCHED_READER)
+        subscribe(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory, LATCHED_READER)
         subscribe(Clock, names.CLOCK, self._on_clock, STREAM)
         self.PlannerStatus, self.PoseStamped = PlannerStatus, PoseStamped
 
@@ -149,7 +149,8 @@ class EventSource:
             self.spin(0.002)
             answers = [m for wall, m in self.planner_statuses
                        if wall >= since and m.state in self._answers()]
-            first = next((m for m in answers if m.trigger == trigger), None)
+            # A retry's answer may be all that remains of a late first attempt's.
+            first = next((m for m in answers if m.trigger in (trigger, retry)), None)
             if first is None:
                 continue
             if first.state != states.SUCCEEDED:

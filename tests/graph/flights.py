@@ -46,6 +46,16 @@ def _kill_group(process: subprocess.Popen, sig: int) -> None:
         pass
 
 
+def _end_group(process: subprocess.Popen) -> None:
+    """SIGINT, so that quad-fly writes its report and the nodes their logs; SIGKILL after
+    END_GRACE_S."""
+    _kill_group(process, signal.SIGINT)
+    try:
+        process.wait(timeout=END_GRACE_S)
+    except subprocess.TimeoutExpired:
+        _kill_group(process, signal.SIGKILL)
+
+
 def end_survivors() -> None:
     """End every quad-fly this test started that still runs (and the nodes in its group): a
     failed test must not leave a graph that later tests would talk to."""
@@ -66,8 +76,8 @@ def end_survivors() -> None:
 def read_until(process: subprocess.Popen, needle: str, lines: list,
                timeout_s: float = READ_TIMEOUT_S) -> str:
     """Lines of the process's output until one containing `needle` (collected in `lines`);
-    after `timeout_s` the process group is killed and the test fails with what it printed."""
-    watchdog = threading.Timer(timeout_s, _kill_group, (process, signal.SIGKILL))
+    after `timeout_s` the process group is ended and the test fails with what it printed."""
+    watchdog = threading.Timer(timeout_s, _end_group, (process,))
     watchdog.start()
     try:
         for line in process.stdout:

@@ -24,7 +24,7 @@ from quad_bringup.progress import MissionProgress, Phase
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
 from quad_common.odometry import decode_odometry
-from quad_common.qos import LATCHED, STREAM, STREAM_LOSSLESS
+from quad_common.qos import LATCHED, LATCHED_READER, STREAM, STREAM_LOSSLESS
 from quad_common.world_updates import world_update_from_msg, world_update_to_msg
 from quad_planner.conversions import path_from_msg
 from quad_world.updates import LiveWorld
@@ -99,13 +99,14 @@ class FlightMonitor(Node):
                     (names.CONTROL_STATUS, ControlStatus, self._on_control_status))
         for topic, msg_type, handler in handlers:
             self.create_subscription(msg_type, topic, self._guarded(topic, handler, True),
-                                     LATCHED)
+                                     LATCHED_READER)
         self.create_subscription(Path, names.PLANNED_PATH,
                                  self._guarded(names.PLANNED_PATH, self._on_planned_path), LATCHED)
         self.create_subscription(Path, names.GRID_PATH,
                                  self._guarded(names.GRID_PATH, self._on_grid_path), LATCHED)
         self.create_subscription(PolynomialTrajectory, names.TRAJECTORY,
-                                 self._guarded(names.TRAJECTORY, self._on_trajectory), LATCHED)
+                                 self._guarded(names.TRAJECTORY, self._on_trajectory),
+                                 LATCHED_READER)
         self.create_subscription(WorldUpdate, names.WORLD_UPDATES,
                                  self._guarded(names.WORLD_UPDATES, self._on_world_update),
                                  STREAM)

@@ -13,6 +13,18 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+# For readers of latched topics that must see every message, not only the newest, though they
+# may be starved for a while (quad-fly's monitor, benchmarks following statuses): a status or a
+# trajectory can follow the one before within a millisecond (PLANNING, SUCCEEDED; a stop, then
+# the plan from it), and a reader 1 deep keeps only the last it had not taken yet. Matches
+# LATCHED writers; a late joiner still gets their one last message.
+LATCHED_READER = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 # depth: a reliable KEEP_LAST writer drops its oldest samples that a reader has not
 # acknowledged yet once it holds `depth` of them, so the depth is how long (in messages) a
 # subscriber such as a recorder may be starved of CPU before it misses any: 1000 messages are
