@@ -57,13 +57,16 @@ def quad_topic_pub(values: str) -> subprocess.CompletedProcess:
          'geometry_msgs/msg/PoseStamped', values], capture_output=True, text=True, timeout=60)
 
 
-@pytest.mark.parametrize('mode', [['--in-process'], ['--record']],
+@pytest.mark.parametrize('mode', [['--in-process', '--lock-step'], ['--record']],
                          ids=['in-process', 'separate-processes-recorded'])
 def test_goals_from_quad_topic_are_flown_until_ctrl_c(tmp_path, mode):
     # Separate processes with a recorder: /goal_pose has two subscribers besides the planner's
-    # ... and --once must still reach the planner.
-    # Lock-step to keep the test short (--wait-for-goal alone runs in real time).
-    process = start_quad_fly(*mode, '--wait-for-goal', '--lock-step', '--out', tmp_path)
+    # ... and --once must still reach the planner. In real time, as the README runs it
+    # (--wait-for-goal's default): lock-step would keep both cores busy with the sim and the
+    # controller, and five processes starved that way discover a new participant seconds late
+    # on a machine this small (measured: 3 first goals of 12 lost, at a load of 8). One process
+    # discovers quickly even in lock-step, which keeps the test short.
+    process = start_quad_fly(*mode, '--wait-for-goal', '--out', tmp_path)
     lines = []
     read_until(process, 'flying the goals published on /goal_pose', lines)
     for number, (x, y, z) in enumerate(((4.0, 4.0, 2.0), (4.5, 1.5, 1.0)), start=1):

@@ -38,6 +38,10 @@ DEFAULT_KEEP_ALIVE_S = 10.0
 # 0.63 s between a recorder's match and the planner's), and a message published to the first of
 # them only would never reach the others.
 MATCH_SETTLE_S = 1.0
+# ... and, when the first match took longer than MATCH_SETTLE_S / DISCOVERY_SPREAD, this many
+# times as long as it took: how slowly the first subscriber was discovered says how far behind
+# the others may be.
+DISCOVERY_SPREAD = 2.0
 
 
 class TopicToolError(ValueError):
@@ -187,13 +191,14 @@ def command_pub(args) -> int:
 
 def _wait_for_subscriptions(node, publisher, executor, wanted: int, args) -> None:
     """Until `wanted` subscriptions matched, every one the graph lists too, and neither the
-    matches nor the nodes discovered changed for MATCH_SETTLE_S (never longer than --timeout
+    matches nor the nodes discovered changed for the settle time (never longer than --timeout
     once `wanted` is reached); TopicToolError when `wanted` never comes."""
     start = time.monotonic()
     deadline = start + args.timeout
     seen, quiet_since = _discovered(node, publisher), start
+    first_match = start if seen[0] else None
     while wanted and not (seen[0] >= wanted and seen[0] >= node.count_subscribers(args.topic)
-                          and time.monotonic() - quiet_since >= MATCH_SETTLE_S):
+                          and time.monotonic() - quiet_since >= _settle_s(start, first_match)):
         if time.monotonic() > deadline:
             if seen[0] >= wanted:
                 return
@@ -203,6 +208,17 @@ def _wait_for_subscriptions(node, publisher, executor, wanted: int, args) -> Non
         now_seen = _discovered(node, publisher)
         if now_seen != seen:
             seen, quiet_since = now_seen, time.monotonic()
+            if first_match is None and seen[0]:
+                first_match = quiet_since
+
+
+def _settle_s(start: float, first_match) -> float:
+    """[s] how long discovery must stay quiet: MATCH_SETTLE_S, or DISCOVERY_SPREAD times as
+    long as the first match took when that was longer (a loaded machine discovers slowly and
+    unevenly: measured, a planner 2 s behind a recorder at a load of 8 on 2 cores)."""
+    if first_match is None:
+        return MATCH_SETTLE_S
+    return max(MATCH_SETTLE_S, DISCOVERY_SPREAD * (first_match - start))
 
 
 def _discovered(node, publisher) -> tuple:
