@@ -186,12 +186,15 @@ def test_without_the_planners_map_a_path_fails_until_the_map_comes(ros_context, 
     planner = FakePlanner(ros_context, ros_executor, with_map=False)
     node = start_node(ros_context, ros_executor)
     assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
+    # No IDLE before the map: quad-fly waits for a status before it sends the first goal.
+    assert not planner.statuses
     status = planner.send(path_msg(WAYPOINTS))
     assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
                                                  TrajectoryStatus.ERROR_NO_MAP)
     assert names.OCCUPANCY_MAP in status.message and not planner.trajectories
     planner.map_pub.publish(occupancy_map_to_msg(MAP, 0))
     assert planner.wait(lambda: node.occupancy_map is not None)
+    assert planner.wait(lambda: planner.statuses[-1].state == TrajectoryStatus.IDLE)
     assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
 
 

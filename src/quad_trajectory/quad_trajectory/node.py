@@ -78,7 +78,10 @@ class TrajectoryNode(Node):
         self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
                                  LATCHED)
         self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
-        self._status_publisher.publish(conversions.idle_status(self._now()))
+        if not self.config.collision_check:
+            self._status_publisher.publish(conversions.idle_status(self._now()))
+        # else IDLE once the map has come: a status says the node can build (quad-fly waits
+        # for one; a path before the map would be refused, ERROR_NO_MAP)
         check = (f'collision check on {names.OCCUPANCY_MAP}' if self.config.collision_check
                  else 'no collision check')
         self.get_logger().info(f'ready ({self.vehicle.name}, {check}; warm-up '
@@ -105,7 +108,10 @@ class TrajectoryNode(Node):
         except OccupancyMapMessageError as error:
             self.get_logger().warning(f'ignored an unusable {names.OCCUPANCY_MAP}: {error}')
             return
+        first = self.occupancy_map is None
         self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
+        if first:
+            self._status_publisher.publish(conversions.idle_status(self._now()))
         self._map_stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
         self.get_logger().info(f'occupancy map from {msg.source or "the planner"} (version '
                                f'{msg.version}): {"x".join(map(str, grid.shape))} at '
