@@ -144,7 +144,7 @@ class EventSource:
         it was no plan or none came in force; (None, None) when the planner never answered."""
         from quad_common.stamps import stamp_to_nanoseconds
         retry, states = self.PlannerStatus.TRIGGER_RETRY, self.PlannerStatus
-        deadline = time.monotonic() + ANSWER_TIMEOUT_S
+        deadline, first = time.monotonic() + ANSWER_TIMEOUT_S, None
         while time.monotonic() < deadline:
             self.spin(0.002)
             answers = [m for wall, m in self.planner_statuses
@@ -161,7 +161,7 @@ class EventSource:
                              and stamp_to_nanoseconds(m.accepted_stamp) in switches), None)
             if accepted is not None:
                 return first, accepted
-        return None, None
+        return first, None
 
     def _answers(self):
         states = self.PlannerStatus
@@ -230,12 +230,20 @@ def _events(source: EventSource, count: int) -> list:
 
 
 def _record(kind: str, sent: float, status, accepted) -> dict:
+    from quad_msgs.msg import PlannerStatus
+    if accepted is not None:
+        outcome = 'in force'
+    elif status is None:
+        outcome = 'no answer from the planner'
+    elif status.state == PlannerStatus.SUCCEEDED:  # the trajectory server refused it, or late
+        outcome = f'planned, never in force within {ANSWER_TIMEOUT_S:g} s'
+    else:
+        outcome = f'state {status.state}: {status.message}'
     record = {'trigger': kind, 'latency_s': None if accepted is None else accepted - sent,
-              'outcome': 'in force' if accepted is not None else (
-                  'no answer' if status is None else f'state {status.state}: {status.message}')}
+              'outcome': outcome}
     if status is not None:
         record['search_s'] = status.search_time_s + status.pruning_time_s
-        record['updated_only'] = status.state == 5
+        record['updated_only'] = status.state == PlannerStatus.UPDATED
     return record
 
 

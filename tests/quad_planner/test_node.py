@@ -314,6 +314,38 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     assert budget[1] > budget[0]
 
 
+def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
+        planner, ros_context, ros_executor):
+    # /trajectory/status says late before /control/status says dropped: the late trajectory,
+    # published already, is out of the planner's schedule at once, so the retry starts where
+    # the trajectory server and the controller are (not on the dropped trajectory).
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    graph.spin_until(lambda: graph.paths)
+    flown = graph.fly(graph.paths[-1])
+    graph.spin_until(lambda: planner.flown.schedule.latest is not None)
+    late = graph.request((0.4, 4.6, 1.0))
+    assert late.state == PlannerStatus.SUCCEEDED, late.message
+    graph.spin_until(lambda: stamp_to_nanoseconds(graph.paths[-1].header.stamp)
+                     == stamp_to_nanoseconds(late.switch_time))
+    graph.fly(graph.paths[-1])   # published, then reported late
+    graph.spin_until(lambda: planner.flown.schedule.latest.stamp_ns
+                     == stamp_to_nanoseconds(late.switch_time))
+    count = len(graph.statuses)
+    graph.trajectory_status.publish(TrajectoryStatus(
+        state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
+        switch_time=late.switch_time, message='the controller dropped it'))
+    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
+                                 for s in graph.statuses[count:]))
+    retry = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+    assert retry.trigger == PlannerStatus.TRIGGER_RETRY
+    expected = flown.reference_at(stamp_to_nanoseconds(retry.switch_time) * 1e-9).position
+    np.testing.assert_allclose([retry.start.x, retry.start.y, retry.start.z], expected,
+                               atol=1e-9)
+
+
 @pytest.mark.parametrize('error_code, planner_code', [
     (TrajectoryStatus.ERROR_LATE, PlannerStatus.ERROR_LATE),
     (TrajectoryStatus.ERROR_COLLISION, PlannerStatus.ERROR_UNREACHABLE),

@@ -49,9 +49,16 @@ class FlownSchedule:
             return None
         self._dropped = msg.dropped_trajectories
         dropped = stamp_to_nanoseconds(msg.last_dropped_stamp)
-        if not self.schedule.remove(dropped):
-            self._drops = set(sorted(self._drops | {dropped})[-self.PENDING_KEPT:])
+        self.discard(dropped)
         return dropped
+
+    def discard(self, stamp_ns: int) -> None:
+        """The trajectory stamped `stamp_ns` [ns] will not be flown (the controller dropped it,
+        or the trajectory server reports it late): out of the schedule, now or when it comes.
+        A node learning this from /trajectory/status before /control/status plans from the
+        same reference as the others."""
+        if not self.schedule.remove(stamp_ns):
+            self._drops = set(sorted(self._drops | {stamp_ns})[-self.PENDING_KEPT:])
 
     def _keep(self, pending: dict, stamp_ns: int, start_s: float) -> None:
         pending[stamp_ns] = start_s

@@ -349,6 +349,9 @@ class PlannerNode(Node):
         request = self.request
         if request is None or switch_time_ns != request.switch_time_ns:
             return
+        # Not flown, whichever status said so first: the next attempt starts from the
+        # reference the trajectory server and the controller have.
+        self.flown.discard(switch_time_ns)
         if self._stopping:  # a late stop: ask again, with more time
             self._brake(request.goal, PlanningErrorCode.LATE, f'the stop missed its switch '
                         f'time ({why}): braking from a later one', attempt=request.attempt + 1)
