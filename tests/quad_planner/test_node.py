@@ -8,7 +8,8 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
-from quad_msgs.msg import PlannerStatus, PolynomialTrajectory, TrajectoryStatus, WorldUpdate
+from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, TrajectoryStatus,
+                           WorldUpdate)
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -227,6 +228,8 @@ class Graph(Probe):
         self.trajectory_status = self.node.create_publisher(
             TrajectoryStatus, names.TRAJECTORY_STATUS, LATCHED)
         self.updates = self.node.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+        self.control_status = self.node.create_publisher(ControlStatus, names.CONTROL_STATUS,
+                                                         LATCHED)
 
     def fly(self, path_msg):
         """Smooth the planner's path as the trajectory server would and put it in force."""
@@ -314,11 +317,12 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     assert budget[1] > budget[0]
 
 
+@pytest.mark.parametrize('first_word', ['trajectory server', 'controller'])
 def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
-        planner, ros_context, ros_executor):
-    # /trajectory/status says late before /control/status says dropped: the late trajectory,
-    # published already, is out of the planner's schedule at once, so the retry starts where
-    # the trajectory server and the controller are (not on the dropped trajectory).
+        planner, ros_context, ros_executor, first_word):
+    # Whichever says first that the late trajectory, published already, is not flown
+    # (/trajectory/status LATE or /control/status's drop), it is out of the planner's schedule
+    # at once, so the retry starts where the trajectory server and the controller are.
     graph = Graph(ros_context, ros_executor)
     graph.connect()
     graph.stream_odometry(WORLD.start)
@@ -334,9 +338,13 @@ def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
     graph.spin_until(lambda: planner.flown.schedule.latest.stamp_ns
                      == stamp_to_nanoseconds(late.switch_time))
     count = len(graph.statuses)
-    graph.trajectory_status.publish(TrajectoryStatus(
-        state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
-        switch_time=late.switch_time, message='the controller dropped it'))
+    if first_word == 'controller':
+        graph.control_status.publish(ControlStatus(
+            dropped_trajectories=1, last_dropped_stamp=late.switch_time, message='late'))
+    else:
+        graph.trajectory_status.publish(TrajectoryStatus(
+            state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
+            switch_time=late.switch_time, message='the controller dropped it'))
     graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
                                  for s in graph.statuses[count:]))
     retry = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)

@@ -224,7 +224,8 @@ class PlannerNode(Node):
         self._status_publisher.publish(conversions.status_from_result(
             plan, request, self._now(), frame_id, self.live.version))
         self.get_logger().info(
-            f'planned ({request.trigger.name.lower()}, attempt {request.attempt}): '
+            f'planned ({request.trigger.name.lower()}, attempt {request.attempt}) from '
+            f'({", ".join(f"{v:.3f}" for v in start)}): '
             f'{plan.result.num_waypoints} waypoints, {plan.result.waypoints_length_m:.2f} m, '
             f'{1e3 * plan.result.planning_time_s:.1f} ms, switching at '
             f'{request.switch_time_ns * 1e-9:.3f} s (budget {1e3 * self.budget.seconds:.0f} ms)')
