@@ -50,3 +50,20 @@ def test_a_malformed_trajectory_changes_nothing():
     with pytest.raises(TrajectoryMessageError):
         flown.add(bad)
     assert starts(flown) == [(ONE_S, 1.0)]
+
+
+def test_forgetting_keeps_the_trajectory_a_dropped_late_one_hands_back_to():
+    # A trajectory that comes after its stamp is in force on arrival, until the controller's
+    # status says it dropped it: the one before it must still be there to go on.
+    flown = FlownSchedule()
+    flown.add(trajectory(ONE_S))
+    flown.add(trajectory(2 * ONE_S))
+    flown.forget_before(2.1)
+    assert flown.follow(status(ONE_S, 1.0, dropped=1, dropped_ns=2 * ONE_S)) == 2 * ONE_S
+    assert flown.schedule.in_force(2.5).stamp_ns == ONE_S
+    flown.add(trajectory(3 * ONE_S))
+    flown.forget_before(3.5)
+    assert starts(flown) == [(ONE_S, 1.0), (3 * ONE_S, 3.0)], 'memory stays bounded'
+    flown.add(trajectory(4 * ONE_S))
+    flown.forget_before(4.5)
+    assert starts(flown) == [(3 * ONE_S, 3.0), (4 * ONE_S, 4.0)]

@@ -56,6 +56,8 @@ def test_forget_before_keeps_what_is_in_force():
     for k in range(5):
         schedule.add(line([k, 0, 0], [k + 1, 0, 0], 1.0), float(k))
     in_force = schedule.in_force(3.5)
+    schedule.forget_before(3.5, keep=1)
+    assert [e.start_time for e in schedule] == [2.0, 3.0, 4.0]
     schedule.forget_before(3.5)
     assert [e.start_time for e in schedule] == [3.0, 4.0] and schedule.in_force(3.5) is in_force
 

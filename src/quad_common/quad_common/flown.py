@@ -52,6 +52,12 @@ class FlownSchedule:
         self.discard(dropped)
         return dropped
 
+    def forget_before(self, t: float) -> None:
+        """Bounded memory: forget what was superseded before time t [s], except the trajectory
+        before the one in force. That one is in force again if the controller drops the one
+        after it (a trajectory that came late): the controller's status says so only later."""
+        self.schedule.forget_before(t, keep=1)
+
     def discard(self, stamp_ns: int) -> None:
         """The trajectory stamped `stamp_ns` [ns] will not be flown (the controller dropped it,
         or the trajectory server reports it late): out of the schedule, now or when it comes.

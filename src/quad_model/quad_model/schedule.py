@@ -94,8 +94,9 @@ class TrajectorySchedule:
         entry = self.in_force(t)
         return None if entry is None else entry.reference_at(t)
 
-    def forget_before(self, t: float) -> None:
-        """Drop the trajectories that were superseded before time t [s] (bounded memory)."""
-        index = bisect.bisect_right(self._starts, t) - 1
+    def forget_before(self, t: float, keep: int = 0) -> None:
+        """Drop the trajectories that were superseded before time t [s] (bounded memory), but
+        the last `keep` of them."""
+        index = bisect.bisect_right(self._starts, t) - 1 - keep
         if index > 0:
             del self._entries[:index], self._starts[:index]

@@ -311,7 +311,7 @@ class PlannerNode(Node):
         except TrajectoryMessageError as error:
             self.get_logger().warning(f'ignored a trajectory: {error}')
             return
-        self.flown.schedule.forget_before(self._now_ns() * 1e-9)
+        self.flown.forget_before(self._now_ns() * 1e-9)
         requested = self._requested.pop(stamp_ns, None)
         if requested is not None:
             self.budget.observe(time.monotonic() - requested)

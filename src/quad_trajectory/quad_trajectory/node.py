@@ -230,7 +230,7 @@ class TrajectoryNode(Node):
         stamp = nanoseconds_to_stamp(switch_ns)
         self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, stamp))
         self.flown.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
-        self.flown.schedule.forget_before(self._now_ns() * 1e-9)
+        self.flown.forget_before(self._now_ns() * 1e-9)
         self._path_publisher.publish(conversions.path_from_trajectory(
             result.trajectory, stamp, self.config.path_sample_step_s))
         self._status_publisher.publish(conversions.status_from_result(
