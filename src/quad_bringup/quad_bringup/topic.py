@@ -43,6 +43,12 @@ MATCH_SETTLE_S = 1.0
 # times as long as it took: how slowly the first subscriber was discovered says how far behind
 # the others may be.
 DISCOVERY_SPREAD = 2.0
+# [s] ... and never less than this from the start: Fast DDS announces a new participant five
+# times in its first 0.5 s, then every 3 s. A participant that missed the first burst learns of
+# the new one, and matches its writer, only at the next announcement. A writer that had matched
+# a reader whose side had not matched it yet lost the message (measured: the planner missed a
+# goal that the recorder beside it received, in a graph flying in real time).
+DISCOVERY_ROUND_S = 3.5
 
 
 class TopicToolError(ValueError):
@@ -192,15 +198,17 @@ def command_pub(args) -> int:
 
 
 def _wait_for_subscriptions(node, publisher, executor, wanted: int, args) -> None:
-    """Until `wanted` subscriptions matched, every one the graph lists too, and neither the
-    matches nor the nodes discovered changed for the settle time (never longer than --timeout
-    once `wanted` is reached); TopicToolError when `wanted` never comes."""
+    """Until `wanted` subscriptions matched, every one the graph lists too, neither the
+    matches nor the nodes discovered changed for the settle time, and DISCOVERY_ROUND_S has
+    passed (never longer than --timeout once `wanted` is reached); TopicToolError when `wanted`
+    never comes."""
     start = time.monotonic()
     deadline = start + args.timeout
     seen, quiet_since = _discovered(node, publisher), start
     first_match = start if seen[0] else None
     while wanted and not (seen[0] >= wanted and seen[0] >= node.count_subscribers(args.topic)
-                          and time.monotonic() - quiet_since >= _settle_s(start, first_match)):
+                          and time.monotonic() - quiet_since >= _settle_s(start, first_match)
+                          and time.monotonic() - start >= DISCOVERY_ROUND_S):
         if time.monotonic() > deadline:
             if seen[0] >= wanted:
                 return
