@@ -76,9 +76,12 @@ class Probe:
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = goal
         msg.pose.orientation.w = 1.0
         self.goals.publish(msg)
-        terminal = (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED)
-        self.spin_until(lambda: any(s.state in terminal for s in self.statuses[count:]))
-        return next(s for s in self.statuses[count:] if s.state in terminal)
+        return self.next_status(count, (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED))
+
+    def next_status(self, count: int, states=(PlannerStatus.SUCCEEDED,)):
+        """The first status after the first `count` in one of `states` (spun for)."""
+        self.spin_until(lambda: any(s.state in states for s in self.statuses[count:]))
+        return next(s for s in self.statuses[count:] if s.state in states)
 
 
 @pytest.fixture
@@ -244,10 +247,18 @@ class Graph(Probe):
         count = len(self.statuses)
         blocks = tuple(Block(extents=np.array(e, dtype=float), name=n) for n, e in add)
         self.updates.publish(world_update_to_msg(WorldUpdate_(0, blocks, tuple(remove))))
-        answers = (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED, PlannerStatus.BLOCKED,
-                   PlannerStatus.UPDATED)
-        self.spin_until(lambda: any(s.state in answers for s in self.statuses[count:]))
-        return next(s for s in self.statuses[count:] if s.state in answers)
+        return self.next_status(count, (PlannerStatus.SUCCEEDED, PlannerStatus.FAILED,
+                                        PlannerStatus.BLOCKED, PlannerStatus.UPDATED))
+
+    def report_failed(self, switch_time, error_code=TrajectoryStatus.ERROR_LATE,
+                      message='ready 0.01 s after its switch time') -> int:
+        """Publish the trajectory server's failure of the plan for `switch_time`; the count of
+        statuses before it (for next_status)."""
+        count = len(self.statuses)
+        self.trajectory_status.publish(TrajectoryStatus(
+            state=TrajectoryStatus.FAILED, error_code=error_code, switch_time=switch_time,
+            message=message))
+        return count
 
 
 def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
@@ -304,13 +315,7 @@ def test_a_plan_the_graph_reports_late_is_tried_again_with_a_longer_budget(
     graph.stream_odometry(WORLD.start)
     first = graph.request(WORLD.goal)
     assert first.state == PlannerStatus.SUCCEEDED
-    count = len(graph.statuses)
-    graph.trajectory_status.publish(TrajectoryStatus(
-        state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
-        switch_time=first.switch_time, message='ready 0.01 s after its switch time'))
-    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
-                                 for s in graph.statuses[count:]))
-    retry = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+    retry = graph.next_status(graph.report_failed(first.switch_time))
     assert retry.trigger == PlannerStatus.TRIGGER_RETRY
     budget = [stamp_to_nanoseconds(s.switch_time) - stamp_to_nanoseconds(s.header.stamp)
               for s in (first, retry)]
@@ -337,17 +342,13 @@ def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
     graph.fly(graph.paths[-1])   # published, then reported late
     graph.spin_until(lambda: planner.flown.schedule.latest.stamp_ns
                      == stamp_to_nanoseconds(late.switch_time))
-    count = len(graph.statuses)
     if first_word == 'controller':
+        count = len(graph.statuses)
         graph.control_status.publish(ControlStatus(
             dropped_trajectories=1, last_dropped_stamp=late.switch_time, message='late'))
     else:
-        graph.trajectory_status.publish(TrajectoryStatus(
-            state=TrajectoryStatus.FAILED, error_code=TrajectoryStatus.ERROR_LATE,
-            switch_time=late.switch_time, message='the controller dropped it'))
-    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
-                                 for s in graph.statuses[count:]))
-    retry = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+        count = graph.report_failed(late.switch_time, message='the controller dropped it')
+    retry = graph.next_status(count)
     assert retry.trigger == PlannerStatus.TRIGGER_RETRY
     expected = flown.reference_at(stamp_to_nanoseconds(retry.switch_time) * 1e-9).position
     np.testing.assert_allclose([retry.start.x, retry.start.y, retry.start.z], expected,
@@ -372,13 +373,8 @@ def test_a_replan_around_a_new_obstacle_that_fails_brakes_then_plans_again(
     # Failed once (late, or not flyable from where the vehicle is): a later switch would fly
     # on towards the rock, so it brakes at once.
     assert status.state == PlannerStatus.SUCCEEDED, status.message
-    count = len(graph.statuses)
-    graph.trajectory_status.publish(TrajectoryStatus(
-        state=TrajectoryStatus.FAILED, error_code=error_code, switch_time=status.switch_time,
-        message='it failed'))
-    answers = (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED)
-    graph.spin_until(lambda: any(s.state in answers for s in graph.statuses[count:]))
-    status = next(s for s in graph.statuses[count:] if s.state in answers)
+    count = graph.report_failed(status.switch_time, error_code, 'it failed')
+    status = graph.next_status(count, (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED))
     assert (status.state, status.error_code) == (PlannerStatus.BLOCKED, planner_code)
     assert 'braking to a hover, then planning again' in status.message
     graph.spin_until(lambda: not graph.paths[-1].poses)
@@ -390,7 +386,5 @@ def test_a_replan_around_a_new_obstacle_that_fails_brakes_then_plans_again(
         stamp_to_nanoseconds(stop.header.stamp) * 1e-9).position, (0.5, 0.5, 1.0)]),
         TrajectoryConfig(time_budget_s=1e9)).trajectory
     graph.trajectories.publish(trajectory_to_msg(stopped, stop.header.stamp))
-    graph.spin_until(lambda: any(s.state == PlannerStatus.SUCCEEDED
-                                 for s in graph.statuses[count:]))
-    again = next(s for s in graph.statuses[count:] if s.state == PlannerStatus.SUCCEEDED)
+    again = graph.next_status(count)
     assert again.trigger == PlannerStatus.TRIGGER_RETRY
