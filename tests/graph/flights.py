@@ -62,12 +62,8 @@ def end_survivors() -> None:
     while _started:
         process = _started.pop()
         if process.poll() is None:
-            _kill_group(process, signal.SIGINT)
-            try:
-                process.wait(timeout=END_GRACE_S)
-            except subprocess.TimeoutExpired:
-                pass
-        _kill_group(process, signal.SIGKILL)
+            _end_group(process)
+        _kill_group(process, signal.SIGKILL)  # a node that outlived quad-fly in its group
         if process.stdout:
             process.stdout.close()
         process.wait()
