@@ -392,11 +392,18 @@ def _solve_direct(problem: MinSnapProblem, times: np.ndarray) -> MinSnapSolution
 # ---------------------------------------------------------------------------------------------
 # OSQP: the seed's QP over the polynomial coefficients with equality constraints.
 
-# ADMM to a moderate tolerance, then OSQP's polishing (a KKT solve on the active set, which is
-# every equality here) refines to ~1e-12; polishing needs a small regularisation to succeed.
-# Measured on random problems: eps 1e-8 without polishing stalls at 'solved inaccurate'.
-OSQP_TOLERANCE = 1e-6
+# Every constraint is an equality, so the active set that polishing needs is known from the start:
+# ADMM has only to come near the optimum, and polishing (a KKT solve on the active set, which needs
+# a small regularisation to succeed) then refines to ~1e-12. ADMM is therefore run to a moderate
+# tolerance and a result is taken only when its polish succeeded. Run to 1e-6, ADMM stalled at
+# 'solved inaccurate' after the full iteration budget on 19 of 900 random problems (the axes of
+# 300 problems of 1 to 8 segments of 0.3 to 4 s), and which ones depended on the inputs' last bit
+# (another CPU's rounding of the segment times); run to 1e-5, 1e-4 or 1e-3 it solved all 900
+# within 175 iterations. 1e-4 keeps a factor 10 from both the stall and the loosest that converged.
+OSQP_TOLERANCE = 1e-4
 OSQP_MAX_ITERATIONS = 100_000
+# OSQP's info.status_polish: 1 when the polished solution replaced the ADMM iterate.
+OSQP_POLISH_SUCCEEDED = 1
 OSQP_POLISH_REGULARISATION = 1e-10
 OSQP_POLISH_REFINEMENT_ITERATIONS = 20
 # Continuity at interior knots of velocity, acceleration and jerk; snap, crackle and pop come
@@ -465,6 +472,14 @@ def _osqp_constraints(problem: MinSnapProblem, times: np.ndarray):
     return matrix, np.concatenate(rhs)
 
 
+def _osqp_polished(info) -> bool:
+    """ADMM stopped near the optimum and the KKT solve of the (all-equality) active set took
+    over: then the solution is accurate whether ADMM reported 'solved' or 'solved inaccurate'."""
+    near = info.status_val in (osqp.SolverStatus.OSQP_SOLVED,
+                               osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+    return near and info.status_polish == OSQP_POLISH_SUCCEEDED
+
+
 def _solve_osqp(problem: MinSnapProblem, times: np.ndarray) -> MinSnapSolution:
     n = problem.num_segments
     variable_scale = np.repeat(times ** VARIABLE_TIME_EXPONENT, NUM_COEFFICIENTS)
@@ -486,9 +501,10 @@ def _solve_osqp(problem: MinSnapProblem, times: np.ndarray) -> MinSnapSolution:
     for axis in range(problem.num_axes):
         solver.update(l=rhs[:, axis], u=rhs[:, axis])
         result = solver.solve(raise_error=False)
-        if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
+        if not _osqp_polished(result.info):
             raise MinSnapError(f'OSQP did not solve the minimum-snap QP: {result.info.status} '
-                               f'after {result.info.iter} iterations')
+                               f'after {result.info.iter} iterations, polish status '
+                               f'{result.info.status_polish}')
         scaled = result.x.reshape(n, NUM_COEFFICIENTS)
         costs[axis] = np.einsum('ik,kl,il->', scaled, SNAP_COST, scaled)
         unit[:, axis] = scaled * variable_scale.reshape(n, NUM_COEFFICIENTS)
