@@ -9,8 +9,9 @@ import scipy.integrate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quad_trajectory.minsnap import (DIRECT, OSQP, MinSnapError, MinSnapProblem, min_snap_cost,
-                                     snap_cost_by_quadrature, solve_min_snap)
+from quad_trajectory.minsnap import (DIRECT, HERMITE_INVERSE, OSQP, MinSnapError, MinSnapProblem,
+                                     min_snap_cost, snap_cost_by_quadrature, solve_min_snap)
+from tests.numerics import EPS, assert_within
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=20, derandomize=True, deadline=None)
@@ -39,33 +40,76 @@ def one_sided_derivatives(trajectory, derivative: int):
     return left.reshape(-1, trajectory.num_axes), right.reshape(-1, trajectory.num_axes)
 
 
-def evaluation_scale(trajectory, derivative: int) -> np.ndarray:
-    """(num_segments,) the resolution of a segment's d-th derivative in float64 coefficients.
-
-    The coefficients follow from the end values in normalised time (displacement, v T, a T^2,
-    j T^3); the d-th derivative is carried to ~1e-16 of their largest magnitude divided by T^d.
-    """
-    ends = []
-    for i, duration in enumerate(trajectory.segment_durations):
+def normalised_end_values(trajectory) -> np.ndarray:
+    """(num_segments, num_axes, 8) every segment's end values in normalised time: displacement
+    0, v T, a T^2, j T^3 at its start, then displacement, v T, a T^2, j T^3 at its end."""
+    durations = trajectory.segment_durations
+    out = np.empty((trajectory.num_segments, trajectory.num_axes, 8))
+    for i, duration in enumerate(durations):
         axes = trajectory.coefficients[i].T
-        start = [polynomial.polyval(0.0, polynomial.polyder(axes, d)) for d in range(4)]
-        end = [polynomial.polyval(duration, polynomial.polyder(axes, d)) for d in range(4)]
-        values = [np.abs(end[0] - start[0])] + [
-            np.abs(v) * duration ** d for d, v in enumerate(start[1:] + end[1:], 1) if d < 4]
-        ends.append(np.max(values) / duration ** derivative)
-    return np.array(ends)
+        for d in range(4):
+            derivative = polynomial.polyder(axes, d) if d else axes
+            out[i, :, d] = polynomial.polyval(0.0, derivative) * duration ** d
+            out[i, :, 4 + d] = polynomial.polyval(duration, derivative) * duration ** d
+        out[i, :, 4] -= out[i, :, 0]
+        out[i, :, 0] = 0.0
+    return out
 
 
-def assert_continuous(trajectory, derivatives, rtol):
-    """Left and right limits agree at every join relative to the evaluation scale of the two
-    segments meeting there (a 0.05 s segment's terms dwarf a 20 s one's by 1e8)."""
+# The rounding of a trajectory's values. A segment's d-th derivative at tau sums the terms
+# perm(k, d) c_k tau^(k-d), whose normalised coefficients are A^-1 u (u: the normalised end values;
+# 8-term dot products, 8 eps), scaled by T^-k (2 eps) and summed by Horner (2 x 8 eps): it is
+# carried to 26 eps S_d, where S_d = sum_k perm(k, d) (|A^-1| |u|)_k / T^d is the size of those
+# terms. The jumps of derivatives 1..3 at a join are that rounding (both sides share the knot
+# values); those of 4..6 are the gradient of the cost at the solved knot values, the residual of a
+# backward-stable Cholesky solve, of the same size and not amplified by the condition number
+# (which reaches 5e9 for 0.05 s beside 20 s segments). A waypoint is met exactly at the start and
+# the interior knots (the constant coefficient is the waypoint) and to 26 eps S_0 at the end.
+# TERM_ROUNDING = 32 eps. Seen over 340 problems (the random and extreme ones below), four OpenBLAS
+# kernels, generic numba code and 1 and 2 BLAS threads: at most 0.75 eps S_d.
+TERM_ROUNDING = 32 * EPS
+
+
+def term_scale(trajectory, derivative: int) -> np.ndarray:
+    """(num_segments, num_axes) S_d: the size of the terms summed into each segment's
+    derivative-th derivative."""
+    spread = np.einsum('kl,ial->iak', np.abs(HERMITE_INVERSE),
+                       np.abs(normalised_end_values(trajectory)))
+    factors = np.array([math.perm(k, derivative) for k in range(8)], dtype=float)
+    return (spread * factors).sum(axis=2) / trajectory.segment_durations[:, None] ** derivative
+
+
+def waypoint_tolerance(trajectory) -> np.ndarray:
+    """(num_waypoints, num_axes) bound on |trajectory(knot) - waypoint|, see TERM_ROUNDING."""
+    tolerance = np.zeros((trajectory.num_segments + 1, trajectory.num_axes))
+    tolerance[-1] = TERM_ROUNDING * term_scale(trajectory, 0)[-1]
+    return tolerance
+
+
+def assert_waypoints_met(trajectory, waypoints):
+    error = np.abs(trajectory.evaluate(trajectory.breakpoints) - waypoints)
+    assert_within(error, waypoint_tolerance(trajectory), 'waypoints against their rounding')
+
+
+def assert_continuous(trajectory, derivatives):
+    """Left and right limits agree at every join within the rounding of the two segments meeting
+    there (a 0.05 s segment's terms dwarf a 20 s one's by 1e8), see TERM_ROUNDING."""
     for d in derivatives:
         left, right = one_sided_derivatives(trajectory, d)
-        size = evaluation_scale(trajectory, d)
-        scale = np.maximum(size[:-1], size[1:])[:, None]
-        assert np.all(np.abs(left - right) <= rtol * scale), (
-            f'derivative {d}: jumps {np.abs(left - right).max(axis=1)} at the joins, '
-            f'relative {(np.abs(left - right) / scale).max(axis=1)}')
+        scale = term_scale(trajectory, d)
+        assert_within(np.abs(left - right), TERM_ROUNDING * np.maximum(scale[:-1], scale[1:]),
+                      f'derivative {d}: the jumps at the joins')
+
+
+def assert_end_values(trajectory, at_end: bool, derivatives, expected):
+    """The derivatives at the start or the end equal `expected` (len(derivatives), num_axes)
+    within their rounding (TERM_ROUNDING)."""
+    values = end_derivatives(trajectory, at_end)
+    segment = -1 if at_end else 0
+    for row, d in enumerate(derivatives):
+        assert_within(np.abs(values[d] - expected[row]),
+                      TERM_ROUNDING * term_scale(trajectory, d)[segment],
+                      f'derivative {d} at the {"end" if at_end else "start"}')
 
 
 def end_derivatives(trajectory, at_end: bool) -> np.ndarray:
@@ -78,10 +122,9 @@ def end_derivatives(trajectory, at_end: bool) -> np.ndarray:
 def test_waypoints_are_hit_and_derivatives_1_to_6_are_continuous(seed, free_end, moving_start):
     problem, times = random_problem(seed, free_end, moving_start)
     trajectory = solve_min_snap(problem, times).trajectory
-    np.testing.assert_allclose(trajectory.evaluate(trajectory.breakpoints), problem.waypoints,
-                               rtol=0, atol=1e-9)
+    assert_waypoints_met(trajectory, problem.waypoints)
     # 1..3 are constraints; 4..6 are the optimality conditions of the free knot derivatives.
-    assert_continuous(trajectory, range(1, 7), rtol=1e-10)
+    assert_continuous(trajectory, range(1, 7))
 
 
 @PROPERTY
@@ -89,9 +132,8 @@ def test_waypoints_are_hit_and_derivatives_1_to_6_are_continuous(seed, free_end,
 def test_end_conditions_hold(seed, moving_start):
     problem, times = random_problem(seed, moving_start=moving_start)
     trajectory = solve_min_snap(problem, times).trajectory
-    np.testing.assert_allclose(end_derivatives(trajectory, False)[1:4], problem.start_derivatives,
-                               atol=1e-9)
-    np.testing.assert_allclose(end_derivatives(trajectory, True)[1:4], 0.0, atol=1e-9)
+    assert_end_values(trajectory, False, range(1, 4), problem.start_derivatives)
+    assert_end_values(trajectory, True, range(1, 4), np.zeros((3, problem.num_axes)))
 
 
 @PROPERTY
@@ -101,11 +143,12 @@ def test_a_free_end_has_the_natural_boundary_conditions(seed):
     # pop vanish there (the boundary terms of the first variation).
     problem, times = random_problem(seed, free_end=True)
     trajectory = solve_min_snap(problem, times).trajectory
-    end = end_derivatives(trajectory, True)
-    scale = max(np.abs(trajectory.evaluate(trajectory.breakpoints, 4)).max(), 1.0)
-    np.testing.assert_allclose(end[4:7], 0.0, atol=1e-8 * scale)
+    # Zero within the rounding of the solve's residual (TERM_ROUNDING).
+    assert_end_values(trajectory, True, range(4, 7), np.zeros((3, problem.num_axes)))
     free_cost = solve_min_snap(problem, times).costs.sum()
     stopped = MinSnapProblem(problem.waypoints, problem.start_derivatives, free_end=False)
+    # A relaxation's optimum is never higher; 1e-12 allows the costs' own rounding (sums of
+    # squares of the snap coefficients, a few hundred eps relative).
     assert free_cost <= solve_min_snap(stopped, times).costs.sum() * (1 + 1e-12)
 
 
@@ -192,10 +235,8 @@ EXTREME_TIMES = [[0.05, 20.0, 1.0], [20.0, 0.05, 20.0], [0.05, 0.05, 20.0, 20.0]
 def check_accurate_solution(problem, times):
     solution = solve_min_snap(problem, times)
     trajectory = solution.trajectory
-    np.testing.assert_allclose(trajectory.evaluate(trajectory.breakpoints), problem.waypoints,
-                               atol=1e-9)
-    assert_continuous(trajectory, range(1, 4), rtol=1e-11)
-    assert_continuous(trajectory, range(4, 7), rtol=1e-10)
+    assert_waypoints_met(trajectory, problem.waypoints)
+    assert_continuous(trajectory, range(1, 7))
     # The cost of a nearly cubic 0.05 s segment is a residual of its coefficients' rounding.
     np.testing.assert_allclose(snap_cost_by_quadrature(trajectory), solution.costs, rtol=1e-7)
     return solution
