@@ -15,6 +15,10 @@ os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 configure_ros_environment()
 
+# tools/tolerance_margins.py: log each checked tolerance's largest error (tests/tolerance_log.py).
+if os.environ.get('QUADFLIGHT_TOLERANCE_LOG'):
+    pytest_plugins = ['tests.tolerance_log']
+
 
 @pytest.fixture
 def ros_context():
