@@ -10,6 +10,7 @@ from quad_model.flat_outputs import FlatOutputs
 from quad_model.rotations import quaternion_to_matrix
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
+from tests.numerics import EPS
 from tests.quad_control.references import Helix, state_on
 
 MEAM620 = load_vehicle('meam620')
@@ -121,7 +122,11 @@ def test_commanded_fall_keeps_the_thrust_axis_upright():
     output = SE3Controller(PARAMS).compute(state, FlatOutputs.hover([0.0, 0.0, 0.0]))
     b3_desired = np.array(output.desired_rotation[2])
     assert b3_desired[2] > 0.49, 'never asks to point the thrust down'
-    assert output.thrust == pytest.approx(0.0, abs=1e-3 * PARAMS.mass)
+    # The vertical demand is held at its floor, and a level vehicle's thrust is that vertical
+    # part: one product, exact to an ulp.
+    assert output.force_limited
+    assert output.thrust == pytest.approx(PARAMS.mass * ControllerGains().min_force_norm,
+                                          rel=4 * EPS)
 
 
 def test_gyroscopic_term_cancels_euler_coupling():
@@ -132,5 +137,6 @@ def test_gyroscopic_term_cancels_euler_coupling():
                                                    angular_rate_gain=(1e-9,) * 3)
                            ).compute(spin, FlatOutputs.hover([0.0, 0.0, 0.0]))
     w = spin.angular_velocity
+    # tolerance: model (the 1e-9 gains still feed back 1e-9 of the rates)
     np.testing.assert_allclose(output.moments, np.cross(w, INERTIA @ w), rtol=1e-6,
                                atol=1e-12)

@@ -45,7 +45,8 @@ def test_too_much_yaw_is_dropped_before_roll_and_pitch():
     assert u1 == pytest.approx(thrust, rel=1e-9)
     assert (tau_x, tau_y) == pytest.approx(tau_xy, rel=1e-9)
     assert 0 < tau_z < 5e-2
-    assert max(speeds) == pytest.approx(PARAMS.rotor_speed_max) or min(speeds) == 0.0
+    # The law's meaning at the boundary: some rotor sits at one of its limits.
+    assert np.isclose(max(speeds), PARAMS.rotor_speed_max, rtol=1e-12) or min(speeds) == 0.0
 
 
 def test_too_much_roll_keeps_the_moment_direction_and_uses_the_full_spread():
@@ -57,6 +58,7 @@ def test_too_much_roll_keeps_the_moment_direction_and_uses_the_full_spread():
     assert 0 < tau_x < tau[0]
     assert max(speeds) == pytest.approx(PARAMS.rotor_speed_max)
     assert min(speeds) == pytest.approx(PARAMS.rotor_speed_min, abs=1e-6)
+    # tolerance: model (the law's bound on how far the collective moves)
     assert u1 == pytest.approx(thrust, rel=0.1), 'the collective moves only a little'
 
 

@@ -39,6 +39,7 @@ def test_the_crazyflie_preset_holds_rotorpys_crazyflie():
     assert (params.frame_drag_coefficient_xy, params.frame_drag_coefficient_z) == (0.0, 0.0)
     d = 0.043 * 0.70710678118
     rotorpy_positions = [[d, d, 0], [d, -d, 0], [-d, -d, 0], [-d, d, 0]]  # r1..r4
+    # tolerance: model (rotorpy's sqrt(1/2) carries 11 decimals: 0.043 * 6.5e-12 = 2.8e-13 apart)
     assert params.rotor_positions == pytest.approx(np.array(rotorpy_positions), abs=1e-12)
     assert params.rotor_directions.tolist() == [1, -1, 1, -1]
     # rotorpy's allocation f_to_TM (rows: thrust, cross(r, e_z)_x, cross(r, e_z)_y, k_m/k_eta

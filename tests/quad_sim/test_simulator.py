@@ -11,6 +11,7 @@ from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
 from quad_world.world import Block, World
+from tests.numerics import EPS, assert_within
 
 MEAM620 = load_vehicle('meam620')
 
@@ -31,6 +32,13 @@ def run(sim, command, duration, period=0.01):
     for _ in range(round(duration / period)):
         sim.step(command, period)
     return sim.state
+
+
+def integration_rounding(duration, magnitude, config=FREE):
+    """Bound on the rounding an RK4 integration accumulates over `duration` [s] in a value of
+    size `magnitude`: a few eps of it per substep (the stage sums: 8 eps), added up over every
+    substep; each step is exact for these polynomial motions, so nothing else enters."""
+    return 8 * EPS * magnitude * round(duration * config.physics_rate_hz)
 
 
 def speeds_for(params, thrust, moments):
@@ -65,8 +73,11 @@ def test_free_fall_follows_the_parabola():
     state = run(sim, [0.0] * 4, 1.5)
     g, t = PARAMS.gravity, 1.5
     expected = [1.0 * t, -2.0 * t, 10.0 + 3.0 * t - 0.5 * g * t * t]
-    assert state.position == pytest.approx(expected, abs=1e-12)
-    assert state.velocity == pytest.approx([1.0, -2.0, 3.0 - g * t], abs=1e-12)
+    scale = max(np.abs(expected).max(), 10.0)  # the largest position on the way
+    assert state.position == pytest.approx(expected, abs=integration_rounding(t, scale))
+    speed = np.abs([1.0, -2.0, 3.0 - g * t]).max()
+    assert state.velocity == pytest.approx([1.0, -2.0, 3.0 - g * t],
+                                           abs=integration_rounding(t, speed))
 
 
 def test_constant_vertical_thrust_gives_constant_acceleration():
@@ -85,7 +96,18 @@ def test_pure_yaw_torque_spins_up_quadratically_and_stays_in_place(params):
     t = 1.0
     state = run(sim, speeds_for(params, params.weight, [0, 0, torque]), t)
     rate = torque / params.inertia_zz
-    assert state.angular_velocity == pytest.approx([0, 0, rate * t], abs=1e-12)
+    # Each body moment is a difference of four rotor terms far larger than it (the yaw torque is
+    # 1e-3 of them), and its error acts for all of t: the residual of the inverted mixer that
+    # made the command (cond 300) applied to the demand, plus the rounding of the four terms (the
+    # command's two products and sum, its sqrt squared again, the moment's product: 7 eps each),
+    # of their sum (3 eps) and of the dynamics' inverse inertia and gyroscopic term (2 eps):
+    # 12 eps of the terms, taken as 20.
+    demand = np.array([params.weight, 0.0, 0.0, torque])
+    residual = np.abs(params.mixer @ params.mixer_inverse - np.eye(4))[1:] @ np.abs(demand)
+    terms = np.abs(params.mixer[1:]) @ sim.state.rotor_speeds ** 2
+    moment_rounding = residual + 20 * EPS * terms
+    bound = moment_rounding / np.diag(params.inertia) * t + integration_rounding(t, rate * t)
+    assert_within(np.abs(state.angular_velocity - [0, 0, rate * t]), bound, 'body rates')
     assert yaw_of(state.orientation) == pytest.approx(0.5 * rate * t * t, abs=1e-9)
     assert np.linalg.norm(state.position - [0, 0, 2.0]) < 1e-9
 

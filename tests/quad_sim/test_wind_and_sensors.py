@@ -41,12 +41,15 @@ def test_the_gusts_have_the_set_mean_spread_and_correlation_and_repeat_with_the_
     samples = np.array([wind.advance() for _ in range(300_000)])  # 600 s
     (lu, _, _), (su, sv, sw) = dryden_scales(2.0, 0.5)
     # 600 s hold ~50 correlation times L_u / V of u: the spread is within ~20 %.
+    # tolerance: statistical (the seeded draws are the same on every machine)
     np.testing.assert_allclose(samples.std(axis=0), (su, sv, sw), rtol=0.2)
+    # tolerance: statistical
     np.testing.assert_allclose(samples.mean(axis=0), (2.0, 0.0, 0.0), atol=0.25)
     # u is first order with the time constant L_u / V: correlation exp(-1) after it.
     lag = round(lu / 2.0 / PERIOD)
     u = samples[:, 0] - samples[:, 0].mean()
     correlation = np.mean(u[:-lag] * u[lag:]) / np.var(u)
+    # tolerance: statistical
     assert correlation == pytest.approx(math.exp(-1), abs=0.15)
     again = Wind(config, PERIOD, np.random.default_rng(3))
     assert [again.advance() for _ in range(5)] == [tuple(v) for v in samples[:5]]
@@ -69,11 +72,15 @@ def test_odometry_noise_has_the_density_times_root_half_the_rate():
                             np.random.default_rng(1))
     measured = np.array([sensor.measure(BODY) for _ in range(20_000)])
     scale = math.sqrt(250.0)
+    # Unit quaternions: a norm of 4 terms, to a few eps.
+    np.testing.assert_allclose(np.linalg.norm(measured[:, 6:10], axis=1), 1.0, atol=1e-12)
+
     spread = measured.std(axis=0)
+    # tolerance: statistical, for the spreads and the mean below (20,000 seeded draws: a spread
+    # is known to 1 / sqrt(2 * 20,000) = 0.5 %, the 5 % bounds are 10 of those)
     np.testing.assert_allclose(spread[0:3], 5e-4 * scale, rtol=0.05)
     np.testing.assert_allclose(spread[3:6], 5e-3 * scale, rtol=0.05)
     np.testing.assert_allclose(spread[10:13], 5e-4 * scale, rtol=0.05)
-    np.testing.assert_allclose(np.linalg.norm(measured[:, 6:10], axis=1), 1.0, atol=1e-12)
     # A small rotation vector theta about body x: q_x ~ theta / 2.
     np.testing.assert_allclose(spread[6:9], 5e-4 * scale / 2, rtol=0.05)
     np.testing.assert_allclose(measured.mean(axis=0), BODY, atol=2e-3)

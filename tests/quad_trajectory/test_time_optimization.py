@@ -15,6 +15,7 @@ from quad_trajectory.minsnap import MinSnapProblem, min_snap_cost
 from quad_trajectory.time_optimization import (CONVERGED, MAX_ITERATIONS, NOTHING_TO_OPTIMISE,
                                                TIME_BUDGET, _Objective, optimize_segment_durations,
                                                project_onto_times, seed_directions)
+from tests.numerics import EPS
 
 SEEDS = st.integers(0, 2**31 - 1)
 PROPERTY = settings(max_examples=15, derandomize=True, deadline=None)
@@ -73,17 +74,32 @@ def test_projection_is_onto_the_constraint_set(seed):
     assert projected.min() >= minimum - 1e-12
     np.testing.assert_allclose(project_onto_times(projected, total, minimum), projected,
                                atol=1e-12)
-    # It is the nearest point of the set: compare with a generic constrained solver.
-    reference = scipy.optimize.minimize(
-        lambda x: np.sum((x - values) ** 2), np.full(size, total / size), method='SLSQP',
-        constraints=[{'type': 'eq', 'fun': lambda x: x.sum() - total}],
-        bounds=[(minimum, None)] * size, options={'ftol': 1e-14, 'maxiter': 500})
-    np.testing.assert_allclose(projected, reference.x, atol=1e-6)
+    # It is the nearest point of the set: the KKT point max(v - lambda, minimum) with the
+    # multiplier found by bisection (an independent algorithm, to the last bit of lambda).
+    # Both are that formula at a multiplier known to a few ulps of |v| + total: 8 eps of it.
+    reference = projection_by_bisection(values, total, minimum)
+    np.testing.assert_allclose(projected, reference, rtol=0,
+                               atol=8 * EPS * (np.abs(values).max() + total))
+
+
+def projection_by_bisection(values, total, minimum):
+    """argmin |x - values| over sum(x) = total, x >= minimum: x = max(values - lambda, minimum),
+    sum(x) falling in lambda, bisected until the interval stops shrinking."""
+    low, high = values.min() - total, values.max() - minimum
+    while True:
+        middle = 0.5 * (low + high)
+        if not low < middle < high:
+            return np.maximum(values - middle, minimum)
+        if np.maximum(values - middle, minimum).sum() > total:
+            low = middle
+        else:
+            high = middle
 
 
 def test_seed_directions_keep_the_sum():
     directions = seed_directions(4)
-    np.testing.assert_allclose(directions.sum(axis=1), 0.0, atol=1e-15)
+    # A sum of 4 terms of sizes 1 and 1/3: (m - 1) eps of the sum of their sizes.
+    np.testing.assert_allclose(directions.sum(axis=1), 0.0, atol=3 * EPS * 2.0)
     np.testing.assert_allclose(np.diag(directions), 1.0)
     assert directions[0, 1] == pytest.approx(-1.0 / 3.0)
 
