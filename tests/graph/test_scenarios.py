@@ -1,6 +1,9 @@
 """Whole-graph scenarios of a live world, flown in one process: obstacles that appear ahead and
 doors that close and open, goals changed mid-flight, a sequence of goals, and bad input from
 another node during a flight."""
+# Tolerances: the old and the new trajectory meet at the switch time, the new one's start values
+# being the old one's end values, met to ~30 eps of the segment's terms (below 1e3 on these
+# flights): atol 1e-9.
 import math
 import threading
 import time

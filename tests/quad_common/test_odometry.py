@@ -1,6 +1,9 @@
 """decode_odometry, the one Odometry decoder of the graph: the CDR fast path against rclpy's own
 deserialisation on random messages, the world velocity against scipy's rotations, and the
 errors for what it refuses."""
+# Tolerances: decoding rotates a velocity by a unit quaternion (a few products of unit terms: ~10
+# eps of the velocity) and normalises the quaternion (an ulp: atol 1e-15, 4.5 eps), against
+# scipy's and numpy's formulas.
 import math
 
 import numpy as np

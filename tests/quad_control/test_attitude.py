@@ -1,4 +1,9 @@
 """Desired attitude and its feed-forward rates agree with finite differences of R_d(t)."""
+# Tolerances: rotations are built from unit vectors by cross products and normalisations, so an
+# orthonormality defect or a direction is carried to a few eps; atol 1e-12 (4500 eps) covers the
+# extra rounding of the derivative terms without hiding a wrong formula (which shows at 1e-3 and
+# above). The attitude error of two rotations is 1/2 vee(Ra^T Rb - Rb^T Ra), 6 products a term:
+# 1e-14. Largest error seen over CPU kernels: 0.03 of these.
 import math
 
 import numpy as np

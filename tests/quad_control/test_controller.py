@@ -1,4 +1,10 @@
 """SE3Controller: equilibrium, the two moment laws term by term, limits and feed-forward."""
+# Tolerances: the law is a few hundred float64 operations on values of the vehicle's working
+# scale (the weight, the moment authority, rates of a few rad/s), so an output is carried to ~1e-13
+# of that scale; compared with the same formula written out here, rtol 1e-12 (or 1e-10 where the
+# expected side sums terms ten times its result) and an atol of 1e-15 N m (1e-11 of the moment
+# scale of ~1e-4 N m) where a moment is near zero. Errors of zero are exact zeros of the law (no
+# error at the reference): 1e-12. Largest error seen over CPU kernels: below 1e-3 of each.
 import math
 
 import numpy as np

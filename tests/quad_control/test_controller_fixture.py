@@ -8,7 +8,8 @@ vehicle's working scale: the largest collective thrust, the largest moment the r
 the largest squared rotor speed. Another CPU, BLAS kernel or libm rounds each operation
 differently by at most an ulp, so an output moves by at most a few hundred eps times its scale;
 WORKING_ROUNDING = 1000 eps covers that. Seen over four OpenBLAS kernels, generic numba code and 1
-and 2 BLAS threads (tools/tolerance_margins.py): at most 2 eps of the scale, a factor 500 inside.
+and 2 BLAS threads (tools/tolerance_margins.py): at most 4 eps of the scale (squared rotor speeds,
+Sandybridge kernel), a margin of 270; the fixture written on another CPU is met to 5.4 eps.
 
 Rotor speeds are compared squared. The mixer computes w^2, and a rotor held at its lower limit of
 0 rad/s comes out as sqrt of a rounding residual (3e-5 rad/s from 1e-9 rad^2/s^2 on one CPU, 0 on

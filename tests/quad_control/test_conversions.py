@@ -1,4 +1,6 @@
 """quad_control.conversions: /reference, /tracking_error, /control/status out."""
+# Tolerances: a quaternion from a rotation matrix and a rotated velocity, each a few products of
+# unit-size values against scipy's independent formulas: ~10 eps, checked at 1e-12.
 import numpy as np
 import pytest
 from quad_msgs.msg import ControlStatus

@@ -1,5 +1,9 @@
 """The quad_control node alone on a private Context, driven by a test node that plays the
 simulator: stamps, frames, the reference rules, bad input, parameters."""
+# Tolerances: commands and references through messages are float64: the hover command to rel
+# 1e-9 (the mixer's sqrt of a 4x4 solve), a stamp converted to seconds to 1e-12 s, a reference
+# evaluated from the same coefficients on both sides to 1e-12 m, a body-frame velocity rotated
+# back to the world to 1e-9 m/s.
 import numpy as np
 import pytest
 import rclpy

@@ -6,6 +6,8 @@ control period maps it to the next, x_{k+1} = F(x_k). Stable iff every eigenvalu
 inside the unit circle; s = ln(lambda) / dt gives the equivalent continuous poles, compared with
 the design in quad_control.config.
 """
+# Tolerances: hover is an exact equilibrium of the law and the dynamics; one control period of the
+# map at the origin returns rounding only (terms of size 1): 1e-12.
 import dataclasses
 
 import numpy as np

@@ -1,4 +1,9 @@
 """PiecewisePolynomial: evaluation, derivatives, clamping, time scaling and validation."""
+# Tolerances: two evaluations of one polynomial (Horner, stacked power vectors, the derivative's
+# own coefficients) agree to ~10 eps of the terms they sum, O(1) on these unit-scale segments:
+# 1e-12. Global against local coefficients (a change of origin that sums terms up to 1e3 times
+# the result) and a time scaling (divides by scale^d up to d = 7): 1e-10 relative, 1e-9 to 1e-10
+# absolute. Largest error seen over CPU kernels: 4e-3 of these.
 import math
 
 import numpy as np

@@ -1,5 +1,11 @@
 """quad_model.rotations and vector3, the one home of the rotation formulas, against scipy's
 independent implementation (scipy orders quaternions x, y, z, w too)."""
+# Tolerances: both sides evaluate the same few products and sums of unit-size numbers (unit
+# quaternions, rotation entries, O(1) vectors), each to within a few eps, so they agree to ~10 eps
+# of the operands: atol 1e-15 (4.5 eps) where an entry is at most three products of unit terms
+# and scipy computes it the same way, 1e-14 for rotated vectors of length ~2.4, and 1e-12 where a
+# quaternion is recovered from a matrix (a sqrt of 1 + trace, whose rounding is amplified by 1/w
+# for the smallest w drawn). Largest error seen over CPU kernels: below 1e-3 of each.
 import math
 
 import numpy as np

@@ -1,4 +1,7 @@
 """VehicleParams: the presets, vehicle files, the description, rotor layouts and the mixer."""
+# Tolerances: the mixer from the vehicle's constants against rotorpy's allocation written out, one
+# or two products an entry: rel 1e-12. M^-1 M = I to the inverse's rounding, cond(M) * eps = 7e-14
+# of the entries of size 1: abs 1e-9 leaves room for other layouts' larger arms.
 import dataclasses
 
 import numpy as np

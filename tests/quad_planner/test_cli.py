@@ -1,5 +1,7 @@
 """quad-plan: the JSON it prints and writes, defaults from the world file, and exit code 2 with
 one line on stderr for every kind of bad input."""
+# Tolerances: a voxel centre is (index + 0.5) * resolution, one product: 1e-9 of a whole number
+# is far above its rounding and far below the 0.5 that a misplaced centre would show.
 import json
 import subprocess
 import sys

@@ -1,6 +1,8 @@
 """Jump point search: path costs equal scipy's Dijkstra on random maps (hypothesis,
 derandomised) and the other searches' on the shipped worlds; the rules and the bit index it
 scans by, checked against their definitions."""
+# Tolerances: as in test_search.py: costs are sums of step lengths that differ only in the order
+# of addition: rel 1e-12 between searches on the same path, 1e-9 against a whole-grid Dijkstra.
 import itertools
 import pathlib
 

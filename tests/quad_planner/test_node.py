@@ -1,5 +1,8 @@
 """The quad_planner node on a private rclpy Context: goals in, a latched Path and a status out;
 bad goals get a failure status and the node keeps serving."""
+# Tolerances: a replan starts at the reference's position at the switch time, evaluated from the
+# same float64 coefficients on both sides of a message: atol 1e-9 m, far above the ~1e-13 m of
+# rounding and far below a wrong switch time's millimetres.
 import math
 
 import numpy as np

@@ -1,5 +1,9 @@
 """quad_planner.search: A*/Dijkstra optimality against scipy on seeded random maps, path
 validity, and every error case with its code."""
+# Tolerances: a path cost is a sum of at most a few hundred step lengths of 0.1 to 0.17 m, each
+# an exact multiple of the resolution times 1, sqrt 2 or sqrt 3: the sums differ by their order of
+# addition only, ~n eps relative: rel 1e-12 for n up to a few hundred steps; 1e-9 where the
+# expected cost is itself a Dijkstra over the whole grid (tens of thousands of additions).
 import numpy as np
 import pytest
 

@@ -1,4 +1,7 @@
 """quad_sim.conversions on their own: frames, stamps, quaternion order, body-frame twist."""
+# Tolerances: a state through an Odometry message and back is float64 all the way, with the
+# twist rotated into the body frame and back (a few products of unit terms): 1e-12 absolute on
+# values of a few units.
 import math
 
 import numpy as np

@@ -1,4 +1,5 @@
 """The quad_sim node on a private Context: lock-step with a fake controller, timeouts, reset."""
+# Tolerances: a position through the sim's Odometry message, float64 all the way: 1e-9 m.
 import numpy as np
 import pytest
 import rclpy

@@ -1,4 +1,5 @@
 """Property tests (hypothesis, derandomized) of the simulator and the odometry conversions."""
+# Tolerances: as in test_conversions.py, on the hypothesis states (values up to 1e3): 1e-9.
 import numpy as np
 from builtin_interfaces.msg import Time
 from hypothesis import given, settings

@@ -1,5 +1,14 @@
 """QuadrotorSimulator against analytic cases: hover, free fall, yaw torque, invariants, order."""
+# Tolerances: integration_rounding bounds what an RK4 run accumulates in a value that each step
+# integrates exactly (8 eps of its size per substep); a constant acceleration from rotor speeds
+# adds the command's rounding (atol 1e-10 over 2 s: the thrust is 4 rotor terms to ~10 eps, times
+# t^2 / 2); quantities the dynamics conserve (the quaternion's norm, renormalised each step: 1e-15;
+# a tumbling body's rotational energy and momentum to RK4's truncation error, rel 1e-8; its
+# translational energy, integrated exactly, to rounding, rel 1e-12) and the first-order motor
+# lag, an exact exponential per substep (rel 1e-12). Largest error seen over CPU kernels
+# and numba's generic target: 0.03 of each (0.2 before these bounds, against one machine's).
 import dataclasses
+import fractions
 import math
 
 import numpy as np
@@ -94,20 +103,23 @@ def test_pure_yaw_torque_spins_up_quadratically_and_stays_in_place(params):
     torque = 1e-6  # [N m]
     sim = simulator(params, position=[0.0, 0.0, 2.0])
     t = 1.0
-    state = run(sim, speeds_for(params, params.weight, [0, 0, torque]), t)
+    command = speeds_for(params, params.weight, [0, 0, torque])
+    state = run(sim, command, t)
     rate = torque / params.inertia_zz
-    # Each body moment is a difference of four rotor terms far larger than it (the yaw torque is
-    # 1e-3 of them), and its error acts for all of t: the residual of the inverted mixer that
-    # made the command (cond 300) applied to the demand, plus the rounding of the four terms (the
-    # command's two products and sum, its sqrt squared again, the moment's product: 7 eps each),
-    # of their sum (3 eps) and of the dynamics' inverse inertia and gyroscopic term (2 eps):
-    # 12 eps of the terms, taken as 20.
-    demand = np.array([params.weight, 0.0, 0.0, torque])
-    residual = np.abs(params.mixer @ params.mixer_inverse - np.eye(4))[1:] @ np.abs(demand)
-    terms = np.abs(params.mixer[1:]) @ sim.state.rotor_speeds ** 2
-    moment_rounding = residual + 20 * EPS * terms
-    bound = moment_rounding / np.diag(params.inertia) * t + integration_rounding(t, rate * t)
-    assert_within(np.abs(state.angular_velocity - [0, 0, rate * t]), bound, 'body rates')
+    # The body moments the command really makes, in exact arithmetic (the command's own rounding
+    # is no part of the simulator's error), then integrated: each is a difference of four rotor
+    # terms far larger than it (the yaw torque is 1e-3 of them), whose rounding in the dynamics
+    # (the moment's two products, the four terms' sum, the inverse inertia: 6 eps of the terms,
+    # taken as 10) acts for all of t.
+    moments = np.array([float(sum(fractions.Fraction(float(entry)) * fractions.Fraction(
+        float(speed)) ** 2 for entry, speed in zip(row, command))) for row in params.mixer[1:]])
+    expected = moments / np.diag(params.inertia) * t
+    terms = np.abs(params.mixer[1:]) @ command ** 2
+    bound = 10 * EPS * terms / np.diag(params.inertia) * t + integration_rounding(t, rate * t)
+    assert_within(np.abs(state.angular_velocity - expected), bound, 'body rates')
+    # The command asks for the demand to the inverted mixer's residual (cond 300, on terms 1e3
+    # times the torque): ~1e-10 of it.
+    assert expected == pytest.approx([0, 0, rate * t], abs=1e-9 * rate * t), 'the command'
     assert yaw_of(state.orientation) == pytest.approx(0.5 * rate * t * t, abs=1e-9)
     assert np.linalg.norm(state.position - [0, 0, 2.0]) < 1e-9
 

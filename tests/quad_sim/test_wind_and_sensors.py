@@ -1,5 +1,9 @@
 """The Dryden wind (MIL-HDBK-1797 filters: variance, correlation time, seeding) and the odometry
 noise and latency, without ROS; and how the loop applies both."""
+# Tolerances: the Dryden filters are discretised exactly (matrix exponentials of 2x2 systems and
+# a Lyapunov solve, condition below 1e3): the stationary covariance is kept to 1e-12 and sigma^2
+# to rel 1e-9. The sampled statistics below are marked 'tolerance: statistical': their bounds
+# are a few standard errors of the seeded draws.
 import math
 
 import numpy as np

@@ -1,4 +1,8 @@
 """build_trajectory end to end: default world, repair, feasibility, options and errors."""
+# Tolerances: the start state and the end position are end values of the min-snap solve, met to
+# ~30 eps of the terms of the first or last segment (see test_minsnap.py's TERM_ROUNDING); on
+# these metre-scale paths of seconds those terms are below 1e3, so atol 1e-9 holds with a factor
+# 1e3 to spare, and the time stretch's rescaling (a division by scale^d) stays inside it too.
 import dataclasses
 import pathlib
 

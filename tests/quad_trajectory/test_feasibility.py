@@ -1,4 +1,10 @@
 """Feasibility: the flatness map against numerical differentiation, and the time stretch."""
+# Tolerances: the flatness maps (thrust axis, attitude, body rates, the rotor speeds through the
+# mixer, cond 300) are a few dozen operations on O(1) values: orthonormality and directions to
+# 1e-12, the wrench back through the mixer to rel 1e-12 on the thrust and 1e-15 N m on moments
+# of ~1e-4 N m (1e-11 relative); sampled limits time-scaled against sampled directly: rel 1e-9
+# (the scaling divides by scale^d, up to snap). Largest error seen over CPU kernels: 0.09 (the
+# thrust back through the mixer, on OpenBLAS's Prescott kernel), below 0.03 elsewhere.
 import dataclasses
 
 import numpy as np

@@ -66,7 +66,7 @@ def normalised_end_values(trajectory) -> np.ndarray:
 # (which reaches 5e9 for 0.05 s beside 20 s segments). A waypoint is met exactly at the start and
 # the interior knots (the constant coefficient is the waypoint) and to 26 eps S_0 at the end.
 # TERM_ROUNDING = 32 eps. Seen over 340 problems (the random and extreme ones below), four OpenBLAS
-# kernels, generic numba code and 1 and 2 BLAS threads: at most 0.75 eps S_d.
+# kernels, generic numba code and 1 and 2 BLAS threads: at most 1 eps S_d.
 TERM_ROUNDING = 32 * EPS
 
 

@@ -1,4 +1,7 @@
 """The quad_trajectory node on a private Context, fed by a test node playing the planner."""
+# Tolerances: trajectories through PolynomialTrajectory messages are float64 coefficients, and a
+# replan starts from the old reference's end values, met to ~30 eps of the segment's terms (below
+# 1e3 here): atol 1e-9.
 import pathlib
 
 import numpy as np

@@ -1,4 +1,6 @@
 """quad_planner.world: parsing MEAM 620 world files, errors naming file and field, distances."""
+# Tolerances: the distance to a box is a sqrt of a sum of three squared clipped differences of
+# metre-size coordinates, computed two ways: a few eps of 10 m, checked at 1e-12.
 import json
 import pathlib
 
