@@ -159,6 +159,10 @@ def test_finite_difference_gradient_and_osqp_give_the_same_trajectory():
     reference = build_trajectory(DEFAULT_WAYPOINTS, CONFIG)
     other = build_trajectory(DEFAULT_WAYPOINTS, dataclasses.replace(
         CONFIG, gradient='finite-difference', solver='osqp'))
+    # Both stop when no duration moves by more than step_tolerance_s (1e-4 s), a few steps' worth
+    # from the optimum, so the times agree to ~1e-3 of ~1 s whatever path another CPU's rounding
+    # takes; the cost is flat there (quadratic in the times), so it agrees to the square of that
+    # and 1e-3 is loose. OSQP's polished solution equals the direct one to ~1e-12.
     np.testing.assert_allclose(other.segment_durations, reference.segment_durations, rtol=1e-3)
     np.testing.assert_allclose(other.costs, reference.costs, rtol=1e-3)
 

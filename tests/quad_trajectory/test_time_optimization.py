@@ -153,6 +153,10 @@ def test_optimum_matches_an_independent_optimiser(seed):
     tight = dataclasses.replace(SETTINGS, step_tolerance_s=1e-7)
     result = optimize_segment_durations(problem, initial, tight)
     times, cost = scipy_optimum(problem, initial, tight.min_segment_duration_s)
+    # Each optimiser stops by its own rule (steps below 1e-7 s here, SLSQP's ftol 1e-12), which
+    # another CPU's rounding may meet one iteration sooner or later: the times agree to the
+    # distance those rules leave from the optimum (~1e-3 relative), the cost, flat there, to its
+    # square (1e-6).
     assert result.cost == pytest.approx(cost, rel=1e-6)
     np.testing.assert_allclose(result.segment_durations, times, rtol=1e-3)
     assert result.cost < 0.99 * result.initial_cost
@@ -164,6 +168,7 @@ def test_both_gradients_reach_the_same_times():
     analytic = optimize_segment_durations(problem, initial, SETTINGS)
     numeric = optimize_segment_durations(problem, initial, dataclasses.replace(
         SETTINGS, gradient=FINITE_DIFFERENCE))
+    # Both stop at steps below step_tolerance_s (1e-4 s): see test_optimum_matches_an_... above.
     np.testing.assert_allclose(numeric.segment_durations, analytic.segment_durations, rtol=1e-3)
     assert numeric.cost == pytest.approx(analytic.cost, rel=1e-6)
     assert numeric.evaluations > analytic.evaluations
