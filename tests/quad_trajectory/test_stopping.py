@@ -1,8 +1,9 @@
 """Stops and holds: they start from the reference at the switch time, end at rest, keep clear of
 the map, and a stop short of an obstacle ahead stops there."""
 # Tolerances: a stop is one min-snap segment from the reference's state to rest, its end values
-# met to ~30 eps of its terms (test_minsnap.py's TERM_ROUNDING), below 1e3 here: atol 1e-9; a
-# hold is a constant polynomial, exact to an ulp of its position: 1e-12.
+# met to ~30 eps of its terms (test_minsnap.py's TERM_ROUNDING), which a short, hard stop makes
+# large (its jerk over T^3): atol 1e-9, seen at most 7e-11 over CPU kernels; a hold is a constant
+# polynomial, exact to an ulp of its position: 1e-12.
 import numpy as np
 import pytest
 
