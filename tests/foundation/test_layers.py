@@ -13,17 +13,23 @@ SRC = REPOSITORY / 'src'
 PROJECT = sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').exists())
 PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
 INTERFACES = {'quad_msgs', 'tf2_msgs'}
-PURE = ('quad_config', 'quad_model', 'quad_world')
+PURE = ('quad_config', 'quad_model', 'quad_world', 'quad_crazyflie')
 NODE_PACKAGES = ('quad_planner', 'quad_trajectory', 'quad_control', 'quad_sim')
-BELOW_THE_NODES = {'quad_config', 'quad_model', 'quad_world', 'quad_common'} | INTERFACES
+BELOW_THE_NODES = ({'quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_common'}
+                   | INTERFACES)
 # What each Python package may import of the project (besides itself).
 ALLOWED = {
     'quad_config': set(),
     'quad_model': {'quad_config'},
     'quad_world': {'quad_config', 'quad_model'},
+    # the Crazyflie firmware's side (trajectory memory, float32 evaluation, high-level
+    # commander): vehicle-side logic a simulator or an onboard composition steps
+    'quad_crazyflie': {'quad_config', 'quad_model'},
     'quad_common': {'quad_config', 'quad_model', 'quad_world'} | INTERFACES,
     **{name: BELOW_THE_NODES for name in NODE_PACKAGES},
     'quad_bringup': set(PROJECT) | INTERFACES,
+    # above the bring-up: quad-cf, real Crazyflies through cflib, exports of recorded flights
+    'quad_hardware': set(PROJECT) | INTERFACES,
 }
 # Node package modules that may talk ROS: the node and its one conversions module.
 ROS_MODULES = ('node', 'conversions')

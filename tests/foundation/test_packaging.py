@@ -20,13 +20,14 @@ SCRIPTS = tomllib.loads((REPOSITORY / 'pyproject.toml').read_text())['project'][
 CONFIG_PACKAGE = 'quadflight_config'
 INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs')  # CMake packages built by tools/build_msgs.sh
 # The manifest key of each third-party module the code imports (rosdep's python3-* keys; osqp,
-# numba's llvmlite, rosbags and foxglove-sdk (module foxglove) come from pip where the
+# numba's llvmlite, rosbags, foxglove-sdk (module foxglove) and cflib come from pip where the
 # distribution lacks them: README).
 THIRD_PARTY_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mpl_toolkits': 'python3-matplotlib',
     'numba': 'python3-numba', 'osqp': 'python3-osqp', 'rosbags': 'python3-rosbags',
     'foxglove': 'python3-foxglove-sdk',
+    'cflib': 'python3-cflib',
 }
 # Run-time dependencies that are not imports: quad_config finds the shipped configuration, the
 # quadflight_config package (config/), through the ament index.

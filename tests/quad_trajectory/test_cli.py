@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from quad_trajectory.cli import main
-from quad_trajectory.trajectory_io import read_json, read_uav_csv
+from quad_crazyflie.export import read_uav_csv
+from quad_trajectory.trajectory_io import read_json
 from tests.fixtures import BLOCK_FIELD
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]

@@ -1,4 +1,4 @@
-"""Trajectory JSON and uav_trajectories CSV files, and the build summary."""
+"""Trajectory JSON files and the build summary (the CSV: tests/quad_crazyflie/test_export.py)."""
 import json
 
 import numpy as np
@@ -7,9 +7,8 @@ import pytest
 from quad_model.polynomial import PiecewisePolynomial
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import TrajectoryConfig
-from quad_trajectory.trajectory_io import (TrajectoryFileError, csv_header, read_json,
-                                           read_uav_csv, result_summary, trajectory_from_dict,
-                                           write_json, write_uav_csv)
+from quad_trajectory.trajectory_io import (TrajectoryFileError, read_json, result_summary,
+                                           trajectory_from_dict, write_json)
 
 
 def trajectory(num_axes=3, order=7):
@@ -29,25 +28,6 @@ def test_json_round_trip_adds_a_zero_yaw(tmp_path):
     np.testing.assert_array_equal(back.coefficients[:, 3], 0.0)
 
 
-def test_csv_is_the_uav_trajectories_layout(tmp_path):
-    original = trajectory(num_axes=4)
-    write_uav_csv(tmp_path / 't.csv', original)
-    lines = (tmp_path / 't.csv').read_text().splitlines()
-    assert lines[0] == csv_header()
-    assert lines[0].startswith('Duration,x^0,x^1,') and lines[0].endswith(',yaw^6,yaw^7')
-    first = [float(v) for v in lines[1].split(',')]
-    assert len(first) == 33 and first[0] == 0.5
-    assert first[1:9] == original.coefficients[0, 0].tolist()    # x, lowest order first
-    assert first[25:33] == original.coefficients[0, 3].tolist()  # yaw
-    back = read_uav_csv(tmp_path / 't.csv')
-    np.testing.assert_array_equal(back.coefficients, original.coefficients)  # repr: exact
-
-
-def test_csv_needs_order_7(tmp_path):
-    with pytest.raises(TrajectoryFileError, match='order'):
-        write_uav_csv(tmp_path / 't.csv', trajectory(order=5))
-
-
 def test_bad_files_are_reported(tmp_path):
     with pytest.raises(TrajectoryFileError, match='cannot read'):
         read_json(tmp_path / 'missing.json')
@@ -59,9 +39,6 @@ def test_bad_files_are_reported(tmp_path):
     with pytest.raises(TrajectoryFileError, match='malformed'):
         trajectory_from_dict({'format': 'quadflight-polynomial-trajectory',
                               'segment_durations': [1.0], 'coefficients': {'x': [[0.0] * 8]}})
-    (tmp_path / 'bad.csv').write_text('Duration,x^0\n1.0,2.0\n')
-    with pytest.raises(TrajectoryFileError, match='columns'):
-        read_uav_csv(tmp_path / 'bad.csv')
 
 
 def test_summary_is_json_and_carries_the_figures():

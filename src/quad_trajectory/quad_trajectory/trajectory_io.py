@@ -1,15 +1,12 @@
-"""Trajectory files (pure core): the project's JSON, the Crazyflie uav_trajectories CSV, and the
-JSON summary of a build that quad-traj prints.
+"""Trajectory files (pure core): the project's JSON and the JSON summary of a build that quad-traj
+prints. The Crazyflie's files (the uav_trajectories CSV, the raw poly4d upload) are
+quad_crazyflie.export's.
 
 JSON (quad-traj --output): {"format": "quadflight-polynomial-trajectory", "version": 1,
 "frame_id": "map", "order": 7, "segment_durations": [T_0, ...],
 "coefficients": {"x": [[c_0, ..., c_7] per segment], "y": ..., "z": ..., "yaw": ...}} with
 coefficient k of segment i multiplying tau^k (tau in seconds from the segment start), SI units:
 the layout of quad_msgs/PolynomialTrajectory, unflattened.
-
-CSV (quad-traj --csv): the uav_trajectories / Crazyswarm2 format, one row per segment:
-duration, then 8 coefficients each of x, y, z, yaw, lowest order first, with the header
-"Duration,x^0,...,yaw^7" (read by crazyflie_py.uav_trajectory.Trajectory.loadcsv).
 """
 from __future__ import annotations
 
@@ -24,7 +21,6 @@ from quad_model.polynomial import AXES_XYZ_YAW, PiecewisePolynomial
 
 JSON_FORMAT = 'quadflight-polynomial-trajectory'
 JSON_VERSION = 1
-CSV_ORDER = 7  # the Crazyflie's poly4d segments are 7th-order
 
 
 class TrajectoryFileError(ValueError):
@@ -70,39 +66,6 @@ def write_json(path, trajectory: PiecewisePolynomial, frame_id: str = MAP_FRAME)
 def read_json(path) -> PiecewisePolynomial:
     data = read_json_file(path, TrajectoryFileError, 'trajectory')
     return trajectory_from_dict(data, str(path))
-
-
-def csv_header() -> str:
-    return ','.join(['Duration'] + [f'{axis}^{k}' for axis in AXES_XYZ_YAW
-                                    for k in range(CSV_ORDER + 1)])
-
-
-def write_uav_csv(path, trajectory: PiecewisePolynomial) -> None:
-    """One row per segment: duration, then x, y, z, yaw coefficients (lowest order first)."""
-    if trajectory.order != CSV_ORDER:
-        raise TrajectoryFileError(f'the uav_trajectories CSV holds order-{CSV_ORDER} segments, '
-                                  f'this trajectory has order {trajectory.order}')
-    rows = np.column_stack([trajectory.segment_durations,
-                            _four_axes(trajectory).reshape(trajectory.num_segments, -1)])
-    lines = [csv_header()] + [','.join(repr(float(v)) for v in row) for row in rows]
-    pathlib.Path(path).write_text('\n'.join(lines) + '\n')
-
-
-def read_uav_csv(path) -> PiecewisePolynomial:
-    """A uav_trajectories CSV back as a four-axis trajectory (header line skipped)."""
-    try:
-        rows = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
-    except (OSError, ValueError) as error:
-        raise TrajectoryFileError(f'{path}: not a uav_trajectories CSV: {error}') from None
-    width = 1 + len(AXES_XYZ_YAW) * (CSV_ORDER + 1)
-    if rows.shape[1] != width:
-        raise TrajectoryFileError(f'{path}: expected {width} columns, got {rows.shape[1]}')
-    try:
-        return PiecewisePolynomial(rows[:, 0], rows[:, 1:].reshape(rows.shape[0],
-                                                                   len(AXES_XYZ_YAW),
-                                                                   CSV_ORDER + 1))
-    except ValueError as error:
-        raise TrajectoryFileError(f'{path}: {error}') from None
 
 
 def _costs_dict(costs: np.ndarray) -> dict:
