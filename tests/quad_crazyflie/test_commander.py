@@ -9,6 +9,8 @@ a few float32 epsilons of sum_k |c_k| T^k, which for the firmware's rest-to-rest
 (or rad) give 3e-4, still far below a wrong plan's error (centimetres)."""
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from quad_crazyflie.commander import (CommandRefused, EstimatedState, HighLevelCommander,
                                       PlannerState, SetpointSource, streaming_point)
@@ -207,3 +209,39 @@ def test_bad_commands_are_refused_naming_what_is_wrong(call, reason):
     commander.upload_trajectory(0, 0, random_pieces(5, 2))
     with pytest.raises(CommandRefused, match=reason):
         call(commander)
+
+
+def test_relative_yaw_turns_the_trajectory_about_the_origin_as_the_firmware_does():
+    from tests.quad_crazyflie.test_pptraj import F32_EPS, TRIG_ULPS
+    pieces = random_pieces(23, 3)
+    commander = flying_at([0.5, 0.5, 1.0], yaw=1.0)
+    hover, hover_yaw = commander.last_setpoint.position.copy(), commander.last_setpoint.yaw
+    commander.upload_trajectory(0, 0, pieces)
+    commander.start_trajectory(0, time_s=3.0, relative=True, relative_yaw=True)
+    first_yaw = float(pieces.coefficients[0, 3, 0])
+    turn = float(np.angle(np.exp(1j * (float(hover_yaw) - first_yaw))))   # shortest turn
+    shift = tuple(hover + -pieces.coefficients[0, :3, 0])
+    times = np.linspace(3.0, 7.0, 30).astype(np.float32)
+    firmware = firmware_eval(pieces.to_bytes(), times, start_time=3.0, shift=shift,
+                             shift_yaw=turn)
+    ours = np.array([at(commander, t).point.position for t in times])
+    # sinf/cosf of the turn may differ by an ulp between glibc and numpy (test_pptraj.py)
+    np.testing.assert_allclose(ours, firmware[:, :3], rtol=0,
+                               atol=TRIG_ULPS * F32_EPS * max(1.0, np.abs(firmware).max()))
+    yaws = np.array([at(commander, t).point.yaw for t in times])
+    np.testing.assert_allclose(yaws, firmware[:, 15], rtol=0, atol=TRIG_ULPS * F32_EPS * 4)
+
+
+@settings(max_examples=40, deadline=None)
+@given(target=st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
+       yaw=st.floats(-6.0, 6.0), duration=st.floats(1.0, 5.0))
+def test_go_to_arrives_at_rest_at_the_target_turning_at_most_half_a_turn(target, yaw,
+                                                                         duration):
+    commander = flying_at([0.0, 0.0, 1.0], yaw=2.5)
+    commander.go_to(target, yaw, duration, time_s=3.0)
+    end = at(commander, 3.0 + duration).point
+    np.testing.assert_allclose(end.position, target, atol=POSITION_TOLERANCE)
+    np.testing.assert_allclose(end.velocity, 0.0, atol=VELOCITY_TOLERANCE)
+    turned = float(end.yaw) - 2.5
+    assert abs(turned) <= np.pi + 1e-5
+    assert np.cos(float(end.yaw) - yaw) == pytest.approx(1.0, abs=1e-6)
