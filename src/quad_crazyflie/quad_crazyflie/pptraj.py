@@ -141,6 +141,10 @@ def rotate_and_shift(point: TrajectoryPoint, shift: np.ndarray, rotation) -> Tra
     """traj_eval_transform: position, velocity and acceleration turned about z by `rotation`
     [rad] (Rodrigues' matrix of math3d.h), the yaw turned with them, then the position shifted."""
     angle = normalize_radians(rotation)
+    if angle == 0:
+        # the identity matrix: 1 * x + 0 * y + 0 * z is x exactly (a -0 becomes +0)
+        return dataclasses.replace(point, position=point.position
+                                   + np.asarray(shift, dtype=F32), yaw=F32(point.yaw + angle))
     sine, one_minus_cosine = np.sin(angle), F32(1.0) - np.cos(angle)
     diagonal = F32(1.0) + -one_minus_cosine
     matrix = np.array([[diagonal, -sine, 0.0], [sine, diagonal, 0.0], [0.0, 0.0, 1.0]],
