@@ -184,3 +184,18 @@ def test_a_piece_beyond_order_7_is_refused(tmp_path):
     too_high = PiecewisePolynomial([1.0], np.ones((1, 4, 10)))
     with pytest.raises(TrajectoryMemoryError, match='order 7 at most'):
         write_uav_csv(tmp_path / 't.csv', too_high)
+
+
+def test_the_csv_loads_as_a_2d_array_as_loadcsv_loads_it(tmp_path):
+    # what loadcsv does first (Crazyswarm2 issue #746: a one-row file gives a 1-D array), so
+    # that this holds without the pinned crazyflie_py too
+    write_uav_csv(tmp_path / 't.csv', built(TWO_WAYPOINTS))
+    data = np.loadtxt(tmp_path / 't.csv', delimiter=',', skiprows=1, usecols=range(33))
+    assert data.shape == (2, 33) and data[:, 0].sum() > 0
+
+
+def test_the_error_figure_is_within_the_float32_bound():
+    for waypoints in (TWO_WAYPOINTS, SEVEN):
+        trajectory = built(waypoints)
+        report = CrazyflieExport.of(trajectory).report()
+        assert 0.0 < report.max_position_error_m <= float32_bound(trajectory)
