@@ -11,6 +11,7 @@
   <exec_depend>quad_common</exec_depend>
   <exec_depend>quad_crazyflie</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
+  <exec_depend>quad_trajectory</exec_depend>
   <exec_depend>python3-cflib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>

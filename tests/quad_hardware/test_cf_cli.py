@@ -14,6 +14,7 @@ from quad_common.trajectories import trajectory_to_msg
 from quad_crazyflie.export import read_poly4d, read_uav_csv, write_uav_csv
 from quad_hardware.cf import main
 from quad_model.polynomial import PiecewisePolynomial
+from quad_trajectory.trajectory_io import trajectory_to_dict
 from tests.quad_crazyflie.firmware import uav_trajectory
 
 TYPE = 'quad_msgs/msg/PolynomialTrajectory'
@@ -110,6 +111,22 @@ def test_export_without_a_report_takes_every_trajectory_and_a_bag_alone(capsys, 
     assert code == 0 and len(json.loads(out)['trajectories']) == 2
 
 
-def test_export_of_a_folder_without_a_bag_is_one_line(capsys, tmp_path):
+def test_export_of_a_folder_without_a_bag_or_report_is_one_line(capsys, tmp_path):
     code, _, err = run(capsys, 'export', str(tmp_path), '--out', str(tmp_path / 'cf'))
-    assert code == 2 and 'no rosbag2 bag' in err and 'quad-fly --record' in err
+    assert code == 2 and 'no rosbag2 bag and no report.json' in err
+
+
+def test_export_without_a_bag_reads_the_reports_polynomials(capsys, tmp_path):
+    flown = trajectory(3, 5)
+    (tmp_path / 'report.json').write_text(json.dumps({'trajectories': [
+        {'switch_time_s': 1.5, 'polynomial': trajectory_to_dict(flown)}]}))
+    code, out, err = run(capsys, 'export', str(tmp_path), '--out', str(tmp_path / 'cf'))
+    assert (code, err) == (0, '')
+    (entry,) = json.loads(out)['trajectories']
+    assert entry['switch_time_s'] == 1.5 and entry['crazyflie']['pieces'] == 3
+    np.testing.assert_array_equal(read_uav_csv(tmp_path / 'cf' / entry['csv']).coefficients,
+                                  flown.coefficients)
+    (tmp_path / 'report.json').write_text(json.dumps({'trajectories': [
+        {'switch_time_s': 1.5}]}))
+    code, _, err = run(capsys, 'export', str(tmp_path), '--out', str(tmp_path / 'cf'))
+    assert code == 2 and 'have no polynomial' in err and '--record' in err

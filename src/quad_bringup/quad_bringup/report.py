@@ -21,6 +21,7 @@ import typing
 import numpy as np
 
 from quad_model.polynomial import PiecewisePolynomial
+from quad_trajectory.trajectory_io import trajectory_to_dict
 from quad_world.updates import WorldUpdateError
 from quad_world.world import World
 
@@ -204,7 +205,9 @@ def _rounded(values) -> list:
 def _span_dict(span: FlownSpan) -> dict:
     return {'switch_time_s': span.stamp_ns * 1e-9, 'start_time_s': span.start_s,
             'in_force_until_s': span.until_s if np.isfinite(span.until_s) else None,
-            'duration_s': span.trajectory.duration}
+            'duration_s': span.trajectory.duration,
+            # the whole trajectory (quad-traj --output's document): quad-cf export reads it
+            'polynomial': trajectory_to_dict(span.trajectory)}
 
 
 def _tracking(record: FlightRecord) -> np.ndarray:

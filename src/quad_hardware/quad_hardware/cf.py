@@ -11,10 +11,10 @@ quad-traj --csv/--poly4d and `quad-cf export` write them) on the Crazyflie at UR
 upload, define, arm, take off, start (relative to the hover point by default), land; Ctrl-C
 sends the emergency stop. --dry-run checks everything without a radio: the same sequence runs
 through cflib's own commander and memory classes on a recorder (quad_hardware.dry_run), and
-the packets it would send are printed. `export` writes every trajectory a recorded flight used
-(quad-fly --record's bag) as .csv and .poly4d, with a JSON summary of pieces, bytes and float32
-error (quad_hardware.flight_export). Any error: exit code 2 (1 for a radio that fails) and one
-line on stderr.
+the packets it would send are printed. `export` writes every trajectory a flight used (from
+quad-fly --record's bag, else from its report.json) as .csv and .poly4d, with a JSON summary of
+pieces, bytes and float32 error (quad_hardware.flight_export). Any error: exit code 2 (1 for
+a radio that fails) and one line on stderr.
 """
 from __future__ import annotations
 
@@ -68,10 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                         help='[s] (default 2)')
     flying.add_argument('--approach-duration', type=float, default=3.0, metavar='T',
                         help="[s] --absolute: the go_to to its first point (default 3)")
-    exporting = commands.add_parser('export', help="export every trajectory a recorded "
-                                    "flight used")
+    exporting = commands.add_parser('export', help='export every trajectory a flight used')
     exporting.add_argument('flight', metavar='FLIGHT',
-                           help='quad-fly --record output folder, or its bag/')
+                           help='a quad-fly output folder, or a bag folder')
     exporting.add_argument('--out', required=True, metavar='DIR', help='where to write')
     return parser
 

@@ -1,9 +1,11 @@
 """Every trajectory a recorded flight used, exported for a real Crazyflie (quad-cf export).
 
-quad-fly --record writes the flight's bag (FLIGHT/bag/) with every /trajectory message
-(quad_msgs/PolynomialTrajectory, stamped with its switch time) and report.json, whose
-`trajectories` lists those that were in force (by switch_time_s; a trajectory the controller
-dropped never flew). Each one in force (all of them, without a report) is written as
+quad-fly writes report.json, whose `trajectories` lists those that were in force, each with its
+switch time and its `polynomial` (a trajectory the controller dropped never flew); with
+--record also the flight's bag (FLIGHT/bag/), with every /trajectory message
+(quad_msgs/PolynomialTrajectory, stamped with its switch time). The bag's messages are read when
+there is a bag (those in force, by switch time, when there is also a report); else the
+report's polynomials (a report of an older quad-fly has none). Each one is written as
 trajectory-NN.csv and trajectory-NN.poly4d (quad_crazyflie.export), NN in the order flown; one
 that needs more than the memory's 31 pieces is listed with the reason instead. The summary
 printed and written to DIR/export.json gives each file's switch time, pieces, bytes and float32
@@ -27,14 +29,33 @@ class FlightExportError(ValueError):
     """A flight folder or bag that holds no trajectory to export."""
 
 
-def bag_folder(flight) -> pathlib.Path:
-    """The bag of a flight folder (FLIGHT/bag), or FLIGHT itself when it is a bag."""
+def bag_folder(flight):
+    """The bag of a flight folder (FLIGHT/bag), FLIGHT itself when it is a bag, or None."""
     path = pathlib.Path(flight)
     for candidate in (path / 'bag', path):
         if (candidate / 'metadata.yaml').exists():
             return candidate
-    raise FlightExportError(f'{path}: no rosbag2 bag here or in {path / "bag"} (record the '
-                            'flight with quad-fly --record)')
+    return None
+
+
+def reported_trajectories(flight) -> list:
+    """[(switch time [ns], PiecewisePolynomial)] of report.json's trajectories in force."""
+    from quad_trajectory.trajectory_io import TrajectoryFileError, trajectory_from_dict
+    report = pathlib.Path(flight) / 'report.json'
+    if not report.exists():
+        raise FlightExportError(f'{flight}: no rosbag2 bag and no report.json here (a quad-fly '
+                                'output folder, or its bag/)')
+    found = []
+    try:
+        for span in json.loads(report.read_text()).get('trajectories') or []:
+            if 'polynomial' not in span:
+                raise FlightExportError(f'{report}: its trajectories have no polynomial (an '
+                                        'older quad-fly: export its bag, quad-fly --record)')
+            found.append((round(float(span['switch_time_s']) * NANOSECONDS_PER_SECOND),
+                          trajectory_from_dict(span['polynomial'], str(report))))
+    except (ValueError, TypeError, KeyError, AttributeError, TrajectoryFileError) as error:
+        raise FlightExportError(f'{report}: no trajectories list: {error}') from None
+    return found
 
 
 def recorded_trajectories(bag) -> list:
@@ -79,9 +100,13 @@ def _flown(recorded: list, switch_times) -> list:
 def export_flight(flight, out) -> dict:
     """Write the exports of every trajectory `flight` used into `out`; the summary."""
     bag = bag_folder(flight)
-    flown = _flown(recorded_trajectories(bag), in_force_switch_times(pathlib.Path(flight)))
+    if bag is None:
+        flown, source = reported_trajectories(flight), pathlib.Path(flight) / 'report.json'
+    else:
+        flown = _flown(recorded_trajectories(bag), in_force_switch_times(pathlib.Path(flight)))
+        source = bag
     if not flown:
-        raise FlightExportError(f'{bag}: no {TRAJECTORY} message to export')
+        raise FlightExportError(f'{source}: no trajectory to export')
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     entries = []
@@ -99,6 +124,6 @@ def export_flight(flight, out) -> dict:
             entry.update(csv=f'{name}.csv', poly4d=f'{name}.poly4d',
                          crazyflie=export.report().as_dict())
         entries.append(entry)
-    summary = {'bag': str(bag), 'trajectories': entries}
+    summary = {'source': str(source), 'trajectories': entries}
     (out / 'export.json').write_text(json.dumps(summary, indent=1) + '\n')
     return summary
