@@ -245,3 +245,14 @@ def test_go_to_arrives_at_rest_at_the_target_turning_at_most_half_a_turn(target,
     turned = float(end.yaw) - 2.5
     assert abs(turned) <= np.pi + 1e-5
     assert np.cos(float(end.yaw) - yaw) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_estimate_of_a_vehicle_state_is_its_position_velocity_and_heading():
+    from quad_model.rotations import quaternion_from_yaw
+    from quad_model.state import VehicleState
+    state = VehicleState(position=[1.0, 2.0, 0.5], velocity=[0.1, 0.0, 0.0],
+                         orientation=quaternion_from_yaw(2.0))
+    estimate = EstimatedState.of(state)
+    np.testing.assert_array_equal(estimate.position, state.position)
+    np.testing.assert_array_equal(estimate.velocity, state.velocity)
+    assert estimate.yaw == pytest.approx(2.0, abs=1e-12)
