@@ -69,12 +69,12 @@ def test_land_descends_then_goes_idle_and_cuts_the_motors():
     assert commander.state is PlannerState.LANDING
     with pytest.raises(CommandRefused, match='already landing'):
         commander.land(0.0, 1.0, time_s=3.5)
-    np.testing.assert_allclose(at(commander, 5.5).point.position[2], 0.05,
+    np.testing.assert_allclose(at(commander, 5.499).point.position[2], 0.05,
                                atol=POSITION_TOLERANCE)
-    # the step that finds the landing finished (at its end) goes idle and still gives its
-    # last point; the next one cuts the motors
+    # the step that finds the landing finished (at its end) goes idle and, as
+    # crtpCommanderHighLevelGetSetpoint does, gives the null setpoint at once
+    assert at(commander, 5.5).source is SetpointSource.MOTORS_OFF
     assert commander.state is PlannerState.IDLE
-    assert at(commander, 5.7).source is SetpointSource.MOTORS_OFF
 
 
 def test_go_to_absolute_and_relative_with_the_shorter_turn():

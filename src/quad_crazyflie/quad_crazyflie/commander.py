@@ -133,6 +133,9 @@ class HighLevelCommander:
         """The setpoint at `time_s` given the state estimate (crtpCommanderHighLevelGetSetpoint
         and the commander's priorities)."""
         point = self._current(time_s)
+        if self.state is PlannerState.IDLE:
+            # a landing that has just ended is idle already: motors off from this step on
+            point = None
         if point is None:
             self._follow(estimate)
         else:
@@ -146,7 +149,7 @@ class HighLevelCommander:
 
     def _current(self, time_s) -> typing.Optional[TrajectoryPoint]:
         """plan_current_goal: the planned point, or None when idle (a landing that has ended
-        goes idle first, but still gives its last point this once)."""
+        goes idle first, and still gives its last point: go_to starts from it)."""
         if self.state is PlannerState.IDLE or self._trajectory is None:
             return None
         if self.state is PlannerState.LANDING and self._trajectory.is_finished(time_s):
