@@ -152,7 +152,8 @@ def main(argv=None) -> int:
     except (UsageError, FlightError, TrajectoryMemoryError) as error:
         return bad_input(PROGRAM, error)
     except KeyboardInterrupt:
-        print(f'{PROGRAM}: interrupted: emergency stop sent', file=sys.stderr)
+        # fly() has sent the emergency stop if the vehicle was armed
+        print(f'{PROGRAM}: interrupted', file=sys.stderr)
         return 130
     except RuntimeError as error:
         print(f'{PROGRAM}: {error}', file=sys.stderr)

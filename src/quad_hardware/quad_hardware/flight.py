@@ -212,5 +212,5 @@ def fly(crazyflie, plan: FlightPlan, wait: typing.Callable[[float], None],
         arm(crazyflie, False)
     except BaseException:
         emergency_stop(crazyflie)
-        report('emergency stop')
+        report('emergency stop sent: the motors are off')
         raise
