@@ -31,9 +31,9 @@ import sys
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.names import TRAJECTORY_NODE
 from quad_config.fields import ConfigError
+from quad_config.files import load_config, read_json
 from quad_crazyflie.export import CrazyflieExport
 from quad_crazyflie.memory import MAX_PIECES, TrajectoryMemoryError
-from quad_config.files import load_config, read_json
 from quad_model.vehicle import load_vehicle
 from quad_trajectory.builder import build_trajectory
 from quad_trajectory.config import GRADIENTS, TrajectoryConfig
