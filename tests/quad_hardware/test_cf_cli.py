@@ -130,3 +130,25 @@ def test_export_without_a_bag_reads_the_reports_polynomials(capsys, tmp_path):
         {'switch_time_s': 1.5}]}))
     code, _, err = run(capsys, 'export', str(tmp_path), '--out', str(tmp_path / 'cf'))
     assert code == 2 and 'have no polynomial' in err and '--record' in err
+
+
+@pytest.mark.parametrize('options, expected', [
+    ([], dict(relative=1, relative_yaw=0, reversed=0)),
+    (['--relative-yaw', '--reversed', '--timescale', '2'],
+     dict(relative=1, relative_yaw=1, reversed=1, timescale=2.0)),
+    (['--absolute', '--id', '7'], dict(relative=0, trajectory_id=7)),
+])
+def test_the_raw_upload_flies_with_each_start_option(capsys, tmp_path, options, expected):
+    from quad_crazyflie.export import CrazyflieExport
+    from quad_hardware.cf import dry_run, flight_plan
+    from quad_hardware.cf import _parser as parser
+    CrazyflieExport.of(trajectory(4)).write_poly4d(tmp_path / 't.poly4d')
+    plan = flight_plan(parser().parse_args(['fly', str(tmp_path / 't.poly4d'), '--uri',
+                                            'radio://0/80/2M/E7E7E7E7E7', *options]))
+    lines = dry_run(plan)
+    (start,) = [line for line in lines if 'start_trajectory(' in line]
+    for key, value in expected.items():
+        assert f'{key}={value:.4g}' in start if isinstance(value, float) else \
+            f'{key}={value}' in start
+    assert ('go_to(' in '\n'.join(lines)) == ('--absolute' in options)
+    assert lines[-1].endswith('landed, motors off')
