@@ -26,8 +26,9 @@ Times are the firmware clock [s] (float32, as usecTimestamp() / 1e6 becomes). Ev
 takes the firmware's group mask: 0 addresses all, else it applies only if it shares a bit with
 the commander's `group_mask`. Deviations from the firmware, on purpose: a refused command raises
 CommandRefused naming why (the firmware answers an error code, or silently ignores an undefined
-trajectory); compressed trajectories, spirals and the streaming setpoints' watchdog timeouts are
-not modelled.
+trajectory), and a trajectory's pieces are read from the memory when it starts (the firmware
+reads them live); compressed trajectories, spirals and the streaming setpoints' watchdog
+timeouts are not modelled.
 """
 from __future__ import annotations
 
