@@ -17,6 +17,7 @@ side with aero on and the ground off, after its own clipping of the command.
 """
 import argparse
 import json
+import math
 import sys
 
 import numpy as np
@@ -26,26 +27,35 @@ from rotorpy.vehicles.multirotor import Multirotor
 
 SEED = 20261111
 COUNT = 200
+GRID = 2.0 ** -20
 FRAME_DRAG = {'c_Dx': 1.2e-3, 'c_Dy': 1.2e-3, 'c_Dz': 2.5e-3}  # [kg/m], for a third of the cases
 
 
 def cases(seed: int = SEED, count: int = COUNT) -> list:
+    """The seeded cases, the same on every machine: draws rounded to a grid of 2^-20 (a last-bit
+    difference in the normal sampler's libm moves a value across a grid point with probability
+    ~2^-32) and the quaternion normalised by a correctly rounded norm (math.fsum), not BLAS."""
     rng = np.random.default_rng(seed)
+
+    def draw(values) -> list:
+        return (np.round(np.asarray(values) / GRID) * GRID).tolist()
+
     out = []
     for index in range(count):
-        quaternion = rng.normal(size=4)
+        quaternion = draw(rng.normal(size=4))
+        norm = math.sqrt(math.fsum(v * v for v in quaternion))
         low, high = quad_params['rotor_speed_min'], quad_params['rotor_speed_max']
         beyond = rng.random() < 0.25
         command = rng.uniform(low - 300.0, high + 300.0, 4) if beyond else rng.uniform(
             low, high, 4)
         out.append({
-            'position': rng.uniform(-5.0, 5.0, 3).tolist(),
-            'velocity': rng.normal(0.0, 2.0, 3).tolist(),
-            'orientation': (quaternion / np.linalg.norm(quaternion)).tolist(),  # x, y, z, w
-            'angular_velocity': rng.normal(0.0, 3.0, 3).tolist(),
-            'rotor_speeds': rng.uniform(low, high, 4).tolist(),
-            'command': command.tolist(),
-            'wind': rng.normal(0.0, 3.0, 3).tolist(),
+            'position': draw(rng.uniform(-5.0, 5.0, 3)),
+            'velocity': draw(rng.normal(0.0, 2.0, 3)),
+            'orientation': [v / norm for v in quaternion],  # x, y, z, w
+            'angular_velocity': draw(rng.normal(0.0, 3.0, 3)),
+            'rotor_speeds': draw(rng.uniform(low, high, 4)),
+            'command': draw(command),
+            'wind': draw(rng.normal(0.0, 3.0, 3)),
             'frame_drag': dict(FRAME_DRAG) if index % 3 == 2 else {},
         })
     return out
@@ -71,7 +81,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     records = [dict(case, derivative=derivative(case)) for case in cases()]
     text = json.dumps({'rotorpy_version': getattr(rotorpy, '__version__', None) or _version(),
-                       'seed': SEED, 'cases': records}, indent=0) + '\n'
+                       'written_by': _writer(), 'seed': SEED, 'cases': records}, indent=0) + '\n'
     if args.out:
         with open(args.out, 'w') as file:
             file.write(text)
@@ -79,6 +89,22 @@ def main(argv=None) -> int:
     else:
         sys.stdout.write(text)
     return 0
+
+
+def _writer() -> dict:
+    """The CPU and the libraries that computed the derivatives: their last bits differ on
+    another CPU or BLAS kernel, which the test's tolerance (1e-9 of each quantity) allows for."""
+    import platform
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open('/proc/cpuinfo') as info:
+            cpu = next((line.split(':', 1)[1].strip() for line in info
+                        if line.startswith('model name')), cpu)
+    except OSError:
+        pass
+    import scipy
+    return {'cpu': cpu, 'python': platform.python_version(), 'numpy': np.__version__,
+            'scipy': scipy.__version__}
 
 
 def _version():
