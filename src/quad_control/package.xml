@@ -12,6 +12,8 @@
   <exec_depend>quad_config</exec_depend>
   <exec_depend>quad_model</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
 

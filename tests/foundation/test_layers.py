@@ -1,6 +1,7 @@
 """The package layers (docs/architecture.md) hold: each package imports only the layers below it,
 the four node packages never import one another, the cores import no rclpy, and a node module
-loads only what it needs (a controller-only install needs no solver, numba or planner)."""
+loads only what it needs (a controller-only install needs no solver or planner; numba it needs,
+for the compiled control law)."""
 import ast
 import pathlib
 import subprocess
@@ -109,22 +110,53 @@ def test_every_core_module_imports_with_rclpy_unimportable():
 LOADED = '''
 import importlib, json, sys
 importlib.import_module(sys.argv[1])
-print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))
+print(json.dumps(sorted(sys.modules)))
 '''
-SOLVERS_AND_PLANNING = {'osqp', 'scipy', 'numba', 'quad_trajectory', 'quad_planner', 'quad_sim'}
+SOLVERS_AND_PLANNING = {'osqp', 'scipy', 'quad_trajectory', 'quad_planner', 'quad_sim'}
+
+
+def loaded_by(module: str) -> set:
+    """Every module (full names) that importing `module` loads, in a fresh interpreter."""
+    import json
+    done = subprocess.run([sys.executable, '-c', LOADED, module], capture_output=True,
+                          text=True, timeout=300, cwd=REPOSITORY)
+    assert done.returncode == 0, done.stderr
+    return set(json.loads(done.stdout))
 
 
 @pytest.mark.parametrize('module, forbidden', [
+    # numba is allowed: quad_control.kernels, the compiled control law of the per-step path.
     ('quad_control.node', SOLVERS_AND_PLANNING),
     ('quad_sim.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_planner'}),
     ('quad_planner.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_sim'}),
     ('quad_trajectory.node', {'quad_planner', 'quad_control', 'quad_sim'}),
 ])
 def test_a_node_module_loads_only_what_it_needs(module, forbidden):
-    import json
-    done = subprocess.run([sys.executable, '-c', LOADED, module], capture_output=True,
-                          text=True, timeout=300, cwd=REPOSITORY)
+    loaded = loaded_by(module)
+    if 'numba' in loaded:
+        # `import numba` imports scipy's top level, when installed, for a version check only:
+        # that much is numba's, not the node's (the next test: no scipy is needed).
+        loaded -= loaded_by('numba')
+    top_levels = {name.split('.')[0] for name in loaded}
+    assert module.split('.')[0] in top_levels and 'rclpy' in top_levels
+    assert not top_levels & forbidden, f'{module} loads {sorted(top_levels & forbidden)}'
+
+
+# A meta path finder that makes scipy unimportable, then the controller node imported.
+WITHOUT_SCIPY = '''
+import importlib, importlib.abc, sys
+class NoScipy(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == 'scipy' or name.startswith('scipy.'):
+            raise ImportError(f'{name} is unimportable in this test')
+        return None
+sys.meta_path.insert(0, NoScipy())
+importlib.import_module('quad_control.node')
+'''
+
+
+def test_the_controller_node_imports_without_scipy():
+    """A controller-only install needs no scipy (numba only probes for it)."""
+    done = subprocess.run([sys.executable, '-c', WITHOUT_SCIPY], capture_output=True, text=True,
+                          timeout=300, cwd=REPOSITORY)
     assert done.returncode == 0, done.stderr
-    loaded = set(json.loads(done.stdout))
-    assert module.split('.')[0] in loaded and 'rclpy' in loaded
-    assert not loaded & forbidden, f'{module} loads {sorted(loaded & forbidden)}'

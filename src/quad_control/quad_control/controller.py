@@ -29,6 +29,12 @@ Terms for a real vehicle (ControllerGains switches each; their sources there):
 Without `t` the step is stateless (no integration), as are the first step and every step after
 `reset()`: the estimate starts at zero, so the first command is the plain law's.
 
+Two implementations of one law: this module (with attitude.py and mixer.py) is the readable
+one and the reference; quad_control.kernels is the same law compiled with numba, operation for
+operation, for a batch of vehicles per call. SE3Controller steps with the compiled one by
+default (`compiled=True`, ~20x faster: the node's per-step path); `compiled=False` steps with
+this module's. tests/quad_control/test_kernels.py holds the two together.
+
 A desired force the vehicle cannot produce (beyond max_tilt or the rotors' maximum thrust, or
 pointing down) is replaced by the nearest feasible one with vertical priority, so that large
 errors saturate instead of tipping the vehicle over. The four rotor speeds come from
@@ -37,9 +43,12 @@ before yaw when the demand saturates the rotors.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
+import typing
 
+import numpy as np
+
+from quad_control import kernels
 from quad_control.attitude import attitude_error, desired_attitude
 from quad_control.config import GEOMETRIC_LAW, ControllerGains
 from quad_control.mixer import RotorMixer
@@ -52,11 +61,12 @@ from quad_model.vehicle import VehicleParams
 _ZERO: Vector3 = (0.0, 0.0, 0.0)
 
 
-@dataclasses.dataclass(frozen=True)
-class ControlOutput:
+class ControlOutput(typing.NamedTuple):
     """The command of one control step and what it was computed from.
 
-    Vectors are tuples of floats (np.asarray them for array math).
+    Vectors are tuples of floats (np.asarray them for array math). A named tuple rather than a
+    frozen dataclass: the compiled step returns its fields as one tuple, which becomes a
+    ControlOutput at the cost of one tuple copy (a dataclass costs a microsecond more per step).
     thrust                  [N] collective thrust u1 the law asks for
     moments                 [N m] (3,) body moments the law asks for
     rotor_speeds            [rad/s] (4,) commanded speeds after mixing and saturation
@@ -96,11 +106,15 @@ class SE3Controller:
 
     The step is stateful only through the integral action: `disturbance` [m/s^2] (world frame)
     and the time of the previous step; `reset()` clears both. Pure: usable without ROS.
+    `compiled`: step with quad_control.kernels (the default) or with this module's Python law
+    (the reference).
     """
 
-    def __init__(self, params: VehicleParams, gains: ControllerGains = ControllerGains()):
+    def __init__(self, params: VehicleParams, gains: ControllerGains = ControllerGains(),
+                 compiled: bool = True):
         self.params = params
         self.gains = gains
+        self.compiled = bool(compiled)
         self.mixer = RotorMixer(params)
         self._mass = params.mass
         self._gravity = params.gravity
@@ -116,13 +130,42 @@ class SE3Controller:
                 params.induced_inflow_coefficient)
         self._rotor_drag = drag if gains.drag_compensation and any(drag) else None
         self._band_squared = gains.integral_error_band ** 2
-        self.disturbance: Vector3 = _ZERO
+        self._disturbance: Vector3 = _ZERO
         self._last_time = None
+        # The compiled step's constants and integral state (quad_control.kernels' layouts).
+        self._parameters = kernels.parameter_vector(params, gains, self.mixer,
+                                                    MAX_INTEGRATION_STEP_S)
+        self._integrator = kernels.new_integrators(1)[0]
+        if self.compiled:
+            # Load the kernel (compile it, with a cold cache) now, not at the first odometry
+            # message, where the lock-step simulator would wait for it: a stateless step.
+            self.compute_motion(_ZERO, _ZERO, (0.0, 0.0, 0.0, 1.0), _ZERO,
+                                FlatOutputs.hover(_ZERO))
+
+    @property
+    def parameter_row(self) -> np.ndarray:
+        """This controller's constants in quad_control.kernels' parameter layout (a copy): a
+        row of the batch call `kernels.control`."""
+        return self._parameters.copy()
+
+    @property
+    def disturbance(self) -> Vector3:
+        """[m/s^2] the disturbance estimate of the integral action (world frame)."""
+        if self.compiled:
+            return tuple(self._integrator[0:3].tolist())
+        return self._disturbance
+
+    @disturbance.setter
+    def disturbance(self, value) -> None:
+        x, y, z = (float(v) for v in value)
+        self._disturbance = (x, y, z)
+        self._integrator[0:3] = self._disturbance
 
     def reset(self) -> None:
         """Forget the disturbance estimate and the time of the last step."""
         self.disturbance = _ZERO
         self._last_time = None
+        self._integrator[3] = math.nan
 
     def compute(self, state: VehicleState, reference: FlatOutputs, t=None) -> ControlOutput:
         """Thrust, moments and rotor speeds that steer `state` onto `reference` at time `t` [s]
@@ -136,6 +179,19 @@ class SE3Controller:
         """`compute` for a state given as sequences of floats: position [m] and velocity [m/s]
         in the world frame, the unit quaternion x, y, z, w and the body rates [rad/s] (the
         node's path from odometry, which skips building a VehicleState)."""
+        if not self.compiled:
+            return self._compute_python(position, velocity, orientation, angular_velocity,
+                                        reference, t)
+        reference_time = math.nan if t is None else float(t)
+        return tuple.__new__(ControlOutput, kernels.step(
+            tuple(position), tuple(velocity), tuple(orientation), tuple(angular_velocity),
+            reference.position, reference.velocity, reference.acceleration, reference.jerk,
+            reference.snap, reference.yaw, reference.yaw_rate, reference.yaw_acceleration,
+            self._parameters, self._integrator, reference_time))
+
+    def _compute_python(self, position, velocity, orientation, angular_velocity,
+                        reference: FlatOutputs, t=None) -> ControlOutput:
+        """`compute_motion` with this module's law (the reference of quad_control.kernels)."""
         gains = self.gains
         rotation = rotation_from_quaternion(orientation)
         omega = tuple(angular_velocity)
@@ -146,7 +202,7 @@ class SE3Controller:
             acceleration, jerk, snap = self._add_drag(rotation, reference)
         if gains.integral:
             # The estimate so far: the first step (zero estimate) is the plain law's.
-            acceleration = sub(acceleration, self.disturbance)
+            acceleration = sub(acceleration, self._disturbance)
         force = self._desired_force(position_error, velocity_error, acceleration)
         limited = self._limit_force(force)
         force_limited = limited is not force
@@ -181,7 +237,7 @@ class SE3Controller:
                              desired.rotation,
                              desired.angular_velocity, desired.angular_acceleration,
                              position_error, velocity_error, e_rotation, e_omega,
-                             self.disturbance)
+                             self._disturbance)
 
     def _thrust_lead(self, force: Vector3, jerk: Vector3) -> float:
         """[N] tau du1/dt of the reference: the thrust a first-order rotor lag of time constant
@@ -202,8 +258,8 @@ class SE3Controller:
     def _integrate(self, position_error: Vector3, step: float) -> None:
         """d += K_i e_p dt, each axis bounded by integral_limit (used from the next step)."""
         ki, limit = self.gains.integral_gain, self.gains.integral_limit
-        previous = self.disturbance
-        self.disturbance = tuple(
+        previous = self._disturbance
+        self._disturbance = tuple(
             min(max(previous[i] + ki[i] * position_error[i] * step, -limit[i]), limit[i])
             for i in range(3))
 

@@ -57,6 +57,13 @@ class RotorMixer:
         self.min_thrust = self._low / self._speed_squared_per_newton
         self.max_thrust = self._high / self._speed_squared_per_newton
 
+    def allocation(self) -> tuple:
+        """The constants of `mix`, for its compiled copy (quad_control.kernels): w^2 per newton
+        of collective thrust, the (roll, pitch) w^2 per N m of each rotor, the yaw w^2 per N m of
+        each rotor, and the squared speed limits [rad^2/s^2] (low, high)."""
+        return (self._speed_squared_per_newton, tuple(self._roll_pitch_columns),
+                tuple(self._yaw_column), self._low, self._high)
+
     def mix(self, thrust: float, moments) -> MixerResult:
         """Rotor speeds for the collective thrust [N] and body moments (3,) [N m]."""
         low, high = self._low, self._high
