@@ -6,8 +6,11 @@
 #                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
 #   make test    set up if needed, then run the whole test suite
 #   make bench   set up if needed, build .venv-rotorpy (rotorpy from PyPI, the baseline of the
-#                rotorpy comparisons; no torch), then run the benchmarks with it (figures go to
-#                benchmarks/results/)
+#                rotorpy comparisons; no torch), then run every benchmark with it to the end
+#                (figures and ratios go to benchmarks/results/, emptied first), then
+#                bench-compare; non-zero when a benchmark could not measure or a ratio fell
+#   make bench-compare  hold benchmarks/results/ against benchmarks/reference_ratios.json:
+#                names every ratio that fell by more than 15 % and every missing result
 
 PYTHON ?= python3
 VENV := .venv
@@ -24,7 +27,7 @@ ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)
 DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test bench lint clean
+.PHONY: setup demo test bench bench-compare lint clean
 
 setup: $(MSGS_STAMP)
 
@@ -51,9 +54,20 @@ $(ROTORPY_STAMP):
 		rotorpy==$(ROTORPY_VERSION)
 	touch $@
 
+# Every script of benchmarks/ but the shared module and the comparison.
+BENCHMARKS := $(filter-out benchmarks/common.py benchmarks/compare.py,$(wildcard benchmarks/*.py))
+
 bench: setup $(ROTORPY_STAMP)
-	for script in benchmarks/*.py; do \
-		ROTORPY_PYTHON=$(ROTORPY_VENV)/bin/python $(PY) $$script || exit 1; done
+	rm -f benchmarks/results/*.json
+	@failed=''; for script in $(BENCHMARKS); do echo "== $$script"; \
+		ROTORPY_PYTHON=$(ROTORPY_VENV)/bin/python $(PY) $$script || failed="$$failed $$script"; \
+	done; \
+	$(PY) benchmarks/compare.py; compared=$$?; \
+	if [ -n "$$failed" ]; then echo "make bench: could not measure:$$failed" >&2; exit 1; fi; \
+	exit $$compared
+
+bench-compare: setup
+	$(PY) benchmarks/compare.py
 
 lint: setup
 	$(PY) -m flake8

@@ -38,6 +38,7 @@ sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of th
 
 from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
 from quad_bringup.closed_loop import fly  # noqa: E402
+from quad_bringup.topic import DISCOVERY_ROUND_S  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
 from quad_model.flat_outputs import TrajectoryEvaluator  # noqa: E402
@@ -91,13 +92,14 @@ def hovering_simulator(params, config, position=(0.0, 0.0, 0.0)):
     return QuadrotorSimulator(params, config, initial_state=start)
 
 
-def timed_flight(params, gains, config, rate_hz):
-    """(best wall time [s], FlightLog) of the square from hover at `rate_hz`."""
+def timed_flight(params, gains, config, rate_hz, compiled=True):
+    """(best wall time [s], FlightLog) of the square from hover at `rate_hz`, with the compiled
+    law or the Python reference."""
     evaluator = TrajectoryEvaluator(square_trajectory())
     best, log = math.inf, None
     for _ in range(REPEATS):
         simulator = hovering_simulator(params, config)
-        controller = SE3Controller(params, gains)
+        controller = SE3Controller(params, gains, compiled=compiled)
         began = time.perf_counter()
         log = fly(simulator, controller, evaluator.at, evaluator.duration,
                   rate_hz)
@@ -115,32 +117,60 @@ def per_call_us(function, count=5000) -> float:
     return best * 1e6
 
 
+LAWS = {'compiled': True, 'python': False}
+
+
 def core_benchmark() -> dict:
+    """The closed loop with the compiled law and with the Python law (the baseline), both
+    moment laws; the per-step parts; the targets and the ratios."""
     params = MEAM620
     config = SimulatorConfig(physics_rate_hz=1000.0, ground=False)
     result = {}
     for law in ('geometric', 'seed'):
-        wall, log = timed_flight(params, ControllerGains(law=law), config, CONTROL_RATE_HZ)
-        steps = len(log.times)
-        result[law] = {'wall_s': wall, 'steps_per_s': steps / wall,
-                       'real_time_factor': log.times[-1] / wall,
-                       'position_error_rms_m': log.position_error_rms(),
-                       'position_error_max_m': log.position_error_max()}
-        print(f'core {law:9s}: {steps} steps in {wall * 1e3:6.1f} ms = {steps / wall:7.0f} '
-              f'steps/s, RTF {log.times[-1] / wall:5.1f}; error RMS '
-              f'{log.position_error_rms() * 1e3:.4f} mm, max {log.position_error_max() * 1e3:.4f} '
-              f'mm')
-    result['seed_over_geometric_rms'] = (result['seed']['position_error_rms_m']
-                                         / result['geometric']['position_error_rms_m'])
-    result['parts_us'] = step_parts(params, config)
-    print('per step [us]: ' + ', '.join(f'{k} {v:.1f}' for k, v in result['parts_us'].items()))
+        for implementation, compiled in LAWS.items():
+            wall, log = timed_flight(params, ControllerGains(law=law), config, CONTROL_RATE_HZ,
+                                     compiled)
+            steps = len(log.times)
+            name = f'{law}_{implementation}'
+            result[name] = {'wall_s': wall, 'steps_per_s': steps / wall,
+                            'real_time_factor': log.times[-1] / wall,
+                            'position_error_rms_m': log.position_error_rms(),
+                            'position_error_max_m': log.position_error_max()}
+            print(f'core {name:18s}: {steps} steps in {wall * 1e3:6.1f} ms = '
+                  f'{steps / wall:7.0f} steps/s, RTF {log.times[-1] / wall:5.1f}; error RMS '
+                  f'{log.position_error_rms() * 1e3:.4f} mm, max '
+                  f'{log.position_error_max() * 1e3:.4f} mm')
+    result['seed_over_geometric_rms'] = (result['seed_compiled']['position_error_rms_m']
+                                         / result['geometric_compiled']['position_error_rms_m'])
+    result['parts_us'] = parts = step_parts(params, config)
+    print('per step [us]: ' + ', '.join(f'{k} {v:.1f}' for k, v in parts.items()))
+    steps_per_s = result['geometric_compiled']['steps_per_s']
+    result['targets'] = {
+        'controller_us': {'target': CONTROLLER_TARGET_US, 'value': parts['controller'],
+                          'met': parts['controller'] <= CONTROLLER_TARGET_US},
+        'closed_loop_steps_per_s': {'target': CLOSED_LOOP_TARGET_STEPS_PER_S,
+                                    'value': steps_per_s,
+                                    'met': steps_per_s >= CLOSED_LOOP_TARGET_STEPS_PER_S},
+        'state_copy_within_physics_step': {
+            'target': 1.0, 'value': parts['simulator_state_copy'] / parts['simulator_step'],
+            'met': parts['simulator_state_copy'] <= parts['simulator_step']}}
+    for name, target in result['targets'].items():
+        print(f'target {name}: {target["value"]:.3g} against {target["target"]:.3g}: '
+              f'{"met" if target["met"] else "NOT met"} (absolute figures: under load they '
+              'say little; the ratios do)')
     return result
 
 
+# Issue 16's targets for the core (absolute: hold them on an idle machine).
+CONTROLLER_TARGET_US = 3.0
+CLOSED_LOOP_TARGET_STEPS_PER_S = 100_000.0
+
+
 def step_parts(params, config) -> dict:
-    """Cost of each part of one closed-loop step."""
+    """Cost of each part of one closed-loop step [us]; the Python law's as its baseline."""
     evaluator = TrajectoryEvaluator(square_trajectory())
     controller = SE3Controller(params)
+    reference_law = SE3Controller(params, compiled=False)
     simulator = hovering_simulator(params, config)
     state = simulator.state
     reference = evaluator.at(3.21)
@@ -149,11 +179,37 @@ def step_parts(params, config) -> dict:
     motion = (body[0:3], body[3:6], body[6:10], body[10:13])
     return {
         'reference': per_call_us(lambda: evaluator.at(3.21)),
-        'controller': per_call_us(lambda: controller.compute_motion(*motion, reference)),
+        'controller': per_call_us(lambda: controller.compute_motion(*motion, reference, 1.0)),
+        'controller_python': per_call_us(
+            lambda: reference_law.compute_motion(*motion, reference, 1.0), count=2000),
         'controller_from_state': per_call_us(lambda: controller.compute(state, reference)),
         'simulator_step': per_call_us(
             lambda: simulator.step(command, 1.0 / CONTROL_RATE_HZ), count=2000),
         'simulator_state_copy': per_call_us(lambda: simulator.state),
+        'simulator_rigid_body': per_call_us(lambda: simulator.rigid_body),
+    }
+
+
+def closed_loop_ratios(results: dict) -> dict:
+    """Every ratio of this benchmark to its same-run baselines (higher is better)."""
+    ratios = core_ratios(results['core'])
+    if 'rotorpy' in results:
+        ratios['rotorpy_wall_over_ours'] = results['rotorpy']['speedup']
+    for mode in ('separate_processes', 'one_process'):
+        if 'ros' in results:
+            ratios[f'ros_{mode}_fraction_of_ping_pong'] = \
+                results['ros'][mode]['fraction_of_ping_pong']
+    return ratios
+
+
+def core_ratios(core: dict) -> dict:
+    """The core's figures as ratios to baselines of the same run (higher is better)."""
+    parts = core['parts_us']
+    return {
+        'controller_speedup_over_python': parts['controller_python'] / parts['controller'],
+        'closed_loop_speedup_over_python': (core['geometric_compiled']['steps_per_s']
+                                            / core['geometric_python']['steps_per_s']),
+        'physics_step_over_state_copy': parts['simulator_step'] / parts['simulator_state_copy'],
     }
 
 
@@ -280,14 +336,19 @@ def run_one_process(seconds: float) -> None:
     sim_began, began = sim.loop.time_ns, time.monotonic()
     spin_for(executor, seconds)
     wall = time.monotonic() - began
-    if controller.schedule.active is None or controller.late_trajectories:
-        raise RuntimeError('the trajectory was not tracked from its start')
+    if controller.schedule.active is None or controller.dropped_trajectories:
+        raise RuntimeError('the controller did not track the trajectory: '
+                           + controller.status_report().message)
+    accepted = controller.status_report()
     print(json.dumps({'real_time_factor': (sim.loop.time_ns - sim_began) * 1e-9 / wall,
                       'command_timeouts': sim.loop.command_timeouts,
                       'sim_time_s': sim.loop.time_ns * 1e-9,
                       'position_error_rms_m': controller.statistics.rms,
                       'position_error_max_m': controller.statistics.maximum,
-                      'mode': int(controller.schedule.mode)}))
+                      'mode': int(controller.schedule.mode),
+                      # Late at rest is the same flight, started on arrival (start_delay).
+                      'trajectory_late_s': max(accepted.accepted_start_s
+                                               - accepted.accepted_stamp_ns * 1e-9, 0.0)}))
     sim.close()
 
 
@@ -361,6 +422,7 @@ def separate_processes(seconds: float, env: dict) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
+    began = time.monotonic()
     try:
         # The trajectory's stamp is absolute sim time and the sim runs several times faster
         # than the wall clock: once the controller's subscription has matched, start it a
@@ -368,12 +430,19 @@ def separate_processes(seconds: float, env: dict) -> dict:
         clock = []
         clock_sub = node.create_subscription(Clock, names.CLOCK, clock.append, 10)
         deadline = time.monotonic() + WORKER_START_S
-        while not clock or publisher.get_subscription_count() == 0:
+        # Our writer matching the controller's reader is not the reader matching our writer: a
+        # controller that missed this new participant's first announcements matches it only at
+        # the next round (quad_bringup.topic.DISCOVERY_ROUND_S), and then receives the latched
+        # trajectory seconds of wall time late, tens of seconds of sim time after its start
+        # ("the trajectory arrived after its start"). So wait that round out too.
+        while (not clock or publisher.get_subscription_count() == 0
+               or time.monotonic() - began < DISCOVERY_ROUND_S):
             if time.monotonic() > deadline:
                 raise RuntimeError('no /clock, or the controller never subscribed /trajectory')
             executor.spin_once(timeout_sec=0.05)
         now = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9
-        publisher.publish(square_message(now + TRAJECTORY_DELAY_S))
+        message = square_message(now + TRAJECTORY_DELAY_S)
+        publisher.publish(message)
         node.destroy_subscription(clock_sub)
         end = time.monotonic() + seconds + 3.0
         while time.monotonic() < end:
@@ -391,13 +460,27 @@ def separate_processes(seconds: float, env: dict) -> dict:
         raise RuntimeError(f'the sim did not run: {[m.message for _, m in sim_statuses]}')
     (t0, first), (t1, last) = running[1], running[-1]  # skip the start-up status
     final = control_statuses[-1]
-    if 'late' in ' '.join(s.message for s in control_statuses):
-        raise RuntimeError('the trajectory arrived after its start: the errors would be '
-                           'wrong; ' + ' | '.join(s.message for s in control_statuses))
+    late_s = start_delay(control_statuses, message)
     return {'real_time_factor': (last.sim_time_s - first.sim_time_s) / (t1 - t0),
             'command_timeouts': last.command_timeouts, 'sim_time_s': last.sim_time_s,
             'position_error_rms_m': final.position_error_rms,
-            'position_error_max_m': final.position_error_max, 'mode': final.state}
+            'position_error_max_m': final.position_error_max, 'mode': final.state,
+            'trajectory_late_s': late_s}
+
+
+def start_delay(control_statuses, message) -> float:
+    """[s] how late (sim time) the controller started the trajectory `message`: 0 when on
+    time. Late is still the same flight: the vehicle hovers at the trajectory's start until it
+    comes, and a trajectory that comes late at rest starts from its beginning on arrival.
+    RuntimeError when the controller never accepted it (dropped, or never received)."""
+    from quad_common.stamps import stamp_to_nanoseconds
+    stamp_ns = stamp_to_nanoseconds(message.header.stamp)
+    accepted = [s for s in control_statuses
+                if stamp_to_nanoseconds(s.accepted_stamp) == stamp_ns]
+    if not accepted:
+        raise RuntimeError('the controller never accepted the trajectory: '
+                           + ' | '.join(s.message for s in control_statuses))
+    return max(accepted[-1].accepted_start_s - stamp_ns * 1e-9, 0.0)
 
 
 def one_process(seconds: float, env: dict) -> dict:
@@ -455,7 +538,7 @@ def main(argv=None) -> int:
         results['rotorpy'] = rotorpy_benchmark(rotorpy)
     if not args.skip_ros:
         results['ros'] = ros_benchmark(args.ros_seconds)
-    write_results('closed_loop', results)
+    write_results('closed_loop', results, closed_loop_ratios)
     return 0
 
 

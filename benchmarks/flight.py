@@ -58,6 +58,13 @@ def summarize(reports) -> dict:
             'stage_timings_s': timings}
 
 
+def flight_ratios(results: dict) -> dict:
+    """Each mode's real-time factor over the same run's ping-pong limit (higher is better)."""
+    limit = results['lock_step_limit_rtf']
+    return {f'{mode}: fraction of ping-pong': summary['real_time_factor'] / limit
+            for mode, summary in results['modes'].items()}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=3, help='flights per mode')
@@ -82,7 +89,7 @@ def main(argv=None) -> int:
     stages = results['modes']['separate processes']['stage_timings_s']
     print('planning chain stages (median, separate processes): ' + ', '.join(
         f'{stage} {1e3 * stages[stage]:.1f} ms' for stage in STAGES))
-    write_results('flight', results)
+    write_results('flight', results, flight_ratios)
     return 0
 
 

@@ -142,6 +142,13 @@ def baseline_of(mode: str) -> str:
         else 'without the view'
 
 
+def foxglove_ratios(results: dict) -> dict:
+    """Each view's real-time factor over its baseline flight without the view, same run
+    (higher is better; 1 is free)."""
+    return {f'{mode}: over its baseline': figures['ratio']
+            for mode, figures in results['modes'].items() if figures['baseline'] != mode}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=3, help='flights per mode')
@@ -206,7 +213,8 @@ def main(argv=None) -> int:
     print(f'watched view (the worst of layout and every channel, separate processes and one '
           f'process): {watched:+.1%} of the lock-step real-time factor '
           f'({"within" if watched <= TARGET_COST else "OVER"} the {TARGET_COST:.0%} target)')
-    write_results('foxglove' if args.graph == 'both' else f'foxglove_{args.graph}', results)
+    write_results('foxglove' if args.graph == 'both' else f'foxglove_{args.graph}', results,
+                  foxglove_ratios)
     return 0
 
 

@@ -725,6 +725,18 @@ def report_update(name: str, update: dict) -> None:
           f'{ms(update["index_build_s"])}; equal: {update["index_equal"]}')
 
 
+def planner_ratios(results: dict) -> dict:
+    """The compiled A* over the textbook one per small scene, and each issue-13 figure that is
+    a time over a same-run baseline (scipy's EDT, today's implementation) inverted: baseline
+    over ours (higher is better)."""
+    ratios = {f'{name}: speedup of A* over textbook': figures['speedup_astar']
+              for name, figures in results['scenes'].items()}
+    for row in results['target_checks']:
+        if row['target'].endswith(('/ EDT', "/ today's")) and row['value'] > 0:
+            ratios[f'{row["target"]} (inverted)'] = 1.0 / row['value']
+    return ratios
+
+
 def check_targets(results: dict) -> list:
     """Each issue-13 target: (name, value, limit, met)."""
     large = results['large']
@@ -808,7 +820,7 @@ def main(argv=None) -> int:
         print(f'  {row["target"]:<34}{row["value"]:>14.4g} <= {row["limit"]:<10g}'
               f'{"met" if row["met"] else "NOT MET"}')
     print()
-    write_results('planner', results)
+    write_results('planner', results, planner_ratios)
     failures = [name for name, f in results['scenes'].items() if not f['costs_equal']]
     failures += [f'{name} ({algorithm}): costs differ from today\'s'
                  for name, f in results['large'].items() if 'search' in f

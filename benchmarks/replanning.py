@@ -290,6 +290,15 @@ def summarize(records: list) -> dict:
     return summary
 
 
+def replanning_ratios(results: dict) -> dict:
+    """The map update over a full rebuild, and the events in force per mode (higher is
+    better; the latencies have no same-run baseline, their targets are in the figures)."""
+    ratios = {'map_update_speedup_over_rebuild': results['map_update']['speedup']}
+    for mode, summary in results['modes'].items():
+        ratios[f'{mode}: events in force'] = summary['in_force'] / max(summary['events'], 1)
+    return ratios
+
+
 def ms(value) -> str:
     return 'n/a' if value is None or (isinstance(value, float) and math.isnan(value)) \
         else f'{1e3 * value:.1f} ms'
@@ -329,7 +338,7 @@ def _run(args, out: pathlib.Path) -> int:
     print(f'map update for a 0.2 m cube on the default world: {ms(map_update["update_median_s"])}'
           f' against a full rebuild of {ms(map_update["rebuild_median_s"])} '
           f'({map_update["speedup"]:.1f}x)')
-    write_results('replanning', results)
+    write_results('replanning', results, replanning_ratios)
     return 0
 
 

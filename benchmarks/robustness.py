@@ -287,8 +287,18 @@ def main(argv=None) -> int:
     verdict = judge(cases)
     print(f'({time.perf_counter() - started:.0f} s)')
     write_results('robustness', {'control_rate_hz': CONTROL_RATE_HZ, 'seed': SEED,
-                                 'physics': physics, 'cases': cases, 'targets': verdict})
+                                 'physics': physics, 'cases': cases, 'targets': verdict},
+                  robustness_ratios)
     return 0 if physics['passed'] else 1
+
+
+def robustness_ratios(results: dict) -> dict:
+    """rotorpy's SE3Control's tracking RMS over ours in rotorpy's plant, in the worst case and
+    on average over the cases (higher is better)."""
+    ratios = [case['rotorpy/rotorpy_se3']['rms_m'] / case['rotorpy/ours']['rms_m']
+              for case in results['cases']]
+    return {'se3control_rms_over_ours_worst': min(ratios),
+            'se3control_rms_over_ours_mean': sum(ratios) / len(ratios)}
 
 
 def print_case(case: dict) -> None:

@@ -144,7 +144,7 @@ def main(argv=None) -> int:
         results['cases'].append(case)
     if not args.skip_ros:
         results['lock_step'] = measure_lock_step(args.ros_seconds)
-    write_results('sim', results)
+    write_results('sim', results, sim_ratios)
     return 0
 
 
@@ -203,6 +203,22 @@ class PingPong(Node):
 
 sys.exit(run_node(PingPong))
 '''
+
+
+def sim_ratios(results: dict) -> dict:
+    """quad_sim against rotorpy per command rate, and the node's lock-step against the bare
+    ping-pong (higher is better)."""
+    ratios = {}
+    for case in results['cases']:
+        rate = f'{case["command_rate_hz"]:.0f}hz'
+        for key in ('speedup_vs_rotorpy_aero', 'speedup_vs_rotorpy_no_aero'):
+            if key in case:
+                ratios[f'{key}_{rate}'] = case[key]
+    lock_step = results.get('lock_step')
+    if lock_step:
+        ratios['lock_step_fraction_of_ping_pong'] = (lock_step['sim_round_trips_per_s']
+                                                     / lock_step['baseline_round_trips_per_s'])
+    return ratios
 
 
 def measure_lock_step(seconds: float) -> dict:

@@ -245,6 +245,24 @@ def compare_with_rotorpy(python: str, counts, rng) -> list:
     return rows
 
 
+def trajectory_ratios(results: dict) -> dict:
+    """OSQP over the direct solve at the most waypoints, the finite-difference gradient over
+    the analytic one per case, rotorpy's MinSnap over ours at the most waypoints (higher is
+    better)."""
+    largest = max(results['scaling'], key=lambda row: row['waypoints'])
+    ratios = {'osqp_over_direct_largest': largest['osqp_over_direct']}
+    for row in results['time_optimization']:
+        ratios[f'{row["case"]}: finite difference over analytic'] = \
+            row['finite_difference_over_analytic']
+    if results.get('rotorpy'):
+        rows = results['rotorpy'] if isinstance(results['rotorpy'], list) \
+            else results['rotorpy'].get('rows', [])
+        if rows:
+            last = max(rows, key=lambda row: row['waypoints'])
+            ratios['rotorpy_over_ours_largest'] = last['rotorpy_s'] / last['ours_s']
+    return ratios
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rotorpy-python', help='an interpreter with rotorpy installed')
@@ -283,7 +301,7 @@ def main(argv=None) -> int:
     else:
         print(f'rotorpy MinSnap ({python}; same waypoints and segment durations, 4 axes each):')
         results['rotorpy'] = compare_with_rotorpy(python, ROTORPY_COUNTS, rng)
-    write_results('trajectory', results)
+    write_results('trajectory', results, trajectory_ratios)
     return 0
 
 
