@@ -38,6 +38,18 @@ class VehicleState:
             raise ValueError(f'VehicleState.orientation must be a unit quaternion, norm {norm}')
         self.orientation = self.orientation / norm
 
+    @classmethod
+    def of_arrays(cls, position: np.ndarray, velocity: np.ndarray, orientation: np.ndarray,
+                  angular_velocity: np.ndarray, rotor_speeds: np.ndarray) -> VehicleState:
+        """A state holding these float64 arrays themselves, unchecked and uncopied: for arrays
+        known to be valid and owned by the new state (a simulator's copy of its own state).
+        The checked constructor costs ~10 times as much (five conversions, the checks and the
+        quaternion's renormalisation)."""
+        self = object.__new__(cls)
+        self.position, self.velocity, self.orientation = position, velocity, orientation
+        self.angular_velocity, self.rotor_speeds = angular_velocity, rotor_speeds
+        return self
+
     def copy(self) -> VehicleState:
         return VehicleState(self.position.copy(), self.velocity.copy(), self.orientation.copy(),
                             self.angular_velocity.copy(), self.rotor_speeds.copy())

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 
@@ -60,9 +61,9 @@ class SimulatorConfig:
                 | (dynamics.GROUND if self.ground else 0))
 
 
-@dataclasses.dataclass(frozen=True)
-class StepResult:
-    """Outcome of one `QuadrotorSimulator.step`."""
+class StepResult(typing.NamedTuple):
+    """Outcome of one `QuadrotorSimulator.step` (a named tuple: one is built per control step,
+    and a frozen dataclass costs ~2 us more to build)."""
 
     time: float                    # [s] simulation time after the step
     crashed: bool                  # the vehicle is (now or already) crashed and frozen
@@ -107,10 +108,12 @@ class QuadrotorSimulator:
 
     @property
     def state(self) -> VehicleState:
-        """A copy of the current state."""
-        body = self._body
-        return VehicleState(body[0:3].copy(), body[3:6].copy(), body[6:10].copy(),
-                            body[10:13].copy(), self._rotors.copy())
+        """A copy of the current state (views of one copy of the rigid body: the state is valid
+        by construction, so it skips VehicleState's checks, which cost more than a physics
+        step)."""
+        body = self._body.copy()
+        return VehicleState.of_arrays(body[0:3], body[3:6], body[6:10], body[10:13],
+                                      self._rotors.copy())
 
     @property
     def rigid_body(self) -> list:
@@ -211,7 +214,7 @@ class QuadrotorSimulator:
                 self._freeze(Contact(contact), int(block), start + done * h)
         self._time_ns += round(duration * 1e9)
         if self._crash is not None:
-            return dataclasses.replace(self._crash, time=self.time, clipped=clipped)
+            return self._crash._replace(time=self.time, clipped=clipped)
         return StepResult(self.time, False, self._on_ground, clipped)
 
     def state_derivative(self, rotor_speed_command, wind=_CALM) -> np.ndarray:
@@ -232,12 +235,12 @@ class QuadrotorSimulator:
         except (TypeError, ValueError):
             raise SimulatorError(
                 f'rotor speed command must be 4 numbers, got {command!r}') from None
+        low, high = self._limits
+        if low <= c0 <= high and low <= c1 <= high and low <= c2 <= high and low <= c3 <= high:
+            return values, False  # the per-step case: within the (finite) limits, so finite
         if not (math.isfinite(c0) and math.isfinite(c1) and math.isfinite(c2)
                 and math.isfinite(c3)):
             raise SimulatorError(f'rotor speed command must be finite, got {values}')
-        low, high = self._limits
-        if low <= min(values) and max(values) <= high:
-            return values, False
         return tuple(min(max(v, low), high) for v in values), True
 
     def _freeze(self, contact: Contact, block: int, time: float) -> None:
