@@ -4,7 +4,11 @@ the lock-step real-time factor over ROS 2.
 1. Core: the issue's flight (7th-order min-snap square (0,0,0) -> (2.5,0,0) -> (2.5,5,0) ->
    (0,5,0) in 8 s, from hover) at 500 Hz control / 1 kHz physics on the MEAM 620 vehicle:
    closed-loop steps per second, real-time factor and tracking error, geometric law and seed
-   law; the per-step cost of each part.
+   law, each stepped three ways: the whole loop compiled (quad_bringup.compiled_loop), the
+   Python loop `fly` with the compiled law, and `fly` with the Python law (the baseline); the
+   per-step cost of each part, the Python law's as the controller's baseline; issue 16's
+   targets (controller <= 3 us, closed loop >= 100,000 steps/s, no per-step copy dearer than
+   the physics step).
 2. rotorpy side by side (its own venv, in a subprocess): the same flight at 100 Hz on rotorpy's
    Crazyflie (X layout, 72 ms motor lag; rotorpy with its aerodynamics and SE3Control, ours with
    motor lag, rotor drag and config/controller_crazyflie.yaml); ratio of the wall times.
@@ -38,6 +42,7 @@ sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of th
 
 from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
 from quad_bringup.closed_loop import fly  # noqa: E402
+from quad_bringup.compiled_loop import fly_compiled  # noqa: E402
 from quad_bringup.topic import DISCOVERY_ROUND_S  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
@@ -92,18 +97,22 @@ def hovering_simulator(params, config, position=(0.0, 0.0, 0.0)):
     return QuadrotorSimulator(params, config, initial_state=start)
 
 
-def timed_flight(params, gains, config, rate_hz, compiled=True):
+def timed_flight(params, gains, config, rate_hz, compiled=True, whole_loop=False):
     """(best wall time [s], FlightLog) of the square from hover at `rate_hz`, with the compiled
-    law or the Python reference."""
+    law or the Python reference, stepped by `fly` (a Python loop) or, `whole_loop`, by
+    `fly_compiled` (the loop compiled too; its kernels loaded by a first flight)."""
     evaluator = TrajectoryEvaluator(square_trajectory())
     best, log = math.inf, None
-    for _ in range(REPEATS):
+    for repeat in range(REPEATS + whole_loop):
         simulator = hovering_simulator(params, config)
         controller = SE3Controller(params, gains, compiled=compiled)
         began = time.perf_counter()
-        log = fly(simulator, controller, evaluator.at, evaluator.duration,
-                  rate_hz)
-        best = min(best, time.perf_counter() - began)
+        if whole_loop:
+            log = fly_compiled(simulator, controller, evaluator, evaluator.duration, rate_hz)
+        else:
+            log = fly(simulator, controller, evaluator.at, evaluator.duration, rate_hz)
+        if repeat or not whole_loop:
+            best = min(best, time.perf_counter() - began)
     return best, log
 
 
@@ -117,7 +126,8 @@ def per_call_us(function, count=5000) -> float:
     return best * 1e6
 
 
-LAWS = {'compiled': True, 'python': False}
+# The implementations of the core: (compiled law, whole loop compiled).
+LAWS = {'compiled_loop': (True, True), 'compiled': (True, False), 'python': (False, False)}
 
 
 def core_benchmark() -> dict:
@@ -127,16 +137,16 @@ def core_benchmark() -> dict:
     config = SimulatorConfig(physics_rate_hz=1000.0, ground=False)
     result = {}
     for law in ('geometric', 'seed'):
-        for implementation, compiled in LAWS.items():
+        for implementation, (compiled, whole_loop) in LAWS.items():
             wall, log = timed_flight(params, ControllerGains(law=law), config, CONTROL_RATE_HZ,
-                                     compiled)
+                                     compiled, whole_loop)
             steps = len(log.times)
             name = f'{law}_{implementation}'
             result[name] = {'wall_s': wall, 'steps_per_s': steps / wall,
                             'real_time_factor': log.times[-1] / wall,
                             'position_error_rms_m': log.position_error_rms(),
                             'position_error_max_m': log.position_error_max()}
-            print(f'core {name:18s}: {steps} steps in {wall * 1e3:6.1f} ms = '
+            print(f'core {name:23s}: {steps} steps in {wall * 1e3:6.1f} ms = '
                   f'{steps / wall:7.0f} steps/s, RTF {log.times[-1] / wall:5.1f}; error RMS '
                   f'{log.position_error_rms() * 1e3:.4f} mm, max '
                   f'{log.position_error_max() * 1e3:.4f} mm')
@@ -144,7 +154,7 @@ def core_benchmark() -> dict:
                                          / result['geometric_compiled']['position_error_rms_m'])
     result['parts_us'] = parts = step_parts(params, config)
     print('per step [us]: ' + ', '.join(f'{k} {v:.1f}' for k, v in parts.items()))
-    steps_per_s = result['geometric_compiled']['steps_per_s']
+    steps_per_s = result['geometric_compiled_loop']['steps_per_s']
     result['targets'] = {
         'controller_us': {'target': CONTROLLER_TARGET_US, 'value': parts['controller'],
                           'met': parts['controller'] <= CONTROLLER_TARGET_US},
@@ -209,6 +219,8 @@ def core_ratios(core: dict) -> dict:
         'controller_speedup_over_python': parts['controller_python'] / parts['controller'],
         'closed_loop_speedup_over_python': (core['geometric_compiled']['steps_per_s']
                                             / core['geometric_python']['steps_per_s']),
+        'compiled_loop_speedup_over_python': (core['geometric_compiled_loop']['steps_per_s']
+                                              / core['geometric_python']['steps_per_s']),
         'physics_step_over_state_copy': parts['simulator_step'] / parts['simulator_state_copy'],
     }
 

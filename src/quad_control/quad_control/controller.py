@@ -149,6 +149,15 @@ class SE3Controller:
         return self._parameters.copy()
 
     @property
+    def integrator_row(self) -> np.ndarray:
+        """The compiled law's integral state itself (kernels' integrator layout), for a compiled
+        loop that steps this controller with `kernels` directly; updated in place."""
+        if not self.compiled:
+            raise ValueError('integrator_row is the compiled law\'s state: this controller '
+                             'steps with the Python law')
+        return self._integrator
+
+    @property
     def disturbance(self) -> Vector3:
         """[m/s^2] the disturbance estimate of the integral action (world frame)."""
         if self.compiled:

@@ -137,6 +137,19 @@ class TrajectoryEvaluator:
         return FlatOutputs._trusted(values[0:3], values[4:7], values[8:11], values[12:15],
                                     values[16:19], values[3], values[7], values[11])
 
+    def tables(self) -> tuple:
+        """What `at` computes from, for a compiled copy of it (quad_bringup.compiled_loop):
+        (matrices (segments, 20, order + 1), breakpoints [s] (segments + 1,), the start and
+        end hover values (20,)). `at(t)` inside the span is matrices[segment] @ tau^(0..order)
+        for tau = t - breakpoints[segment]: value 4 d + a is derivative d of axis a (x, y, z,
+        yaw)."""
+        hovers = []
+        for hover in (self._start_hover, self._end_hover):
+            values = np.zeros(NUM_DERIVATIVES * 4)
+            values[0:3], values[3] = hover.position, hover.yaw
+            hovers.append(values)
+        return self._matrices, np.array(self._breakpoints), hovers[0], hovers[1]
+
     def end(self) -> FlatOutputs:
         """Hover at the trajectory's final position and yaw (what is held after its end)."""
         return self._end_hover

@@ -217,6 +217,36 @@ class QuadrotorSimulator:
             return self._crash._replace(time=self.time, clipped=clipped)
         return StepResult(self.time, False, self._on_ground, clipped)
 
+    def compiled_step_arguments(self, duration: float) -> tuple:
+        """For a compiled loop that steps this simulator itself (quad_bringup.compiled_loop):
+        what `step(command, duration)` passes to dynamics.advance besides the clipped command
+        and the wind, (body, rotors, model, options, bounds, blocks, sub-steps, h), and the
+        rotor speed limits (low, high) [rad/s] to clip the command to. The arrays are this
+        simulator's own state, written in place; `account_steps` then brings the rest of it
+        (clock, floor, crash) up to date. SimulatorError for a bad duration or a crashed
+        vehicle (which `step` would hold frozen)."""
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise SimulatorError(f'step duration must be a finite number > 0, got {duration!r}')
+        if self._crash is not None:
+            raise SimulatorError('the vehicle has crashed: only `step` holds it frozen')
+        count = max(1, math.ceil(duration / self._substep - 1e-9))
+        geometry = self.geometry
+        return ((self._body, self._rotors, self._model, self._options, geometry.bounds,
+                 geometry.blocks, count, duration / count), self._limits)
+
+    def account_steps(self, steps: int, duration: float, contact: int, block: int,
+                      on_ground: bool, substeps_done: int) -> None:
+        """After a compiled loop ran `steps` periods of `duration` [s] on the arrays of
+        `compiled_step_arguments`: the clock as `step` keeps it, the floor contact, and the
+        crash of the last period (dynamics' contact code, its block, the sub-steps it did)."""
+        period_ns = round(duration * 1e9)
+        start = (self._time_ns + (steps - 1) * period_ns) * 1e-9
+        self._time_ns += steps * period_ns
+        self._on_ground = bool(on_ground)
+        if contact != dynamics.FREE:
+            count = max(1, math.ceil(duration / self._substep - 1e-9))
+            self._freeze(Contact(contact), int(block), start + substeps_done * duration / count)
+
     def state_derivative(self, rotor_speed_command, wind=_CALM) -> np.ndarray:
         """The equations of motion at the current state: d/dt of position, velocity,
         quaternion x y z w, body rates (13) and the 4 rotor speeds, under the command (clipped
