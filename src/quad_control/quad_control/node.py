@@ -9,7 +9,8 @@ odometry message, at its stamp t (sim time):
    then its end point; a newer trajectory takes over at its own switch time);
 2. the control law; /cmd_rotor_speeds stamped t is published *first*, because in lock-step the
    simulator waits for exactly that stamp and steps while this node finishes;
-3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t;
+3. /reference (nav_msgs/Odometry of the desired state) and /tracking_error, both stamped t,
+   while anyone subscribes to them (a recorder, a viewer: nobody's are not even converted);
 4. /reference_marker (quad_common.scene), the reference position for viewers, decimated to
    reference_marker_rate_hz of sim time, and the copies of /cmd_rotor_speeds, /reference and
    /tracking_error for viewers (quad_common.view_copies: /_view/..., view_rate_hz);
@@ -55,6 +56,7 @@ from quad_control.conversions import (control_status_msg, fill_reference_odometr
                                       fill_tracking_error)
 from quad_control.reference import ControlMode, ReferenceSchedule
 from quad_control.status import ControlStatusReport, TrackingStatistics
+from quad_model.vector3 import norm
 from quad_model.vehicle import load_vehicle
 
 _MODE_TEXT = {
@@ -233,17 +235,23 @@ class ControllerNode(Node):
         set_stamp(command.header.stamp, stamp_ns)
         command.rotor_speeds = output.rotor_speeds
         self._command_pub.publish(command)
-        # The simulator can step now; the rest only reports.
-        fill_reference_odometry(self._reference_msg, reference, output, stamp_ns)
-        self._reference_pub.publish(self._reference_msg)
-        fill_tracking_error(self._error_msg, output, stamp_ns)
-        self._error_pub.publish(self._error_msg)
+        # The simulator can step now; the rest only reports, and only to whoever listens: with
+        # nobody subscribed (no recorder, no viewer) a volatile stream's message is dropped by
+        # the middleware anyway, after its conversion and a publish (~25-45 us each); a
+        # subscriber count costs ~2 us (as for quad_common.view_copies).
+        view = self._view.due(stamp_ns)
+        if view or self._reference_pub.get_subscription_count():
+            fill_reference_odometry(self._reference_msg, reference, output, stamp_ns)
+            self._reference_pub.publish(self._reference_msg)
+        if view or self._error_pub.get_subscription_count():
+            fill_tracking_error(self._error_msg, output, stamp_ns)
+            self._error_pub.publish(self._error_msg)
         self._reference_marker.update(stamp_ns, reference.position)
-        if self._view.due(stamp_ns):
+        if view:
             self._view.publish(names.CMD_ROTOR_SPEEDS, command)
             self._view.publish(names.REFERENCE, self._reference_msg)
             self._view.publish(names.TRACKING_ERROR, self._error_msg)
-        self._account(stamp_ns, output.saturated, self._error_msg.position_error_norm)
+        self._account(stamp_ns, output.saturated, norm(output.position_error))
 
     # -- status ---------------------------------------------------------------------------------
 
