@@ -1,6 +1,8 @@
 """The controller's outputs on 200 seeded states (both vehicle presets, both laws, a quarter of
 them saturating) are pinned against a stored fixture made before the package restructuring: a
-refactor or a new, switched-off term must not move a command beyond its rounding.
+refactor or a new, switched-off term must not move a command beyond its rounding. Both
+implementations of the law are held to it: the compiled one (SE3Controller's default) and the
+Python reference.
 
 The tolerances are forward-error bounds, not one machine's bits. Each output is a chain of a few
 hundred float64 operations (rotations, cross products, the 4x4 mixer) whose terms never exceed the
@@ -43,10 +45,11 @@ def test_the_fixture_holds_the_seeded_cases_and_exercises_the_limits():
     assert 20 <= saturated <= 180 and 10 <= limited <= 180
 
 
+@pytest.mark.parametrize('compiled', [True, False], ids=['compiled', 'python'])
 @pytest.mark.parametrize('index', range(len(STORED)))
-def test_the_command_is_the_stored_one(index):
+def test_the_command_is_the_stored_one(index, compiled):
     record = STORED[index]
-    expected, actual = record['output'], output_of(record)
+    expected, actual = record['output'], output_of(record, compiled)
     flags = ('saturated', 'force_limited')
     assert [actual[k] for k in flags] == [expected[k] for k in flags]
     scale = working_scales(record['vehicle'])
