@@ -16,6 +16,13 @@ from quad_common import names
 SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
            names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
 BRINGUP_PACKAGE = 'quad_bringup'
+# [nice levels] how far below the other nodes the lock-step loop (sim and controller) runs in
+# separate processes. The loop never sleeps, so at equal priority it held the planner and the
+# trajectory server to a third of a core while they planned: on 2 cores, 1 of 8 replanning events
+# came in force against 7 of 8 at 10 below (benchmarks/replanning.py, same run, docs/step-loop.md).
+# Real time keeps equal priorities: there the loop's pace is the wall clock's.
+LOOP_NICENESS = 10
+LOOP_NODES = (names.CONTROLLER_NODE, names.SIM_NODE)
 
 LOG_DIR = 'logs'
 
@@ -39,11 +46,13 @@ class ProcessGraph:
         self.nodes = []
         self.recorder = None
         try:
+            lock_step = mission.real_time_factor is None
             for node_name in NODE_NAMES:
+                niceness = LOOP_NICENESS if lock_step and node_name in LOOP_NODES else 0
                 self.nodes.append(NodeProcess(
                     node_name, node_name, SCRIPTS[node_name],
                     ros_arguments(mission, node_name, generated), log_dir / f'{node_name}.log',
-                    env))
+                    env, niceness))
             if mission.record:
                 self.recorder = NodeProcess(
                     RECORDER_NODE, BRINGUP_PACKAGE, 'quad-record',

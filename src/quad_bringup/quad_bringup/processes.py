@@ -22,6 +22,16 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
     ctypes.CDLL('libc.so.6', use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def _child_setup(niceness: int):
+    """What runs in the child between fork and exec: die with the parent, then lower the
+    priority by `niceness` (0: unchanged)."""
+    def setup() -> None:  # pragma: no cover - runs in the child
+        _die_with_parent()
+        if niceness:
+            os.nice(niceness)
+    return setup
+
+
 @dataclasses.dataclass(frozen=True)
 class StopTimeouts:
     """[s] how long each signal is given before the next, harsher one."""
@@ -49,10 +59,11 @@ def console_script(package: str, script: str) -> pathlib.Path:
 
 
 class NodeProcess:
-    """One console script of a package, started with `arguments`, output into `log_path`."""
+    """One console script of a package, started with `arguments`, output into `log_path`, at
+    `niceness` below this process's priority."""
 
     def __init__(self, name: str, package: str, script: str, arguments, log_path: pathlib.Path,
-                 env=None):
+                 env=None, niceness: int = 0):
         self.name = name
         self.command = [str(console_script(package, script)), *map(str, arguments)]
         self.log_path = log_path
@@ -60,7 +71,7 @@ class NodeProcess:
         self._log = open(log_path, 'wb')
         self.process = subprocess.Popen(
             self.command, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            env=env, start_new_session=True, preexec_fn=_die_with_parent)
+            env=env, start_new_session=True, preexec_fn=_child_setup(niceness))
 
     @property
     def pid(self) -> int:
