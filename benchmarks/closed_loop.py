@@ -37,7 +37,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
 
 from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
-from quad_bringup.closed_loop import fly  # noqa: E402
+from quad_harness.closed_loop import fly  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
 from quad_model.flat_outputs import TrajectoryEvaluator  # noqa: E402

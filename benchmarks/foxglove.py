@@ -31,7 +31,7 @@ import closed_loop  # its ROS environment (benchmarks/ is on sys.path)
 from common import ROOT, write_results
 
 sys.path.insert(0, str(ROOT))  # the tests' Foxglove client
-from quad_bringup.foxglove_layout import layout_topics, load_layout  # noqa: E402
+from quad_bringup.view.foxglove_layout import layout_topics, load_layout  # noqa: E402
 from tests.foxglove_client import FoxgloveClient, free_port  # noqa: E402
 from websockets.exceptions import ConnectionClosed  # noqa: E402
 

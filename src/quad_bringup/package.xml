@@ -3,7 +3,7 @@
 <package format="3">
   <name>quad_bringup</name>
   <version>0.1.0</version>
-  <description>Orchestrator, rosbag2 recorder and player, topic tools and flight report of quadflight.</description>
+  <description>Bring-up of quadflight: the mission (quad-fly: graph launch, monitor, bag and report of a flight) and the live Foxglove view.</description>
   <maintainer email="dev@quadflight.example.org">quadflight developers</maintainer>
   <license>MIT</license>
 
@@ -15,18 +15,14 @@
   <exec_depend>quad_msgs</exec_depend>
   <exec_depend>quad_planner</exec_depend>
   <exec_depend>quad_sim</exec_depend>
+  <exec_depend>quad_tools</exec_depend>
   <exec_depend>quad_trajectory</exec_depend>
   <exec_depend>quad_world</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>rosidl_parser</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>python3-foxglove-sdk</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -19,14 +19,12 @@ setup(
     zip_safe=True,
     maintainer='quadflight developers',
     maintainer_email='dev@quadflight.example.org',
-    description=('Orchestrator, rosbag2 recorder and player, topic tools and flight report of '
-                 'quadflight.'),
+    description=('Bring-up of quadflight: the mission (quad-fly, graph launch, monitor, '
+                 'report) and the live Foxglove view.'),
     license='MIT',
     entry_points={'console_scripts': [
-        'quad-fly = quad_bringup.fly:main',
-        'quad-record = quad_bringup.record:main',
-        'quad-bag = quad_bringup.bag:main',
-        'quad-topic = quad_bringup.topic:main',
-        'quad-foxglove = quad_bringup.foxglove_bridge:main',
+        'quad-fly = quad_bringup.mission.fly:main',
+        'quad-bag = quad_bringup.view.replay:main',
+        'quad-foxglove = quad_bringup.view.foxglove_bridge:main',
     ]},
 )

@@ -1,6 +1,8 @@
 """The package layers (docs/architecture.md) hold: each package imports only the layers below it,
 the four node packages never import one another, the cores import no rclpy, and a node module
-loads only what it needs (a controller-only install needs no solver, numba or planner)."""
+loads only what it needs (a controller-only install needs no solver, numba or planner). The rooms
+hold too: the generic ROS tools (quad_tools) know no quadrotor, the closed-loop harness
+(quad_harness) runs without ROS, and the bring-up's live view imports nothing of its mission."""
 import ast
 import pathlib
 import subprocess
@@ -16,6 +18,11 @@ INTERFACES = {'quad_msgs', 'tf2_msgs'}
 PURE = ('quad_config', 'quad_model', 'quad_world')
 NODE_PACKAGES = ('quad_planner', 'quad_trajectory', 'quad_control', 'quad_sim')
 BELOW_THE_NODES = {'quad_config', 'quad_model', 'quad_world', 'quad_common'} | INTERFACES
+# What the generic ROS tools may use of quad_common: its ROS helpers that know no quadrotor (not
+# its topic names, messages, odometry, world or trajectory conversions).
+GENERIC_COMMON = {'quad_common.cli', 'quad_common.qos', 'quad_common.stamps',
+                  'quad_common.ros_env', 'quad_common.node_main', 'quad_common.parameters',
+                  'quad_common.decimation', 'quad_common.cdr'}
 # What each Python package may import of the project (besides itself).
 ALLOWED = {
     'quad_config': set(),
@@ -23,8 +30,14 @@ ALLOWED = {
     'quad_world': {'quad_config', 'quad_model'},
     'quad_common': {'quad_config', 'quad_model', 'quad_world'} | INTERFACES,
     **{name: BELOW_THE_NODES for name in NODE_PACKAGES},
+    # Beside the node packages: imported by the bring-up only, and never by a node.
+    'quad_tools': {'quad_common'},
+    # The pure cores chained without ROS, for the tests, the benchmarks and a batch engine.
+    'quad_harness': set(PURE) | set(NODE_PACKAGES),
     'quad_bringup': set(PROJECT) | INTERFACES,
 }
+# The rooms of quad_bringup, and what each may import of the others.
+BRINGUP_ROOMS = {'quad_bringup.view': set(), 'quad_bringup.mission': {'quad_bringup.view'}}
 # Node package modules that may talk ROS: the node and its one conversions module.
 ROS_MODULES = ('node', 'conversions')
 
@@ -40,15 +53,22 @@ def modules_of(package: str):
         yield '.'.join(parts), path
 
 
-def imported_top_levels(path: pathlib.Path) -> set:
-    """The top-level names of every absolute import in a module, wherever it stands."""
+def imported_modules(path: pathlib.Path) -> set:
+    """The dotted names of every absolute import in a module, wherever it stands: 'a.b' for
+    `import a.b` and `from a.b import c`, and 'a.b' for `from a import b`."""
     names = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
-            names.update(alias.name.split('.')[0] for alias in node.names)
+            names.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.level == 0:
-            names.add(node.module.split('.')[0])
+            names.add(node.module)
+            names.update(f'{node.module}.{alias.name}' for alias in node.names)
     return names
+
+
+def imported_top_levels(path: pathlib.Path) -> set:
+    """The top-level names of every absolute import in a module, wherever it stands."""
+    return {name.split('.')[0] for name in imported_modules(path)}
 
 
 def test_the_layers_cover_every_python_package():
@@ -68,12 +88,58 @@ def test_the_static_import_graph_follows_the_layers(package):
     assert not wrong, f'{package} imports outside its layer: {wrong}'
 
 
+def project_modules_imported_by(package: str) -> set:
+    """The project modules (dotted, as named by the import) that any module of `package` imports,
+    outside the package itself."""
+    known = set(PROJECT) | INTERFACES
+    return {name for _, path in modules_of(package) for name in imported_modules(path)
+            if name.split('.')[0] in known - {package}}
+
+
+def test_the_generic_tools_use_only_the_generic_helpers_of_quad_common():
+    used = {'.'.join(name.split('.')[:2]) for name in project_modules_imported_by('quad_tools')}
+    assert used <= GENERIC_COMMON, f'quad_tools imports {sorted(used - GENERIC_COMMON)}'
+    # ... and those helpers themselves reach nothing quadrotor-specific.
+    for module, path in modules_of('quad_common'):
+        if module in GENERIC_COMMON:
+            reached = {'.'.join(n.split('.')[:2]) for n in imported_modules(path)
+                       if n.split('.')[0] in set(PROJECT) | INTERFACES}
+            assert reached <= GENERIC_COMMON | {'quad_config.fields'}, (module, reached)
+
+
+def test_the_harness_uses_the_node_packages_cores_only():
+    used = project_modules_imported_by('quad_harness')
+    nodes = {name for name in used if name.split('.')[0] in NODE_PACKAGES and
+             name.split('.')[1] in ROS_MODULES}
+    assert not nodes, f'quad_harness imports node modules {sorted(nodes)}'
+
+
+@pytest.mark.parametrize('room', sorted(BRINGUP_ROOMS))
+def test_each_room_of_the_bringup_imports_only_the_rooms_it_may(room):
+    others = set(BRINGUP_ROOMS) - {room} - BRINGUP_ROOMS[room]
+    wrong = {}
+    for module, path in modules_of('quad_bringup'):
+        if module == room or module.startswith(room + '.'):
+            into = {name for name in imported_modules(path)
+                    if any(name == o or name.startswith(o + '.') for o in others)}
+            if into:
+                wrong[module] = sorted(into)
+    assert not wrong, f'{room} imports from the rooms it may not: {wrong}'
+
+
+def test_every_module_of_the_bringup_is_in_a_room():
+    loose = [module for module, _ in modules_of('quad_bringup')
+             if module != 'quad_bringup' and module.split('.')[:2] not in
+             [room.split('.') for room in BRINGUP_ROOMS]]
+    assert not loose, f'quad_bringup modules outside its rooms: {loose}'
+
+
 def core_modules():
-    """Every module that must import without ROS: all of the pure packages, and all of a node
-    package except its node and conversions modules."""
-    for package in PURE + NODE_PACKAGES:
+    """Every module that must import without ROS: all of the pure packages and of the harness,
+    and all of a node package except its node and conversions modules."""
+    for package in PURE + NODE_PACKAGES + ('quad_harness',):
         for module, _ in modules_of(package):
-            if package in PURE or module.split('.')[-1] not in ROS_MODULES:
+            if package in PURE + ('quad_harness',) or module.split('.')[-1] not in ROS_MODULES:
                 yield module
 
 
@@ -108,10 +174,15 @@ def test_every_core_module_imports_with_rclpy_unimportable():
 
 LOADED = '''
 import importlib, json, sys
-importlib.import_module(sys.argv[1])
+for module in sys.argv[1:]:
+    importlib.import_module(module)
 print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))
 '''
 SOLVERS_AND_PLANNING = {'osqp', 'scipy', 'numba', 'quad_trajectory', 'quad_planner', 'quad_sim'}
+
+
+QUADROTOR = {'quad_msgs', 'quad_model', 'quad_world', 'quad_bringup', 'quad_harness',
+             *NODE_PACKAGES}
 
 
 @pytest.mark.parametrize('module, forbidden', [
@@ -128,3 +199,13 @@ def test_a_node_module_loads_only_what_it_needs(module, forbidden):
     loaded = set(json.loads(done.stdout))
     assert module.split('.')[0] in loaded and 'rclpy' in loaded
     assert not loaded & forbidden, f'{module} loads {sorted(loaded & forbidden)}'
+
+
+def test_the_generic_tools_load_nothing_of_a_quadrotor():
+    import json
+    modules = [module for module, _ in modules_of('quad_tools')]
+    done = subprocess.run([sys.executable, '-c', LOADED, *modules], capture_output=True,
+                          text=True, timeout=300, cwd=REPOSITORY)
+    assert done.returncode == 0, done.stderr
+    loaded = set(json.loads(done.stdout))
+    assert 'quad_tools' in loaded and not loaded & QUADROTOR, sorted(loaded & QUADROTOR)

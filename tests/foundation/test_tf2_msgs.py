@@ -11,7 +11,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 from tf2_msgs.msg import TFMessage
 
-from quad_bringup import bagtypes
+from quad_tools import bagtypes
 from tests.ros_helpers import spin_until
 
 TYPE_NAME = 'tf2_msgs/msg/TFMessage'

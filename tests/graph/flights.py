@@ -11,7 +11,7 @@ import numpy as np
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader
 
-from quad_bringup.messages import message_class
+from quad_tools.messages import message_class
 
 QUAD_FLY = pathlib.Path(sys.prefix) / 'bin' / 'quad-fly'
 # Every topic of the node graph (DESIGN.md) that a recorded flight must hold.

@@ -38,10 +38,11 @@ def from_install(install, env, command: str, timeout: float):
 def test_every_package_is_installed_with_its_scripts(workspace):
     install, _ = workspace
     for package in ('quad_config', 'quad_model', 'quad_world', 'quad_common', 'quad_planner',
-                    'quad_trajectory', 'quad_control', 'quad_sim', 'quad_bringup',
-                    'quadflight_config'):
+                    'quad_trajectory', 'quad_control', 'quad_sim', 'quad_tools', 'quad_harness',
+                    'quad_bringup', 'quadflight_config'):
         assert (install / package / 'share' / package / 'package.xml').exists(), package
     assert (install / 'quad_bringup/lib/quad_bringup/quad-fly').exists()
+    assert (install / 'quad_tools/lib/quad_tools/quad-topic').exists()
     assert (install / 'quadflight_config/share/quadflight_config/worlds/default.json').exists()
 
 
@@ -55,7 +56,7 @@ def test_quad_fly_from_the_install_flies_with_the_installed_configuration(worksp
     share = install / 'quadflight_config/share/quadflight_config'
     assert report['world'] == str(share / 'worlds' / 'default.json') and report['reached_goal']
     # The nodes ran from the install too (ros2 run's layout, found through the ament index).
-    probe = from_install(install, env, f'{sys.executable} -c "from quad_bringup.processes '
-                         "import console_script; print(console_script('quad_sim', "
+    probe = from_install(install, env, f'{sys.executable} -c "from quad_bringup.mission.'
+                         "processes import console_script; print(console_script('quad_sim', "
                          "'quad-sim-node'))\"", timeout=60)
     assert probe.stdout.strip() == str(install / 'quad_sim/lib/quad_sim/quad-sim-node')

@@ -13,20 +13,21 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message
 
-from quad_bringup import bagtypes
-from quad_bringup.bag import play
-from quad_bringup.flight import EXIT_OK, run_flight
-from quad_bringup.foxglove_bridge import BRIDGE_NODE
-from quad_bringup.foxglove_layout import layout_topics, load_layout, plotted_fields
-from quad_bringup.foxglove_view import FoxgloveView
-from quad_bringup.mission import build_mission, write_parameters
-from quad_bringup.record import RECORDER_NODE
-from quad_bringup.report import StreamSamples, paired_tracking_errors
+from quad_bringup.mission.flight import EXIT_OK, run_flight
+from quad_bringup.mission.mission import build_mission, write_parameters
+from quad_bringup.mission.report import StreamSamples, paired_tracking_errors
+from quad_bringup.view.foxglove_bridge import BRIDGE_NODE
+from quad_bringup.view.foxglove_layout import layout_topics, load_layout, plotted_fields
 from quad_common import names
 from quad_common.decimation import DEFAULT_VIEW_RATE_HZ, VIEW_SAMPLES_PER_PERIOD
 from quad_common.stamps import NANOSECONDS_PER_SECOND, stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
 from quad_model.vehicle import load_vehicle
+from quad_tools import bagtypes
+from quad_tools.bag import play
+from quad_tools.foxglove_view import FoxgloveView
+from quad_tools.graph import is_hidden
+from quad_tools.record import RECORDER_NODE
 from tests.fixtures import default_world as pinned
 from tests.foxglove_client import FoxgloveClient, WatchInBackground, free_port
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
@@ -239,7 +240,7 @@ def test_the_watched_view_reads_the_copies_and_the_bag_the_full_rate_streams(wat
         copy = names.view_topic(topic)
         assert [n for n in readers[copy] if n.startswith(BRIDGE_NODE)], readers
         assert RECORDER_NODE not in readers[copy], readers
-    assert not [topic for topic in messages if names.is_hidden(topic)], 'copies not recorded'
+    assert not [topic for topic in messages if is_hidden(topic)], 'copies not recorded'
     stamps = [stamp_to_nanoseconds(m.header.stamp) for _, m in messages['/odom']]
     assert set(np.diff(stamps)) == {2_000_000}, 'the bag holds every 500 Hz /odom'
 

@@ -4,8 +4,8 @@ reaches its goal with a clearance of at least the arm length and a tracking RMS 
 ground truth) of at most 2 cm, the issue's bounds; the measured figures are in docs/realism.md."""
 import pytest
 
-from quad_bringup.flight import EXIT_OK, run_flight
-from quad_bringup.mission import build_mission, write_parameters
+from quad_bringup.mission.flight import EXIT_OK, run_flight
+from quad_bringup.mission.mission import build_mission, write_parameters
 from quad_model.vehicle import load_vehicle
 from tests.graph.flights import report_of
 

@@ -12,8 +12,8 @@ from geometry_msgs.msg import PoseStamped
 from quad_msgs.msg import ControlStatus, PolynomialTrajectory, WorldUpdate
 from rclpy.executors import SingleThreadedExecutor
 
-from quad_bringup.flight import EXIT_FAILED, EXIT_OK, run_flight
-from quad_bringup.mission import build_mission, write_parameters
+from quad_bringup.mission.flight import EXIT_FAILED, EXIT_OK, run_flight
+from quad_bringup.mission.mission import build_mission, write_parameters
 from quad_common import names
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamps import stamp_to_nanoseconds

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_bringup.closed_loop import fly
 from quad_control.config import ControllerGains
 from quad_control.controller import SE3Controller
+from quad_harness.closed_loop import fly
 from quad_model.flat_outputs import FlatOutputs, TrajectoryEvaluator
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle

@@ -12,11 +12,11 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 
-from quad_bringup import bagtypes
-from quad_bringup.foxglove_bridge import BRIDGE_NODE, FoxgloveBridge, ros_arguments
+from quad_bringup.view.foxglove_bridge import BRIDGE_NODE, FoxgloveBridge, ros_arguments
 from quad_common.names import view_topic
 from quad_common.qos import LATCHED, STREAM, VIEW
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
+from quad_tools import bagtypes
 from tests.foundation.msg_samples import sample
 from tests.foxglove_client import FoxgloveClient
 
@@ -188,7 +188,7 @@ def test_a_late_client_gets_the_latched_messages(graph, ros_executor):
 
 
 def test_a_taken_port_is_a_one_line_start_up_error(graph, ros_context):
-    from quad_bringup.foxglove_view import FoxgloveViewError
+    from quad_tools.foxglove_view import FoxgloveViewError
     bridge, _ = graph
     with pytest.raises(FoxgloveViewError, match=f'cannot serve Foxglove on 127.0.0.1:'
                        f'{bridge.view.port}'):

@@ -2,7 +2,7 @@
 obstacles, the paths, the vehicle and its track (and the goal tool), and plots of the position
 against the reference, the tracking error and the rotor speeds. That it names only topics and
 fields the graph publishes is checked against a recorded flight (tests/graph)."""
-from quad_bringup.foxglove_layout import layout_path, layout_topics, load_layout, panel_ids
+from quad_bringup.view.foxglove_layout import layout_path, layout_topics, load_layout, panel_ids
 from quad_config.paths import config_dir
 
 

@@ -3,8 +3,8 @@ node, a --params file cannot contradict them, and the crazyflie preset brings it
 import pytest
 import yaml
 
-from quad_bringup.mission import (MissionError, build_mission, mission_parameters,
-                                  parameter_files, write_parameters)
+from quad_bringup.mission.mission import (MissionError, build_mission, mission_parameters,
+                                          parameter_files, write_parameters)
 from quad_common import names
 from quad_config.paths import config_file
 

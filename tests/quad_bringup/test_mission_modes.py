@@ -2,10 +2,10 @@
 or picks the goal (--wait-for-goal), --lock-step and --realtime overriding; bad options named."""
 import pytest
 
-from quad_bringup.fly import mission_of, parse_arguments
-from quad_bringup.foxglove_view import DEFAULT_PORT
-from quad_bringup.mission import MissionError, mission_parameters
+from quad_bringup.mission.fly import mission_of, parse_arguments
+from quad_bringup.mission.mission import MissionError, mission_parameters
 from quad_common import names
+from quad_tools.foxglove_view import DEFAULT_PORT
 
 
 def mission(tmp_path, argv):

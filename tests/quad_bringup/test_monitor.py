@@ -4,8 +4,8 @@ import pytest
 import rclpy
 from quad_msgs.msg import ControlStatus
 
-from quad_bringup.mission import build_mission
-from quad_bringup.monitor import FlightMonitor, Phase
+from quad_bringup.mission.mission import build_mission
+from quad_bringup.mission.monitor import FlightMonitor, Phase
 from quad_common import names
 from quad_common.qos import LATCHED
 from tests.ros_helpers import spin_until

@@ -1,4 +1,4 @@
-"""The orchestrator's judgement of a mission (quad_bringup.progress, no ROS graph): goals in
+"""The orchestrator's judgement of a mission (mission.progress, no ROS graph): goals in
 order, goals from other nodes, refusals, blocked goals, scripted events, replans and their
 latency, Ctrl-C, and a stuck graph."""
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from quad_msgs.msg import ControlStatus, PlannerStatus, SimStatus, TrajectoryStatus
 
-from quad_bringup.flight_log import Outcome
-from quad_bringup.monitor_criteria import SettleCriteria
-from quad_bringup.progress import MissionProgress, Phase
+from quad_bringup.mission.flight_log import Outcome
+from quad_bringup.mission.monitor_criteria import SettleCriteria
+from quad_bringup.mission.progress import MissionProgress, Phase
 from quad_common.stamps import nanoseconds_to_stamp
 from quad_common.trajectories import trajectory_to_msg
 from quad_trajectory.builder import build_trajectory

@@ -4,7 +4,7 @@ import pathlib
 
 import pytest
 
-from quad_bringup.mission import DEFAULT_WORLD, build_mission
+from quad_bringup.mission.mission import DEFAULT_WORLD, build_mission
 from quad_config.paths import WORLDS as WORLDS_KIND
 from quad_config.paths import config_dir
 from quad_planner.planner import Planner

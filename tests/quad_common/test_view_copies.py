@@ -15,6 +15,7 @@ from quad_common.scene import VehicleScene
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.view_copies import WALL_BUDGET_PERIODS, ViewCopies
 from quad_model.vehicle import load_vehicle
+from quad_tools.graph import is_hidden
 
 CONTROL_PERIOD_NS = 2_000_000  # 500 Hz
 GRID_NS = 20_000_000           # 50 Hz
@@ -65,9 +66,9 @@ def fly(copies, clock, real_time_factor: float, seconds: float) -> list:
                                          ('/sim/ground_truth', '/_view/sim/ground_truth')])
 def test_a_copy_is_a_hidden_topic_named_after_its_stream(topic, copy):
     assert names.view_topic(topic) == copy and names.viewed_topic(copy) == topic
-    assert names.is_hidden(copy) and not names.is_hidden(topic)
+    assert is_hidden(copy) and not is_hidden(topic)
     assert names.viewed_topic(topic) is None and names.viewed_topic('/_viewer/odom') is None
-    assert names.is_hidden('/_ros2cli_123') and names.is_hidden('/a/_b/c')
+    assert is_hidden('/_ros2cli_123') and is_hidden('/a/_b/c')
 
 
 def test_in_real_time_every_period_of_the_grid_is_copied_while_subscribed():

@@ -2,9 +2,9 @@
 import pytest
 import yaml
 
-from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
-                                   message_class, message_from_yaml, message_to_dict,
-                                   message_to_yaml, type_name_of)
+from quad_tools.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
+                                 message_class, message_from_yaml, message_to_dict,
+                                 message_to_yaml, type_name_of)
 from tests.foundation.msg_samples import MESSAGE_TYPES, sample
 
 GOAL_YAML = '{header: {frame_id: map}, pose: {position: {x: 4.0, y: 4.0, z: 2.0}}}'

@@ -11,9 +11,9 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message
 from rosbags.rosbag2 import Reader
 
-from quad_bringup import bagtypes
-from quad_bringup.recorder import BagRecorder, RecorderError, lost_messages
 from quad_common.qos import LATCHED, STREAM
+from quad_tools import bagtypes
+from quad_tools.recorder import BagRecorder, RecorderError, lost_messages
 from tests.foundation.msg_samples import sample
 from tests.ros_helpers import spin_until
 

@@ -13,12 +13,12 @@ from rosgraph_msgs.msg import Clock
 from rosbags.rosbag2 import StoragePlugin, Writer
 from std_msgs.msg import String
 
-from quad_bringup import bagtypes
-from quad_bringup.bag import BagError, format_summary, play, summarize
-from quad_bringup.graph import to_bag_qos
-from quad_bringup.topic import rate_statistics
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamps import stamp_to_nanoseconds
+from quad_tools import bagtypes
+from quad_tools.bag import BagError, format_summary, play, summarize
+from quad_tools.graph import to_bag_qos
+from quad_tools.topic import rate_statistics
 from tests.ros_helpers import spin_until
 
 BIN = pathlib.Path(sys.prefix) / 'bin'

@@ -42,8 +42,9 @@ CONTROL_STATUS = '/control/status'
 
 # Decimated copies of the control-rate streams, for viewers (quad_common.view_copies): the copy
 # of /odom is /_view/odom. A name with a token that starts with '_' is hidden in ROS (`ros2 topic
-# list`, rosbag2 and quad-record leave such topics out unless asked), so the copies are not
-# graph topics of their own: the Foxglove bridge shows each under its stream's name.
+# list`, rosbag2 and quad-record leave such topics out unless asked: quad_tools.graph.is_hidden),
+# so the copies are not graph topics of their own: the Foxglove bridge shows each under its
+# stream's name.
 VIEW_NAMESPACE = '/_view'
 
 
@@ -56,11 +57,6 @@ def viewed_topic(name: str):
     """The stream that `name` is the copy of ('/odom' for '/_view/odom'), else None."""
     prefix = VIEW_NAMESPACE + '/'
     return name[len(VIEW_NAMESPACE):] if name.startswith(prefix) else None
-
-
-def is_hidden(topic: str) -> bool:
-    """Whether a topic is hidden by the ROS convention: one of its tokens starts with '_'."""
-    return any(token.startswith('_') for token in topic.split('/'))
 
 
 # Node names (also the keys of their parameter YAML files in config/).

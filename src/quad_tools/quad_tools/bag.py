@@ -5,9 +5,10 @@
                       [--foxglove [PORT]]
 
 `play` republishes the recorded bytes with the recorded timing (scaled by --rate) and the QoS the
-recorded publishers offered, and /clock from the bag's timeline, so a recorded flight replays
-into RViz or use_sim_time nodes; with --foxglove it also serves the same Foxglove view as
-quad-fly --foxglove and replays into it once the app is connected.
+recorded publishers offered, and /clock from the bag's timeline, so a recording replays into
+RViz or use_sim_time nodes; with --foxglove it also serves a Foxglove view of the bag's topics
+(quad_tools.foxglove_view) and replays into it once the app is connected. A bring-up may name
+its Foxglove layout for the player to show (main's `layout`).
 """
 import dataclasses
 import pathlib
@@ -17,15 +18,13 @@ import time
 import yaml
 from rosbags.rosbag2 import Reader, ReaderError
 
-from quad_bringup.foxglove_layout import layout_path
-from quad_bringup.foxglove_view import DEFAULT_PORT, FoxgloveView, FoxgloveViewError
-from quad_bringup.graph import publisher_qos
-from quad_bringup.messages import MessageTypeError, message_class
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.decimation import Decimator
-from quad_common.names import CLOCK as CLOCK_TOPIC
 from quad_common.qos import STREAM as CLOCK_QOS
 from quad_common.stamps import NANOSECONDS_PER_SECOND, set_stamp
+from quad_tools.foxglove_view import DEFAULT_PORT, FoxgloveView, FoxgloveViewError
+from quad_tools.graph import CLOCK_TOPIC, publisher_qos
+from quad_tools.messages import MessageTypeError, message_class
 
 DEFAULT_CLOCK_RATE_HZ = 100.0  # [Hz of bag time] the sim's own /clock rate (config/sim.yaml)
 VIEWER_POLL_S = 0.05           # [s] how often the player looks for a Foxglove client
@@ -121,7 +120,7 @@ def format_summary(summary: BagSummary) -> str:
 
 def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None,
          should_stop=lambda: False, clock_rate_hz: float = DEFAULT_CLOCK_RATE_HZ,
-         view=None) -> int:
+         view=None, layout=None) -> int:
     """Republish a bag; returns the number of messages published.
 
     wait_s         wall time given to discovery before the first message, so that subscribers
@@ -129,8 +128,9 @@ def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None
     clock_rate_hz  [Hz of bag time] /clock published from the bag's timeline (ros2 bag play
                    --clock), in place of a recorded /clock; 0: none of its own, a recorded
                    /clock is replayed as it is
-    view           a quad_bringup.foxglove_view.FoxgloveView to replay into as well: its time
+    view           a quad_tools.foxglove_view.FoxgloveView to replay into as well: its time
                    follows the same clock, and the replay starts once a client watches
+    layout         the path of a Foxglove layout file for the view, named to the user
     """
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -162,7 +162,7 @@ def play(path, rate: float = 1.0, topics=None, wait_s: float = 1.0, context=None
             sinks = Sinks(publishers, clock, view, connections)
             time.sleep(wait_s)
             if view is not None:
-                _wait_for_viewer(view, should_stop)
+                _wait_for_viewer(view, should_stop, layout)
             return _replay(reader, connections, sinks, rate, should_stop)
         finally:
             node.destroy_node()
@@ -195,7 +195,7 @@ class Sinks:
     """Where each recorded message goes: its ROS publisher, its Foxglove channel."""
 
     def __init__(self, publishers: dict, clock: BagClock, view, connections):
-        from quad_bringup.foxglove_view import advertise_bag_topics
+        from quad_tools.foxglove_view import advertise_bag_topics
         self.publishers, self.clock, self.view = publishers, clock, view
         self.view_topics = advertise_bag_topics(view, connections) if view is not None else {}
 
@@ -215,9 +215,10 @@ class Sinks:
             self.view.take_events()
 
 
-def _wait_for_viewer(view, should_stop) -> None:
-    print(f'quad-bag: Foxglove view on {view.url} (layout: {layout_path()}); the replay starts '
-          'when a client watches a topic (Ctrl-C to stop)', file=sys.stderr, flush=True)
+def _wait_for_viewer(view, should_stop, layout=None) -> None:
+    shown = '' if layout is None else f' (layout: {layout})'
+    print(f'quad-bag: Foxglove view on {view.url}{shown}; the replay starts when a client '
+          'watches a topic (Ctrl-C to stop)', file=sys.stderr, flush=True)
     while not should_stop() and not any(t.watched for t in view.topics.values()):
         view.take_events()
         time.sleep(VIEWER_POLL_S)
@@ -244,7 +245,9 @@ def _replay(reader, connections, sinks: Sinks, rate, should_stop) -> int:
     return published
 
 
-def main(argv=None) -> int:
+def main(argv=None, layout=None, view_name: str = 'quad-bag') -> int:
+    """quad-bag; `layout` (a Foxglove layout file) and `view_name` (the name the app shows) are
+    the bring-up's, for play --foxglove."""
     parser = ArgumentParser(prog='quad-bag', description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest='command', required=True)
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
@@ -266,12 +269,12 @@ def main(argv=None) -> int:
         if args.command == 'info':
             print(format_summary(summarize(args.bag)))
             return 0
-        return _play_main(args)
+        return _play_main(args, layout, view_name)
     except (UsageError, BagError, FoxgloveViewError) as error:
         return bad_input('quad-bag', error)
 
 
-def _play_main(args) -> int:
+def _play_main(args, layout, view_name: str) -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
@@ -282,9 +285,9 @@ def _play_main(args) -> int:
     view = None
     try:
         if args.foxglove is not None:
-            view = FoxgloveView(args.foxglove, name='quadflight bag')
+            view = FoxgloveView(args.foxglove, name=view_name)
         count = play(args.bag, args.rate, args.topics, args.wait_s,
-                     clock_rate_hz=args.clock_hz, view=view)
+                     clock_rate_hz=args.clock_hz, view=view, layout=layout)
     except KeyboardInterrupt:
         count = None
     finally:

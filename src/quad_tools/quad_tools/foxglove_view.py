@@ -130,7 +130,7 @@ class FoxgloveView:
     """A running foxglove WebSocket server on `host`:`port` (0: any free port) and its topics."""
 
     def __init__(self, port: int = DEFAULT_PORT, host: str = DEFAULT_HOST,
-                 name: str = 'quadflight', stream_rate_hz: float = DEFAULT_STREAM_RATE_HZ,
+                 name: str = 'quad_tools', stream_rate_hz: float = DEFAULT_STREAM_RATE_HZ,
                  client_publish: bool = False):
         if not 0 <= port <= 65535:
             raise FoxgloveViewError(f'port must be 0..65535, got {port}')
@@ -199,12 +199,12 @@ def advertise_bag_topics(view: FoxgloveView, connections) -> dict:
     """A channel per topic of rosbags bag connections; connection id -> its ViewTopic.
 
     The schema is the definition the bag stores (rosbag2's ros2msg text), else the one of
-    quad_bringup.bagtypes; a topic is latched when every recorded publisher offered
+    quad_tools.bagtypes; a topic is latched when every recorded publisher offered
     transient-local durability.
     """
     from rosbags.interfaces import MessageDefinitionFormat, QosDurability
 
-    from quad_bringup import bagtypes
+    from quad_tools import bagtypes
     by_connection = {}
     for connection in connections:
         topic = view.topics.get(connection.topic)

@@ -11,10 +11,17 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
 
 from quad_common.stamps import NANOSECONDS_PER_SECOND
 
+# The ROS graph's clock topic (rosgraph_msgs/Clock), which use_sim_time nodes follow.
+CLOCK_TOPIC = '/clock'
 # A latched topic carries its last message; a few are kept in case several publishers offer one.
 LATCHED_SUBSCRIPTION_DEPTH = 10
 # A player's queue for a stream.
 STREAM_PUBLISHER_DEPTH = 1000
+
+
+def is_hidden(topic: str) -> bool:
+    """Whether a topic is hidden by the ROS convention: one of its tokens starts with '_'."""
+    return any(token.startswith('_') for token in topic.split('/'))
 
 
 def subscription_qos(publisher_profiles) -> QoSProfile:

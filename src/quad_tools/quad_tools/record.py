@@ -11,9 +11,9 @@ import sys
 
 from rclpy.node import Node
 
-from quad_bringup.recorder import BagRecorder, RecorderError
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.node_main import run_node
+from quad_tools.recorder import BagRecorder, RecorderError
 
 RECORDER_NODE = 'quad_recorder'
 

@@ -15,10 +15,9 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from quad_bringup import bagtypes
-from quad_bringup.graph import subscription_qos, to_bag_qos, topic_types
-from quad_bringup.messages import MessageTypeError, message_class
-from quad_common import names
+from quad_tools import bagtypes
+from quad_tools.graph import is_hidden, subscription_qos, to_bag_qos, topic_types
+from quad_tools.messages import MessageTypeError, message_class
 
 # How often the recorder looks for new topics [s] (ros2 bag record polls every 100 ms).
 DEFAULT_DISCOVERY_PERIOD_S = 0.1
@@ -52,7 +51,7 @@ class BagRecorder:
               node uses sim time, as `ros2 bag record --use-sim-time`)
     path      the bag directory; must not exist yet
     topics    topic names to record, or None for every topic of the graph except the hidden ones
-              (a token starting with '_', as rosbag2: the nodes' decimated copies for viewers,
+              (a token starting with '_', as rosbag2; quadflight's decimated copies for viewers,
               /_view/..., which the full-rate streams already hold); named, they are recorded
     """
 
@@ -89,7 +88,7 @@ class BagRecorder:
             return False
         if self._wanted is not None:
             return name in self._wanted
-        return not names.is_hidden(name)  # the copies for viewers (/_view/...), ros2cli's own
+        return not is_hidden(name)  # as ros2 bag record: e.g. ros2cli's own, a node's internals
 
     def _record(self, name: str, type_name: str, publishers) -> None:
         try:

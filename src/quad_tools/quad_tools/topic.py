@@ -17,11 +17,10 @@ import statistics
 import sys
 import time
 
-from quad_bringup.graph import subscription_qos, topic_types, wait_for_publishers
-from quad_bringup.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
-                                   message_class, message_from_yaml, message_to_yaml)
-from quad_common import names
 from quad_common.cli import ArgumentParser, UsageError, bad_input
+from quad_tools.graph import is_hidden, subscription_qos, topic_types, wait_for_publishers
+from quad_tools.messages import (MessageFieldError, MessageTypeError, canonical_type_name,
+                                 message_class, message_from_yaml, message_to_yaml)
 
 # [s] `list` listens for discovery (no ros2 daemon keeps a graph cache here) until another node
 # has shown up and nothing new for DISCOVERY_SETTLE_S, and at least DISCOVERY_MIN_S; at most
@@ -100,7 +99,7 @@ def discovered_topics(node, executor, max_wait_s: float) -> dict:
 def command_list(args) -> int:
     with ros_session('quad_topic_list') as (node, executor):
         for name, type_name in sorted(discovered_topics(node, executor, args.spin_time).items()):
-            if args.include_hidden_topics or not names.is_hidden(name):
+            if args.include_hidden_topics or not is_hidden(name):
                 print(f'{name} [{type_name}]' if args.show_types else name)
     return 0
 

@@ -14,15 +14,15 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from quad_bringup.flight_log import Outcome
-from quad_bringup.launch import GraphStartError, InProcessGraph, ProcessGraph
-from quad_bringup.messages import message_to_dict
-from quad_bringup.mission import Mission
-from quad_bringup.monitor import FlightMonitor, Phase
-from quad_bringup.record import RECORDER_NODE
-from quad_bringup.recorder import lost_messages
-from quad_bringup.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
-                                 write_plots, write_report)
+from quad_bringup.mission.flight_log import Outcome
+from quad_bringup.mission.launch import GraphStartError, InProcessGraph, ProcessGraph
+from quad_tools.messages import message_to_dict
+from quad_bringup.mission.mission import Mission
+from quad_bringup.mission.monitor import FlightMonitor, Phase
+from quad_tools.record import RECORDER_NODE
+from quad_tools.recorder import lost_messages
+from quad_bringup.mission.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
+                                         write_plots, write_report)
 from quad_common import names
 from quad_common.cli import bad_input
 from quad_common.ros_env import configure_ros_environment

@@ -22,9 +22,9 @@ import datetime
 import signal
 import sys
 
-from quad_bringup.foxglove_layout import layout_path
-from quad_bringup.foxglove_view import DEFAULT_PORT
-from quad_bringup.mission import Mission, MissionError, build_mission, write_parameters
+from quad_bringup.view.foxglove_layout import layout_path
+from quad_tools.foxglove_view import DEFAULT_PORT
+from quad_bringup.mission.mission import Mission, MissionError, build_mission, write_parameters
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 
@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     if mission.foxglove_port is not None:
         print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (Foxglove app '
               f'or browser: open a connection to it; layout: {layout_path()})', flush=True)
-    from quad_bringup.flight import run_flight
+    from quad_bringup.mission.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         return run_flight(mission, write_parameters(mission), Interrupted)

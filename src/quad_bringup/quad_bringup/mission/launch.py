@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pathlib
 
-from quad_bringup.foxglove_bridge import BRIDGE_NODE
-from quad_bringup.foxglove_bridge import ros_arguments as bridge_arguments
-from quad_bringup.mission import NODE_NAMES, Mission, parameter_files
-from quad_bringup.processes import NodeProcess, StopTimeouts, stop_all
-from quad_bringup.record import RECORDER_NODE
+from quad_bringup.view.foxglove_bridge import BRIDGE_NODE
+from quad_bringup.view.foxglove_bridge import ros_arguments as bridge_arguments
+from quad_bringup.mission.mission import NODE_NAMES, Mission, parameter_files
+from quad_bringup.mission.processes import NodeProcess, StopTimeouts, stop_all
+from quad_tools.record import RECORDER_NODE
 from quad_common import names
 
 # Node name (also the name of its package) -> its console script.
@@ -88,9 +88,9 @@ class InProcessGraph:
     def __init__(self, mission: Mission, generated: pathlib.Path, context):
         from rclpy.node import Node
 
-        from quad_bringup.foxglove_bridge import FoxgloveBridge
-        from quad_bringup.foxglove_view import FoxgloveViewError
-        from quad_bringup.recorder import BagRecorder
+        from quad_bringup.view.foxglove_bridge import FoxgloveBridge
+        from quad_tools.foxglove_view import FoxgloveViewError
+        from quad_tools.recorder import BagRecorder
         from quad_common.parameters import ParameterError
         from quad_config.fields import ConfigError
         from quad_control.node import ControllerNode

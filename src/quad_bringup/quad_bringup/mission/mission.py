@@ -18,7 +18,7 @@ import typing
 import numpy as np
 import yaml
 
-from quad_bringup.monitor_criteria import SettleCriteria
+from quad_bringup.mission.monitor_criteria import SettleCriteria
 from quad_common import names
 from quad_config.fields import ConfigError
 from quad_config.files import read_json, read_yaml
@@ -75,7 +75,7 @@ class Mission:
     """the world file's scripted events, timed from the first goal (from the start of the
     flight when the mission has no goal of its own)"""
     foxglove_port: typing.Optional[int] = None
-    """None: no live view; else the port of the Foxglove bridge (quad_bringup.foxglove_bridge)"""
+    """None: no live view; else the port of the Foxglove bridge (view.foxglove_bridge)"""
     criteria: SettleCriteria = SettleCriteria()
     timeouts: Timeouts = Timeouts()
     environment: dict = dataclasses.field(default_factory=dict)

@@ -1,6 +1,6 @@
 """The orchestrator's node: sends the mission's goals and scripted events, follows the status
 topics and records what the report needs (the ground truth, the trajectories, the world
-updates), and judges the flight through quad_bringup.progress.
+updates), and judges the flight through quad_bringup.mission.progress.
 
 It never subscribes /goal_pose: a goal another node publishes (quad-topic pub --once matches one
 subscription) must reach the planner, and the planner's status says which goal it flies. Every
@@ -19,8 +19,8 @@ from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, S
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
-from quad_bringup.monitor_criteria import SettleCriteria
-from quad_bringup.progress import MissionProgress, Phase
+from quad_bringup.mission.monitor_criteria import SettleCriteria
+from quad_bringup.mission.progress import MissionProgress, Phase
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
 from quad_common.odometry import decode_odometry

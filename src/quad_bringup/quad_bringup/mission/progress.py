@@ -16,8 +16,8 @@ import typing
 import numpy as np
 from quad_msgs.msg import ControlStatus, PlannerStatus, SimStatus, TrajectoryStatus
 
-from quad_bringup.flight_log import EventRecord, GoalRecord, Outcome, ReplanRecord
-from quad_bringup.monitor_criteria import SettleCriteria
+from quad_bringup.mission.flight_log import EventRecord, GoalRecord, Outcome, ReplanRecord
+from quad_bringup.mission.monitor_criteria import SettleCriteria
 from quad_common.flown import FlownSchedule
 from quad_world.updates import WorldEvent, in_time_order
 

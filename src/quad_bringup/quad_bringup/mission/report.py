@@ -83,7 +83,7 @@ class FlightRecord:
     world_updates: typing.Sequence = ()
     """(stamp [ns], quad_world.updates.WorldUpdate) seen on /world_updates"""
     goals: list = dataclasses.field(default_factory=list)
-    """quad_bringup.flight_log.GoalRecord.as_dict() of every goal"""
+    """quad_bringup.mission.flight_log.GoalRecord.as_dict() of every goal"""
     events: list = dataclasses.field(default_factory=list)
     replans: list = dataclasses.field(default_factory=list)
     ignored_messages: list = dataclasses.field(default_factory=list)

@@ -3,7 +3,7 @@ starts it with the graph).
 
     quad-foxglove [--port PORT] [--host HOST] [--stream-rate-hz HZ] [--use-sim-time]
 
-A foxglove-sdk WebSocket server (quad_bringup.foxglove_view) advertises every topic of the graph
+A foxglove-sdk WebSocket server (quad_tools.foxglove_view) advertises every topic of the graph
 as it appears, with its ros2msg schema and CDR encoding, and forwards the raw bytes of each
 message. Latched topics are subscribed at once and forwarded whole. A stream is subscribed only
 while a client watches its channel, with one subscription whatever the number of clients, and its
@@ -33,12 +33,6 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from quad_bringup import bagtypes
-from quad_bringup.foxglove_view import (DEFAULT_HOST, DEFAULT_PORT, DEFAULT_STREAM_RATE_HZ,
-                                        ClientAdvertisement, ClientMessage, FoxgloveView,
-                                        FoxgloveViewError)
-from quad_bringup.graph import subscription_qos, topic_types
-from quad_bringup.messages import MessageTypeError, message_class
 from quad_common import names
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 from quad_common.decimation import VIEW_SAMPLES_PER_PERIOD, Decimator
@@ -46,6 +40,12 @@ from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
 from quad_common.qos import VIEW
 from quad_config.fields import documented, require, require_positive
+from quad_tools import bagtypes
+from quad_tools.foxglove_view import (DEFAULT_HOST, DEFAULT_PORT, DEFAULT_STREAM_RATE_HZ,
+                                      ClientAdvertisement, ClientMessage, FoxgloveView,
+                                      FoxgloveViewError)
+from quad_tools.graph import is_hidden, subscription_qos, topic_types
+from quad_tools.messages import MessageTypeError, message_class
 
 BRIDGE_NODE = 'quad_foxglove'
 # What a client publishes goes out reliable and volatile, which reliable and best-effort
@@ -126,7 +126,7 @@ class FoxgloveBridge(Node):
     def _discover(self) -> None:
         self.copies = {}
         for topic, type_name in topic_types(self).items():
-            if names.is_hidden(topic):
+            if is_hidden(topic):
                 self._note_copy(topic, type_name)
             elif topic not in self.view.topics and topic not in self.skipped:
                 publishers = self.get_publishers_info_by_topic(topic)

@@ -1,0 +1,29 @@
+"""colcon / ament_python build of quad_tools; reads nothing outside this folder.
+
+The console scripts are also listed in the repository's pyproject.toml for pip users
+(tests/foundation/test_packaging.py checks that both offer the same ones).
+"""
+from setuptools import find_packages, setup
+
+PACKAGE = 'quad_tools'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='quadflight developers',
+    maintainer_email='dev@quadflight.example.org',
+    description=('Generic ROS 2 tools: topic list/echo/hz/pub, rosbag2 record, bag info/play, '
+                 'message-type registry, Foxglove server.'),
+    license='MIT',
+    entry_points={'console_scripts': [
+        'quad-record = quad_tools.record:main',
+        'quad-topic = quad_tools.topic:main',
+    ]},
+)
