@@ -38,3 +38,28 @@ def test_the_plots_compare_position_and_reference_and_show_error_and_rotors():
     assert all(s['timestampMethod'] == 'headerStamp' for c in layout['configById'].values()
                for s in c.get('paths', ()))
     assert '/control/status' in layout_topics(layout)
+
+
+def test_quad_bag_play_names_the_shipped_layout_and_quad_tools_none(tmp_path):
+    # quad-bag is quad_tools' player with the layout given by the bring-up (view.replay).
+    import pathlib
+    import signal
+    import subprocess
+    import sys
+
+    from tests.quad_tools.test_tools import write_bag
+    write_bag(tmp_path / 'bag')
+    lines = {}
+    for name, command in (
+            ('quad-bag', [str(pathlib.Path(sys.prefix) / 'bin' / 'quad-bag')]),
+            ('quad_tools', [sys.executable, '-m', 'quad_tools.bag'])):
+        player = subprocess.Popen([*command, 'play', str(tmp_path / 'bag'), '--foxglove', '0'],
+                                  stderr=subprocess.PIPE, text=True)
+        try:
+            lines[name] = player.stderr.readline()
+        finally:
+            player.send_signal(signal.SIGINT)
+            player.communicate(timeout=60)
+        assert player.returncode == 0
+    assert f'(layout: {layout_path()})' in lines['quad-bag'], lines
+    assert 'Foxglove view on ws://' in lines['quad_tools'] and 'layout' not in lines['quad_tools']
