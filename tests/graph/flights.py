@@ -14,7 +14,7 @@ from rosbags.rosbag2 import Reader
 from quad_tools.messages import message_class
 
 QUAD_FLY = pathlib.Path(sys.prefix) / 'bin' / 'quad-fly'
-# Every topic of the node graph (DESIGN.md) that a recorded flight must hold.
+# Every topic of the node graph (docs/topics.md) that a recorded flight must hold.
 GRAPH_TOPICS = ('/goal_pose', '/planned_path', '/planner/grid_path', '/world_markers',
                 '/trajectory', '/trajectory_path', '/odom', '/cmd_rotor_speeds', '/reference',
                 '/tracking_error', '/clock', '/planner/status', '/trajectory/status',
