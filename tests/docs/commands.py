@@ -8,7 +8,8 @@ the Makefile, .venv ...), so relative paths work and what the commands write sta
 
 Commands that run until Ctrl-C (quad-fly --wait-for-goal, quad-record, quad-foxglove, the node
 executables, quad-topic pub/echo/hz without an end) run in the background as in a terminal of
-their own: the next command runs once the server says it is ready, and at the end of its block
+their own: the next command runs once the server says it is ready (a node executable: once its
+node is on the graph), and at the end of its block
 each gets SIGINT (Ctrl-C) and must end with 0 or 130. Any other command must exit 0, or with the
 code its trailing comment names ('# exits 2: ...').
 """
@@ -34,8 +35,9 @@ NOT_RUN = {
 COMMAND_TIMEOUT_S = 300
 # [s] how long a server gets to end after SIGINT
 STOP_TIMEOUT_S = 60
-# [s] a server whose readiness shows nowhere runs this long before the next command
-SETTLE_S = 1.0
+# The node of each node executable, which is ready once the graph lists it.
+NODE_OF = {'quad-planner-node': 'quad_planner', 'quad-trajectory-node': 'quad_trajectory',
+           'quad-controller-node': 'quad_control', 'quad-sim-node': 'quad_sim'}
 FENCE = re.compile(r'^(\s*)```(\w*)\s*$')
 EXITS = re.compile(r'#.*\bexits? (\d+)\b')
 
@@ -87,9 +89,13 @@ def words(command: str) -> list:
     return shlex.split(command.replace('\\\n', ' '), comments=True)
 
 
+class NodeOnTheGraph(str):
+    """A server that is ready once the graph lists this node."""
+
+
 def readiness(command: str):
-    """None for a command that ends by itself; else the text its output shows once it is ready
-    ('' : none shows, it gets SETTLE_S)."""
+    """None for a command that ends by itself; else the text its output shows once it is ready,
+    or the NodeOnTheGraph it starts."""
     argv = words(command)
     if not argv:
         return None
@@ -100,8 +106,8 @@ def readiness(command: str):
         return 'recording into'
     if program == 'quad-foxglove' or (program == 'quad-bag' and '--foxglove' in rest):
         return 'Foxglove view on'
-    if program.startswith('quad-') and program.endswith('-node'):
-        return ''
+    if program in NODE_OF:
+        return NodeOnTheGraph(NODE_OF[program])
     if program == 'quad-topic' and rest:
         ends = {'pub': ('--once', '--times'), 'echo': ('--once',), 'hz': ('--duration',)}
         if rest[0] in ends and not any(flag in rest for flag in ends[rest[0]]):
@@ -149,6 +155,21 @@ class Session:
         self.cwd, self.env = cwd, environment()
         self.servers = []   # (command, process, log path)
         self.transcript = []
+        self._context = self._node = None  # to look at the graph, made when first needed
+
+    def close(self) -> None:
+        if self._context is not None:
+            import rclpy
+            self._node.destroy_node()
+            rclpy.try_shutdown(context=self._context)
+
+    def _on_the_graph(self, name: str) -> bool:
+        import rclpy
+        if self._context is None:
+            self._context = rclpy.Context()
+            rclpy.init(context=self._context)  # on ROS_DOMAIN_ID, as the commands
+            self._node = rclpy.create_node('docs_commands_probe', context=self._context)
+        return name in self._node.get_node_names()
 
     def run_block(self, block: Block) -> None:
         try:
@@ -188,16 +209,17 @@ class Session:
                                        env=self.env, stdout=output, stderr=subprocess.STDOUT,
                                        start_new_session=True)
         self.servers.append((command, process, log))
-        deadline = time.monotonic() + (SETTLE_S if not ready else COMMAND_TIMEOUT_S)
+        deadline = time.monotonic() + COMMAND_TIMEOUT_S
         while time.monotonic() < deadline:
             assert process.poll() is None, (
                 f'{block.where}: `{command}` ended ({process.returncode}) before it was '
                 f'ready:\n{log.read_text()[-3000:]}')
-            if ready and ready in log.read_text():
+            if (self._on_the_graph(ready) if isinstance(ready, NodeOnTheGraph)
+                    else ready in log.read_text()):
                 return
             time.sleep(0.1)
-        assert not ready, (f'{block.where}: `{command}` never printed {ready!r}:\n'
-                           f'{log.read_text()[-3000:]}')
+        raise AssertionError(f'{block.where}: `{command}` was not ready ({ready!r}) within '
+                             f'{COMMAND_TIMEOUT_S} s:\n{log.read_text()[-3000:]}')
 
     def stop_servers(self, block: Block) -> None:
         """Ctrl-C to each server, the last started first; they must end with 0 or 130."""

@@ -22,9 +22,12 @@ def page_param(page: pathlib.Path):
 @pytest.mark.parametrize('page', [page_param(page) for page in RUNNABLE])
 def test_the_commands_of_the_page_run_as_written(page, tmp_path):
     session = Session(workspace(tmp_path))
-    for block in blocks(page):
-        if block.language == 'sh':
-            session.run_block(block)
+    try:
+        for block in blocks(page):
+            if block.language == 'sh':
+                session.run_block(block)
+    finally:
+        session.close()
 
 
 def test_every_block_of_commands_is_run_or_checked():

@@ -1,4 +1,4 @@
-"""`quad-topic`: the `ros2 topic` commands a user of this graph needs, with the same type names
+"""`quad-topic`: the `ros2 topic` commands a user of a ROS 2 graph needs, with the same type names
 (geometry_msgs/msg/PoseStamped) and the same YAML message syntax.
 
     quad-topic list [-t] [--include-hidden-topics]
