@@ -1,5 +1,5 @@
-"""Topic, service and frame names of the node graph: the one home of the README's topic table
-(docs/architecture.md draws the graph)."""
+"""Topic, service and frame names of the node graph: the one home of the topic table of
+docs/topics.md (docs/architecture.md draws the graph)."""
 
 # Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU); `odom`
 # coincides with `map` (the simulated odometry does not drift); rotor_1..rotor_4 sit at the rotor
