@@ -4,7 +4,9 @@ A ```sh block holds commands to run; a ```text block a synopsis (usage, not run:
 checked against the command's --help). A command is a line of a sh block with its backslash
 continuations; comment lines are prose. A page's blocks run in order, each command through bash
 exactly as written, in a fresh directory that has the checkout's files (symlinked: config/,
-the Makefile, .venv ...), so relative paths work and what the commands write stays apart.
+the Makefile, .venv ...), so relative paths work and what the commands write stays apart. Each
+command is a bash of its own, with .venv/bin first on PATH (as after `source
+.venv/bin/activate`, which the README's tour runs, to no further effect here).
 
 Commands that run until Ctrl-C (quad-fly --wait-for-goal, quad-record, quad-foxglove, the node
 executables, quad-topic pub/echo/hz without an end) run in the background as in a terminal of
