@@ -4,7 +4,7 @@ the lock-step real-time factor over ROS 2.
 1. Core: the issue's flight (7th-order min-snap square (0,0,0) -> (2.5,0,0) -> (2.5,5,0) ->
    (0,5,0) in 8 s, from hover) at 500 Hz control / 1 kHz physics on the MEAM 620 vehicle:
    closed-loop steps per second, real-time factor and tracking error, geometric law and seed
-   law, each stepped three ways: the whole loop compiled (quad_bringup.compiled_loop), the
+   law, each stepped three ways: the whole loop compiled (quad_harness.compiled_loop), the
    Python loop `fly` with the compiled law, and `fly` with the Python law (the baseline); the
    per-step cost of each part, the Python law's as the controller's baseline; issue 16's
    targets (controller <= 3 us, closed loop >= 100,000 steps/s, no per-step copy dearer than
@@ -41,9 +41,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # tests.quad_control.references: the flight of the tests
 
 from common import rotorpy_python, run_rotorpy, write_results  # noqa: E402
-from quad_bringup.closed_loop import fly  # noqa: E402
-from quad_bringup.compiled_loop import fly_compiled  # noqa: E402
-from quad_bringup.topic import DISCOVERY_ROUND_S  # noqa: E402
+from quad_harness.closed_loop import fly  # noqa: E402
+from quad_harness.compiled_loop import fly_compiled  # noqa: E402
+from quad_tools.topic import DISCOVERY_ROUND_S  # noqa: E402
 from quad_control.config import ControllerGains  # noqa: E402
 from quad_control.controller import SE3Controller  # noqa: E402
 from quad_model.flat_outputs import TrajectoryEvaluator  # noqa: E402
@@ -444,7 +444,7 @@ def separate_processes(seconds: float, env: dict) -> dict:
         deadline = time.monotonic() + WORKER_START_S
         # Our writer matching the controller's reader is not the reader matching our writer: a
         # controller that missed this new participant's first announcements matches it only at
-        # the next round (quad_bringup.topic.DISCOVERY_ROUND_S), and then receives the latched
+        # the next round (quad_tools.topic.DISCOVERY_ROUND_S), and then receives the latched
         # trajectory seconds of wall time late, tens of seconds of sim time after its start
         # ("the trajectory arrived after its start"). So wait that round out too.
         while (not clock or publisher.get_subscription_count() == 0

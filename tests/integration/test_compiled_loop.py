@@ -1,4 +1,4 @@
-"""quad_bringup.compiled_loop flies what quad_bringup.closed_loop's `fly` flies: the same
+"""quad_harness.compiled_loop flies what quad_harness.closed_loop's `fly` flies: the same
 periods, commands, flags, end state, integral state and crash, from the same kernels.
 
 Tolerance: the only arithmetic that differs is the reference polynomial, a loop here against
@@ -10,8 +10,8 @@ wrong period, a missing term or a state update out of order moves them by millim
 import numpy as np
 import pytest
 
-from quad_bringup.closed_loop import fly
-from quad_bringup.compiled_loop import fly_compiled
+from quad_harness.closed_loop import fly
+from quad_harness.compiled_loop import fly_compiled
 from quad_control.config import ControllerGains
 from quad_control.controller import SE3Controller
 from quad_model.flat_outputs import TrajectoryEvaluator

@@ -4,9 +4,9 @@ import subprocess
 
 import pytest
 
-from quad_bringup import launch
-from quad_bringup.mission import build_mission
-from quad_bringup.processes import _child_setup
+from quad_bringup.mission import launch
+from quad_bringup.mission.mission import build_mission
+from quad_bringup.mission.processes import _child_setup
 from quad_common import names
 
 

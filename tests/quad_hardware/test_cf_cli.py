@@ -9,7 +9,7 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from quad_bringup import bagtypes
+from quad_tools import bagtypes
 from quad_common.trajectories import trajectory_to_msg
 from quad_crazyflie.export import read_poly4d, read_uav_csv, write_uav_csv
 from quad_hardware.cf import main

@@ -138,7 +138,7 @@ class TrajectoryEvaluator:
                                     values[16:19], values[3], values[7], values[11])
 
     def tables(self) -> tuple:
-        """What `at` computes from, for a compiled copy of it (quad_bringup.compiled_loop):
+        """What `at` computes from, for a compiled copy of it (quad_harness.compiled_loop):
         (matrices (segments, 20, order + 1), breakpoints [s] (segments + 1,), the start and
         end hover values (20,)). `at(t)` inside the span is matrices[segment] @ tau^(0..order)
         for tau = t - breakpoints[segment]: value 4 d + a is derivative d of axis a (x, y, z,

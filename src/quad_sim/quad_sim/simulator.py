@@ -218,7 +218,7 @@ class QuadrotorSimulator:
         return StepResult(self.time, False, self._on_ground, clipped)
 
     def compiled_step_arguments(self, duration: float) -> tuple:
-        """For a compiled loop that steps this simulator itself (quad_bringup.compiled_loop):
+        """For a compiled loop that steps this simulator itself (quad_harness.compiled_loop):
         what `step(command, duration)` passes to dynamics.advance besides the clipped command
         and the wind, (body, rotors, model, options, bounds, blocks, sub-steps, h), and the
         rotor speed limits (low, high) [rad/s] to clip the command to. The arrays are this

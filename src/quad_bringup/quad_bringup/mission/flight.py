@@ -1,0 +1,326 @@
+"""One mission from start-up to report: the orchestrator's main loop (imports rclpy)."""
+from __future__ import annotations
+
+import collections
+import contextlib
+import math
+import statistics
+import time
+import traceback
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from quad_bringup.mission.flight_log import Outcome
+from quad_bringup.mission.launch import GraphStartError, InProcessGraph, ProcessGraph
+from quad_tools.messages import message_to_dict
+from quad_bringup.mission.mission import Mission
+from quad_bringup.mission.monitor import FlightMonitor, Phase
+from quad_tools.record import RECORDER_NODE
+from quad_tools.recorder import lost_messages
+from quad_bringup.mission.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
+                                         write_plots, write_report)
+from quad_common import names
+from quad_common.cli import bad_input
+from quad_common.ros_env import configure_ros_environment
+
+EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
+PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
+SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
+CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the timeouts
+
+# Who must subscribe to what before the goal is sent: the graph of docs/architecture.md.
+REQUIRED_SUBSCRIPTIONS = (
+    (names.GOAL_POSE, names.PLANNER_NODE), (names.PLANNED_PATH, names.TRAJECTORY_NODE),
+    (names.TRAJECTORY, names.CONTROLLER_NODE), (names.ODOM, names.CONTROLLER_NODE),
+    (names.CMD_ROTOR_SPEEDS, names.SIM_NODE),
+)
+# What the recorder must have subscribed to before the goal is sent (the rest of the graph's
+# topics appear later, when first published, and are picked up by its discovery).
+RECORDED_BEFORE_GOAL = (
+    names.GOAL_POSE, names.WORLD_MARKERS, names.ODOM, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
+    names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
+    names.SIM_STATUS, names.CONTROL_STATUS, names.GROUND_TRUTH, names.SIM_WIND)
+# [s] sim time the graph runs after every connection is seen and before the goal is sent: the
+# graph view says a subscription exists, not that its first message arrived (the recorder's).
+SETTLE_BEFORE_GOAL_S = 0.1
+STATUS_TOPICS = (names.PLANNER_STATUS, names.TRAJECTORY_STATUS, names.SIM_STATUS,
+                 names.CONTROL_STATUS)
+
+
+class FlightError(RuntimeError):
+    """The flight cannot go on: a node died, a phase timed out."""
+
+
+def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
+    """What is not up yet, in words, for the start-up wait and its timeout message; FlightError
+    when a node already reported a failure (a controller refusing a mismatched vehicle)."""
+    if monitor.phase is Phase.FAILED:
+        raise FlightError(monitor.progress.failure)
+    missing = [f'{topic} (no status from its node)' for topic in STATUS_TOPICS
+               if topic not in monitor.status]
+    wanted = list(REQUIRED_SUBSCRIPTIONS)
+    if mission.record:
+        wanted += [(topic, RECORDER_NODE) for topic in RECORDED_BEFORE_GOAL]
+    for topic, node_name in wanted:
+        subscribers = {info.node_name for info in monitor.get_subscriptions_info_by_topic(topic)}
+        if node_name not in subscribers:
+            missing.append(f'{node_name} subscribed to {topic}')
+    if not len(monitor.odom):
+        missing.append(f'{names.GROUND_TRUTH} flowing (the sim stepping)')
+    return missing
+
+
+def _spin_for(executor, monitor: FlightMonitor, seconds: float) -> None:
+    """Spin for `seconds` of wall time, judging the flight between callbacks."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        monitor.update()
+
+
+def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str) -> None:
+    """Spin until condition() is empty/false; FlightError naming what never came."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        pending = condition()
+        if not pending:
+            return
+        failure = graph.failure()
+        if failure:
+            raise FlightError(failure)
+        if time.monotonic() > deadline:
+            detail = '; '.join(pending) if isinstance(pending, list) else str(pending)
+            raise FlightError(f'{what} within {timeout_s:g} s: {detail}')
+        _spin_for(executor, monitor, CHECK_PERIOD_S)
+
+
+def _progress_line(monitor: FlightMonitor) -> str:
+    progress = monitor.progress
+    goal = ''
+    if progress.current is not None:
+        goal = (f', goal {progress.goals.index(progress.current) + 1}/{len(progress.goals)} '
+                f'{monitor.distance_to_goal():5.2f} m away')
+    return (f'quad-fly: [{monitor.phase.value}] sim {monitor.latest_time_ns() * 1e-9:7.2f} s'
+            f'{goal}')
+
+
+def _tell_goal_outcomes(progress, told: dict) -> None:
+    """A line for every goal whose outcome changed since the last call (`told` remembers)."""
+    for number, record in enumerate(progress.goals, start=1):
+        if record.outcome is Outcome.PENDING or told.get(number) is record.outcome:
+            continue
+        told[number] = record.outcome
+        when = ''
+        if record.outcome is Outcome.REACHED and record.reached_ns is not None:
+            when = f' at {record.reached_ns * 1e-9:.2f} s'
+        print(f'quad-fly: goal {number} {record.describe()} ({record.source}) '
+              f'{record.outcome.value}{when}' + (f': {record.reason}' if record.reason else ''),
+              flush=True)
+
+
+def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
+    """From the first goal to a finished monitor (with --wait-for-goal: until interrupted);
+    FlightError on a node death, a stuck graph or the flight's timeout."""
+    monitor.start()
+    if mission.goals:
+        goals = ', '.join(str(np.round(goal, 3).tolist()) for goal in mission.goals)
+        print(f'quad-fly: goals {goals}; the first sent', flush=True)
+    if mission.wait_for_goal or not mission.goals:
+        print(f'quad-fly: flying the goals published on {names.GOAL_POSE} (RViz 2D Goal Pose, '
+              'quad-topic pub)' + (' until Ctrl-C' if mission.wait_for_goal else ''), flush=True)
+    limit = math.inf if mission.wait_for_goal else mission.timeouts.flight_wall_s
+    deadline = time.monotonic() + limit
+    next_progress = time.monotonic()
+    told = {}
+    while not monitor.finished:
+        _spin_for(executor, monitor, CHECK_PERIOD_S)
+        _tell_goal_outcomes(monitor.progress, told)
+        now = time.monotonic()
+        if now >= next_progress and not monitor.finished:
+            print(_progress_line(monitor), flush=True)
+            next_progress += PROGRESS_PERIOD_S
+        failure = graph.failure() or monitor.progress.overdue(now)
+        if failure:
+            raise FlightError(failure)
+        if now > deadline:
+            raise FlightError(f'the flight took longer than {limit:g} s of wall time '
+                              f'({monitor.phase.value})')
+
+
+def _flown_spans(monitor: FlightMonitor) -> list:
+    """Each trajectory in force, until the next one took over."""
+    entries = list(monitor.progress.flown.schedule)
+    untils = [entry.start_time for entry in entries[1:]] + [math.inf]
+    return [FlownSpan(entry.trajectory, entry.start_time, until, entry.stamp_ns)
+            for entry, until in zip(entries, untils)]
+
+
+def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
+                   processes: dict) -> FlightRecord:
+    """What the report needs; built from checked records only, so that it always succeeds."""
+    progress = monitor.progress
+    odom = (StreamSamples(*monitor.odom.arrays()) if len(monitor.odom)
+            else StreamSamples.empty())
+    final = progress.final_goal()
+    status = {name: None if msg is None else message_to_dict(msg) for name, msg in (
+        ('planner', progress.plan_status), ('trajectory', progress.trajectory_status))}
+    return FlightRecord(
+        world=mission.world, world_file=str(mission.world_file),
+        vehicle=mission.vehicle.name, start=mission.start,
+        goal=None if final is None or not np.all(np.isfinite(final.position)) else final.position,
+        mode=mission.mode, odom=odom, flown=_flown_spans(monitor),
+        world_updates=list(monitor.world_updates),
+        goals=[g.as_dict() for g in progress.goals], events=[e.as_dict() for e in progress.events],
+        replans=[r.as_dict() for r in progress.replans],
+        ignored_messages=list(progress.ignored), ignored_count=progress.ignored_count,
+        environment=mission.environment,
+        planner_status=status['planner'], trajectory_status=status['trajectory'],
+        grid_path=monitor.grid_path, waypoints=monitor.planned_path,
+        first_goal_ns=progress.first_goal_ns, end_ns=monitor.latest_time_ns(),
+        flight_wall_time_s=wall_time_s, reached_goal=final is not None and final.outcome is
+        Outcome.REACHED, crashed=progress.crashed, failure=progress.failure,
+        odom_lost=monitor.odom.lost, processes=processes)
+
+
+def _bag_summary(mission: Mission):
+    """The bag's path and what its recorder lost, once it is closed (None without one)."""
+    if not mission.record:
+        return None
+    if not (mission.bag_path / 'metadata.yaml').exists():
+        return {'path': str(mission.bag_path), 'lost_messages': None,
+                'error': 'the recorder did not close the bag'}
+    return {'path': str(mission.bag_path), 'lost_messages': lost_messages(mission.bag_path)}
+
+
+def _goals_line(report: dict) -> str:
+    """How many goals ended how, and the replans by trigger with their latencies."""
+    outcomes = collections.Counter(goal['outcome'] for goal in report['goals'])
+    triggers = collections.Counter(replan['trigger'] for replan in report['replans'])
+    latencies = sorted(r['latency_s'] for r in report['replans'] if r['latency_s'] is not None)
+    line = ('  goals: ' + (', '.join(f'{n} {outcome}' for outcome, n in outcomes.items()) or
+                           'none')
+            + '; replans: ' + (', '.join(f'{trigger} {n}' for trigger, n in triggers.items())
+                               or 'none'))
+    if latencies:
+        line += (f' (latency median {1e3 * statistics.median(latencies):.0f} ms, worst '
+                 f'{1e3 * latencies[-1]:.0f} ms)')
+    return line
+
+
+def _summary(report: dict, out_dir) -> str:
+    timings = report['stage_timings_s']
+
+    def ms(value):
+        return 'n/a' if not value else f'{1e3 * value:.1f} ms'
+
+    def mm(value):
+        return 'n/a' if value is None else f'{1e3 * value:.3f} mm'
+
+    def number(value, unit, digits=2):
+        return 'n/a' if value is None else f'{value:.{digits}f} {unit}'
+    stages = ', '.join(f'{name.replace("_", " ")} {ms(timings[name])}' for name in (
+        'search', 'pruning', 'min_snap', 'time_optimization', 'feasibility', 'repair'))
+    return '\n'.join([
+        f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
+        + (f': {report["failure"]}' if report['failure'] else ''),
+        _goals_line(report),
+        f'  planning chain {ms(timings.get("total_without_map"))} for the last plan ({stages}); '
+        f'map {ms(timings["map"])} at start-up',
+        f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '
+        f'trajectory {number(report["trajectory_duration_s"], "s")}',
+        f'  tracking error RMS {mm(report["tracking_error_rms_m"])}, max '
+        f'{mm(report["tracking_error_max_m"])}; min clearance {mm(report["min_clearance_m"])}',
+        f'  flight: {number(report["flight_sim_time_s"], "s")} sim in '
+        f'{number(report["flight_wall_time_s"], "s")} wall (real-time factor '
+        f'{number(report["real_time_factor"], "", 1).strip()}), final position '
+        f'{report["final_position"]}',
+        *([f'  bag: {report["bag"]["path"]}'
+           + (f' (lost before recording: {report["bag"]["lost_messages"]})'
+              if report['bag']['lost_messages'] else '')] if report['bag'] else []),
+        f'  report: {out_dir}/report.json',
+    ])
+
+
+def _write_outputs(record: FlightRecord, out_dir) -> None:
+    """report.json, the plots and the summary; a report is written whatever else fails."""
+    try:
+        report = build_report(record)
+    except Exception as error:  # the flight's record must never be lost to a report bug
+        report = {'failure': record.failure, 'reached_goal': record.reached_goal,
+                  'crashed': record.crashed, 'goals': record.goals, 'events': record.events,
+                  'replans': record.replans, 'report_error': f'{type(error).__name__}: {error}'}
+        write_report(report, out_dir)
+        print(f'quad-fly: the report is incomplete ({report["report_error"]}): '
+              f'{out_dir}/report.json', flush=True)
+        return
+    write_report(report, out_dir)
+    try:
+        write_plots(record, out_dir)
+    except Exception as error:
+        print(f'quad-fly: plots not written: {type(error).__name__}: {error}', flush=True)
+    print(_summary(report, out_dir), flush=True)
+
+
+@contextlib.contextmanager
+def _ros_context():
+    """A context whose shutdown the orchestrator controls: signals are its own to handle, so
+    that Ctrl-C stops the nodes in order instead of tearing the context down under them."""
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInterrupt) -> int:
+    """Fly `mission`; returns the exit code. The report is written whatever happens."""
+    configure_ros_environment()
+    with _ros_context() as context:
+        executor = EventsExecutor(context=context)
+        try:
+            graph = (InProcessGraph(mission, generated_params, context) if mission.in_process
+                     else ProcessGraph(mission, generated_params))
+        except GraphStartError as error:
+            return bad_input('quad-fly', error)
+        monitor = FlightMonitor(mission, context=context)
+        executor.add_node(monitor)
+        graph.add_to(executor)
+        for name, pid in graph.pids().items():
+            print(f'quad-fly: started {name} (pid {pid})', flush=True)
+        print(f'quad-fly: {mission.mode}; waiting for the nodes', flush=True)
+        code = EXIT_FAILED
+        try:
+            _spin_until(executor, monitor, graph, lambda: _missing_connections(monitor, mission),
+                        mission.timeouts.startup_wall_s, 'the graph did not come up')
+            ready_ns = monitor.latest_time_ns() + round(SETTLE_BEFORE_GOAL_S * 1e9)
+            _spin_until(executor, monitor, graph, lambda: monitor.latest_time_ns() < ready_ns,
+                        mission.timeouts.startup_wall_s, 'the sim did not advance')
+            _fly(monitor, executor, graph, mission)
+            code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
+        except FlightError as error:
+            monitor.progress.fail(str(error))
+        except Exception as error:  # a bug of quad-fly's own: the flight's record is kept
+            traceback.print_exc()
+            monitor.progress.fail(f'quad-fly internal error: {type(error).__name__}: {error}')
+        except (interrupted_type, KeyboardInterrupt, ExternalShutdownException):
+            if monitor.progress.interrupt():
+                code = EXIT_OK if monitor.phase is Phase.SUCCEEDED else EXIT_FAILED
+            else:
+                code = EXIT_INTERRUPTED
+        first = monitor.progress.goals[0].sent_wall_s if monitor.progress.goals else None
+        wall_time = time.monotonic() - first if first is not None else 0.0
+        pids = graph.pids()
+        processes = {name: {'pid': pids.get(name), 'ended': ended}
+                     for name, ended in graph.stop().items()}
+        record = _flight_record(monitor, mission, wall_time, processes)
+        record.bag = _bag_summary(mission)
+        executor.remove_node(monitor)
+        monitor.destroy_node()
+        executor.shutdown()
+    _write_outputs(record, mission.out_dir)
+    return code

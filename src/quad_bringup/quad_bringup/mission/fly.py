@@ -1,0 +1,120 @@
+"""`quad-fly`: start the graph, fly from start to goal, record, and report.
+
+    quad-fly [--world WORLD] [--vehicle NAME|FILE.yaml] [--start X Y Z] [--goal X Y Z ...]
+             [--wait-for-goal] [--total-time T] [--out DIR] [--record] [--in-process]
+             [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
+             [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
+             [--odom-latency PERIODS]
+
+Goals are flown in order (--goal may be given several times; default: the world file's, unless
+its events give goals); a goal from any other node replaces the current one. The world file's
+events are published at their times. With --wait-for-goal quad-fly keeps flying the goals other
+nodes publish until Ctrl-C. Exit code 0 when the last goal was reached without a crash (goals
+refused on the way are listed in the report); 1 for a failed flight (the report says why); 2 for
+a mission that cannot start (bad world, events, goal, parameters); 130 when interrupted (Ctrl-C
+or SIGTERM: the nodes are still stopped and the bag and report written), except with
+--wait-for-goal, where Ctrl-C ends the session with the outcome of its last goal.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import signal
+import sys
+
+from quad_bringup.view.foxglove_layout import layout_path
+from quad_tools.foxglove_view import DEFAULT_PORT
+from quad_bringup.mission.mission import Mission, MissionError, build_mission, write_parameters
+from quad_common.cli import ArgumentParser, UsageError, bad_input
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM: stop everything cleanly and still write what was recorded."""
+
+
+def _interrupt(signum, frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def parse_arguments(argv):
+    parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
+                            formatter_class=argparse.RawDescriptionHelpFormatter,
+                            epilog='\n'.join(__doc__.splitlines()[8:]))
+    parser.add_argument('--world', help='world JSON file or the name of a shipped world '
+                        '(config/worlds/: default, maze, forest, window; default: default)')
+    parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
+                        help='the vehicle of every node: a preset (config/vehicles/: meam620, '
+                        'crazyflie) or a vehicle file (default: meam620)')
+    parser.add_argument('--start', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
+                        help='[m] start (default: the world file\'s)')
+    parser.add_argument('--goal', type=float, nargs=3, metavar=('X', 'Y', 'Z'), action='append',
+                        help='[m] a goal; give it several times for goals flown in order '
+                        '(default: the world file\'s)')
+    parser.add_argument('--wait-for-goal', action='store_true',
+                        help='keep flying the goals other nodes publish on /goal_pose (RViz\'s '
+                        '2D Goal Pose tool, quad-topic pub, ros2 topic pub) until Ctrl-C')
+    parser.add_argument('--total-time', type=float, metavar='T',
+                        help='[s] duration of the first trajectory, from the start (default: '
+                        'the world file\'s total_time with its own goal, else from the speed '
+                        'limits; later plans always take theirs from the limits)')
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    parser.add_argument('--out', default=f'out/flight-{stamp}',
+                        help='output directory (report, plots, logs, bag)')
+    parser.add_argument('--record', action='store_true', help='record a rosbag2 bag in DIR/bag')
+    parser.add_argument('--in-process', action='store_true',
+                        help='all nodes in this process on one executor')
+    parser.add_argument('--realtime', type=float, nargs='?', const=1.0, metavar='FACTOR',
+                        help='pace the sim by the wall clock (default lock-step, but real time '
+                        'with --foxglove or --wait-for-goal)')
+    parser.add_argument('--lock-step', action='store_true',
+                        help='lock-step even with --foxglove or --wait-for-goal')
+    parser.add_argument('--foxglove', type=int, nargs='?', const=DEFAULT_PORT, metavar='PORT',
+                        help='serve a live Foxglove view on ws://localhost:PORT (default '
+                        f'{DEFAULT_PORT}; layout: config/foxglove/quadflight.json)')
+    parser.add_argument('--params', metavar='FILE.yaml',
+                        help='ROS parameter file applied after config/<node>.yaml')
+    parser.add_argument('--wind-speed', type=float, nargs=3, metavar=('VX', 'VY', 'VZ'),
+                        help='[m/s] mean wind, world frame (default: calm)')
+    parser.add_argument('--turbulence', type=float, metavar='SIGMA',
+                        help='[m/s] Dryden turbulence intensity (MIL-HDBK-1797); 0: none')
+    parser.add_argument('--seed', type=int, metavar='N',
+                        help='seed of the turbulence and the odometry noise (default 0)')
+    parser.add_argument('--odom-noise', choices=('mocap',),
+                        help="noise on /odom: 'mocap', rotorpy's motion-capture densities "
+                        '(ground truth stays on /sim/ground_truth, which the report uses)')
+    parser.add_argument('--odom-latency', type=int, metavar='PERIODS',
+                        help='[control periods] latency of /odom')
+    return parser.parse_args(argv)
+
+
+def mission_of(args) -> Mission:
+    """The checked Mission of parsed arguments (MissionError for a bad one)."""
+    return build_mission(
+        world_file=args.world, start=args.start, goals=args.goal, total_time_s=args.total_time,
+        out_dir=args.out, record=args.record, in_process=args.in_process,
+        real_time_factor=args.realtime, params_file=args.params,
+        wait_for_goal=args.wait_for_goal, vehicle=args.vehicle, wind_speed=args.wind_speed,
+        turbulence=args.turbulence, seed=args.seed, odom_noise=args.odom_noise,
+        odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step)
+
+
+def main(argv=None) -> int:
+    try:
+        args = parse_arguments(sys.argv[1:] if argv is None else argv)
+        mission = mission_of(args)
+    except (UsageError, MissionError) as error:
+        return bad_input('quad-fly', error)
+    if mission.foxglove_port is not None:
+        print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (Foxglove app '
+              f'or browser: open a connection to it; layout: {layout_path()})', flush=True)
+    from quad_bringup.mission.flight import run_flight
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return run_flight(mission, write_parameters(mission), Interrupted)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
