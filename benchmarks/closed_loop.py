@@ -322,7 +322,7 @@ def ping_pong(seconds: float, env: dict) -> float:
 
 def square_message(start_s: float):
     """The square 1 m up (ROS_START) as a PolynomialTrajectory starting at `start_s`."""
-    from quad_common.stamps import seconds_to_stamp
+    from quad_common.stamp_messages import seconds_to_stamp
     from quad_common.trajectories import trajectory_to_msg
     from quad_model.polynomial import PiecewisePolynomial
     trajectory = square_trajectory()

@@ -1,6 +1,7 @@
 """The package layers (docs/architecture.md) hold: each package imports only the layers below it,
-the four node packages never import one another, the cores import no rclpy, and a node module
-loads only what it needs (a controller-only install needs no solver, numba or planner)."""
+the four node packages never import one another, the cores import without any ROS wheel, and a
+node module loads only what it needs (a controller-only install needs no solver, numba or
+planner)."""
 import ast
 import pathlib
 import subprocess
@@ -77,33 +78,78 @@ def core_modules():
                 yield module
 
 
-# A meta path finder that makes rclpy (and everything under it) unimportable.
-WITHOUT_RCLPY = '''
-import importlib.abc, sys
-class NoRclpy(importlib.abc.MetaPathFinder):
+# The project's own interface packages, built like the ROS message packages.
+PROJECT_INTERFACES = sorted(INTERFACES)
+# Names every ROS install has: if the scan below misses one of them, the scan is broken.
+KNOWN_ROS = {'rclpy', 'builtin_interfaces', 'std_msgs', 'geometry_msgs', 'nav_msgs',
+             'rosgraph_msgs', 'rosidl_runtime_c', 'rmw_implementation', 'rcl_interfaces',
+             'ament_index_python'}
+
+
+def ros_top_levels() -> list:
+    """The top-level import names of every installed ROS wheel (distributions named ros-*,
+    as the pinned ros-jazzy-* wheels install them) and of the project's interface packages."""
+    import importlib.metadata
+    names = set(PROJECT_INTERFACES)
+    for distribution in importlib.metadata.distributions():
+        if not (distribution.metadata['Name'] or '').lower().startswith('ros-'):
+            continue
+        top_level = distribution.read_text('top_level.txt')
+        if top_level:
+            names.update(top_level.split())
+        else:
+            names.update(str(f).split('/')[0].removesuffix('.py') for f in distribution.files or ()
+                         if '/' in str(f) and not str(f).startswith(('..', '__'))
+                         and '.dist-info' not in str(f).split('/')[0])
+    return sorted(n for n in names if n.isidentifier())
+
+
+# Run with `python -S` (no .pth file runs, so nothing is imported before the finder is in
+# place): sys.path gets the test's site-packages (numpy, PyYAML, numba...) and the project's
+# src/ packages, and a meta path finder makes every hidden name (and everything under it)
+# unimportable, as in an install that has no ROS wheel. Prints what failed and which hidden names
+# were loaded all the same.
+WITHOUT_ROS = '''
+import importlib, importlib.abc, json, pathlib, sys
+setting = json.loads(sys.argv[1])
+hidden = set(setting['hidden'])
+class HideRos(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path, target=None):
-        if name == 'rclpy' or name.startswith('rclpy.'):
+        if name.split('.')[0] in hidden:
             raise ImportError(f'{name} is unimportable in this test')
         return None
-sys.meta_path.insert(0, NoRclpy())
-import importlib
+sys.meta_path.insert(0, HideRos())
+sys.path[1:1] = [str(p) for p in sorted(pathlib.Path('src').iterdir()) if p.is_dir()]
+sys.path.extend(setting['site_packages'])
 failed = []
-for module in sys.argv[1:]:
+for module in sys.argv[2:]:
     try:
         importlib.import_module(module)
     except ImportError as error:
         failed.append(f'{module}: {error}')
-print('\\n'.join(failed))
+loaded = sorted(hidden & {name.split('.')[0] for name in sys.modules})
+print(json.dumps({'failed': failed, 'loaded': loaded}))
 '''
 
 
-def test_every_core_module_imports_with_rclpy_unimportable():
+def test_the_ros_wheels_are_found():
+    hidden = set(ros_top_levels())
+    assert KNOWN_ROS <= hidden, f'not found among the ROS wheels: {sorted(KNOWN_ROS - hidden)}'
+    assert not hidden & set(PYTHON_PACKAGES), 'a project package counted as a ROS wheel'
+
+
+def test_every_core_module_imports_without_any_ros_wheel():
+    import json
+    import site
     modules = list(core_modules())
     assert len(modules) > 40
-    done = subprocess.run([sys.executable, '-c', WITHOUT_RCLPY, *modules], capture_output=True,
-                          text=True, timeout=300, cwd=REPOSITORY)
+    setting = {'hidden': ros_top_levels(), 'site_packages': site.getsitepackages()}
+    done = subprocess.run([sys.executable, '-S', '-c', WITHOUT_ROS, json.dumps(setting), *modules],
+                          capture_output=True, text=True, timeout=300, cwd=REPOSITORY)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == '', f'cores that need rclpy:\n{done.stdout}'
+    outcome = json.loads(done.stdout)
+    assert outcome['failed'] == [], 'cores that need ROS:\n' + '\n'.join(outcome['failed'])
+    assert outcome['loaded'] == [], f'ROS packages loaded all the same: {outcome["loaded"]}'
 
 
 LOADED = '''

@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter
 
 from quad_common import names
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import seconds_to_stamp
+from quad_common.stamp_messages import seconds_to_stamp
 from quad_common.trajectories import trajectory_to_msg
 from quad_control.node import ControllerNode
 from quad_sim.node import SimulatorNode

@@ -10,7 +10,7 @@ from quad_msgs.msg import ControlStatus, PlannerStatus, SimStatus, TrajectorySta
 from quad_bringup.flight_log import Outcome
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_bringup.progress import MissionProgress, Phase
-from quad_common.stamps import nanoseconds_to_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp
 from quad_common.trajectories import trajectory_to_msg
 from quad_trajectory.builder import build_trajectory
 from quad_world.updates import WorldEvent

@@ -4,7 +4,7 @@ import pytest
 from quad_msgs.msg import ControlStatus, PolynomialTrajectory
 
 from quad_common.flown import FlownSchedule
-from quad_common.stamps import nanoseconds_to_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp
 from quad_common.trajectories import TrajectoryMessageError, trajectory_to_msg
 from tests.quad_control.test_reference import line
 

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 from quad_common.arrays import as_double_array
 from quad_common.ros_env import configure_ros_environment
-from quad_common.stamps import (nanoseconds_to_stamp, seconds_to_stamp, stamp_to_nanoseconds,
-                                stamp_to_seconds)
+from quad_common.stamp_messages import nanoseconds_to_stamp, seconds_to_stamp
+from quad_common.stamps import stamp_to_nanoseconds, stamp_to_seconds
 
 
 @settings(derandomize=True, max_examples=200)

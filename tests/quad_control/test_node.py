@@ -11,7 +11,7 @@ from std_msgs.msg import String
 from quad_common import names
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import nanoseconds_to_stamp, seconds_to_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp, seconds_to_stamp
 from quad_common.trajectories import trajectory_to_msg
 from quad_config.fields import ConfigError
 from quad_control.node import ControllerNode

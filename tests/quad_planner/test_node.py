@@ -17,7 +17,8 @@ from visualization_msgs.msg import MarkerArray
 from quad_common import names
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_to_msg
 from quad_common.world_updates import world_update_to_msg
 from quad_config.fields import ConfigError

@@ -16,7 +16,8 @@ from quad_common import names
 from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds, stamp_to_seconds
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import stamp_to_nanoseconds, stamp_to_seconds
 from quad_common.trajectories import trajectory_from_msg
 from quad_common.world_updates import world_update_to_msg
 from quad_config.fields import ConfigError

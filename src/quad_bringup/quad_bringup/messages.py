@@ -8,7 +8,7 @@ import yaml
 from builtin_interfaces.msg import Time
 from rosidl_parser.definition import AbstractNestedType, Array, BoundedSequence, NamespacedType
 
-from quad_common.stamps import nanoseconds_to_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp
 
 
 class MessageTypeError(ValueError):

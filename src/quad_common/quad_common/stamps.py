@@ -1,32 +1,25 @@
-"""Conversions between builtin_interfaces/Time, integer nanoseconds and seconds, exact to the
-nanosecond: the one home of stamp arithmetic."""
-from builtin_interfaces.msg import Time
+"""Stamp arithmetic in integer nanoseconds, exact to the nanosecond: the one home of it.
+
+Pure (no message package): these read and write the `sec` and `nanosec` fields of any
+builtin_interfaces/Time (or a rosgraph Clock's `clock`) without importing it, so that the cores
+that reach this module (through quad_common.decimation) import without a ROS wheel. Building a
+new Time message is in quad_common.stamp_messages, for node code only.
+"""
 
 NANOSECONDS_PER_SECOND = 1_000_000_000
 
 
-def stamp_to_nanoseconds(stamp: Time) -> int:
+def stamp_to_nanoseconds(stamp) -> int:
+    """[ns] of a builtin_interfaces/Time."""
     return stamp.sec * NANOSECONDS_PER_SECOND + stamp.nanosec
 
 
-def set_stamp(stamp: Time, nanoseconds: int) -> None:
+def set_stamp(stamp, nanoseconds: int) -> None:
     """Write `nanoseconds` [ns, an int] into an existing builtin_interfaces/Time (or a rosgraph
     Clock's `clock`): the per-step messages are refilled, not rebuilt."""
     stamp.sec, stamp.nanosec = divmod(nanoseconds, NANOSECONDS_PER_SECOND)
 
 
-def nanoseconds_to_stamp(nanoseconds: int) -> Time:
-    if nanoseconds < 0:
-        raise ValueError(f'a ROS stamp cannot be negative: {nanoseconds} ns')
-    stamp = Time()
-    set_stamp(stamp, int(nanoseconds))
-    return stamp
-
-
-def stamp_to_seconds(stamp: Time) -> float:
+def stamp_to_seconds(stamp) -> float:
+    """[s] of a builtin_interfaces/Time."""
     return stamp.sec + stamp.nanosec * 1e-9
-
-
-def seconds_to_stamp(seconds: float) -> Time:
-    """The stamp nearest to `seconds` (rounded to whole nanoseconds)."""
-    return nanoseconds_to_stamp(round(seconds * NANOSECONDS_PER_SECOND))

@@ -15,7 +15,8 @@ from nav_msgs.msg import Odometry
 from quad_msgs.msg import ControlStatus, TrackingError
 
 from quad_common.names import BASE_FRAME, MAP_FRAME
-from quad_common.stamps import NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, set_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import NANOSECONDS_PER_SECOND, set_stamp
 from quad_control.controller import ControlOutput
 from quad_control.reference import ControlMode
 from quad_control.status import ControlStatusReport

@@ -16,8 +16,8 @@ from quad_msgs.msg import TrajectoryStatus
 
 from quad_common.arrays import as_double_array
 from quad_common.names import MAP_FRAME, PLANNED_PATH
-from quad_common.stamps import (NANOSECONDS_PER_SECOND, nanoseconds_to_stamp, set_stamp,
-                                stamp_to_nanoseconds)
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import NANOSECONDS_PER_SECOND, set_stamp, stamp_to_nanoseconds
 from quad_model.polynomial import PiecewisePolynomial
 from quad_model.rotations import quaternion_from_yaw
 from quad_trajectory.builder import TrajectoryResult

@@ -36,7 +36,8 @@ from quad_common.occupancy_maps import (OccupancyMapMessageError, occupancy_map_
                                         world_from_msg)
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_to_msg
 from quad_common.vehicle_description import VehicleCheck
 from quad_common.world_updates import world_update_from_msg
