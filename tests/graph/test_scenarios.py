@@ -97,6 +97,21 @@ def test_a_goal_changed_mid_flight_takes_over_without_a_jump(tmp_path):
     assert stamps[0] < switch_ns * 1e-9 < stamps[-1]
 
 
+def test_a_goal_inside_an_obstacle_1_s_into_the_flight_is_refused_and_the_mission_succeeds(
+        tmp_path):
+    """A refused goal never replaces the goal in force: the vehicle reaches the first goal, and
+    the mission's outcome is that goal's (exit 0, the refusal in the report)."""
+    scene = scenes.write_scene(tmp_path, 'refused', scenes.field(
+        [{'time': 1.0, 'goal': list(scenes.IN_THE_PILLAR)}]))
+    code, report, _ = fly(tmp_path, scene)
+    assert code == EXIT_OK, report['failure']
+    assert [g['outcome'] for g in report['goals']] == ['reached', 'refused']
+    refused, = report['refused_goals']
+    assert refused['source'] == 'event' and 'obstacle' in refused['reason'], refused
+    assert report['goal'] == list(scenes.FIELD_GOAL) and report['reached_goal']
+    assert report['failure'] == ''
+
+
 def test_five_goals_are_flown_in_order_and_a_goal_at_the_vehicle_is_held(tmp_path):
     goals = [(2.5, 2.0, 1.5), (4.0, 1.0, 1.0), (4.0, 1.0, 1.0), (6.5, 2.5, 2.0), (7.5, 1.0, 1.0)]
     scene = scenes.write_scene(tmp_path, 'field', scenes.field())

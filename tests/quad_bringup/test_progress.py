@@ -95,6 +95,53 @@ def test_a_refused_goal_from_another_node_changes_nothing_and_does_not_end_the_m
     assert progress.final_goal() is mission and progress.phase is Phase.SUCCEEDED
 
 
+def refuse(progress, goal, now_ns, wall, message='goal is inside an obstacle'):
+    progress.on_planner_status(planner_status(
+        PlannerStatus.FAILED, goal, error=PlannerStatus.ERROR_GOAL_OCCUPIED, message=message),
+        now_ns, wall)
+
+
+def test_an_event_goal_refused_1_s_into_the_flight_leaves_the_goal_in_force():
+    """The issue's scene: a second goal, inside an obstacle, comes 1 s into the flight; the
+    planner refuses it, the vehicle reaches the first goal, and the mission succeeded."""
+    inside = (3.5, 0.5, 1.0)
+    progress = MissionProgress([G1], [WorldEvent(1.0, 0, goal=inside)], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    trajectory = planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    assert len(progress.due_events(1_000_000_000, 1.0)) == 1
+    refuse(progress, inside, 1_000_000_000, 1.0)
+    first, second = progress.goals
+    assert second.source == 'event' and second.outcome is Outcome.REFUSED
+    assert progress.current is first and first.outcome is Outcome.FLYING
+    hover_at(progress, G1, 100_000_000 + round(trajectory.duration * 1e9))
+    progress.conclude()
+    assert progress.phase is Phase.SUCCEEDED and progress.failure == ''
+    assert progress.final_goal() is first and progress.refused_goals() == [second]
+
+
+def test_a_refused_last_mission_goal_ends_on_the_goal_before_it():
+    progress = MissionProgress([G1, G2], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    trajectory = planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    end_ns = 100_000_000 + round(trajectory.duration * 1e9)
+    hover_at(progress, G1, end_ns)
+    assert progress.goal_done()
+    progress.next_goal(end_ns + 1_000_000_000, 5.0)
+    refuse(progress, G2, end_ns + 1_000_000_000, 5.0)
+    progress.conclude()
+    assert progress.phase is Phase.SUCCEEDED
+    assert [g.outcome for g in progress.goals] == [Outcome.REACHED, Outcome.REFUSED]
+
+
+def test_a_mission_whose_every_goal_is_refused_fails_on_the_last():
+    progress = MissionProgress([G1], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    refuse(progress, G1, 0, 0.0)
+    progress.conclude()
+    assert progress.phase is Phase.FAILED
+    assert progress.failure == 'goal (1, 0, 1) refused: planner: goal is inside an obstacle'
+
+
 def test_a_goal_from_another_node_replaces_the_one_in_flight():
     progress = MissionProgress([G1], criteria=CRITERIA)
     progress.next_goal(0, 0.0)

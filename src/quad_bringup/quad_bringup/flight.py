@@ -211,6 +211,14 @@ def _goals_line(report: dict) -> str:
     return line
 
 
+def _goal_text(goal: dict) -> str:
+    position = goal['position']
+    where = ('not a point' if position is None
+             else '(' + ', '.join(f'{v:g}' for v in position) + ')')
+    sent = '' if goal['sent_time_s'] is None else f', sent at {goal["sent_time_s"]:.2f} s'
+    return f'{where} ({goal["source"]}{sent})'
+
+
 def _summary(report: dict, out_dir) -> str:
     timings = report['stage_timings_s']
 
@@ -228,6 +236,8 @@ def _summary(report: dict, out_dir) -> str:
         f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
         + (f': {report["failure"]}' if report['failure'] else ''),
         _goals_line(report),
+        *[f'  refused (the goal in force went on): {_goal_text(goal)}: {goal["reason"]}'
+          for goal in report.get('refused_goals', ())],
         f'  planning chain {ms(timings.get("total_without_map"))} for the last plan ({stages}); '
         f'map {ms(timings["map"])} at start-up',
         f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '

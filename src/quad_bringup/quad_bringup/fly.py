@@ -9,11 +9,12 @@
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
 its events give goals); a goal from any other node replaces the current one. The world file's
 events are published at their times. With --wait-for-goal quad-fly keeps flying the goals other
-nodes publish until Ctrl-C. Exit code 0 when the last goal was reached without a crash (goals
-refused on the way are listed in the report); 1 for a failed flight (the report says why); 2 for
-a mission that cannot start (bad world, events, goal, parameters); 130 when interrupted (Ctrl-C
-or SIGTERM: the nodes are still stopped and the bag and report written), except with
---wait-for-goal, where Ctrl-C ends the session with the outcome of its last goal.
+nodes publish until Ctrl-C. Exit code 0 when the last goal accepted was reached without a crash
+(a refused goal leaves the goal in force unchanged; the report lists it); 1 for a failed flight
+(the report says why); 2 for a mission that cannot start (bad world, events, goal, parameters);
+130 when interrupted (Ctrl-C or SIGTERM: the nodes are still stopped and the bag and report
+written), except with --wait-for-goal, where Ctrl-C ends the session with the outcome of its
+last goal accepted.
 """
 from __future__ import annotations
 

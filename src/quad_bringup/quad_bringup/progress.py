@@ -3,7 +3,8 @@ messages, the report reads its records).
 
 The mission's goals are sent one after another, each once the one before is reached, refused,
 or braked short of; its scripted events fall due at their times after the first goal. A goal
-from any node replaces the one in flight once the planner takes it. Every message is checked
+from any node replaces the one in flight once the planner takes it; a refused goal replaces
+nothing, and the mission ends on the outcome of the last goal accepted. Every message is checked
 before it is trusted: one that makes no sense is noted in `ignored` and changes nothing.
 """
 from __future__ import annotations
@@ -395,12 +396,18 @@ class MissionProgress:
         return False
 
     def final_goal(self) -> typing.Optional[GoalRecord]:
-        """The goal the mission ends on: the last one, less the refused goals of other nodes
-        (a bad goal from the graph changes nothing)."""
-        for record in reversed(self.goals):
-            if not (record.source == 'graph' and record.outcome is Outcome.REFUSED):
-                return record
-        return None
+        """The goal the mission ends on: the last goal accepted. A refused goal (a mission goal,
+        an event's or another node's) never replaced the goal in force, so it changes nothing;
+        it is listed in the report. When every goal was refused, the last one (the mission
+        failed on it)."""
+        accepted = [record for record in self.goals if record.outcome is not Outcome.REFUSED]
+        if accepted:
+            return accepted[-1]
+        return self.goals[-1] if self.goals else None
+
+    def refused_goals(self) -> list:
+        """The goals the graph refused, in the order they were sent or seen."""
+        return [record for record in self.goals if record.outcome is Outcome.REFUSED]
 
     def overdue(self, wall_s: float) -> str:
         """Why the graph is stuck ('' when it is not): a goal or a plan unanswered too long."""

@@ -244,6 +244,8 @@ def build_report(record: FlightRecord) -> dict:
         'final_distance_to_goal_m': (None if final is None or record.goal is None
                                      else float(np.linalg.norm(final - record.goal))),
         'goals': record.goals,
+        # Refused goals replaced nothing: the outcome is the last accepted goal's.
+        'refused_goals': [goal for goal in record.goals if goal['outcome'] == 'refused'],
         'events': record.events,
         'replans': record.replans,
         'trajectories': [_span_dict(span) for span in record.flown],
