@@ -11,7 +11,6 @@ quad_sim:
     clock_rate_hz: 100.0       # [Hz of sim time] /clock rate; >= control_rate_hz: every period
     mode: lock_step            # lock_step (deterministic, as fast as the graph allows) | real_time
     real_time_factor: 1.0      # [-] real_time mode: sim seconds per wall second
-    command_timeout_s: 0.5     # [s] wall time to wait for the command before holding the last
     wait_for_controller: true  # no step before someone subscribes /odom and publishes commands
     initial_position: []       # [m] x, y, z; [] = the world file's start (else origin, floor)
     initial_yaw: 0.0           # [rad]
@@ -41,3 +40,10 @@ quad_sim:
     flown_path_publish_rate_hz: 2.0  # [Hz of sim time] /flown_path republished
     flown_path_duration_s: 300.0     # [s of sim time] the newest poses kept in /flown_path
     view_rate_hz: 50.0         # [Hz of sim time] copies for viewers: /_view/odom, ...; 0 = none
+    # The vehicle's failsafe (quad_sim.failsafe.FailsafeConfig), after the Crazyflie's commander
+    # watchdog (crazyflie-firmware supervisor.c: COMMANDER_WDT_TIMEOUT_STABILIZE, _SHUTDOWN):
+    command_timeout_s: 0.5     # [s] real_time: no command this long (sim time): level at hover
+                               #   thrust; lock_step: republish the waiting state (wall time)
+    motor_stop_timeout_s: 2.0  # [s of sim time] real_time: no command this long: motors stopped
+    levelling_frequency_rad_s: 10.0  # [rad/s] the failsafe's attitude law (PD) natural frequency
+    levelling_damping: 1.0     # [-] its damping ratio

@@ -268,3 +268,21 @@ def test_a_stuck_graph_is_named():
     progress.on_planner_status(planner_status(PlannerStatus.SUCCEEDED, G1, 100_000_000), 0, 131.0)
     assert progress.overdue(140.0) == ''
     assert 'no trajectory came' in progress.overdue(131.0 + 31.0)
+
+
+def test_the_vehicle_failsafe_stages_are_recorded_from_the_sim_status():
+    progress = MissionProgress([G1], criteria=CRITERIA)
+
+    def sim_status(time_s, failsafe, message=''):
+        progress.on_sim_status(SimStatus(state=SimStatus.RUNNING, sim_time_s=time_s,
+                                         failsafe=failsafe, command_age_s=0.5,
+                                         message=message))
+    sim_status(1.0, SimStatus.FAILSAFE_OFF)
+    sim_status(2.0, SimStatus.FAILSAFE_LEVELLING, 'failsafe: levelling')
+    sim_status(2.5, SimStatus.FAILSAFE_LEVELLING, 'the same stage, again')
+    sim_status(3.5, SimStatus.FAILSAFE_MOTORS_STOPPED)
+    sim_status(4.0, SimStatus.FAILSAFE_OFF)
+    assert [(s['stage'], s['from_time_s'], s['until_time_s']) for s in progress.failsafe] == [
+        ('levelling', 2.0, 3.5), ('motors_stopped', 3.5, 4.0)]
+    assert progress.failsafe[0]['message'] == 'failsafe: levelling'
+    assert not progress.finished, 'the failsafe alone does not end the mission'

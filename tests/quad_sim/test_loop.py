@@ -8,6 +8,7 @@ from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
 from quad_sim.config import (SimNodeConfig, build_loop, initial_state, load_sim_config,
                              load_world_file)
+from quad_sim.failsafe import FailsafeConfig, FailsafeStage
 from quad_sim.sensors import OdometryNoiseConfig
 from quad_sim.wind import WindConfig
 from quad_sim.loop import SimLoop, SimMode, SimPhase
@@ -27,7 +28,7 @@ def make_loop(position=(0.0, 0.0, 1.0)):
                    SimMode.LOCK_STEP, start)
 
 
-def test_periods_advance_the_clock_exactly_and_timeouts_hold_the_last_command():
+def test_periods_advance_the_clock_exactly_and_a_missing_command_holds_the_last_one():
     loop = make_loop()
     assert loop.phase is SimPhase.IDLE and loop.take_changed()
     loop.advance((0.0,) * 4)
@@ -39,9 +40,8 @@ def test_periods_advance_the_clock_exactly_and_timeouts_hold_the_last_command():
     report = loop.report(wall_elapsed_s=0.001)
     assert report.time_ns == 4_000_000 and report.steps == 2 and report.command_timeouts == 1
     assert report.real_time_factor == pytest.approx(4.0)
-    assert 'did not come in time' in report.message and loop.take_changed()
-    loop.advance(None)
-    assert not loop.take_changed()  # one status for a run of timeouts, the count is periodic
+    assert report.failsafe is FailsafeStage.OFF and report.command_age_s == pytest.approx(0.004)
+    assert not loop.take_changed(), 'a missed period within command_timeout_s says nothing'
 
 
 def test_rejected_commands_are_counted_without_flagging_a_status():
@@ -81,7 +81,7 @@ def test_a_crash_is_reported_and_cleared_by_a_reset(tmp_path):
 
 def test_the_shipped_parameter_file_holds_the_defaults():
     assert load_sim_config(ROOT / 'config' / 'sim.yaml') == (
-        SimNodeConfig(), WindConfig(), OdometryNoiseConfig())
+        SimNodeConfig(), WindConfig(), OdometryNoiseConfig(), FailsafeConfig())
 
 
 def test_start_comes_from_the_parameter_the_world_or_the_floor():

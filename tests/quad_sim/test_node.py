@@ -1,4 +1,5 @@
-"""The quad_sim node on a private Context: lock-step with a fake controller, timeouts, reset."""
+"""The quad_sim node on a private Context: lock-step with a fake controller, the wait for a
+command, the real-time failsafe, reset."""
 import numpy as np
 import pytest
 import rclpy
@@ -78,17 +79,50 @@ def test_lock_step_hover_advances_one_period_per_command(ros_context, ros_execut
     assert running.command_timeouts == 0 and running.mode == SimStatus.MODE_LOCK_STEP
 
 
-def test_missing_command_times_out_and_time_still_advances(ros_context, ros_executor):
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def test_lock_step_without_a_command_passes_no_time_and_offers_the_state_again(
+        ros_context, ros_executor):
     controller = FakeController(ros_context, ros_executor, [0.0] * 4, answer=False)
     make_sim(ros_context, ros_executor)
-    # Each period waits command_timeout_s (0.2 s) and then runs on the held command.
+    # Every command_timeout_s (0.2 s) the waiting state comes again, with the same stamp.
     assert spin_until(ros_executor, lambda: len(controller.odometry) >= 4, timeout_s=10)
-    assert controller.sim_time() == pytest.approx(0.006)
+    assert {stamp_ns(m) for m in controller.odometry} == {0}
     assert spin_until(ros_executor, lambda: controller.statuses and
-                      controller.statuses[-1].command_timeouts >= 3, timeout_s=5)
-    status = controller.statuses[-1]
-    assert 'did not come in time' in status.message
-    assert status.state == SimStatus.RUNNING
+                      'no sim time passes' in controller.statuses[-1].message, timeout_s=5)
+    assert controller.statuses[-1].command_timeouts == 0
+    assert controller.statuses[-1].failsafe == SimStatus.FAILSAFE_OFF
+    controller.answer = True  # a controller (back) answers the state offered again
+    assert spin_until(ros_executor, lambda: stamp_ns(controller.odometry[-1]) >= 20_000_000,
+                      timeout_s=10)
+    assert spin_until(ros_executor, lambda: 'the command came after' in
+                      controller.statuses[-1].message, timeout_s=5)
+
+
+def test_real_time_failsafe_levels_then_stops_the_motors_then_gives_back(
+        ros_context, ros_executor):
+    hover = [MEAM620.hover_rotor_speed] * 4
+    controller = FakeController(ros_context, ros_executor, hover)
+    make_sim(ros_context, ros_executor, mode='real_time', motor_stop_timeout_s=0.6)
+    assert spin_until(ros_executor, lambda: len(controller.odometry) >= 20, timeout_s=10)
+    controller.answer = False
+
+    def seen(stage):
+        return any(s.failsafe == stage for s in controller.statuses)
+    assert spin_until(ros_executor, lambda: seen(SimStatus.FAILSAFE_LEVELLING), timeout_s=10)
+    levelling = next(s for s in controller.statuses
+                     if s.failsafe == SimStatus.FAILSAFE_LEVELLING)
+    assert 'levelling at hover thrust' in levelling.message
+    assert levelling.command_age_s > 0.2 and levelling.failsafe_activations == 1
+    assert spin_until(ros_executor, lambda: seen(SimStatus.FAILSAFE_MOTORS_STOPPED),
+                      timeout_s=10)
+    assert 'motors stopped' in controller.statuses[-1].message
+    controller.answer = True
+    assert spin_until(ros_executor, lambda: controller.statuses[-1].failsafe ==
+                      SimStatus.FAILSAFE_OFF, timeout_s=10)
+    assert 'failsafe off' in controller.statuses[-1].message
 
 
 def test_does_not_start_without_a_controller(ros_context, ros_executor):

@@ -183,7 +183,7 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         first_goal_ns=progress.first_goal_ns, end_ns=monitor.latest_time_ns(),
         flight_wall_time_s=wall_time_s, reached_goal=final is not None and final.outcome is
         Outcome.REACHED, crashed=progress.crashed, failure=progress.failure,
-        odom_lost=monitor.odom.lost, processes=processes)
+        odom_lost=monitor.odom.lost, processes=processes, failsafe=list(progress.failsafe))
 
 
 def _bag_summary(mission: Mission):
@@ -219,6 +219,12 @@ def _goal_text(goal: dict) -> str:
     return f'{where} ({goal["source"]}{sent})'
 
 
+def _failsafe_line(stage: dict) -> str:
+    until = '' if stage['until_time_s'] is None else f' to {stage["until_time_s"]:.2f} s'
+    return (f'  vehicle failsafe: {stage["stage"].replace("_", " ")} from '
+            f'{stage["from_time_s"]:.2f} s{until} (sim time)')
+
+
 def _summary(report: dict, out_dir) -> str:
     timings = report['stage_timings_s']
 
@@ -238,6 +244,7 @@ def _summary(report: dict, out_dir) -> str:
         _goals_line(report),
         *[f'  refused (the goal in force went on): {_goal_text(goal)}: {goal["reason"]}'
           for goal in report.get('refused_goals', ())],
+        *[_failsafe_line(stage) for stage in report.get('failsafe', ())],
         f'  planning chain {ms(timings.get("total_without_map"))} for the last plan ({stages}); '
         f'map {ms(timings["map"])} at start-up',
         f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '

@@ -27,6 +27,8 @@ TRIGGERS = {PlannerStatus.TRIGGER_GOAL: 'goal', PlannerStatus.TRIGGER_MAP: 'map'
 KINDS = {TrajectoryStatus.KIND_PLAN: 'plan', TrajectoryStatus.KIND_HOLD: 'hold',
          TrajectoryStatus.KIND_STOP: 'stop'}
 IGNORED_KEPT = 100  # ignored messages listed in the report (the count goes on)
+FAILSAFE_STAGES = {SimStatus.FAILSAFE_LEVELLING: 'levelling',
+                   SimStatus.FAILSAFE_MOTORS_STOPPED: 'motors_stopped'}
 
 
 class Phase(enum.Enum):
@@ -80,6 +82,7 @@ class MissionProgress:
         self.crashed = False
         self._settled_since_ns = None
         self.planning = False        # the planner said PLANNING and has not answered yet
+        self.failsafe: list = []     # the vehicle failsafe's stages: {stage, from, until, ...}
 
     # -- what quad-fly sends ------------------------------------------------------------------
 
@@ -131,9 +134,26 @@ class MissionProgress:
             self.ignored.append(what)
 
     def on_sim_status(self, msg) -> None:
+        self._follow_failsafe(msg)
         if msg.state == SimStatus.CRASHED and not self.finished:
             self.crashed = True
             self._fail(f'the vehicle crashed: {msg.message}')
+
+    def _follow_failsafe(self, msg) -> None:
+        """Each stage of the vehicle's failsafe (real time, commands stopped), from when to when
+        in sim time, as /sim/status tells it on every change."""
+        stage = FAILSAFE_STAGES.get(msg.failsafe)
+        last = self.failsafe[-1] if self.failsafe else None
+        open_stage = last['stage'] if last is not None and last['until_time_s'] is None else None
+        if stage == open_stage:
+            return
+        now_s = float(msg.sim_time_s)
+        if open_stage is not None:
+            last['until_time_s'] = now_s
+        if stage is not None:
+            self.failsafe.append({'stage': stage, 'from_time_s': now_s, 'until_time_s': None,
+                                  'command_age_s': float(msg.command_age_s),
+                                  'message': msg.message})
 
     def on_planner_status(self, msg, now_ns: int, wall_s: float) -> None:
         self._confirm_updates(msg)

@@ -106,6 +106,9 @@ class FlightRecord:
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
+    failsafe: list = dataclasses.field(default_factory=list)
+    """the vehicle failsafe's stages (real time): {stage, from_time_s, until_time_s,
+    command_age_s, message}, sim times"""
     environment: dict = dataclasses.field(default_factory=dict)
     """the wind and odometry noise settings of the sim (quad-fly --wind-speed, --turbulence,
     --seed, --odom-noise, --odom-latency)"""
@@ -277,6 +280,7 @@ def build_report(record: FlightRecord) -> dict:
                              if flight_sim_s and record.flight_wall_time_s > 0 else None),
         'bag': record.bag,
         'processes': record.processes,
+        'failsafe': record.failsafe,
     }
 
 

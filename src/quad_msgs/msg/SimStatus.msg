@@ -19,5 +19,14 @@ string message          # human-readable; names the obstacle on a crash, the wai
 
 float64 sim_time_s      # [s]
 uint64 steps            # control periods simulated
-uint32 command_timeouts # control periods in which no command arrived in time (last one held)
+uint32 command_timeouts # control periods that ran without a new command (real time)
 float64 real_time_factor  # sim time / wall time since the first step
+
+# The vehicle's failsafe (the Crazyflie's commander watchdog; real time only: in lock-step no
+# period runs without its command).
+uint8 FAILSAFE_OFF=0             # the last command is in force
+uint8 FAILSAFE_LEVELLING=1       # none for command_timeout_s: level attitude at hover thrust
+uint8 FAILSAFE_MOTORS_STOPPED=2  # none for motor_stop_timeout_s: motors stopped
+uint8 failsafe
+float64 command_age_s            # [s of sim time] since the last command took effect
+uint32 failsafe_activations      # times the failsafe took over

@@ -16,6 +16,7 @@ from quad_config.files import read_ros_parameters
 from quad_model.rotations import quaternion_from_yaw
 from quad_model.state import VehicleState
 from quad_model.vehicle import VehicleParams, load_vehicle, vehicle_field
+from quad_sim.failsafe import FailsafeConfig
 from quad_sim.loop import SimLoop, SimMode
 from quad_sim.sensors import OdometryNoiseConfig, OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig, SimulatorError
@@ -39,8 +40,6 @@ class SimNodeConfig:
         "clock")
     real_time_factor: float = documented(
         1.0, '[-] real_time mode: sim seconds per wall second')
-    command_timeout_s: float = documented(
-        0.5, '[s] wall time to wait for a command before holding the last one (lock_step)')
     wait_for_controller: bool = documented(
         True, 'take no step until a node subscribes to /odom and publishes /cmd_rotor_speeds')
     initial_position: tuple[float, ...] = documented(
@@ -81,7 +80,7 @@ class SimNodeConfig:
 
     def __post_init__(self):
         require_positive(self, 'control_rate_hz', 'physics_rate_hz', 'clock_rate_hz',
-                         'real_time_factor', 'command_timeout_s', 'status_period_s',
+                         'real_time_factor', 'status_period_s',
                          'wind_rate_hz', 'flown_path_publish_rate_hz', 'flown_path_duration_s')
         require_non_negative(self, 'tf_rate_hz', 'flown_path_rate_hz', 'view_rate_hz')
         require_choice(self, 'mode', tuple(m.value for m in SimMode))
@@ -100,13 +99,14 @@ class SimNodeConfig:
                                drag=self.drag, ground=self.ground)
 
 
-SECTIONS = (SimNodeConfig, WindConfig, OdometryNoiseConfig)
+SECTIONS = (SimNodeConfig, WindConfig, OdometryNoiseConfig, FailsafeConfig)
 """The dataclasses whose fields are the quad_sim node's parameters."""
 
 
 def load_sim_config(path, node_name: str = 'quad_sim') -> tuple:
-    """(SimNodeConfig, WindConfig, OdometryNoiseConfig) from a ROS --params-file section, each
-    key going to the dataclass that has it (unknown keys rejected)."""
+    """(SimNodeConfig, WindConfig, OdometryNoiseConfig, FailsafeConfig) from a ROS
+    --params-file section, each key going to the dataclass that has it (unknown keys
+    rejected)."""
     mapping = {k: v for k, v in read_ros_parameters(path, node_name).items()
                if k != 'use_sim_time'}
     parts = []
@@ -146,7 +146,8 @@ def initial_state(config: SimNodeConfig, params: VehicleParams, world) -> Vehicl
 
 
 def build_loop(config: SimNodeConfig, wind: WindConfig = WindConfig(),
-               noise: OdometryNoiseConfig = OdometryNoiseConfig()) -> SimLoop:
+               noise: OdometryNoiseConfig = OdometryNoiseConfig(),
+               failsafe: FailsafeConfig = FailsafeConfig()) -> SimLoop:
     """Vehicle, world, simulator, wind, odometry sensor and loop of a node configuration;
     ConfigError if unusable. The wind's seed also seeds the odometry noise (apart streams)."""
     params = load_vehicle(config.vehicle)
@@ -160,6 +161,7 @@ def build_loop(config: SimNodeConfig, wind: WindConfig = WindConfig(),
     wind_stream, noise_stream = (np.random.default_rng(s)
                                  for s in np.random.SeedSequence(wind.seed).spawn(2))
     return SimLoop(simulator, period_ns, SimMode(config.mode), start, world=world,
+                   failsafe=failsafe,
                    wind=None if wind.calm else Wind(wind, period_ns * 1e-9, wind_stream),
                    sensor=None if noise.exact else OdometrySensor(noise, config.control_rate_hz,
                                                                   noise_stream))

@@ -94,8 +94,13 @@ def sim_status_msg(report, frame_id: str = MAP_FRAME) -> SimStatus:
     msg.steps = report.steps
     msg.command_timeouts = report.command_timeouts
     msg.real_time_factor = report.real_time_factor
+    msg.failsafe = _FAILSAFE[report.failsafe]
+    msg.command_age_s = report.command_age_s
+    msg.failsafe_activations = report.failsafe_activations
     return msg
 
 
 _PHASES = {'idle': SimStatus.IDLE, 'running': SimStatus.RUNNING, 'crashed': SimStatus.CRASHED}
 _MODES = {'lock_step': SimStatus.MODE_LOCK_STEP, 'real_time': SimStatus.MODE_REAL_TIME}
+_FAILSAFE = {'off': SimStatus.FAILSAFE_OFF, 'levelling': SimStatus.FAILSAFE_LEVELLING,
+             'motors_stopped': SimStatus.FAILSAFE_MOTORS_STOPPED}

@@ -1,9 +1,10 @@
 """The simulator node's control-period loop without ROS: held command, counters, status text.
 
-The node (quad_sim.node) decides *when* a period ends (a command arrived, a wall-clock timeout,
-a real-time tick) and publishes; this class decides *what* happens: which command is applied,
-what is counted, when a reset takes effect, and what the status says. Pure, so the lock-step
-rules are unit-tested without a ROS graph.
+The node (quad_sim.node) decides *when* a period ends (a command arrived, a real-time tick) and
+publishes; this class decides *what* happens: which command is applied (the last one while it is
+fresh, else the vehicle's failsafe: quad_sim.failsafe), what is counted, when a reset takes
+effect, and what the status says. Pure, so the lock-step rules are unit-tested without a ROS
+graph.
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import dataclasses
 import enum
 
 from quad_model.state import VehicleState
+from quad_sim.failsafe import CommanderWatchdog, FailsafeConfig, FailsafeStage
 from quad_sim.sensors import OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, StepResult
 from quad_sim.wind import Wind
@@ -38,8 +40,11 @@ class SimReport:
     message: str
     time_ns: int               # [ns] sim time
     steps: int                 # control periods simulated
-    command_timeouts: int      # periods that ran on a held command because none came in time
+    command_timeouts: int      # periods that ran without a new command (real time)
     real_time_factor: float    # sim time / wall time since the first period
+    failsafe: FailsafeStage = FailsafeStage.OFF
+    command_age_s: float = 0.0  # [s of sim time] since the last command was applied
+    failsafe_activations: int = 0  # times the failsafe took over (levelling began)
 
 
 class SimLoop:
@@ -49,12 +54,14 @@ class SimLoop:
     effect at the end of the current period, so that lock-step stays deterministic: the command
     for the published state is still applied to that state. The sim clock never goes back.
     `wind` (None: calm) gives the wind of each period; `sensor` (None: exact) turns the true
-    state into the published measurement (`measured_rigid_body`).
+    state into the published measurement (`measured_rigid_body`); `failsafe` says when the
+    vehicle's own failsafe replaces a command that stopped coming.
     """
 
     def __init__(self, simulator: QuadrotorSimulator, control_period_ns: int, mode: SimMode,
                  initial_state: VehicleState, wind: Wind | None = None,
-                 sensor: OdometrySensor | None = None, world=None):
+                 sensor: OdometrySensor | None = None, world=None,
+                 failsafe: FailsafeConfig = FailsafeConfig()):
         if control_period_ns <= 0:
             raise ValueError(f'control period must be > 0 ns, got {control_period_ns}')
         self.simulator = simulator
@@ -69,6 +76,10 @@ class SimLoop:
         self.steps = 0
         self.command_timeouts = 0
         self.ignored_commands = 0
+        self.watchdog = CommanderWatchdog(failsafe, simulator.params)
+        self.failsafe = FailsafeStage.OFF
+        self.failsafe_activations = 0
+        self._command_ns = simulator.time_ns  # [ns] sim time the last command took effect
         self._reset_pending = False
         self._message = 'waiting to start'
         self._changed = True
@@ -85,23 +96,31 @@ class SimLoop:
             return SimPhase.CRASHED
         return SimPhase.RUNNING if self.steps else SimPhase.IDLE
 
-    def advance(self, command=None) -> StepResult:
-        """Simulate one control period: with `command` [rad/s] (4), or holding the last one.
+    @property
+    def command_age_s(self) -> float:
+        """[s of sim time] since the last command took effect (the start counts as one)."""
+        return (self.time_ns - self._command_ns) * 1e-9
 
-        `command` None means none came in time: the held command is applied and the period is
-        counted in command_timeouts.
+    def advance(self, command=None) -> StepResult:
+        """Simulate one control period with `command` [rad/s] (4).
+
+        `command` None means no new one came for this period (counted in command_timeouts): the
+        last one goes on while it is younger than command_timeout_s, then the failsafe levels
+        the vehicle at hover thrust, then stops the motors (quad_sim.failsafe).
         """
         if command is None:
             self.command_timeouts += 1
-            # A fixed text: the count is in the report, and a status per timeout would flood.
-            self._note('a command did not come in time: held the last one (see '
-                       'command_timeouts)')
+            stage = self.watchdog.stage(self.command_age_s)
+            applied = self.watchdog.command(stage, self.simulator.rigid_body, self.held_command)
         else:
-            self.held_command = command
+            self.held_command = applied = command
+            self._command_ns = self.time_ns
+            stage = FailsafeStage.OFF
+        self._enter(stage)
         if self.wind is None:
-            result = self.simulator.step(self.held_command, self._period_s)
+            result = self.simulator.step(applied, self._period_s)
         else:
-            result = self.simulator.step(self.held_command, self._period_s, self.wind.advance())
+            result = self.simulator.step(applied, self._period_s, self.wind.advance())
         self.steps += 1
         if self._reset_pending:
             self._apply_reset()
@@ -131,6 +150,22 @@ class SimLoop:
         self._note(f'world update applied: {update.describe()}')
         return ''
 
+    def _enter(self, stage: FailsafeStage) -> None:
+        """Say when the failsafe takes over, stops the motors, or hands back to commands."""
+        if stage is self.failsafe:
+            return
+        age = self.command_age_s
+        if stage is FailsafeStage.LEVELLING:
+            self.failsafe_activations += 1
+            self._note(f'failsafe: no command for {age:.3f} s (command_timeout_s): levelling at '
+                       f'hover thrust')
+        elif stage is FailsafeStage.MOTORS_STOPPED:
+            self._note(f'failsafe: no command for {age:.3f} s (motor_stop_timeout_s): motors '
+                       f'stopped')
+        else:
+            self._note(f'commands again after {age:.3f} s: failsafe off')
+        self.failsafe = stage
+
     def reject(self, reason: str) -> None:
         """Record a command that was not used (wrong stamp, not finite)."""
         self.ignored_commands += 1
@@ -154,7 +189,8 @@ class SimLoop:
     def report(self, wall_elapsed_s: float) -> SimReport:
         factor = self.time_ns * 1e-9 / wall_elapsed_s if wall_elapsed_s > 0 else 0.0
         return SimReport(self.phase, self.mode, self.simulator.on_ground, self._message,
-                         self.time_ns, self.steps, self.command_timeouts, factor)
+                         self.time_ns, self.steps, self.command_timeouts, factor,
+                         self.failsafe, self.command_age_s, self.failsafe_activations)
 
     def note(self, message: str) -> None:
         """Set the status message (e.g. what the node is waiting for)."""
@@ -171,6 +207,8 @@ class SimLoop:
         if self.sensor is not None:
             self.sensor.reset()
         self.held_command = tuple(float(v) for v in self.initial_state.rotor_speeds)
+        self._command_ns = self.time_ns
+        self.failsafe = FailsafeStage.OFF
         self._note(f'vehicle reset at t = {self.time_ns * 1e-9:.3f} s')
 
     def _track(self, result: StepResult) -> None:

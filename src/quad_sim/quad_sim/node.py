@@ -17,10 +17,14 @@ start without turning the clock back.
 
 Lock-step (default): publish the state at t, wait for the command stamped t, step to t + dt,
 publish again. The step runs inside the command callback, so one round trip costs one publish and
-one callback on each side. A command that has not come within command_timeout_s of wall time is
-replaced by the last one, counted in command_timeouts and reported in the status: the sim never
-freezes silently. Real-time: a steady-clock timer advances the sim to real_time_factor x wall
-time, each period with the newest command.
+one callback on each side. No period runs without its command: while none comes (a controller
+that died, being restarted), no sim time passes; every command_timeout_s of wall time the
+state waiting for it is published again on /odom (with /clock), so that a controller that
+comes back answers it, and the status says how long the sim has waited: it never freezes
+silently. Real-time: a steady-clock timer advances the sim to real_time_factor x wall time,
+each period with the newest command; when commands stop, the vehicle's failsafe takes over
+after command_timeout_s of sim time (level at hover thrust) and stops the motors after
+motor_stop_timeout_s (quad_sim.failsafe, the Crazyflie's commander watchdog).
 
 Start-up: with wait_for_controller (default), the first state is published once some node
 subscribes to /odom and publishes /cmd_rotor_speeds, so nodes can start in any order and the
@@ -53,6 +57,7 @@ from quad_common.view_copies import ViewCopies
 from quad_common.world_updates import world_update_from_msg
 from quad_sim.config import SimNodeConfig, build_loop
 from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
+from quad_sim.failsafe import FailsafeConfig
 from quad_sim.loop import SimMode
 from quad_sim.sensors import OdometryNoiseConfig
 from quad_sim.simulator import SimulatorError
@@ -76,7 +81,9 @@ class SimulatorNode(Node):
         self.config = declare_parameters(self, SimNodeConfig)
         self.wind_config = declare_parameters(self, WindConfig)
         self.noise_config = declare_parameters(self, OdometryNoiseConfig)
-        self.loop = build_loop(self.config, self.wind_config, self.noise_config)
+        self.failsafe_config = declare_parameters(self, FailsafeConfig)
+        self.loop = build_loop(self.config, self.wind_config, self.noise_config,
+                               self.failsafe_config)
         self._lock_step = self.config.mode == SimMode.LOCK_STEP.value
         self._odom_msg = Odometry()
         self._odom_msg.header.frame_id = names.MAP_FRAME
@@ -111,12 +118,15 @@ class SimulatorNode(Node):
         self._started_at = None        # wall time of the first published state
         self._awaiting_ns = None       # lock-step: stamp of the state waiting for its command
         self._published_at = 0.0       # wall time of the last published state
+        self._last_offer = 0.0         # wall time it was last published (again)
+        self._waited_since = None      # lock-step: wall time the wait began, once it was long
         self._newest_command = None    # real-time: newest valid command not applied yet
         self._status_at = -math.inf
         self._clock_period_ns = round(1e9 / self.config.clock_rate_hz)
         self._next_clock_ns = 0        # sim time [ns] at or after which /clock is due
         self._pacer = None
-        watch_period = min(self.config.command_timeout_s / 4, self.config.status_period_s)
+        self._command_timeout_s = self.failsafe_config.command_timeout_s
+        watch_period = min(self._command_timeout_s / 4, self.config.status_period_s)
         self._watchdog = self.create_timer(watch_period, self._on_watchdog, clock=self._steady)
         if not self.config.wait_for_controller:
             self._start()
@@ -163,11 +173,12 @@ class SimulatorNode(Node):
             vector.x, vector.y, vector.z = self.loop.wind_speed
             self._wind_pub.publish(self._wind_msg)
             self._next_wind_ns = now_ns + self._wind_period_ns
-        self._published_at = time.monotonic()
+        self._published_at = self._last_offer = time.monotonic()
         self._scene.update(now_ns, measured, copy)  # /tf: the pose of /odom, as an estimate would
 
     def _advance(self, command) -> None:
-        """One control period with `command` (None: hold the last), then publish the state."""
+        """One control period with `command` (None: none new, real time: the last one while
+        fresh, then the failsafe), then publish the state."""
         self.loop.advance(command)
         try:
             self._publish_state()
@@ -208,6 +219,11 @@ class SimulatorNode(Node):
             self._advance(command)
         except SimulatorError as error:
             self.loop.reject(str(error))
+        if self._waited_since is not None:
+            # Said after the step (whose own news, such as the first 'running', comes first).
+            self.loop.note(f'lock-step: the command came after '
+                           f'{time.monotonic() - self._waited_since:.1f} s; running')
+            self._waited_since = None
 
     def _on_pace(self) -> None:
         """Real-time tick: run the periods that the wall clock says are due."""
@@ -232,11 +248,24 @@ class SimulatorNode(Node):
                 self.loop.note('controller found: starting')
                 self._start()
         elif (self._lock_step and self._awaiting_ns is not None
-              and now - self._published_at > self.config.command_timeout_s):
-            self._awaiting_ns = None
-            self._advance(None)
+              and now - self._last_offer > self._command_timeout_s):
+            self._offer_again(now)
         if self.loop.take_changed() or now - self._status_at >= self.config.status_period_s:
             self._publish_status()
+
+    def _offer_again(self, now: float) -> None:
+        """Lock-step without the command: publish the waiting state again, unchanged and with
+        the same stamp (a controller started since missed it: /odom is volatile), and the clock,
+        so that a node started since has the time; no sim time passes."""
+        fill_clock(self._clock_msg, self._awaiting_ns)
+        self._clock_pub.publish(self._clock_msg)
+        self._odom_pub.publish(self._odom_msg)
+        self._last_offer = now
+        if self._waited_since is None:
+            self._waited_since = self._published_at
+        self.loop.note(f'lock-step: waiting {now - self._published_at:.1f} s for the command of '
+                       f't = {self._awaiting_ns * 1e-9:.3f} s (no sim time passes; the state '
+                       f'is published again every {self._command_timeout_s:g} s)')
 
     def _publish_status(self) -> None:
         elapsed = time.monotonic() - self._started_at if self._started_at is not None else 0.0
