@@ -13,6 +13,7 @@ from rosbags.rosbag2 import Reader
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
 from tests.fixtures import SEALED_GOAL
+from tests.graph import scenes
 from tests.graph.flights import (GRAPH_TOPICS, assert_no_survivors, bag_messages, read_until,
                                  report_of, start_quad_fly)
 
@@ -101,24 +102,73 @@ def test_planning_failures_end_with_exit_1_and_say_why(tmp_path, args, words):
     assert 'Traceback' not in output
 
 
-def test_a_node_killed_mid_flight_stops_the_rest_and_closes_the_bag(tmp_path):
+def pid_of(line: str) -> int:
+    return int(line.split('(pid ')[1].rstrip(')\n'))
+
+
+def test_the_simulator_killed_mid_flight_ends_the_mission_and_closes_the_bag(tmp_path):
+    """The sim's death ends the mission as the world ending would: no restart, the report says
+    why, every other node is stopped, and the bag is closed with the flight."""
     process = start_quad_fly('--record', '--out', tmp_path)
     lines = []
-    controller = read_until(process, 'started quad_control', lines)
-    pid = int(controller.split('(pid ')[1].rstrip(')\n'))
+    sim = read_until(process, 'started quad_sim', lines)
     # The second progress line: the recorder has had its time to find /trajectory, however
     # loaded the machine (it polls discovery every 0.1 s of a starved executor).
     for _ in range(2):
         read_until(process, '[flying]', lines)
-    os.kill(pid, signal.SIGKILL)
+    os.kill(pid_of(sim), signal.SIGKILL)
     output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
     assert process.returncode == 1, ''.join(lines) + output
     report = report_of(tmp_path)
-    assert 'quad_control exited' in report['failure']
-    assert report['processes']['quad_control']['ended'] == 'exited'
+    assert report['failure'].startswith('quad_sim exited with code -9'), report['failure']
+    assert report['restarts'] == []
+    assert report['processes']['quad_sim']['ended'] == 'exited'
     assert_no_survivors(report)
     messages = bag_messages(tmp_path / 'bag')
     assert messages['/odom'] and messages['/trajectory'], 'the bag was closed with the flight'
+
+
+@pytest.mark.parametrize('mode', [[], ['--realtime']], ids=['lock-step', 'real-time'])
+def test_a_controller_killed_mid_flight_is_restarted_and_the_mission_reaches_its_goal(
+        tmp_path, mode):
+    """kill -9 of the controller mid-flight: quad-fly restarts it, the new one takes the
+    trajectory in force from the latched /trajectory, and the mission reaches its goal. In
+    lock-step no sim time passes while it is down (the sim waits for its command); in real
+    time the vehicle rides its failsafe until it is back."""
+    # The open room of the scenario tests: in real time the vehicle drifts on while it levels
+    # itself, and stops its motors 2 s after the last command (a restart on this machine takes
+    # about that long), so it needs room around its line.
+    world = scenes.write_scene(tmp_path, 'room', scenes.field())
+    process = start_quad_fly('--out', tmp_path / 'out', '--world', world, *mode)
+    lines = []
+    controller = read_until(process, 'started quad_control', lines)
+    for _ in range(2):
+        read_until(process, '[flying]', lines)
+    os.kill(pid_of(controller), signal.SIGKILL)
+    read_until(process, 'quad_control exited with code -9', lines)
+    back = read_until(process, 'quad_control back after', lines)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    everything = ''.join(lines) + output
+    report = report_of(tmp_path / 'out')
+    restart, = report['restarts']
+    assert restart['node'] == 'quad_control' and restart['reason'] == 'exited with code -9'
+    assert restart['downtime_s'] > 0 and restart['pid'] != pid_of(controller), back
+    assert f'restarted quad_control at sim {restart["died_sim_time_s"]:.2f} s' in everything
+    if not mode:
+        # The sim waited: at most the one period it was stepping when the controller died.
+        assert restart['sim_time_down_s'] <= 0.002 + 1e-9, restart
+        assert report['failsafe'] == []
+        assert process.returncode == 0, everything
+        assert report['reached_goal'] and report['final_distance_to_goal_m'] <= 0.05
+    else:
+        # Real time: the sim went on; once the command was older than command_timeout_s the
+        # vehicle levelled itself (and stopped its motors if the restart took over 2 s).
+        assert restart['sim_time_down_s'] > 0.5, restart
+        assert report['failsafe'][0]['stage'] == 'levelling', report['failsafe']
+        assert 'vehicle failsafe: levelling' in everything
+        assert all(stage['until_time_s'] is not None for stage in report['failsafe']), \
+            'the failsafe handed back to the restarted controller'
+    assert_no_survivors(report)
 
 
 def test_ctrl_c_ends_everything_and_keeps_what_was_recorded(tmp_path):
@@ -147,3 +197,25 @@ def test_bad_missions_exit_2_before_starting_anything(tmp_path, args, words):
     assert process.returncode == 2, output
     assert words in output and 'Traceback' not in output
     assert not (tmp_path / 'out').exists(), 'nothing is started or written'
+
+
+def test_a_hung_controller_is_found_by_its_heartbeat_killed_and_restarted(tmp_path):
+    """SIGSTOP freezes the controller as a hang would (its process lives, its DDS lease too):
+    its heartbeat stops, quad-fly kills it after --hang-timeout and starts it again."""
+    world = scenes.write_scene(tmp_path, 'room', scenes.field())
+    process = start_quad_fly('--out', tmp_path / 'out', '--world', world, '--hang-timeout', '3')
+    lines = []
+    controller = read_until(process, 'started quad_control', lines)
+    for _ in range(2):
+        read_until(process, '[flying]', lines)
+    os.kill(pid_of(controller), signal.SIGSTOP)
+    read_until(process, 'quad_control hung: no heartbeat for', lines)
+    read_until(process, 'quad_control back after', lines)
+    output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
+    report = report_of(tmp_path / 'out')
+    assert process.returncode == 0, ''.join(lines) + output
+    restart, = report['restarts']
+    assert restart['reason'].startswith('hung (no heartbeat for'), restart
+    assert restart['sim_time_down_s'] <= 0.002 + 1e-9, ''.join(lines) + output
+    assert report['reached_goal']
+    assert_no_survivors(report)

@@ -236,6 +236,24 @@ def test_without_a_description_the_controller_flies_only_when_told_to(
         assert sim.step(PERIOD_NS)
 
 
+def test_a_controller_started_mid_flight_joins_the_trajectory_the_vehicle_is_on(rig):
+    """quad-fly restarts a controller that died: the new one may hover for a period before the
+    latched trajectory in force reaches it. The vehicle is on that trajectory, so it is joined
+    where the vehicle flies it (from its stamp), not started again from its beginning."""
+    controller, sim = rig
+    trajectory = line(START, (3.0, 2.0, 1.5), 2.0)
+    now_s = 1.0
+    on_it = VehicleState(position=tuple(trajectory.evaluate(now_s - 0.004, 0)[:3]),
+                         velocity=tuple(trajectory.evaluate(now_s - 0.004, 1)[:3]))
+    assert sim.step(round(now_s * 1e9), on_it)  # a hover command before the trajectory
+    sim.trajectory_pub.publish(trajectory_to_msg(trajectory, seconds_to_stamp(0.004)))
+    assert sim.wait_for_status(lambda s: 'joined in flight' in s.message)
+    assert controller.late_trajectories == 0
+    assert sim.step(round(now_s * 1e9) + PERIOD_NS, on_it)
+    assert sim.wait_for_status(lambda s: s.state == ControlStatus.TRACKING)
+    assert sim.statuses[-1].trajectory_start_s == pytest.approx(0.004)
+
+
 def continuation(trajectory, t: float, goal):
     """A min-snap trajectory from `trajectory`'s reference at t [s] (position to jerk) to `goal`:
     what the trajectory server builds for a replan switching then."""

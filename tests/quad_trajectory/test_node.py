@@ -314,3 +314,36 @@ def test_world_updates_reach_the_map_the_paths_are_checked_against(
     updates.publish(world_update_to_msg(WorldUpdateCore(now_ns + 1, remove_blocks=('rock',))))
     assert planner.wait(lambda: node.map_version == 2)
     assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
+
+
+def test_a_restarted_node_does_not_build_again_the_latched_path_its_predecessor_answered(
+        ros_context, ros_executor, planner):
+    """quad-fly restarts a trajectory server that died: the planner's latched /planned_path
+    reaches the new one, which builds it only if the controller's latched status does not name
+    its switch time (the trajectory would be sent twice, and dropped as late)."""
+    from quad_msgs.msg import ControlStatus
+    answered_ns, new_ns = 1_000_000_000, 2_000_000_000
+    controller = planner.node.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
+    controller.publish(ControlStatus(accepted_stamp=nanoseconds_to_stamp(answered_ns),
+                                     trajectory_stamp=nanoseconds_to_stamp(answered_ns)))
+    old = path_msg(WAYPOINTS)
+    old.header.stamp = nanoseconds_to_stamp(answered_ns)
+    planner.path_pub.publish(old)  # latched before the node starts, as after a death
+    node = start_node(ros_context, ros_executor)
+    assert planner.wait(lambda: node._controller_heard and node.occupancy_map is not None)
+    planner.wait(lambda: False, timeout_s=1.5)  # longer than recovery_wait_s
+    assert planner.trajectories == [] and planner.answers() == 0, 'built again'
+    new = path_msg(WAYPOINTS)
+    new.header.stamp = nanoseconds_to_stamp(new_ns)
+    status = planner.send(new)
+    assert status.state == TrajectoryStatus.SUCCEEDED, status.message
+    assert stamp_to_nanoseconds(planner.trajectories[-1].header.stamp) == new_ns
+
+
+def test_a_path_waits_at_most_recovery_wait_s_for_a_controller(ros_context, ros_executor,
+                                                               planner):
+    planner.path_pub.publish(path_msg(WAYPOINTS))
+    node = start_node(ros_context, ros_executor, Parameter('recovery_wait_s', value=0.3))
+    assert planner.wait(lambda: planner.answers() > 0)
+    assert planner.statuses[-1].state == TrajectoryStatus.SUCCEEDED
+    assert not node._controller_heard

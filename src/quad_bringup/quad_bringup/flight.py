@@ -21,6 +21,7 @@ from quad_bringup.mission import Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
 from quad_bringup.recorder import lost_messages
+from quad_bringup.supervision import STATUS_TOPICS as STATUS_OF
 from quad_bringup.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
                                  write_plots, write_report)
 from quad_common import names
@@ -89,13 +90,45 @@ def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str
         pending = condition()
         if not pending:
             return
-        failure = graph.failure()
+        failure = _supervise(graph, monitor)
         if failure:
             raise FlightError(failure)
         if time.monotonic() > deadline:
             detail = '; '.join(pending) if isinstance(pending, list) else str(pending)
             raise FlightError(f'{what} within {timeout_s:g} s: {detail}')
         _spin_for(executor, monitor, CHECK_PERIOD_S)
+
+
+def _supervise(graph, monitor: FlightMonitor) -> str:
+    """Kill a hung node, restart a dead one (quad_bringup.supervision), note the ones back;
+    the failure that ends the mission ('' when none): the sim's or the recorder's end, or a
+    node past its restart limit."""
+    supervisor, now = monitor.supervisor, time.monotonic()
+    sim_s = monitor.latest_time_ns() * 1e-9
+    for node_name, silent_s in monitor.heartbeats.hung(now):
+        monitor.heartbeats.forget(node_name)
+        supervisor.killed(node_name, f'hung (no heartbeat for {silent_s:.1f} s): killed')
+        print(f'quad-fly: {node_name} hung: no heartbeat for {silent_s:.1f} s; killing it',
+              flush=True)
+        graph.process(node_name).kill()
+    for process, code in graph.exited():
+        reason = supervisor.reason(process.name, code)
+        if not supervisor.may_restart(process.name):
+            return (f'{supervisor.why_not(process.name, reason)}; last lines of '
+                    f'{process.log_path}:\n{process.log_tail()}')
+        process.restart(reason)
+        monitor.heartbeats.forget(process.name)
+        supervisor.restarted(process.name, reason, now, sim_s, process.pid)
+        print(f'quad-fly: {process.name} {reason} at sim {sim_s:.2f} s: restarted (pid '
+              f'{process.pid}, restart {supervisor.count(process.name)} of '
+              f'{supervisor.restart_limit})', flush=True)
+    for record in supervisor.pending():
+        seen = monitor.status_at.get(STATUS_OF[record.node])
+        if seen is not None and seen > record.died_wall_s:
+            supervisor.back(record, seen, sim_s)
+            print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
+                  f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)
+    return ''
 
 
 def _progress_line(monitor: FlightMonitor) -> str:
@@ -143,7 +176,7 @@ def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
         if now >= next_progress and not monitor.finished:
             print(_progress_line(monitor), flush=True)
             next_progress += PROGRESS_PERIOD_S
-        failure = graph.failure() or monitor.progress.overdue(now)
+        failure = _supervise(graph, monitor) or monitor.progress.overdue(now)
         if failure:
             raise FlightError(failure)
         if now > deadline:
@@ -183,7 +216,8 @@ def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
         first_goal_ns=progress.first_goal_ns, end_ns=monitor.latest_time_ns(),
         flight_wall_time_s=wall_time_s, reached_goal=final is not None and final.outcome is
         Outcome.REACHED, crashed=progress.crashed, failure=progress.failure,
-        odom_lost=monitor.odom.lost, processes=processes, failsafe=list(progress.failsafe))
+        odom_lost=monitor.odom.lost, processes=processes, failsafe=list(progress.failsafe),
+        restarts=[record.as_dict() for record in monitor.supervisor.restarts])
 
 
 def _bag_summary(mission: Mission):
@@ -219,6 +253,13 @@ def _goal_text(goal: dict) -> str:
     return f'{where} ({goal["source"]}{sent})'
 
 
+def _restart_line(restart: dict) -> str:
+    back = ('not back' if restart['downtime_s'] is None else
+            f'down {restart["downtime_s"]:.2f} s ({restart["sim_time_down_s"]:.3f} s of sim time)')
+    return (f'  restarted {restart["node"]} at sim {restart["died_sim_time_s"]:.2f} s '
+            f'({restart["reason"]}): {back}')
+
+
 def _failsafe_line(stage: dict) -> str:
     until = '' if stage['until_time_s'] is None else f' to {stage["until_time_s"]:.2f} s'
     return (f'  vehicle failsafe: {stage["stage"].replace("_", " ")} from '
@@ -245,6 +286,7 @@ def _summary(report: dict, out_dir) -> str:
         *[f'  refused (the goal in force went on): {_goal_text(goal)}: {goal["reason"]}'
           for goal in report.get('refused_goals', ())],
         *[_failsafe_line(stage) for stage in report.get('failsafe', ())],
+        *[_restart_line(restart) for restart in report.get('restarts', ())],
         f'  planning chain {ms(timings.get("total_without_map"))} for the last plan ({stages}); '
         f'map {ms(timings["map"])} at start-up',
         f'  path {number(report["path_length_m"], "m")}, {report["num_waypoints"]} waypoints, '

@@ -4,7 +4,7 @@
              [--wait-for-goal] [--total-time T] [--out DIR] [--record] [--in-process]
              [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
-             [--odom-latency PERIODS]
+             [--odom-latency PERIODS] [--restarts N] [--hang-timeout S]
 
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
 its events give goals); a goal from any other node replaces the current one. The world file's
@@ -26,6 +26,7 @@ import sys
 from quad_bringup.foxglove_layout import layout_path
 from quad_bringup.foxglove_view import DEFAULT_PORT
 from quad_bringup.mission import Mission, MissionError, build_mission, write_parameters
+from quad_bringup.supervision import DEFAULT_HANG_TIMEOUT_S, DEFAULT_RESTART_LIMIT
 from quad_common.cli import ArgumentParser, UsageError, bad_input
 
 
@@ -85,6 +86,13 @@ def parse_arguments(argv):
                         '(ground truth stays on /sim/ground_truth, which the report uses)')
     parser.add_argument('--odom-latency', type=int, metavar='PERIODS',
                         help='[control periods] latency of /odom')
+    parser.add_argument('--restarts', type=int, default=DEFAULT_RESTART_LIMIT, metavar='N',
+                        help='restart a planner, trajectory server or controller that dies or '
+                        f'hangs up to N times each (default {DEFAULT_RESTART_LIMIT}; 0: a '
+                        "node's death ends the mission; separate processes only)")
+    parser.add_argument('--hang-timeout', type=float, default=DEFAULT_HANG_TIMEOUT_S,
+                        metavar='S', help="[s] wall time without a node's heartbeat after "
+                        f'which it counts as hung (default {DEFAULT_HANG_TIMEOUT_S:g})')
     return parser.parse_args(argv)
 
 
@@ -96,7 +104,8 @@ def mission_of(args) -> Mission:
         real_time_factor=args.realtime, params_file=args.params,
         wait_for_goal=args.wait_for_goal, vehicle=args.vehicle, wind_speed=args.wind_speed,
         turbulence=args.turbulence, seed=args.seed, odom_noise=args.odom_noise,
-        odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step)
+        odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step,
+        restart_limit=args.restarts, hang_timeout_s=args.hang_timeout)
 
 
 def main(argv=None) -> int:

@@ -63,12 +63,18 @@ class ProcessGraph:
 
     def failure(self):
         """Why the graph is broken (a process has exited), or None."""
-        for process in self.nodes + ([self.recorder] if self.recorder else []):
-            code = process.exit_code()
-            if code is not None:
-                return (f'{process.name} exited with code {code}; last lines of '
-                        f'{process.log_path}:\n{process.log_tail()}')
+        for process, code in self.exited():
+            return (f'{process.name} exited with code {code}; last lines of '
+                    f'{process.log_path}:\n{process.log_tail()}')
         return None
+
+    def exited(self) -> list:
+        """(NodeProcess, exit code) of every process that has ended."""
+        processes = self.nodes + ([self.recorder] if self.recorder else [])
+        return [(p, p.exit_code()) for p in processes if p.exit_code() is not None]
+
+    def process(self, name: str) -> NodeProcess:
+        return next(p for p in self.nodes if p.name == name)
 
     def pids(self) -> dict:
         """Node name -> process id."""
@@ -126,6 +132,10 @@ class InProcessGraph:
 
     def failure(self):
         return None
+
+    def exited(self) -> list:
+        """Nothing ends on its own in this process (a node's error is the orchestrator's)."""
+        return []
 
     def pids(self) -> dict:
         return {}

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from quad_bringup.monitor_criteria import SettleCriteria
+from quad_bringup.supervision import DEFAULT_HANG_TIMEOUT_S, DEFAULT_RESTART_LIMIT
 from quad_common import names
 from quad_config.fields import ConfigError
 from quad_config.files import read_json, read_yaml
@@ -81,6 +82,11 @@ class Mission:
     environment: dict = dataclasses.field(default_factory=dict)
     """the sim's wind and odometry-noise parameters set by the options (quad_sim.wind.WindConfig
     and quad_sim.sensors.OdometryNoiseConfig fields); empty: the config files' (calm, exact)"""
+    restart_limit: int = DEFAULT_RESTART_LIMIT
+    """restarts of each of the planner, trajectory server and controller (separate processes;
+    quad_bringup.supervision)"""
+    hang_timeout_s: float = DEFAULT_HANG_TIMEOUT_S
+    """[s] wall time without a node's heartbeat after which it is killed as hung"""
 
     @property
     def bag_path(self) -> pathlib.Path:
@@ -168,7 +174,8 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
                   record=False, in_process=False, real_time_factor=None,
                   params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
                   turbulence=None, seed=None, odom_noise=None, odom_latency=None,
-                  foxglove_port=None, lock_step=False) -> Mission:
+                  foxglove_port=None, lock_step=False, restart_limit=DEFAULT_RESTART_LIMIT,
+                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S) -> Mission:
     """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
     (None: the world file's).
 
@@ -177,6 +184,10 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
     """
     if lock_step and real_time_factor is not None:
         raise MissionError('give either --lock-step or --realtime, not both')
+    if not restart_limit >= 0:
+        raise MissionError(f'--restarts must be >= 0, got {restart_limit}')
+    if not (math.isfinite(hang_timeout_s) and hang_timeout_s > 0):
+        raise MissionError(f'--hang-timeout must be > 0 s, got {hang_timeout_s}')
     if foxglove_port is not None and not 0 <= foxglove_port <= 65535:
         raise MissionError(f'--foxglove port must be 0..65535, got {foxglove_port}')
     if real_time_factor is None and not lock_step and (
@@ -210,7 +221,8 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
         out_dir=_out_dir(pathlib.Path(out_dir), record), record=record, in_process=in_process,
         real_time_factor=real_time_factor, params_file=params_file,
         wait_for_goal=wait_for_goal, events=scene.events, foxglove_port=foxglove_port,
-        environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency))
+        environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency),
+        restart_limit=int(restart_limit), hang_timeout_s=float(hang_timeout_s))
 
 
 ODOM_NOISE_PRESETS = ('mocap',)

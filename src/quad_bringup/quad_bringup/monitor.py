@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from std_msgs.msg import Header
 from nav_msgs.msg import Odometry, Path
 from quad_msgs.msg import (ControlStatus, PlannerStatus, PolynomialTrajectory, SimStatus,
                            TrajectoryStatus, WorldUpdate)
@@ -21,10 +22,11 @@ from rclpy.node import Node
 
 from quad_bringup.monitor_criteria import SettleCriteria
 from quad_bringup.progress import MissionProgress, Phase
+from quad_bringup.supervision import Heartbeats, Supervisor
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
 from quad_common.odometry import decode_odometry
-from quad_common.qos import LATCHED, LATCHED_READER, STREAM, STREAM_LOSSLESS
+from quad_common.qos import HEARTBEAT, LATCHED, LATCHED_READER, STREAM, STREAM_LOSSLESS
 from quad_common.world_updates import world_update_from_msg, world_update_to_msg
 from quad_planner.conversions import path_from_msg
 from quad_world.updates import LiveWorld
@@ -84,6 +86,10 @@ class FlightMonitor(Node):
             mission.goals, mission.events, criteria or mission.criteria, mission.wait_for_goal,
             mission.timeouts.planning_wall_s)
         self.status = {}
+        self.status_at = {}  # topic -> time.monotonic() [s] of its last status
+        # Who is alive (heartbeats) and what was restarted (quad_bringup.supervision).
+        self.heartbeats = Heartbeats(mission.hang_timeout_s)
+        self.supervisor = Supervisor(mission.restart_limit)
         self.odom = OdometryStream()
         self.planned_path = self.grid_path = None
         self.world = LiveWorld(mission.world)
@@ -110,6 +116,10 @@ class FlightMonitor(Node):
         self.create_subscription(WorldUpdate, names.WORLD_UPDATES,
                                  self._guarded(names.WORLD_UPDATES, self._on_world_update),
                                  STREAM)
+        for node_name in (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE,
+                          names.SIM_NODE):
+            self.create_subscription(Header, names.heartbeat_topic(node_name),
+                                     self._beat_of(node_name), HEARTBEAT)
         # Only the ground truth (`odom` holds it: /sim/ground_truth has /odom's layout and
         # stamps, without the odometry noise and latency, so the report measures the true
         # tracking error): every subscriber of a control-rate stream costs the lock-step loop a
@@ -119,11 +129,17 @@ class FlightMonitor(Node):
             Odometry, names.GROUND_TRUTH, self.odom.add, STREAM_LOSSLESS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
 
+    def _beat_of(self, node_name: str):
+        def beat(msg):
+            self.heartbeats.beat(node_name, time.monotonic())
+        return beat
+
     def _guarded(self, topic: str, handler, keep_status: bool = False):
         """`handler(msg)` that survives anything: a message it cannot use is noted, not fatal."""
         def callback(msg):
             if keep_status:
                 self.status[topic] = msg
+                self.status_at[topic] = time.monotonic()
             try:
                 handler(msg)
             except Exception as error:  # any node may publish anything on these topics

@@ -56,11 +56,28 @@ class NodeProcess:
         self.name = name
         self.command = [str(console_script(package, script)), *map(str, arguments)]
         self.log_path = log_path
+        self._env = env
         log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(log_path, 'wb')
+        self._start()
+
+    def _start(self) -> None:
         self.process = subprocess.Popen(
             self.command, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            env=env, start_new_session=True, preexec_fn=_die_with_parent)
+            env=self._env, start_new_session=True, preexec_fn=_die_with_parent)
+
+    def restart(self, why: str) -> None:
+        """Start the same command again (after it ended), its output after the old one's."""
+        self._log.write(f'\n--- quad-fly: {self.name} {why}; restarted ---\n'.encode())
+        self._log.flush()
+        self._start()
+
+    def kill(self) -> None:
+        """SIGKILL (a hung node: it handles no signal)."""
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
     @property
     def pid(self) -> int:

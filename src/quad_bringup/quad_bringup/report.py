@@ -106,6 +106,8 @@ class FlightRecord:
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
+    restarts: list = dataclasses.field(default_factory=list)
+    """quad_bringup.supervision.RestartRecord.as_dict() of each node restarted"""
     failsafe: list = dataclasses.field(default_factory=list)
     """the vehicle failsafe's stages (real time): {stage, from_time_s, until_time_s,
     command_age_s, message}, sim times"""
@@ -281,6 +283,7 @@ def build_report(record: FlightRecord) -> dict:
         'bag': record.bag,
         'processes': record.processes,
         'failsafe': record.failsafe,
+        'restarts': record.restarts,
     }
 
 

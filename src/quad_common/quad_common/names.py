@@ -68,3 +68,9 @@ PLANNER_NODE = 'quad_planner'
 TRAJECTORY_NODE = 'quad_trajectory'
 CONTROLLER_NODE = 'quad_control'
 SIM_NODE = 'quad_sim'
+
+
+def heartbeat_topic(node_name: str) -> str:
+    """The heartbeat of a node (quad_common.heartbeat): '/_heartbeat/quad_control', hidden like
+    the copies for viewers (bags and topic lists leave it out)."""
+    return f'/_heartbeat/{node_name}'

@@ -1,4 +1,5 @@
-"""The common `main` of the project's nodes: environment, init, spin, clean shutdown."""
+"""The common `main` of the project's nodes: environment, init, a heartbeat, spin, clean
+shutdown."""
 import signal
 import sys
 import threading
@@ -8,6 +9,7 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from quad_common.heartbeat import Heartbeat
 from quad_common.parameters import ParameterError
 from quad_common.ros_env import configure_ros_environment
 from quad_config.fields import ConfigError
@@ -51,11 +53,13 @@ def run_node(node_factory: typing.Callable, args=None, startup_errors=()) -> int
         print(f'{sys.argv[0].rsplit("/", 1)[-1]}: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    heartbeat = Heartbeat(node)  # for a watchdog (quad-fly's) to tell a hung node
     executor = EventsExecutor()
     executor.add_node(node)
     try:
         spin_until_stopped(executor, node.context, stop)
     finally:
+        heartbeat.stop()
         close = getattr(node, 'close', None)
         if close is not None:
             close()

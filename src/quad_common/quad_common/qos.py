@@ -68,3 +68,9 @@ VIEW = QoSProfile(
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )
+# Heartbeats (quad_common.heartbeat): the newest beat is all a watchdog needs; best effort so
+# that a slow watchdog never holds a node's writer back.
+HEARTBEAT = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE)

@@ -21,7 +21,9 @@ odometry message, at its stamp t (sim time):
 A trajectory that comes after its switch time while the vehicle is moving, or that does not
 start where the reference is at its switch time (switch_tolerance_m, switch_tolerance_mps), is
 dropped: counted in the status with its stamp, and the one in force goes on (at rest, a late one
-starts on arrival). A malformed trajectory is rejected with a warning in the status and the
+starts on arrival, unless the vehicle is on it already within the switch tolerances: a controller
+restarted mid-flight that commanded before the latched trajectory in force came joins it where
+the vehicle flies it). A malformed trajectory is rejected with a warning in the status and the
 previous one is kept; a malformed odometry message gets no command (the simulator's timeout
 then reports it) and a warning in the status. Per-message work reuses prebuilt messages and logs
 nothing.
@@ -85,6 +87,7 @@ class ControllerNode(Node):
         self._last_dropped_ns = 0
         self._accepted = None  # the ScheduledTrajectory last accepted
         self._time_ns = 0
+        self._motion = None  # the last odometry commanded for
         self._generation = 0
         self._mode = ControlMode.WAITING
         self._message = _MODE_TEXT[ControlMode.WAITING]
@@ -150,17 +153,32 @@ class ControllerNode(Node):
         if problem:
             self._drop(stamp_ns, problem)
             return
-        if self.commands and late > 0.0:
+        joined = self.commands and late > 0.0 and self._on_it_now(trajectory, start)
+        if self.commands and late > 0.0 and not joined:
             # At rest, a late trajectory starts from its beginning on arrival: joining it
             # part-way would make the reference jump to where it is by now.
             start = self._time_ns * 1e-9
         scheduled = self._accepted = self.schedule.submit(trajectory, start, stamp_ns)
         self._message = (f'trajectory received: {trajectory.num_segments} segments, '
                          f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
-        if self.commands and late > 0.0:
+        if joined:
+            self._message += ' (joined in flight: the vehicle is on it)'
+        elif self.commands and late > 0.0:
             self.late_trajectories += 1
             self._message += f' ({late:.3f} s late: started on arrival)'
             self.get_logger().warning(self._message)
+
+    def _on_it_now(self, trajectory, start: float) -> bool:
+        """Whether the vehicle is on `trajectory` (from `start` [s]) now, within the switch
+        tolerances: a controller started mid-flight (quad-fly restarts one that died) may
+        command a hover before the latched trajectory in force reaches it; it then joins that
+        trajectory where the vehicle flies it, instead of starting it again."""
+        if self._motion is None:
+            return False
+        t = min(max(self._time_ns * 1e-9 - start, 0.0), trajectory.duration)
+        position, velocity = trajectory.evaluate(t, 0)[:3], trajectory.evaluate(t, 1)[:3]
+        return (math.dist(position, self._motion.position) <= self.config.switch_tolerance_m
+                and math.dist(velocity, self._motion.velocity) <= self.config.switch_tolerance_mps)
 
     def _discontinuity(self, trajectory, start: float) -> str:
         """Why a trajectory does not take over smoothly at `start` [s] ('' when it does)."""
@@ -223,6 +241,7 @@ class ControllerNode(Node):
             self._reject_odometry(str(error))
             return
         stamp_ns = motion.stamp_ns
+        self._motion = motion
         reference = self.schedule.reference_at(stamp_ns * 1e-9, motion.position,
                                                motion.orientation)
         # The stateful step (integral action) at the odometry's time.

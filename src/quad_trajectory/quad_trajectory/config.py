@@ -140,9 +140,15 @@ class TrajectoryConfig:
         'that the controller holds it before t = 0')
     path_sample_step_s: float = documented(
         0.05, '[s] node: time step of the dense /trajectory_path samples')
+    recovery_wait_s: float = documented(
+        1.0, '[s] node: wall time a path waits at start-up for the controller\'s latched '
+        '/control/status, which says which switch times it has seen: a node restarted '
+        'mid-flight then answers the latched /planned_path only if its predecessor had not; '
+        'a path waits no longer than this without a controller')
 
     def __post_init__(self):
-        require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s')
+        require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s',
+                             'recovery_wait_s')
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',
                          'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
                          'finite_difference_step', 'scale_tolerance', 'max_time_scale',

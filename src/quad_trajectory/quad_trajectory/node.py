@@ -19,6 +19,7 @@ ERROR_VEHICLE_MISMATCH naming the fields. The trajectories in force are those pu
 less those /control/status reports dropped.
 """
 import dataclasses
+import time
 import traceback
 
 import numpy as np
@@ -26,6 +27,7 @@ from nav_msgs.msg import Path
 from quad_msgs.msg import ControlStatus
 from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
 from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus, WorldUpdate
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -50,6 +52,10 @@ from quad_trajectory.conversions import Kind, path_kind
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.stopping import build_hold, build_stop
 from quad_world.updates import LiveWorld, WorldUpdateError
+
+# Switch times the controller named that are kept to recognise an answered path (a restart finds
+# the one latched path; the rest guards against a status that lags a little).
+ANSWERED_KEPT = 16
 
 
 class TrajectoryNode(Node):
@@ -78,6 +84,15 @@ class TrajectoryNode(Node):
                                      STREAM)
         self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
                                  LATCHED)
+        # A node restarted mid-flight gets the planner's latched /planned_path, which its
+        # predecessor may have answered already: paths wait (recovery_wait_s at most) for the
+        # controller's latched status, which names the switch times it has seen.
+        self._answered: list = []   # switch times [ns] the controller named, newest last
+        self._controller_heard = False
+        self._waiting_path = None
+        self._recovery_ends = time.monotonic() + self.config.recovery_wait_s
+        self._recovery_timer = self.create_timer(
+            0.1, self._end_recovery, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
         if not self.config.collision_check:
             self._status_publisher.publish(conversions.idle_status(self._now()))
@@ -133,6 +148,13 @@ class TrajectoryNode(Node):
         self.map_version += 1
 
     def _on_control_status(self, msg: ControlStatus) -> None:
+        for stamp in (msg.accepted_stamp, msg.trajectory_stamp, msg.last_dropped_stamp):
+            stamp_ns = stamp_to_nanoseconds(stamp)
+            if stamp_ns and stamp_ns not in self._answered:
+                self._answered = self._answered[-(ANSWERED_KEPT - 1):] + [stamp_ns]
+        if not self._controller_heard:
+            self._controller_heard = True
+            self._end_recovery()
         dropped = self.flown.follow(msg)
         if dropped is not None:
             self._fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
@@ -150,9 +172,27 @@ class TrajectoryNode(Node):
                                   f'no {names.OCCUPANCY_MAP} from the planner yet: the '
                                   'trajectory cannot be checked for collisions')
 
+    def _end_recovery(self) -> None:
+        """The controller's status came, or recovery_wait_s passed: answer the path kept."""
+        if not (self._controller_heard or time.monotonic() >= self._recovery_ends):
+            return
+        self._recovery_timer.cancel()
+        waiting, self._waiting_path = self._waiting_path, None
+        if waiting is not None:
+            self._on_path(waiting)
+
     def _on_path(self, msg: Path) -> None:
+        if not self._recovery_timer.is_canceled():
+            self._waiting_path = msg  # the newest: /planned_path keeps one
+            return
         count = len(msg.poses)
         switch_ns = stamp_to_nanoseconds(msg.header.stamp)
+        if switch_ns in self._answered:
+            # The latched path a predecessor of this node answered: its trajectory is in force
+            # (or was dropped) already; building it again would send it twice.
+            self.get_logger().info(f'the path of switch time {switch_ns * 1e-9:.3f} s was '
+                                   'answered before this node started: not built again')
+            return
         if switch_ns == 0:  # not a plan for a switch time: start after the delay, at rest
             switch_ns = self._now_ns() + round(self.config.start_delay_s * 1e9)
         kind = Kind.PLAN
