@@ -208,9 +208,11 @@ def test_a_block_appearing_on_the_vehicle_crashes_it_and_a_bad_update_is_refused
     assert spin_until(ros_executor, lambda: len(controller.odometry) > 10
                       and updates.get_subscription_count() > 0)
     updates.publish(world_update_to_msg(WorldUpdateCore(0, remove_blocks=('ghost',))))
-    assert spin_until(ros_executor, lambda: 'world update refused' in
-                      controller.statuses[-1].message and 'ghost' in
-                      controller.statuses[-1].message)
+    # Any status since (a loaded machine can make the fake controller miss command_timeout_s,
+    # and the status after says the sim waited).
+    assert spin_until(ros_executor, lambda: any(
+        'world update refused' in s.message and 'ghost' in s.message
+        for s in controller.statuses))
     assert controller.statuses[-1].state != SimStatus.CRASHED
     x, y, z = START
     box = Block(extents=np.array([x - 0.5, x + 0.5, y - 0.5, y + 0.5, z - 0.5, z + 0.5]),

@@ -101,14 +101,17 @@ class Mission:
         return f'{layout}, {timing}{view}'
 
 
-def _point(name: str, value, world: World, source: str) -> np.ndarray:
+def _point(name: str, value, world: World, source: str, from_file: bool = False) -> np.ndarray:
+    """The point `value` [m] named `name`, checked; `from_file`: it is the world file's (the
+    message then names the file and the field)."""
     if value is None:
         raise MissionError(f'no {name}: give --{name} X Y Z or a "{name}" in {source}')
+    what = f'{source}: "{name}"' if from_file else name
     point = np.asarray(value, dtype=np.float64)
     if point.shape != (3,) or not np.all(np.isfinite(point)):
-        raise MissionError(f'{name} must be three finite numbers, got {list(value)}')
+        raise MissionError(f'{what} must be three finite numbers, got {list(value)}')
     if not world.in_bounds(point)[0]:
-        raise MissionError(f'{name} {point.tolist()} is outside the world bounds '
+        raise MissionError(f'{what} {point.tolist()} is outside the world bounds '
                            f'{world.bounds.tolist()}')
     return point
 
@@ -167,7 +170,7 @@ def _goals(goals, wait_for_goal: bool, scene: Scene, source: str) -> tuple:
     if wait_for_goal or (world.goal is None
                          and any(event.goal is not None for event in scene.events)):
         return ()
-    return (_point('goal', world.goal, world, source),)
+    return (_point('goal', world.goal, world, source, from_file=True),)
 
 
 def build_mission(world_file=None, start=None, goals=None, total_time_s=None, out_dir=None,
@@ -216,7 +219,8 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
     return Mission(
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE),
-        start=_point('start', start if start is not None else world.start, world, source),
+        start=_point('start', start if start is not None else world.start, world, source,
+                     from_file=start is None),
         goals=_goals(goals, wait_for_goal, scene, source), total_time_s=total_time_s,
         out_dir=_out_dir(pathlib.Path(out_dir), record), record=record, in_process=in_process,
         real_time_factor=real_time_factor, params_file=params_file,

@@ -17,12 +17,23 @@ def read_yaml(path) -> dict:
     except OSError as error:
         raise ConfigError(f'{path}: cannot read: {error.strerror}') from None
     except yaml.YAMLError as error:
-        raise ConfigError(f'{path}: not valid YAML: {error}') from None
+        raise ConfigError(f'{path}: not valid YAML: {yaml_problem(error)}') from None
+    except UnicodeDecodeError:
+        raise ConfigError(f'{path}: not a text (YAML) file') from None
     if data is None:
         return {}
     if not isinstance(data, dict):
         raise ConfigError(f'{path}: expected a mapping at the top level')
     return data
+
+
+def yaml_problem(error: yaml.YAMLError) -> str:
+    """PyYAML's error in one line: what is wrong and where (its own text spans several)."""
+    problem = getattr(error, 'problem', None)
+    mark = getattr(error, 'problem_mark', None)
+    if problem and mark is not None:
+        return f'{problem} at line {mark.line + 1}, column {mark.column + 1}'
+    return ' '.join(str(error).split())
 
 
 def read_json(path, error_type=ConfigError, what: str = 'file'):
