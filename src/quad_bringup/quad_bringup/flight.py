@@ -283,7 +283,7 @@ def _summary(report: dict, out_dir) -> str:
         f'quad-fly: {"REACHED THE GOAL" if report["reached_goal"] else "FAILED"}'
         + (f': {report["failure"]}' if report['failure'] else ''),
         _goals_line(report),
-        *[f'  refused (the goal in force went on): {_goal_text(goal)}: {goal["reason"]}'
+        *[f'  refused: {_goal_text(goal)}: {goal["reason"]}'
           for goal in report.get('refused_goals', ())],
         *[_failsafe_line(stage) for stage in report.get('failsafe', ())],
         *[_restart_line(restart) for restart in report.get('restarts', ())],
