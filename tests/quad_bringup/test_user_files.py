@@ -32,7 +32,7 @@ from quad_world.world import WorldFileError
 from tests.graph import scenes
 
 EXAMPLES = int(os.environ.get('QUADFLIGHT_PROPERTY_EXAMPLES', '40'))
-PROPERTY = settings(max_examples=EXAMPLES, derandomize=True, deadline=None,
+PROPERTY = settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,
                                            HealthCheck.too_slow])
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
