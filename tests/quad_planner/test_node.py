@@ -389,3 +389,28 @@ def test_a_replan_around_a_new_obstacle_that_fails_brakes_then_plans_again(
     graph.trajectories.publish(trajectory_to_msg(stopped, stop.header.stamp))
     again = graph.next_status(count)
     assert again.trigger == PlannerStatus.TRIGGER_RETRY
+
+
+def test_a_planner_restarted_mid_flight_takes_the_goal_in_flight_from_the_trajectory(
+        planner, ros_context, ros_executor):
+    """quad-fly restarts a planner that died: the new one has no goal of its own, so it takes
+    the end of the latched trajectory in force as the goal in flight, and a block appearing on
+    the rest of the trajectory is planned around, to that goal."""
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    graph.spin_until(lambda: graph.paths)
+    flown = graph.fly(graph.paths[-1])
+    ros_executor.remove_node(planner)
+    planner.destroy_node()  # it died; a new one starts, with the trajectory still in force
+    restarted = PlannerNode(context=ros_context, parameter_overrides=[
+        Parameter('world_file', value=str(BLOCK_FIELD))])
+    ros_executor.add_node(restarted)
+    graph.spin_until(lambda: restarted.goal is not None)
+    np.testing.assert_allclose(restarted.goal, WORLD.goal, atol=1e-9)
+    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
+    replan = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
+    assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
+                                              PlannerStatus.TRIGGER_MAP), replan.message
+    assert (replan.goal.x, replan.goal.y, replan.goal.z) == pytest.approx(tuple(WORLD.goal))

@@ -323,6 +323,13 @@ class PlannerNode(Node):
             self._replan(self.goal, Trigger.RETRY, not_before_ns=round(stop_end_s * 1e9))
         if self.request is not None and stamp_ns == self.request.switch_time_ns:
             self.flown_goal = self.request.goal
+        elif self.request is None and self.goal is None and self.flown.schedule.latest:
+            # A planner started while a trajectory is in force (quad-fly restarts one that
+            # died) takes the goal in flight from the latched /trajectory, where it ends, so
+            # that a world update in its way is replanned around.
+            latest = self.flown.schedule.latest
+            self.goal = self.flown_goal = np.array(latest.trajectory.evaluate(
+                latest.trajectory.duration, 0)[:3])
 
     def _on_control_status(self, msg: ControlStatus) -> None:
         dropped = self.flown.follow(msg)
