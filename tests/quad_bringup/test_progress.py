@@ -286,3 +286,17 @@ def test_the_vehicle_failsafe_stages_are_recorded_from_the_sim_status():
         ('levelling', 2.0, 3.5), ('motors_stopped', 3.5, 4.0)]
     assert progress.failsafe[0]['message'] == 'failsafe: levelling'
     assert not progress.finished, 'the failsafe alone does not end the mission'
+
+
+def test_goals_a_dead_planner_never_answered_are_given_back_to_send_again():
+    progress = MissionProgress([G1], [WorldEvent(0.5, 0, goal=G2)], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    progress.on_planner_status(planner_status(PlannerStatus.PLANNING, G1), 0, 0.1)
+    progress.due_events(500_000_000, 0.5)
+    assert progress.planning and not progress.goal_done()
+    unanswered = progress.unanswered_goals(40.0)
+    assert [g.source for g in unanswered] == ['mission', 'event']
+    assert all(g.sent_wall_s == 40.0 for g in unanswered), 'the planning timeout starts again'
+    assert not progress.planning and progress.overdue(45.0) == ''
+    planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    assert progress.unanswered_goals(50.0) == [progress.goals[1]], 'answered ones are not'

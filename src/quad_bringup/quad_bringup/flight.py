@@ -128,6 +128,10 @@ def _supervise(graph, monitor: FlightMonitor) -> str:
             supervisor.back(record, seen, sim_s)
             print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
                   f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)
+            if record.node == names.PLANNER_NODE:
+                for goal in monitor.resend_unanswered_goals():
+                    print(f'quad-fly: goal {goal.describe()} was never answered: sent again',
+                          flush=True)
     return ''
 
 

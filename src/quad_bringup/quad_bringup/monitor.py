@@ -176,6 +176,13 @@ class FlightMonitor(Node):
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, goal)
         self._goal_publisher.publish(msg)
 
+    def resend_unanswered_goals(self) -> list:
+        """Send again the goals a dead planner never answered (quad-fly restarted it)."""
+        goals = self.progress.unanswered_goals(time.monotonic())
+        for record in goals:
+            self._publish_goal(record.position)
+        return goals
+
     def _publish_due_events(self, now_ns: int) -> None:
         for event in self.progress.due_events(now_ns, time.monotonic()):
             update = event.update(now_ns)

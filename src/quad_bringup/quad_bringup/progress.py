@@ -425,6 +425,17 @@ class MissionProgress:
             return accepted[-1]
         return self.goals[-1] if self.goals else None
 
+    def unanswered_goals(self, wall_s: float) -> list:
+        """The goals quad-fly sent that the planner never answered (it died planning them),
+        to send again to the new planner: none of them is in force. Their planning timeout
+        starts again at `wall_s`."""
+        goals = [record for record in self.goals
+                 if record.outcome is Outcome.PENDING and record.source in ('mission', 'event')]
+        for record in goals:
+            record.sent_wall_s = wall_s
+        self.planning = False  # the planner that said PLANNING is gone
+        return goals
+
     def refused_goals(self) -> list:
         """The goals the graph refused, in the order they were sent or seen."""
         return [record for record in self.goals if record.outcome is Outcome.REFUSED]
