@@ -224,23 +224,26 @@ def test_a_hung_controller_is_found_by_its_heartbeat_killed_and_restarted(tmp_pa
 @pytest.mark.parametrize('node', ['quad_trajectory', 'quad_planner'])
 def test_a_planner_or_trajectory_server_killed_mid_flight_comes_back_resending_nothing(
         tmp_path, node):
-    """The new node takes the graph's latched state and sends nothing already in force: the
+    """The new node takes the graph's latched state and sends nothing already in force (the
     trajectory server does not build the planner's latched path again, the planner does not
-    plan again; the vehicle flies on and the mission reaches its goal on one trajectory."""
+    plan again), and serves the next goal: one plan and one trajectory per goal, both reached."""
     world = scenes.write_scene(tmp_path, 'room', scenes.field())
-    process = start_quad_fly('--out', tmp_path / 'out', '--world', world)
+    there, back = scenes.FIELD_GOAL, scenes.FIELD_START
+    process = start_quad_fly('--out', tmp_path / 'out', '--world', world,
+                             '--goal', *there, '--goal', *back)
     lines = []
     started = read_until(process, f'started {node}', lines)
     for _ in range(2):
         read_until(process, '[flying]', lines)
     os.kill(pid_of(started), signal.SIGKILL)
-    read_until(process, f'{node} back after', lines)
+    read_until(process, f'{node} exited with code -9', lines)
     output, _ = process.communicate(timeout=FLIGHT_TIMEOUT_S)
     report = report_of(tmp_path / 'out')
     assert process.returncode == 0, ''.join(lines) + output
     restart, = report['restarts']
-    assert restart['node'] == node and restart['downtime_s'] > 0
-    assert len(report['trajectories']) == 1, 'a trajectory was sent again'
-    assert [r['trigger'] for r in report['replans']] == ['goal'], report['replans']
-    assert report['reached_goal'] and report['final_distance_to_goal_m'] <= 0.05
+    assert restart['node'] == node and restart['downtime_s'] > 0, restart
+    assert [g['outcome'] for g in report['goals']] == ['reached', 'reached']
+    assert len(report['trajectories']) == 2, 'a trajectory was sent again'
+    assert [r['trigger'] for r in report['replans']] == ['goal', 'goal'], report['replans']
+    assert report['final_distance_to_goal_m'] <= 0.05
     assert_no_survivors(report)
