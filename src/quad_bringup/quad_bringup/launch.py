@@ -61,15 +61,9 @@ class ProcessGraph:
     def add_to(self, executor) -> None:
         """Nothing runs in this process."""
 
-    def failure(self):
-        """Why the graph is broken (a process has exited), or None."""
-        for process, code in self.exited():
-            return (f'{process.name} exited with code {code}; last lines of '
-                    f'{process.log_path}:\n{process.log_tail()}')
-        return None
-
     def exited(self) -> list:
-        """(NodeProcess, exit code) of every process that has ended."""
+        """(NodeProcess, exit code) of every process that has ended (quad_bringup.flight
+        restarts a node or ends the mission on it)."""
         processes = self.nodes + ([self.recorder] if self.recorder else [])
         return [(p, p.exit_code()) for p in processes if p.exit_code() is not None]
 
@@ -129,9 +123,6 @@ class InProcessGraph:
         self._executor = executor
         for node in self.nodes:
             executor.add_node(node)
-
-    def failure(self):
-        return None
 
     def exited(self) -> list:
         """Nothing ends on its own in this process (a node's error is the orchestrator's)."""
