@@ -10,7 +10,7 @@ from quad_msgs.msg import ControlStatus, PlannerStatus, SimStatus, TrajectorySta
 from quad_bringup.mission.flight_log import Outcome
 from quad_bringup.mission.monitor_criteria import SettleCriteria
 from quad_bringup.mission.progress import MissionProgress, Phase
-from quad_common.stamps import nanoseconds_to_stamp
+from quad_common.stamp_messages import nanoseconds_to_stamp
 from quad_common.trajectories import trajectory_to_msg
 from quad_trajectory.builder import build_trajectory
 from quad_world.updates import WorldEvent
@@ -93,6 +93,53 @@ def test_a_refused_goal_from_another_node_changes_nothing_and_does_not_end_the_m
     hover_at(progress, G1, 100_000_000 + round(trajectory.duration * 1e9))
     progress.conclude()
     assert progress.final_goal() is mission and progress.phase is Phase.SUCCEEDED
+
+
+def refuse(progress, goal, now_ns, wall, message='goal is inside an obstacle'):
+    progress.on_planner_status(planner_status(
+        PlannerStatus.FAILED, goal, error=PlannerStatus.ERROR_GOAL_OCCUPIED, message=message),
+        now_ns, wall)
+
+
+def test_an_event_goal_refused_1_s_into_the_flight_leaves_the_goal_in_force():
+    """The issue's scene: a second goal, inside an obstacle, comes 1 s into the flight; the
+    planner refuses it, the vehicle reaches the first goal, and the mission succeeded."""
+    inside = (3.5, 0.5, 1.0)
+    progress = MissionProgress([G1], [WorldEvent(1.0, 0, goal=inside)], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    trajectory = planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    assert len(progress.due_events(1_000_000_000, 1.0)) == 1
+    refuse(progress, inside, 1_000_000_000, 1.0)
+    first, second = progress.goals
+    assert second.source == 'event' and second.outcome is Outcome.REFUSED
+    assert progress.current is first and first.outcome is Outcome.FLYING
+    hover_at(progress, G1, 100_000_000 + round(trajectory.duration * 1e9))
+    progress.conclude()
+    assert progress.phase is Phase.SUCCEEDED and progress.failure == ''
+    assert progress.final_goal() is first and progress.refused_goals() == [second]
+
+
+def test_a_refused_last_mission_goal_ends_on_the_goal_before_it():
+    progress = MissionProgress([G1, G2], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    trajectory = planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    end_ns = 100_000_000 + round(trajectory.duration * 1e9)
+    hover_at(progress, G1, end_ns)
+    assert progress.goal_done()
+    progress.next_goal(end_ns + 1_000_000_000, 5.0)
+    refuse(progress, G2, end_ns + 1_000_000_000, 5.0)
+    progress.conclude()
+    assert progress.phase is Phase.SUCCEEDED
+    assert [g.outcome for g in progress.goals] == [Outcome.REACHED, Outcome.REFUSED]
+
+
+def test_a_mission_whose_every_goal_is_refused_fails_on_the_last():
+    progress = MissionProgress([G1], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    refuse(progress, G1, 0, 0.0)
+    progress.conclude()
+    assert progress.phase is Phase.FAILED
+    assert progress.failure == 'goal (1, 0, 1) refused: planner: goal is inside an obstacle'
 
 
 def test_a_goal_from_another_node_replaces_the_one_in_flight():
@@ -221,3 +268,35 @@ def test_a_stuck_graph_is_named():
     progress.on_planner_status(planner_status(PlannerStatus.SUCCEEDED, G1, 100_000_000), 0, 131.0)
     assert progress.overdue(140.0) == ''
     assert 'no trajectory came' in progress.overdue(131.0 + 31.0)
+
+
+def test_the_vehicle_failsafe_stages_are_recorded_from_the_sim_status():
+    progress = MissionProgress([G1], criteria=CRITERIA)
+
+    def sim_status(time_s, failsafe, message=''):
+        progress.on_sim_status(SimStatus(state=SimStatus.RUNNING, sim_time_s=time_s,
+                                         failsafe=failsafe, command_age_s=0.5,
+                                         message=message))
+    sim_status(1.0, SimStatus.FAILSAFE_OFF)
+    sim_status(2.0, SimStatus.FAILSAFE_LEVELLING, 'failsafe: levelling')
+    sim_status(2.5, SimStatus.FAILSAFE_LEVELLING, 'the same stage, again')
+    sim_status(3.5, SimStatus.FAILSAFE_MOTORS_STOPPED)
+    sim_status(4.0, SimStatus.FAILSAFE_OFF)
+    assert [(s['stage'], s['from_time_s'], s['until_time_s']) for s in progress.failsafe] == [
+        ('levelling', 2.0, 3.5), ('motors_stopped', 3.5, 4.0)]
+    assert progress.failsafe[0]['message'] == 'failsafe: levelling'
+    assert not progress.finished, 'the failsafe alone does not end the mission'
+
+
+def test_goals_a_dead_planner_never_answered_are_given_back_to_send_again():
+    progress = MissionProgress([G1], [WorldEvent(0.5, 0, goal=G2)], criteria=CRITERIA)
+    progress.next_goal(0, 0.0)
+    progress.on_planner_status(planner_status(PlannerStatus.PLANNING, G1), 0, 0.1)
+    progress.due_events(500_000_000, 0.5)
+    assert progress.planning and not progress.goal_done()
+    unanswered = progress.unanswered_goals(40.0)
+    assert [g.source for g in unanswered] == ['mission', 'event']
+    assert all(g.sent_wall_s == 40.0 for g in unanswered), 'the planning timeout starts again'
+    assert not progress.planning and progress.overdue(45.0) == ''
+    planned(progress, G1, 100_000_000, (0.0, 0.0, 1.0))
+    assert progress.unanswered_goals(50.0) == [progress.goals[1]], 'answered ones are not'

@@ -35,7 +35,8 @@ from quad_common.occupancy_maps import occupancy_map_to_msg
 from quad_common.odometry import OdometryError, decode_odometry
 from quad_common.parameters import declare_parameters
 from quad_common.qos import LATCHED, STREAM
-from quad_common.stamps import nanoseconds_to_stamp, stamp_to_nanoseconds
+from quad_common.stamp_messages import nanoseconds_to_stamp
+from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import TrajectoryMessageError
 from quad_common.world_updates import world_update_from_msg
 from quad_config.fields import ConfigError
@@ -322,6 +323,13 @@ class PlannerNode(Node):
             self._replan(self.goal, Trigger.RETRY, not_before_ns=round(stop_end_s * 1e9))
         if self.request is not None and stamp_ns == self.request.switch_time_ns:
             self.flown_goal = self.request.goal
+        elif self.request is None and self.goal is None and self.flown.schedule.latest:
+            # A planner started while a trajectory is in force (quad-fly restarts one that
+            # died) takes the goal in flight from the latched /trajectory, where it ends, so
+            # that a world update in its way is replanned around.
+            latest = self.flown.schedule.latest
+            self.goal = self.flown_goal = np.array(latest.trajectory.evaluate(
+                latest.trajectory.duration, 0)[:3])
 
     def _on_control_status(self, msg: ControlStatus) -> None:
         dropped = self.flown.follow(msg)

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from quad_bringup.mission.monitor_criteria import SettleCriteria
+from quad_bringup.mission.supervision import DEFAULT_HANG_TIMEOUT_S, DEFAULT_RESTART_LIMIT
 from quad_common import names
 from quad_config.fields import ConfigError
 from quad_config.files import read_json, read_yaml
@@ -81,6 +82,11 @@ class Mission:
     environment: dict = dataclasses.field(default_factory=dict)
     """the sim's wind and odometry-noise parameters set by the options (quad_sim.wind.WindConfig
     and quad_sim.sensors.OdometryNoiseConfig fields); empty: the config files' (calm, exact)"""
+    restart_limit: int = DEFAULT_RESTART_LIMIT
+    """restarts of each of the planner, trajectory server and controller (separate processes;
+    quad_bringup.mission.supervision)"""
+    hang_timeout_s: float = DEFAULT_HANG_TIMEOUT_S
+    """[s] wall time without a node's heartbeat after which it is killed as hung"""
 
     @property
     def bag_path(self) -> pathlib.Path:
@@ -95,14 +101,17 @@ class Mission:
         return f'{layout}, {timing}{view}'
 
 
-def _point(name: str, value, world: World, source: str) -> np.ndarray:
+def _point(name: str, value, world: World, source: str, from_file: bool = False) -> np.ndarray:
+    """The point `value` [m] named `name`, checked; `from_file`: it is the world file's (the
+    message then names the file and the field)."""
     if value is None:
         raise MissionError(f'no {name}: give --{name} X Y Z or a "{name}" in {source}')
+    what = f'{source}: "{name}"' if from_file else name
     point = np.asarray(value, dtype=np.float64)
     if point.shape != (3,) or not np.all(np.isfinite(point)):
-        raise MissionError(f'{name} must be three finite numbers, got {list(value)}')
+        raise MissionError(f'{what} must be three finite numbers, got {list(value)}')
     if not world.in_bounds(point)[0]:
-        raise MissionError(f'{name} {point.tolist()} is outside the world bounds '
+        raise MissionError(f'{what} {point.tolist()} is outside the world bounds '
                            f'{world.bounds.tolist()}')
     return point
 
@@ -161,14 +170,15 @@ def _goals(goals, wait_for_goal: bool, scene: Scene, source: str) -> tuple:
     if wait_for_goal or (world.goal is None
                          and any(event.goal is not None for event in scene.events)):
         return ()
-    return (_point('goal', world.goal, world, source),)
+    return (_point('goal', world.goal, world, source, from_file=True),)
 
 
 def build_mission(world_file=None, start=None, goals=None, total_time_s=None, out_dir=None,
                   record=False, in_process=False, real_time_factor=None,
                   params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
                   turbulence=None, seed=None, odom_noise=None, odom_latency=None,
-                  foxglove_port=None, lock_step=False) -> Mission:
+                  foxglove_port=None, lock_step=False, restart_limit=DEFAULT_RESTART_LIMIT,
+                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S) -> Mission:
     """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
     (None: the world file's).
 
@@ -177,6 +187,10 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
     """
     if lock_step and real_time_factor is not None:
         raise MissionError('give either --lock-step or --realtime, not both')
+    if not restart_limit >= 0:
+        raise MissionError(f'--restarts must be >= 0, got {restart_limit}')
+    if not (math.isfinite(hang_timeout_s) and hang_timeout_s > 0):
+        raise MissionError(f'--hang-timeout must be > 0 s, got {hang_timeout_s}')
     if foxglove_port is not None and not 0 <= foxglove_port <= 65535:
         raise MissionError(f'--foxglove port must be 0..65535, got {foxglove_port}')
     if real_time_factor is None and not lock_step and (
@@ -205,12 +219,14 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
     return Mission(
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE),
-        start=_point('start', start if start is not None else world.start, world, source),
+        start=_point('start', start if start is not None else world.start, world, source,
+                     from_file=start is None),
         goals=_goals(goals, wait_for_goal, scene, source), total_time_s=total_time_s,
         out_dir=_out_dir(pathlib.Path(out_dir), record), record=record, in_process=in_process,
         real_time_factor=real_time_factor, params_file=params_file,
         wait_for_goal=wait_for_goal, events=scene.events, foxglove_port=foxglove_port,
-        environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency))
+        environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency),
+        restart_limit=int(restart_limit), hang_timeout_s=float(hang_timeout_s))
 
 
 ODOM_NOISE_PRESETS = ('mocap',)

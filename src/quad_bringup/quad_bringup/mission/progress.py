@@ -3,7 +3,8 @@ messages, the report reads its records).
 
 The mission's goals are sent one after another, each once the one before is reached, refused,
 or braked short of; its scripted events fall due at their times after the first goal. A goal
-from any node replaces the one in flight once the planner takes it. Every message is checked
+from any node replaces the one in flight once the planner takes it; a refused goal replaces
+nothing, and the mission ends on the outcome of the last goal accepted. Every message is checked
 before it is trusted: one that makes no sense is noted in `ignored` and changes nothing.
 """
 from __future__ import annotations
@@ -26,6 +27,8 @@ TRIGGERS = {PlannerStatus.TRIGGER_GOAL: 'goal', PlannerStatus.TRIGGER_MAP: 'map'
 KINDS = {TrajectoryStatus.KIND_PLAN: 'plan', TrajectoryStatus.KIND_HOLD: 'hold',
          TrajectoryStatus.KIND_STOP: 'stop'}
 IGNORED_KEPT = 100  # ignored messages listed in the report (the count goes on)
+FAILSAFE_STAGES = {SimStatus.FAILSAFE_LEVELLING: 'levelling',
+                   SimStatus.FAILSAFE_MOTORS_STOPPED: 'motors_stopped'}
 
 
 class Phase(enum.Enum):
@@ -79,6 +82,7 @@ class MissionProgress:
         self.crashed = False
         self._settled_since_ns = None
         self.planning = False        # the planner said PLANNING and has not answered yet
+        self.failsafe: list = []     # the vehicle failsafe's stages: {stage, from, until, ...}
 
     # -- what quad-fly sends ------------------------------------------------------------------
 
@@ -130,9 +134,26 @@ class MissionProgress:
             self.ignored.append(what)
 
     def on_sim_status(self, msg) -> None:
+        self._follow_failsafe(msg)
         if msg.state == SimStatus.CRASHED and not self.finished:
             self.crashed = True
             self._fail(f'the vehicle crashed: {msg.message}')
+
+    def _follow_failsafe(self, msg) -> None:
+        """Each stage of the vehicle's failsafe (real time, commands stopped), from when to when
+        in sim time, as /sim/status tells it on every change."""
+        stage = FAILSAFE_STAGES.get(msg.failsafe)
+        last = self.failsafe[-1] if self.failsafe else None
+        open_stage = last['stage'] if last is not None and last['until_time_s'] is None else None
+        if stage == open_stage:
+            return
+        now_s = float(msg.sim_time_s)
+        if open_stage is not None:
+            last['until_time_s'] = now_s
+        if stage is not None:
+            self.failsafe.append({'stage': stage, 'from_time_s': now_s, 'until_time_s': None,
+                                  'command_age_s': float(msg.command_age_s),
+                                  'message': msg.message})
 
     def on_planner_status(self, msg, now_ns: int, wall_s: float) -> None:
         self._confirm_updates(msg)
@@ -395,12 +416,29 @@ class MissionProgress:
         return False
 
     def final_goal(self) -> typing.Optional[GoalRecord]:
-        """The goal the mission ends on: the last one, less the refused goals of other nodes
-        (a bad goal from the graph changes nothing)."""
-        for record in reversed(self.goals):
-            if not (record.source == 'graph' and record.outcome is Outcome.REFUSED):
-                return record
-        return None
+        """The goal the mission ends on: the last goal accepted. A refused goal (a mission goal,
+        an event's or another node's) never replaced the goal in force, so it changes nothing;
+        it is listed in the report. When every goal was refused, the last one (the mission
+        failed on it)."""
+        accepted = [record for record in self.goals if record.outcome is not Outcome.REFUSED]
+        if accepted:
+            return accepted[-1]
+        return self.goals[-1] if self.goals else None
+
+    def unanswered_goals(self, wall_s: float) -> list:
+        """The goals quad-fly sent that the planner never answered (it died planning them),
+        to send again to the new planner: none of them is in force. Their planning timeout
+        starts again at `wall_s`."""
+        goals = [record for record in self.goals
+                 if record.outcome is Outcome.PENDING and record.source in ('mission', 'event')]
+        for record in goals:
+            record.sent_wall_s = wall_s
+        self.planning = False  # the planner that said PLANNING is gone
+        return goals
+
+    def refused_goals(self) -> list:
+        """The goals the graph refused, in the order they were sent or seen."""
+        return [record for record in self.goals if record.outcome is Outcome.REFUSED]
 
     def overdue(self, wall_s: float) -> str:
         """Why the graph is stuck ('' when it is not): a goal or a plan unanswered too long."""

@@ -107,6 +107,11 @@ class FlightRecord:
     """{'path': the bag directory, 'lost_messages': topic -> count} when recorded"""
     processes: dict = dataclasses.field(default_factory=dict)
     """node name -> {'pid': process id (separate processes only), 'ended': how it stopped}"""
+    restarts: list = dataclasses.field(default_factory=list)
+    """quad_bringup.mission.supervision.RestartRecord.as_dict() of each node restarted"""
+    failsafe: list = dataclasses.field(default_factory=list)
+    """the vehicle failsafe's stages (real time): {stage, from_time_s, until_time_s,
+    command_age_s, message}, sim times"""
     environment: dict = dataclasses.field(default_factory=dict)
     """the wind and odometry noise settings of the sim (quad-fly --wind-speed, --turbulence,
     --seed, --odom-noise, --odom-latency)"""
@@ -247,6 +252,8 @@ def build_report(record: FlightRecord) -> dict:
         'final_distance_to_goal_m': (None if final is None or record.goal is None
                                      else float(np.linalg.norm(final - record.goal))),
         'goals': record.goals,
+        # Refused goals replaced nothing: the outcome is the last accepted goal's.
+        'refused_goals': [goal for goal in record.goals if goal['outcome'] == 'refused'],
         'events': record.events,
         'replans': record.replans,
         'trajectories': [_span_dict(span) for span in record.flown],
@@ -278,6 +285,8 @@ def build_report(record: FlightRecord) -> dict:
                              if flight_sim_s and record.flight_wall_time_s > 0 else None),
         'bag': record.bag,
         'processes': record.processes,
+        'failsafe': record.failsafe,
+        'restarts': record.restarts,
     }
 
 
