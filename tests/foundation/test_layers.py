@@ -24,6 +24,7 @@ ALLOWED = {
     'quad_common': {'quad_config', 'quad_model', 'quad_world'} | INTERFACES,
     **{name: BELOW_THE_NODES for name in NODE_PACKAGES},
     'quad_bringup': set(PROJECT) | INTERFACES,
+    'quad_batch': set(PROJECT) | INTERFACES,
 }
 # Node package modules that may talk ROS: the node and its one conversions module.
 ROS_MODULES = ('node', 'conversions')

@@ -26,7 +26,7 @@ THIRD_PARTY_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mpl_toolkits': 'python3-matplotlib',
     'numba': 'python3-numba', 'osqp': 'python3-osqp', 'rosbags': 'python3-rosbags',
-    'foxglove': 'python3-foxglove-sdk',
+    'foxglove': 'python3-foxglove-sdk', 'ray': 'python3-ray', 'pyarrow': 'python3-pyarrow',
 }
 # Run-time dependencies that are not imports: quad_config finds the shipped configuration, the
 # quadflight_config package (config/), through the ament index.

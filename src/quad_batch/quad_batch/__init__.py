@@ -1,0 +1,1 @@
+"""quad-batch: matrices of missions flown on Ray, with a table and a summary of outcomes."""
