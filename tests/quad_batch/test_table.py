@@ -5,7 +5,6 @@ import base64
 import csv
 import json
 import math
-import pathlib
 
 import pyarrow.parquet
 import pytest

@@ -52,6 +52,9 @@ def start_ray(address: typing.Optional[str], num_cpus: typing.Optional[int]):
 
 
 def _crash_outcome(task: MissionTask, error: BaseException) -> dict:
+    """The outcome of a task that returned nothing: its function raised (RayTaskError: the
+    exception it raised, its `cause`), or its worker died more often than it was retried."""
+    error = getattr(error, 'cause', None) or error
     reason = str(error).strip().splitlines()
     return {'outcome': {'status': 'error', 'reason': f'{type(error).__name__}: '
                         f'{reason[0] if reason else ""}', 'exit_code': None,

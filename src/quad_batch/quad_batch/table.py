@@ -23,8 +23,10 @@ OUTCOMES = (
     ('min_clearance_m', float, 6), ('replans', int, None), ('final_distance_m', float, 6),
     ('flight_sim_time_s', float, 6), ('wall_time_s', float, 3), ('engine', str, None),
 )
-TIMING_COLUMNS = ('wall_time_s',)
-"""Columns that differ between two runs of the same spec."""
+TIMING_COLUMNS = ('wall_time_s', 'flight_sim_time_s')
+"""Columns that differ between two runs of the same spec: the wall time, and the graph's sim
+time from the goal to the end of the flight (the switch time and the moment the orchestrator
+judges the vehicle settled both follow the wall clock)."""
 
 
 def factor_text(value) -> typing.Any:
