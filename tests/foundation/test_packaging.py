@@ -20,8 +20,8 @@ SCRIPTS = tomllib.loads((REPOSITORY / 'pyproject.toml').read_text())['project'][
 CONFIG_PACKAGE = 'quadflight_config'
 INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs')  # CMake packages built by tools/build_msgs.sh
 # The manifest key of each third-party module the code imports (rosdep's python3-* keys; osqp,
-# numba's llvmlite, rosbags and foxglove-sdk (module foxglove) come from pip where the
-# distribution lacks them: README).
+# numba's llvmlite, rosbags, foxglove-sdk (module foxglove), ray and pyarrow come from pip where
+# the distribution lacks them: README).
 THIRD_PARTY_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'mpl_toolkits': 'python3-matplotlib',

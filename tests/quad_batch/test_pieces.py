@@ -37,11 +37,12 @@ IMPORT_ALL = '''
 import json, sys
 import quad_batch.cli, quad_batch.spec, quad_batch.table, quad_batch.summary
 import quad_batch.runner, quad_batch.core_engine, quad_batch.progress, quad_batch.domains
-print(json.dumps(sorted(m for m in sys.modules if m == 'ray' or m.startswith('ray.'))))
+print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & {'ray', 'rclpy'})))
 '''
 
 
-def test_importing_the_package_does_not_import_ray():
+def test_importing_the_package_imports_neither_ray_nor_rclpy():
+    # Ray is started by the command only; the core engine flies without ROS.
     done = subprocess.run([sys.executable, '-c', IMPORT_ALL], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr

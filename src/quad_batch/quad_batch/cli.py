@@ -90,10 +90,6 @@ def _on_result(missions_dir: pathlib.Path):
     return handle
 
 
-def _parallel(args) -> int:
-    return args.max_parallel or os.cpu_count() or 1
-
-
 def _finish(spec: BatchSpec, out: pathlib.Path) -> list:
     from quad_batch.summary import write_summary
     from quad_batch.table import build_rows, write_tables
@@ -124,8 +120,9 @@ def main(argv=None) -> int:
         tasks = [MissionTask(m.mission_id, m.argv, str((missions_dir / m.mission_id).resolve()),
                              spec.timeout_s, args.engine) for m in todo]
         local = not (args.address or os.environ.get('RAY_ADDRESS'))
-        completed = run_batch(tasks, _on_result(missions_dir), _parallel(args), args.address,
-                              num_cpus=_parallel(args) if local else None, progress=progress)
+        cpus = args.max_parallel or os.cpu_count() or 1
+        completed = run_batch(tasks, _on_result(missions_dir), args.max_parallel, args.address,
+                              num_cpus=cpus if local else None, progress=progress)
     rows, paths = _finish(spec, out)
     for path in paths:
         print(f'quad-batch: wrote {path}', file=sys.stderr)

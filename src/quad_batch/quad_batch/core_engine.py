@@ -36,9 +36,9 @@ import typing
 import numpy as np
 
 from quad_batch.harness import fly
-from quad_bringup.flight import SETTLE_BEFORE_GOAL_S
 from quad_bringup.fly import mission_of, parse_arguments
-from quad_bringup.mission import Mission, parameter_files, write_parameters
+from quad_bringup.mission import (SETTLE_BEFORE_GOAL_S, Mission, parameter_files,
+                                  write_parameters)
 from quad_bringup.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
                                  write_report)
 from quad_common import names

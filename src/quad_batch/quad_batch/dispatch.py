@@ -88,16 +88,18 @@ def _result(ray, ref, task: MissionTask) -> dict:
 
 
 def run_batch(tasks: typing.Sequence[MissionTask], on_result: typing.Callable,
-              parallel: int, address: typing.Optional[str] = None,
+              parallel: typing.Optional[int], address: typing.Optional[str] = None,
               num_cpus: typing.Optional[int] = None, progress: BatchProgress | None = None,
               function=run_mission, stream=sys.stderr) -> bool:
-    """Fly `tasks` on Ray, calling on_result(task, result) as each finishes; False when
+    """Fly `tasks` on Ray, at most `parallel` at once (None: the cluster's CPUs; never more
+    than the pool has domains), calling on_result(task, result) as each finishes; False when
     interrupted (the finished ones were all handed to on_result)."""
     ray = start_ray(address, num_cpus)
     previous = signal.signal(signal.SIGTERM, _stop)
     remote = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(function)
     progress = progress or BatchProgress(len(tasks))
     pool, pending, running = DomainPool(), collections.deque(tasks), {}
+    parallel = min(parallel or max(1, int(ray.cluster_resources().get('CPU', 1))), len(pool))
     try:
         while pending or running:
             while pending and len(running) < parallel:

@@ -91,8 +91,10 @@ def _run_graph(task: MissionTask, folder: pathlib.Path) -> tuple:
     command = [sys.executable, '-m', 'quad_bringup.fly', *task.argv, '--in-process',
                '--out', str(folder)]
     with open(folder / LOG_FILE, 'w') as log:
+        # In the mission's folder: `-m` puts the working directory first on sys.path, and the
+        # worker's is the driver's (a folder holding a foxglove.py would shadow the SDK).
         process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
-                                   stdin=subprocess.DEVNULL, start_new_session=True,
+                                   stdin=subprocess.DEVNULL, start_new_session=True, cwd=folder,
                                    env=mission_environment(task.domain_id),
                                    preexec_fn=_die_with_parent)
         try:

@@ -95,7 +95,8 @@ def plot_factor(rows: list, factor: str) -> bytes:
                         fontsize=7)
         axis.set_ylabel(label)
         axis.set_xlabel(factor)
-    axes[0].legend(fontsize=7)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=7)
     figure.tight_layout()
     buffer = io.BytesIO()
     figure.savefig(buffer, format='png', dpi=90)

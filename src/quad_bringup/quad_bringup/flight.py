@@ -17,7 +17,7 @@ from rclpy.signals import SignalHandlerOptions
 from quad_bringup.flight_log import Outcome
 from quad_bringup.launch import GraphStartError, InProcessGraph, ProcessGraph
 from quad_bringup.messages import message_to_dict
-from quad_bringup.mission import Mission
+from quad_bringup.mission import SETTLE_BEFORE_GOAL_S, Mission
 from quad_bringup.monitor import FlightMonitor, Phase
 from quad_bringup.record import RECORDER_NODE
 from quad_bringup.recorder import lost_messages
@@ -44,9 +44,6 @@ RECORDED_BEFORE_GOAL = (
     names.GOAL_POSE, names.WORLD_MARKERS, names.ODOM, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
     names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
     names.SIM_STATUS, names.CONTROL_STATUS, names.GROUND_TRUTH, names.SIM_WIND)
-# [s] sim time the graph runs after every connection is seen and before the goal is sent: the
-# graph view says a subscription exists, not that its first message arrived (the recorder's).
-SETTLE_BEFORE_GOAL_S = 0.1
 STATUS_TOPICS = (names.PLANNER_STATUS, names.TRAJECTORY_STATUS, names.SIM_STATUS,
                  names.CONTROL_STATUS)
 

@@ -35,6 +35,13 @@ GENERATED_PARAMS = 'params.yaml'
 BAG_DIR = 'bag'
 
 
+# [s] sim time the graph runs after every connection is seen and before the goal is sent: the
+# graph view says a subscription exists, not that its first message arrived (the recorder's).
+# Here, without rclpy, for what replays a mission's timeline without the graph (quad_batch's
+# core engine).
+SETTLE_BEFORE_GOAL_S = 0.1
+
+
 class MissionError(ValueError):
     """The mission cannot be flown as asked (bad world, start, goal, output directory...)."""
 
