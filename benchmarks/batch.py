@@ -18,6 +18,7 @@ Prints the figures and writes benchmarks/results/batch.json.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import pathlib
@@ -50,18 +51,24 @@ def write_sweep(folder: pathlib.Path, factors) -> pathlib.Path:
     return spec
 
 
-def timed(command, env) -> float:
-    """[s] wall time of a command that must succeed, run from the repository's root (Ray puts
-    the driver's working directory on its workers' sys.path: benchmarks/foxglove.py would shadow
-    the Foxglove SDK)."""
+def timed(command, env) -> tuple:
+    """([s] wall time, exit code) of a command run from the repository's root (Ray puts the
+    driver's working directory on its workers' sys.path: benchmarks/foxglove.py would shadow the
+    Foxglove SDK). Exit 1 is a failed mission (a late plan under load...): flown all the same,
+    and counted; anything else stops the benchmark."""
     began = time.monotonic()
     done = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT_S, env=env,
                           cwd=ROOT)
     elapsed = time.monotonic() - began
-    if done.returncode != 0:
+    if done.returncode not in (0, 1):
         raise SystemExit(f'{command[0]} failed ({done.returncode}): '
                          f'{(done.stdout + done.stderr)[-2000:]}')
-    return elapsed
+    return elapsed, done.returncode
+
+
+def not_succeeded(table: pathlib.Path) -> int:
+    with open(table) as stream:
+        return sum(row['status'] != 'succeeded' for row in csv.DictReader(stream))
 
 
 def per_minute(missions: int, seconds: float) -> float:
@@ -79,17 +86,19 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as directory:
         folder = pathlib.Path(directory)
         spec = write_sweep(folder, args.gains)
-        serial_s = 0.0
+        serial_s, serial_failed = 0.0, 0
         for index, factor in enumerate(args.gains):
-            serial_s += timed([str(BIN / 'quad-fly'), '--in-process', '--params',
-                               str(folder / f'gains_{factor:g}.yaml'), '--out',
-                               str(folder / f'serial_{index}')], env)
-        graph_s = timed([str(BIN / 'quad-batch'), str(spec), '--out', str(folder / 'graph'),
-                         '--max-parallel', str(cores)], env)
-        core_s = timed([str(BIN / 'quad-batch'), str(spec), '--out', str(folder / 'core'),
-                        '--max-parallel', str(cores), '--engine', 'core'], env)
-        with open(folder / 'graph' / 'missions.csv') as stream:
-            graph_rows = stream.read().count('\n') - 1
+            seconds, code = timed([str(BIN / 'quad-fly'), '--in-process', '--params',
+                                   str(folder / f'gains_{factor:g}.yaml'), '--out',
+                                   str(folder / f'serial_{index}')], env)
+            serial_s, serial_failed = serial_s + seconds, serial_failed + (code != 0)
+        graph_s, _ = timed([str(BIN / 'quad-batch'), str(spec), '--out', str(folder / 'graph'),
+                            '--max-parallel', str(cores)], env)
+        core_s, _ = timed([str(BIN / 'quad-batch'), str(spec), '--out', str(folder / 'core'),
+                           '--max-parallel', str(cores), '--engine', 'core'], env)
+        failed = {'serial': serial_failed,
+                  'graph_batch': not_succeeded(folder / 'graph' / 'missions.csv'),
+                  'core_batch': not_succeeded(folder / 'core' / 'missions.csv')}
     serial_rate, graph_rate = per_minute(missions, serial_s), per_minute(missions, graph_s)
     core_rate = per_minute(missions, core_s)
     efficiency = graph_rate / (cores * serial_rate)
@@ -102,7 +111,7 @@ def main() -> int:
         'graph_batch_over_serial': graph_rate / serial_rate,
         'efficiency_vs_cores_x_serial': efficiency,
         'target_efficiency': TARGET_EFFICIENCY, 'target_met': efficiency >= TARGET_EFFICIENCY,
-        'core_over_graph_speed_up': core_rate / graph_rate, 'graph_rows': graph_rows,
+        'core_over_graph_speed_up': core_rate / graph_rate, 'missions_not_succeeded': failed,
     }
     print(json.dumps(results, indent=2))
     write_results('batch', results)
