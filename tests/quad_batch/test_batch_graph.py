@@ -2,7 +2,8 @@
 graph engine, one of them failing (its goal lies inside a block). The first run is stopped with
 SIGINT once a mission has succeeded: the finished missions are kept and no process is left. The
 second run resumes: it flies only the missions not done (one that succeeded before is made
-undone, and flies to the same row apart from its timings), and the table and summary cover all
+undone, and flies to the same row apart from its timings and the micrometres of its switch
+phase), and the table and summary cover all
 four."""
 import csv
 import json
@@ -22,11 +23,24 @@ pytestmark = pytest.mark.graph
 
 HOP = '--goal 0.4 1.0 1.0 --total-time 2'  # [m], [s]: half a metre from the default start
 INSIDE_A_BLOCK = '--goal 1.6 1.5 1.0'       # block 0 of the default world spans it
-SPEC = {'factors': {'seed': [1, 2], 'options': [HOP, INSIDE_A_BLOCK]},
+# The time optimisation's wall-time budget (30 ms) is met at another iterate under load, and the
+# re-flown mission would then track another trajectory: with a budget it never reaches, its
+# step tolerance stops it (docs/batch.md, reproducibility).
+NO_WALL_BUDGET = {'quad_trajectory': {'ros__parameters': {'time_budget_s': 30.0}}}
+SPEC = {'factors': {'seed': [1, 2], 'options': [HOP, INSIDE_A_BLOCK],
+                    'params': ['no_wall_budget.yaml']},
         'exclude': [{'seed': 2, 'options': INSIDE_A_BLOCK}],
         'include': [{'seed': 3, 'options': HOP}],
         'timeout_s': 240}
 RUN_TIMEOUT_S = 420
+# A graph mission flown again gives the same row but for its timings and, in its figures, the
+# phase of its switch time within the 2 ms control period: the planner switches its latency
+# budget ahead at the measured sim rate, a wall-clock figure, so the trajectory starts between
+# control ticks at another offset each run and the controller samples its reference at other
+# points of it (docs/batch.md). On this hop that spread 2 um of tracking error over three runs;
+# 10 um bounds it with margin and still fails a flight that tracks or ends differently.
+FIGURES = ('tracking_rms_m', 'tracking_max_m', 'min_clearance_m', 'final_distance_m')
+SWITCH_PHASE_SPREAD_M = 1e-5
 
 
 def quad_batch(*args):
@@ -75,6 +89,7 @@ def rows(out: pathlib.Path) -> dict:
 def test_a_small_batch_stops_on_sigint_and_resumes(tmp_path):
     spec = tmp_path / 'spec.yaml'
     spec.write_text(yaml.safe_dump(SPEC))
+    (tmp_path / 'no_wall_budget.yaml').write_text(yaml.safe_dump(NO_WALL_BUDGET))
     out = tmp_path / 'batch'
     missions = out / 'missions'
     first = quad_batch(str(spec), '--out', str(out), '--max-parallel', '2')
@@ -101,9 +116,12 @@ def test_a_small_batch_stops_on_sigint_and_resumes(tmp_path):
     assert json.loads(failed['options'] if failed['options'].startswith('"') else
                       json.dumps(failed['options'])) == INSIDE_A_BLOCK
     assert failed['reason'] and failed['reached'] == 'False'
-    same = {k: v for k, v in after[redo].items() if k not in TIMING_COLUMNS}
-    assert same == {k: v for k, v in before[redo].items() if k not in TIMING_COLUMNS}
-    assert float(after[redo]['tracking_rms_m']) < 0.01
+    again, first_time = after[redo], before[redo]
+    exact = [k for k in again if k not in TIMING_COLUMNS + FIGURES]
+    assert {k: again[k] for k in exact} == {k: first_time[k] for k in exact}
+    for key in FIGURES:
+        assert abs(float(again[key]) - float(first_time[key])) <= SWITCH_PHASE_SPREAD_M, key
+    assert float(again['tracking_rms_m']) < 0.01
     for name in ('missions.parquet', 'summary.md', 'summary.html'):
         assert (out / name).exists()
     assert 'quad-batch: [' in log and 'ETA' in log

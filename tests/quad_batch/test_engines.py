@@ -12,6 +12,9 @@ import pytest
 import yaml
 
 from quad_batch.core_engine import CoreEngineError, core_mission, fly_core
+from quad_batch.runner import MissionTask, run_mission, write_outcome
+from quad_batch.spec import load_spec
+from quad_batch.table import TIMING_COLUMNS, build_rows
 
 HOP = ['--goal', '0.4', '1.0', '1.0', '--total-time', '2']  # [m], [s] on the default world
 # The time optimisation stops on a wall-time budget (config/trajectory.yaml: 30 ms): under load
@@ -94,3 +97,28 @@ def test_the_same_static_mission_flies_the_same_in_both_engines(tmp_path):
                                atol=TRACKING_AGREEMENT_M)
     print('tracking RMS graph', graph['tracking_error_rms_m'], 'core',
           core['tracking_error_rms_m'])
+
+
+def test_the_same_spec_and_seeds_give_the_same_table_with_the_core_engine(tmp_path):
+    spec_path = tmp_path / 'spec.yaml'
+    spec_path.write_text(yaml.safe_dump({'factors': {
+        'seed': [1, 2], 'turbulence': [0.3], 'vehicle': ['crazyflie'],
+        'options': [' '.join(HOP)]}}))
+    spec = load_spec(spec_path)
+    tables = []
+    for run in ('first', 'second'):
+        missions = tmp_path / run / 'missions'
+        for mission in spec.missions:
+            folder = missions / mission.mission_id
+            task = MissionTask(mission.mission_id, mission.argv, str(folder), 120.0, 'core')
+            write_outcome(folder, run_mission(task))
+        tables.append([{k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+                       for row in build_rows(spec, missions)])
+    assert tables[0] == tables[1]
+    assert all(row['status'] == 'succeeded' for row in tables[0])
+    # The seed is the turbulence's: the two missions meet other gusts (the crazyflie feels the
+    # wind through its rotor drag; meam620 has no aerodynamics). Compared in the reports: on
+    # this short hop the figures may differ below the table's 1 um rounding.
+    first, second = (report(tmp_path / 'first' / 'missions' / m.mission_id)
+                     for m in spec.missions)
+    assert first['tracking_error_rms_m'] != second['tracking_error_rms_m']

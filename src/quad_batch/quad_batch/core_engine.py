@@ -14,9 +14,11 @@ end point), the sim holds it for one control period of physics sub-steps and pub
 
 Where the graph differs by construction, and what this engine does instead:
 - the switch time: the planner switches `latency_budget_s` ahead of now *at the measured sim
-  rate*, a wall-clock figure, so the graph's start time varies from run to run; here it is the
-  goal time (quad-fly sends the goal SETTLE_BEFORE_GOAL_S after the start) plus the budget, or
-  the `switch_time_s` given (a graph run's, to fly the same sequence);
+  rate*, a wall-clock figure, so the graph's start time, and its phase within the control
+  period (which points of the trajectory the controller samples), vary from run to run: the
+  graph's tracking figures move by micrometres. Here it is the goal time (quad-fly sends the
+  goal SETTLE_BEFORE_GOAL_S after the start) plus the budget, on the control grid, or the
+  `switch_time_s` given (a graph run's, to fly the same sequence);
 - the time optimisation's wall-time budget (quad_trajectory's time_budget_s): under load it
   stops at another iterate, in the graph and here alike; a spec that wants the same trajectory
   in both engines sets a budget the optimisation never reaches (its step tolerance stops it);

@@ -1,9 +1,9 @@
 """The batch's table: one row per mission, its factors and outcomes, read from each mission's
 outcome.json and report.json (no Ray, no rclpy), written as CSV and Parquet.
 
-Figures are rounded to what they mean: positions and errors to 1 um, times to 1 us. A graph
-mission's figures vary in their last bits from run to run (the switch time follows the wall
-clock: quad_batch.core_engine says why), and rounding keeps equal missions' rows equal.
+Figures are rounded to what they mean: positions and errors to 1 um, times to 1 us. The core
+engine's rows repeat exactly; a graph mission's figures move by micrometres from run to run
+(its switch time follows the wall clock: quad_batch.core_engine and docs/batch.md say why).
 """
 from __future__ import annotations
 
