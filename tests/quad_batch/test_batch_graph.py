@@ -30,7 +30,7 @@ NO_WALL_BUDGET = {'quad_trajectory': {'ros__parameters': {'time_budget_s': 30.0}
 SPEC = {'factors': {'seed': [1, 2], 'options': [HOP, INSIDE_A_BLOCK],
                     'params': ['no_wall_budget.yaml']},
         'exclude': [{'seed': 2, 'options': INSIDE_A_BLOCK}],
-        'include': [{'seed': 3, 'options': HOP}],
+        'include': [{'seed': 3, 'options': HOP, 'params': 'no_wall_budget.yaml'}],
         'timeout_s': 240}
 RUN_TIMEOUT_S = 420
 # A graph mission flown again gives the same row but for its timings and, in its figures, the

@@ -124,3 +124,13 @@ def test_the_outcome_of_an_exit_code_and_a_report(code, timed_out, report, statu
     if status == 'failed' and report:
         assert outcome['reason'] == report['failure']
     assert not math.isnan(outcome['exit_code'])
+
+
+def test_a_factor_an_included_mission_leaves_out_is_its_default_level(tmp_path):
+    spec_path = tmp_path / 'spec.yaml'
+    spec_path.write_text(yaml.safe_dump({'factors': {'seed': [1]},
+                                         'include': [{'vehicle': 'crazyflie'}]}))
+    spec = load_spec(spec_path)
+    rows = build_rows(spec, tmp_path / 'missions')
+    assert [row['vehicle'] for row in rows] == [None, 'crazyflie']
+    assert [level[0] for level in level_rows(rows, 'seed')] == ['1', '(default)']

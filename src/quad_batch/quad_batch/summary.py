@@ -16,6 +16,12 @@ PLOTTED = (('tracking_rms_m', 'tracking RMS [m]'), ('tracking_max_m', 'tracking 
            ('min_clearance_m', 'minimum clearance [m]'))
 
 
+def level_of(row: dict, factor: str) -> str:
+    """A row's level of `factor` as text; '(default)' where the mission left it to quad-fly."""
+    value = row[factor]
+    return '(default)' if value is None or value == '' else str(value)
+
+
 def _mean(values) -> float:
     values = [v for v in values if v is not None and math.isfinite(v)]
     return sum(values) / len(values) if values else math.nan
@@ -31,7 +37,7 @@ def level_rows(rows: list, factor: str) -> list:
     """[(level, missions, succeeded, success rate, mean RMS, worst max, least clearance)]."""
     levels = {}
     for row in rows:
-        levels.setdefault(str(row[factor]), []).append(row)
+        levels.setdefault(level_of(row, factor), []).append(row)
     table = []
     for level, group in levels.items():
         done = sum(row['status'] == 'succeeded' for row in group)
@@ -66,7 +72,7 @@ WORST_HEADER = ('mission', 'status', 'reason', 'tracking RMS [m]', 'tracking max
 
 def _worst_body(rows, factors) -> list:
     return [(row['mission_id'], row['status'], row['reason'] or '', row['tracking_rms_m'],
-             row['tracking_max_m'], ' '.join(f'{f}={row[f]}' for f in factors))
+             row['tracking_max_m'], ' '.join(f'{f}={level_of(row, f)}' for f in factors))
             for row in worst_missions(rows)]
 
 
@@ -82,17 +88,18 @@ def plot_factor(rows: list, factor: str) -> bytes:
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot
-    levels = list(dict.fromkeys(str(row[factor]) for row in rows))
+    levels = list(dict.fromkeys(level_of(row, factor) for row in rows))
     figure, axes = pyplot.subplots(1, len(PLOTTED), figsize=(4 * len(PLOTTED), 3.2))
     for axis, (column, label) in zip(axes, PLOTTED):
         for ok, color in ((True, 'tab:blue'), (False, 'tab:red')):
-            points = [(levels.index(str(r[factor])), r[column]) for r in rows
+            points = [(levels.index(level_of(r, factor)), r[column]) for r in rows
                       if (r['status'] == 'succeeded') == ok and r[column] is not None]
             if points:
                 axis.scatter(*zip(*points), color=color, s=14,
                              label='succeeded' if ok else 'not succeeded')
         axis.set_xticks(range(len(levels)), [level[:18] for level in levels], rotation=20,
                         fontsize=7)
+        axis.set_xlim(-0.5, len(levels) - 0.5)
         axis.set_ylabel(label)
         axis.set_xlabel(factor)
     if axes[0].get_legend_handles_labels()[0]:
