@@ -43,6 +43,8 @@ ALLOWED = {
     'quad_bringup': set(PROJECT) | INTERFACES,
     # above the bring-up: quad-cf, real Crazyflies through cflib, exports of recorded flights
     'quad_hardware': set(PROJECT) | INTERFACES,
+    # above the bring-up: quad-batch, matrices of missions on Ray
+    'quad_batch': set(PROJECT) | INTERFACES,
 }
 # The rooms of quad_bringup, and what each may import of the others.
 BRINGUP_ROOMS = {'quad_bringup.view': set(), 'quad_bringup.mission': {'quad_bringup.view'}}

@@ -17,7 +17,7 @@ from rclpy.signals import SignalHandlerOptions
 from quad_bringup.mission.flight_log import Outcome
 from quad_bringup.mission.launch import GraphStartError, InProcessGraph, ProcessGraph
 from quad_tools.messages import message_to_dict
-from quad_bringup.mission.mission import Mission
+from quad_bringup.mission.mission import SETTLE_BEFORE_GOAL_S, Mission
 from quad_bringup.mission.monitor import FlightMonitor, Phase
 from quad_tools.record import RECORDER_NODE
 from quad_tools.recorder import lost_messages
@@ -45,9 +45,6 @@ RECORDED_BEFORE_GOAL = (
     names.GOAL_POSE, names.WORLD_MARKERS, names.ODOM, names.CMD_ROTOR_SPEEDS, names.REFERENCE,
     names.TRACKING_ERROR, names.CLOCK, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
     names.SIM_STATUS, names.CONTROL_STATUS, names.GROUND_TRUTH, names.SIM_WIND)
-# [s] sim time the graph runs after every connection is seen and before the goal is sent: the
-# graph view says a subscription exists, not that its first message arrived (the recorder's).
-SETTLE_BEFORE_GOAL_S = 0.1
 STATUS_TOPICS = (names.PLANNER_STATUS, names.TRAJECTORY_STATUS, names.SIM_STATUS,
                  names.CONTROL_STATUS)
 
