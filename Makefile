@@ -1,7 +1,7 @@
 # One set-up path for quadflight. Every target is idempotent: stamps in .venv record what was
 # done, and make redoes a step only when its inputs changed.
 #   make setup   create .venv, install the packages and dependencies, build the interface
-#                packages (quad_msgs, tf2_msgs)
+#                packages (quad_msgs, tf2_msgs, crazyflie_interfaces)
 #   make demo    set up if needed, then fly the default world, record it and write the report
 #                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
 #   make test    set up if needed, then run the whole test suite
@@ -16,8 +16,9 @@ PIP := $(PY) -m pip --disable-pip-version-check --quiet
 DEPS_STAMP := $(VENV)/.stamp-deps
 MSGS_STAMP := $(VENV)/.stamp-msgs
 # The CMake interface packages under src/, built into the venv in this order.
-MSG_PACKAGES := quad_msgs tf2_msgs
-MSG_SOURCES := $(foreach p,$(MSG_PACKAGES),$(wildcard src/$(p)/msg/*.msg) src/$(p)/CMakeLists.txt src/$(p)/package.xml)
+MSG_PACKAGES := quad_msgs tf2_msgs crazyflie_interfaces
+MSG_SOURCES := $(foreach p,$(MSG_PACKAGES),$(wildcard src/$(p)/msg/*.msg src/$(p)/srv/*.srv) \
+	src/$(p)/CMakeLists.txt src/$(p)/package.xml)
 ROTORPY_VENV := .venv-rotorpy
 ROTORPY_VERSION := 3.0.0
 ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)

@@ -12,11 +12,12 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 SRC = REPOSITORY / 'src'
 PROJECT = sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').exists())
 PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
-INTERFACES = {'quad_msgs', 'tf2_msgs'}
+INTERFACES = {'quad_msgs', 'tf2_msgs', 'crazyflie_interfaces'}
 PURE = ('quad_config', 'quad_model', 'quad_world', 'quad_crazyflie')
 NODE_PACKAGES = ('quad_planner', 'quad_trajectory', 'quad_control', 'quad_sim')
 BELOW_THE_NODES = ({'quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_common'}
                    | INTERFACES)
+NODE_LAYER_AND_BELOW = BELOW_THE_NODES | set(NODE_PACKAGES)
 # What each Python package may import of the project (besides itself).
 ALLOWED = {
     'quad_config': set(),
@@ -27,6 +28,10 @@ ALLOWED = {
     'quad_crazyflie': {'quad_config', 'quad_model'},
     'quad_common': {'quad_config', 'quad_model', 'quad_world'} | INTERFACES,
     **{name: BELOW_THE_NODES for name in NODE_PACKAGES},
+    # the bring-up level: compositions of the cores. quad_crazyswarm composes the commander, the
+    # controller and the simulator into Crazyswarm2's crazyflie_server (quad-fly --crazyswarm2
+    # starts it: quad_bringup may use it, never the other way)
+    'quad_crazyswarm': NODE_LAYER_AND_BELOW,
     'quad_bringup': set(PROJECT) | INTERFACES,
     # above the bring-up: quad-cf, real Crazyflies through cflib, exports of recorded flights
     'quad_hardware': set(PROJECT) | INTERFACES,
@@ -125,6 +130,7 @@ SOLVERS_AND_PLANNING = {'osqp', 'scipy', 'numba', 'quad_trajectory', 'quad_plann
     ('quad_sim.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_planner'}),
     ('quad_planner.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_sim'}),
     ('quad_trajectory.node', {'quad_planner', 'quad_control', 'quad_sim'}),
+    ('quad_crazyswarm.node', {'osqp', 'scipy', 'quad_trajectory', 'quad_planner', 'quad_bringup'}),
 ])
 def test_a_node_module_loads_only_what_it_needs(module, forbidden):
     import json

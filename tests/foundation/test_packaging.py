@@ -18,7 +18,8 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 SRC = REPOSITORY / 'src'
 SCRIPTS = tomllib.loads((REPOSITORY / 'pyproject.toml').read_text())['project']['scripts']
 CONFIG_PACKAGE = 'quadflight_config'
-INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs')  # CMake packages built by tools/build_msgs.sh
+# CMake packages built by tools/build_msgs.sh
+INTERFACE_PACKAGES = ('quad_msgs', 'tf2_msgs', 'crazyflie_interfaces')
 # The manifest key of each third-party module the code imports (rosdep's python3-* keys; osqp,
 # numba's llvmlite, rosbags, foxglove-sdk (module foxglove) and cflib come from pip where the
 # distribution lacks them: README).
@@ -35,7 +36,8 @@ DATA_DEPENDENCIES = {'quad_config': {CONFIG_PACKAGE}}
 # ROS packages the code may import, each its own manifest key.
 ROS_PACKAGES = {'rclpy', 'builtin_interfaces', 'nav_msgs', 'geometry_msgs', 'std_msgs',
                 'visualization_msgs', 'rosgraph_msgs', 'std_srvs', 'rcl_interfaces',
-                'ament_index_python', 'rosidl_parser', 'quad_msgs', 'tf2_msgs'}
+                'ament_index_python', 'rosidl_parser', 'quad_msgs', 'tf2_msgs',
+                'crazyflie_interfaces'}
 
 
 def manifest(package: str, directory: pathlib.Path = SRC):

@@ -1,9 +1,10 @@
 """The message definitions and type hashes a rosbag2 bag stores for each topic.
 
-rosbags' built-in Jazzy typestore knows the standard interfaces; the project's own quad_msgs are
-read from the installed interface files (<prefix>/share/quad_msgs/msg/*.msg). The RIHS01 type
-hashes computed from them equal the ones rosidl generated (a test checks against the installed
-.json type descriptions), so rosbag2 and Foxglove accept the bags.
+rosbags' built-in Jazzy typestore knows the standard interfaces; the project's own quad_msgs and
+crazyflie_interfaces are read from the installed interface files
+(<prefix>/share/<package>/msg/*.msg). The RIHS01 type hashes computed from them equal the ones
+rosidl generated (a test checks against the installed .json type descriptions), so rosbag2 and
+Foxglove accept the bags.
 """
 import functools
 import os
@@ -12,7 +13,10 @@ import sys
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-PROJECT_INTERFACE_PACKAGES = ('quad_msgs',)
+# The interface packages built here (make setup), each with one of its messages to find it by;
+# crazyflie_interfaces for the bags of quad-fly --crazyswarm2.
+PROJECT_INTERFACE_PACKAGES = {'quad_msgs': 'PolynomialTrajectory',
+                              'crazyflie_interfaces': 'Status'}
 
 
 def interface_prefixes() -> list:
@@ -36,8 +40,8 @@ def typestore():
     """A rosbags typestore with the Jazzy interfaces and the project's own messages."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types = {}
-    for package in PROJECT_INTERFACE_PACKAGES:
-        directory = interface_file(package, 'PolynomialTrajectory').parent
+    for package, probe in PROJECT_INTERFACE_PACKAGES.items():
+        directory = interface_file(package, probe).parent
         for path in sorted(directory.glob('*.msg')):
             types.update(get_types_from_msg(path.read_text(), f'{package}/msg/{path.stem}'))
     store.register(types)

@@ -5,6 +5,7 @@
              [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
              [--odom-latency PERIODS]
+    quad-fly --crazyswarm2 [crazyflies.yaml] [--record] [--out DIR] [--realtime [FACTOR]]
 
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
 its events give goals); a goal from any other node replaces the current one. The world file's
@@ -39,7 +40,7 @@ def _interrupt(signum, frame):
 def parse_arguments(argv):
     parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                             formatter_class=argparse.RawDescriptionHelpFormatter,
-                            epilog='\n'.join(__doc__.splitlines()[8:]))
+                            epilog='\n'.join(__doc__.splitlines()[9:]))
     parser.add_argument('--world', help='world JSON file or the name of a shipped world '
                         '(config/worlds/: default, maze, forest, window; default: default)')
     parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
@@ -84,6 +85,10 @@ def parse_arguments(argv):
                         '(ground truth stays on /sim/ground_truth, which the report uses)')
     parser.add_argument('--odom-latency', type=int, metavar='PERIODS',
                         help='[control periods] latency of /odom')
+    parser.add_argument('--crazyswarm2', nargs='?', const='', metavar='crazyflies.yaml',
+                        help="serve the file's enabled robots as Crazyswarm2's crazyflie_server "
+                        'until Ctrl-C, in real time (default: config/crazyflies.yaml; '
+                        'docs/crazyswarm2.md); --record, --out and --realtime apply')
     return parser.parse_args(argv)
 
 
@@ -98,9 +103,18 @@ def mission_of(args) -> Mission:
         odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step)
 
 
+def _crazyswarm2(args) -> int:
+    from quad_bringup.recorder import BagRecorder
+    from quad_crazyswarm.server import default_crazyflies, serve
+    return serve(args.crazyswarm2 or default_crazyflies(), args.out,
+                 BagRecorder if args.record else None, args.realtime)
+
+
 def main(argv=None) -> int:
     try:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
+        if args.crazyswarm2 is not None:
+            return _crazyswarm2(args)
         mission = mission_of(args)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)

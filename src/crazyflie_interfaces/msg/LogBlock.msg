@@ -1,0 +1,3 @@
+string topic_name
+int16 frequency
+string[] variables
