@@ -15,6 +15,7 @@ finds and talks to, served by simulated Crazyflies (quad_crazyswarm.vehicle).
 """
 from __future__ import annotations
 
+import collections
 import functools
 import math
 import time
@@ -49,6 +50,8 @@ MAX_CATCH_UP_S = 0.1
 # [s] a lag behind the wall clock beyond which the server warns that it is slower than real
 # time (the scripts' sleeps are then shorter than the flight).
 LAG_WARNING_S = 0.25
+# Commands kept for a look back (the tests), bounded for a server that runs for hours.
+COMMANDS_KEPT = 10000
 
 
 class CrazyflieServerNode(Node):
@@ -65,6 +68,8 @@ class CrazyflieServerNode(Node):
         self.swarm = Swarm(swarm.robots)
         self.realtime_factor = realtime_factor
         self.refused = []  # (vehicle, what was refused and why), for the log and the tests
+        # (sim time [s], vehicle, service, request) of the last commands carried out
+        self.commands = collections.deque(maxlen=COMMANDS_KEPT)
         self._declare_parameters()
         self._serve(BROADCAST, list(self.robots))
         for name in self.robots:
@@ -130,6 +135,7 @@ class CrazyflieServerNode(Node):
             vehicle = self.swarm.vehicles[name]
             try:
                 handler(vehicle, request)
+                self.commands.append((vehicle.time_s, name, service, request))
             except (CommandRefused, TrajectoryMemoryError, ValueError) as error:
                 self._refuse(name, f'{service}: {error}')
             vehicle.refresh()
