@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -116,7 +117,12 @@ def position_at(vehicle, time_s) -> np.ndarray:
     return np.array(sample.position)
 
 
-def assert_landed(vehicle):
+def assert_landed(vehicle, wait_s=3.0):
+    """Landed with the motors off (within `wait_s` [s]: hello_world.py's last sleep ends as
+    its landing does, and the vehicle then drops its last 4 cm)."""
+    deadline = time.monotonic() + wait_s
+    while time.monotonic() < deadline and not vehicle.simulator.on_ground:
+        time.sleep(0.05)
     assert vehicle.source is SetpointSource.MOTORS_OFF and vehicle.simulator.on_ground
     assert vehicle.simulator.rigid_body[2] == pytest.approx(0.0, abs=1e-9)
 
@@ -222,4 +228,5 @@ def test_the_command_serves_hello_world_and_records_it(tmp_path):
     assert topics['/cf5/pose'] == 'geometry_msgs/msg/PoseStamped'
     assert topics['/tf'] == 'tf2_msgs/msg/TFMessage'
     assert max(heights) == pytest.approx(1.0, abs=AT_REST_M)
-    assert heights[0] == heights[-1] == pytest.approx(0.0, abs=1e-9)
+    # on the ground at the start; at the end landed (to the land's 4 cm, then dropped)
+    assert heights[0] == pytest.approx(0.0, abs=1e-9) and heights[-1] <= 0.04 + 1e-6

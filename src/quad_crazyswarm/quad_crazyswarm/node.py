@@ -71,9 +71,11 @@ class CrazyflieServerNode(Node):
         # (sim time [s], vehicle, service, request) of the last commands carried out
         self.commands = collections.deque(maxlen=COMMANDS_KEPT)
         self._declare_parameters()
-        self._serve(BROADCAST, list(self.robots))
+        # Each vehicle's services before all/'s: crazyflie_py waits for all/'s, then lists the
+        # services to find the vehicles.
         for name in self.robots:
             self._serve(name, [name])
+        self._serve(BROADCAST, list(self.robots))
         self._poses = {name: self.create_publisher(PoseStamped, f'{name}/pose', qos.STREAM)
                        for name in self.robots}
         self._statuses = {name: self.create_publisher(conversions.Status, f'{name}/status',
