@@ -75,8 +75,8 @@ def test_refused_commands_are_logged_and_the_server_keeps_serving(server):
     server._call(server._takeoff, ['cf231'], 'takeoff',
                  Takeoff.Request(height=0.5, duration=duration(1.0)), Takeoff.Response())
     server.swarm.advance_to(1.5)
-    assert server.swarm.vehicles['cf231'].simulator.rigid_body[2] == pytest.approx(0.5,
-                                                                                    abs=0.01)
+    height = server.swarm.vehicles['cf231'].simulator.rigid_body[2]
+    assert height == pytest.approx(0.5, abs=0.01)
 
 
 def test_firmware_parameters_can_be_set_and_the_file_s_cannot(server):
