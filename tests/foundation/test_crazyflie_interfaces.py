@@ -187,6 +187,8 @@ def test_the_built_type_hashes_are_crazyswarm2s():
     built = {}
     for type_name in EXPECTED_HASHES:
         _, kind, name = type_name.split('/')
+        for part in ('_Request', '_Response', '_Event'):
+            name = name.removesuffix(part)  # in the service's description
         description = json.loads(installed(f'{kind}/{name}.json').read_text())
         built[type_name] = {h['type_name']: h['hash_string']
                             for h in description['type_hashes']}[type_name]

@@ -67,7 +67,9 @@ def test_refused_commands_are_logged_and_the_server_keeps_serving(server):
                  StartTrajectory.Request(trajectory_id=1, timescale=1.0),
                  StartTrajectory.Response())
     from quad_crazyswarm.conversions import full_state_point
-    server._stream(full_state_point, ['cf231'], 'cmd_full_state', FullState())  # zero quaternion
+    no_orientation = FullState()
+    no_orientation.pose.orientation.w = 0.0  # a zero quaternion
+    server._stream(full_state_point, ['cf231'], 'cmd_full_state', no_orientation)
     refused = [text for _, text in server.refused]
     assert 'upload refused: 32 pieces' in refused[0]
     assert 'trajectory 1 is not defined' in refused[1]

@@ -89,8 +89,10 @@ class OnboardVehicle:
         self.armed = False
         self.source = SetpointSource.MOTORS_OFF
         self.history = collections.deque(maxlen=HISTORY_SAMPLES)
-        self._setpoint = None
         self._steps = 0
+        # the commander's last setpoint follows the estimate from the start (a takeoff before
+        # the first step starts where the vehicle is)
+        self._setpoint = self.commander.step(self.simulator.time, self.estimate())
 
     @property
     def time_s(self) -> float:
