@@ -29,10 +29,12 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 # [s] the longest an example may take (its sleeps, rclpy's start-up and discovery, on a loaded
 # machine).
 EXAMPLE_TIMEOUT_S = 180
-# [m] how far the vehicle may be from the firmware's setpoint: the controller's tracking error
-# on the figure-8 (up to 1.6 m/s) measured 2.6 cm with the crazyflie preset's 72 ms motor lag
-# and the 100 Hz setpoint; allowed 5 cm. The commander's float32 evaluation adds ~1e-6 m.
-TRAJECTORY_TRACKING_M = 0.05
+# [m] how far the vehicle may be from the CSV's trajectory (shifted to the hover point): the
+# controller's tracking error on the figure-8 (up to 1.2 m/s), with the crazyflie preset's
+# 72 ms motor lag and the commander's setpoint held over 10 ms (100 Hz: up to 9.7 mm from the
+# trajectory at that speed), measured 5.1 mm (2026-12-18, both vehicles); allowed three times
+# that. The commander's float32 evaluation adds ~1e-6 m.
+TRAJECTORY_TRACKING_M = 0.015
 # [m] a vehicle at rest at a go_to's goal or a hover point, 0.3 s after the plan ended.
 AT_REST_M = 0.01
 
@@ -92,6 +94,18 @@ class ServerInProcess:
         while not self.stop.is_set() and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
+    def finish(self, wait_s=3.0):
+        """Stop stepping once every vehicle is on the ground (or after `wait_s` [s]:
+        hello_world.py's last sleep ends as its landing does, and the vehicle then drops its
+        last 4 cm), so that the history can be read."""
+        deadline = time.monotonic() + wait_s
+        vehicles = self.node.swarm.vehicles.values()
+        while time.monotonic() < deadline and not all(v.simulator.on_ground for v in vehicles):
+            time.sleep(0.05)
+        self.stop.set()
+        self.thread.join(timeout=10)
+        return self.node
+
     def close(self):
         self.stop.set()
         self.thread.join(timeout=10)
@@ -103,8 +117,14 @@ class ServerInProcess:
 @pytest.fixture
 def server():
     running = ServerInProcess(config_file('crazyflies.yaml'))
-    yield running.node
+    yield running
     running.close()
+
+
+def run_on(server, example: str):
+    """Run the example against the server, then stop the server: its node."""
+    run_example(example)
+    return server.finish()
 
 
 def commands(node, service, name=None):
@@ -117,19 +137,14 @@ def position_at(vehicle, time_s) -> np.ndarray:
     return np.array(sample.position)
 
 
-def assert_landed(vehicle, wait_s=3.0):
-    """Landed with the motors off (within `wait_s` [s]: hello_world.py's last sleep ends as
-    its landing does, and the vehicle then drops its last 4 cm)."""
-    deadline = time.monotonic() + wait_s
-    while time.monotonic() < deadline and not vehicle.simulator.on_ground:
-        time.sleep(0.05)
+def assert_landed(vehicle):
     assert vehicle.source is SetpointSource.MOTORS_OFF and vehicle.simulator.on_ground
     assert vehicle.simulator.rigid_body[2] == pytest.approx(0.0, abs=1e-9)
 
 
 @needs_peers
 def test_hello_world_takes_off_hovers_and_lands(server):
-    run_example('hello_world.py')
+    server = run_on(server, 'hello_world.py')
     (takeoff_s, name, request), = commands(server, 'takeoff')
     assert (request.height, name) == (pytest.approx(1.0), 'cf231')  # crazyflies[0]
     vehicle = server.swarm.vehicles[name]
@@ -162,7 +177,7 @@ def evaluate_csv(rows: np.ndarray, time_s: float) -> np.ndarray:
 
 @needs_peers
 def test_figure8_flies_the_uploaded_csv(server):
-    run_example('figure8.py')
+    server = run_on(server, 'figure8.py')
     rows = figure8_csv()
     duration = rows[:, 0].sum()
     for name, robot in server.robots.items():
@@ -187,7 +202,7 @@ def test_figure8_flies_the_uploaded_csv(server):
 
 @needs_peers
 def test_swap_exchanges_two_vehicles_by_go_to(server):
-    run_example('swap.py')
+    server = run_on(server, 'swap.py')
     go_tos = commands(server, 'go_to')
     assert len(go_tos) == 6
     for time_s, name, request in go_tos:

@@ -48,7 +48,7 @@ STEP_PERIOD_S = 0.01
 # is warned of) rather than blocking the services for long.
 MAX_CATCH_UP_S = 0.1
 # [s] a lag behind the wall clock beyond which the server warns that it is slower than real
-# time (the scripts' sleeps are then shorter than the flight).
+# time (commands still take effect at their wall-clock time: the swarm catches up first).
 LAG_WARNING_S = 0.25
 # Commands kept for a look back (the tests), bounded for a server that runs for hours.
 COMMANDS_KEPT = 10000
@@ -133,6 +133,8 @@ class CrazyflieServerNode(Node):
     def _call(self, handler, names, service, request, response):
         """Run a command on each addressed vehicle; a refused one is logged, never raised (the
         firmware answers an error code; these services have no field to carry it)."""
+        self.get_logger().info(f'{service} for {", ".join(names)}')
+        self._catch_up()
         for name in names:
             vehicle = self.swarm.vehicles[name]
             try:
@@ -187,20 +189,30 @@ class CrazyflieServerNode(Node):
             for name in names:
                 self._refuse(name, f'{topic}: {error}')
             return
+        self._catch_up()
         for name in names:
             self.swarm.vehicles[name].commander.stream(point)
             self.swarm.vehicles[name].refresh()
 
     # --- stepping and publishing --------------------------------------------------------
 
+    def _wall_time_s(self) -> float:
+        """[s] where the swarm's clock should be: the wall clock since the start, scaled."""
+        return (time.monotonic() - self._start) * self.realtime_factor
+
+    def _catch_up(self) -> None:
+        """Step the swarm to the wall clock before a command, so that it takes effect when it
+        came even when the stepping lags (a loaded machine)."""
+        self.swarm.advance_to(self._wall_time_s())
+
     def _tick(self) -> None:
-        target = (time.monotonic() - self._start) * self.realtime_factor
+        target = self._wall_time_s()
         now = self.swarm.time_s
         if target - now > LAG_WARNING_S and not self._lag_warned:
             self._lag_warned = True
             self.get_logger().warning(
                 f'the simulation is {target - now:.2f} s behind the wall clock: this machine '
-                'runs it slower than real time, and the scripts\' sleeps end early')
+                'runs it slower than real time (a command makes it catch up first)')
         self.swarm.advance_to(min(target, now + MAX_CATCH_UP_S))
         self._publish()
 
@@ -225,4 +237,7 @@ class CrazyflieServerNode(Node):
         """Finish the recording (run_node calls this on shutdown)."""
         if self.recorder is not None:
             self.recorder.close()
+            counts = self.recorder.counts()
+            self.get_logger().info(f'closed the bag {self.recorder.path}: '
+                                   f'{sum(counts.values())} messages on {len(counts)} topics')
             self.recorder = None
