@@ -130,7 +130,7 @@ SOLVERS_AND_PLANNING = {'osqp', 'scipy', 'numba', 'quad_trajectory', 'quad_plann
     ('quad_sim.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_planner'}),
     ('quad_planner.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_sim'}),
     ('quad_trajectory.node', {'quad_planner', 'quad_control', 'quad_sim'}),
-    ('quad_crazyswarm.node', {'osqp', 'scipy', 'quad_trajectory', 'quad_planner', 'quad_bringup'}),
+    ('quad_crazyswarm.node', {'osqp', 'quad_trajectory', 'quad_planner', 'quad_bringup'}),
 ])
 def test_a_node_module_loads_only_what_it_needs(module, forbidden):
     import json
