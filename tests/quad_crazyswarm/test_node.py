@@ -87,3 +87,21 @@ def test_firmware_parameters_can_be_set_and_the_file_s_cannot(server):
     assert done[0].successful
     done = server.set_parameters([Parameter('robots.cf231.uri', value='radio://x')])
     assert not done[0].successful and 'crazyflies.yaml' in done[0].reason
+
+
+def test_the_group_mask_parameter_is_the_commanders(server):
+    """crazyflie_py's setGroupMask sets <name>.params.hlCommander.groupmask; a broadcast with
+    another group then leaves the vehicle on the ground (group_mask.py)."""
+    from crazyflie_interfaces.srv import Takeoff
+    from rclpy.parameter import Parameter
+    assert server.set_parameters([Parameter('cf5.params.hlCommander.groupmask', value=9)])[0] \
+        .successful
+    assert not server.set_parameters(
+        [Parameter('cf5.params.hlCommander.groupmask', value=256)])[0].successful
+    server._call(server._takeoff, ['cf231', 'cf5'], 'takeoff',
+                 Takeoff.Request(group_mask=2, height=0.5, duration=duration(1.0)),
+                 Takeoff.Response())
+    server.swarm.advance_to(2.0)
+    heights = {name: v.simulator.rigid_body[2] for name, v in server.swarm.vehicles.items()}
+    # cf231 is in no group (mask 0) and cf5 in groups 1 and 4: neither shares group 2
+    assert heights == {'cf231': 0.0, 'cf5': 0.0}

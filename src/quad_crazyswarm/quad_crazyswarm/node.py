@@ -39,9 +39,12 @@ from quad_crazyswarm.vehicle import Swarm
 NODE_NAME = 'crazyflie_server'
 BROADCAST = 'all'
 # Firmware parameters every simulated vehicle has besides the yaml's firmware_params (their
-# firmware defaults): those Crazyswarm2's examples set (figure8.py, multi_trajectory.py:
-# usd.logging). They are kept and listed; the simulation does not act on them.
-FIRMWARE_PARAMETERS = {'usd.logging': 0, 'commander.enHighLevel': 1}
+# firmware defaults): those Crazyswarm2's examples and crazyflie_py set (usd.logging: figure8.py,
+# multi_trajectory.py; led.bitmask: set_param.py; hlCommander.groupmask: setGroupMask). They are
+# kept and listed; the simulation acts on the group mask only (the commander's).
+GROUP_MASK = 'hlCommander.groupmask'
+FIRMWARE_PARAMETERS = {'usd.logging': 0, 'commander.enHighLevel': 1, 'led.bitmask': 0,
+                       GROUP_MASK: 0}
 # [s] the swarm's stepping timer (the commander's 100 Hz).
 STEP_PERIOD_S = 0.01
 # [s] the most sim time one timer call steps: a slow machine falls behind the wall clock (and
@@ -52,6 +55,13 @@ MAX_CATCH_UP_S = 0.1
 LAG_WARNING_S = 0.25
 # Commands kept for a look back (the tests), bounded for a server that runs for hours.
 COMMANDS_KEPT = 10000
+
+
+def _group_mask(value, name: str) -> int:
+    """The firmware's group mask: an 8-bit integer."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 255:
+        raise ValueError(f'{name} must be an integer in 0..255 (8 group bits), got {value!r}')
+    return value
 
 
 class CrazyflieServerNode(Node):
@@ -99,8 +109,11 @@ class CrazyflieServerNode(Node):
         for name, value in firmware.items():
             self.declare_parameter(f'{BROADCAST}.params.{name}', value)
         for robot in self.config.robots:
-            for name, value in dict(firmware, **robot.firmware_params).items():
+            values = dict(firmware, **robot.firmware_params)
+            for name, value in values.items():
                 self.declare_parameter(f'{robot.name}.params.{name}', value)
+            self.swarm.vehicles[robot.name].commander.group_mask = _group_mask(
+                values[GROUP_MASK], f'{robot.name}.params.{GROUP_MASK}')
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
@@ -110,7 +123,18 @@ class CrazyflieServerNode(Node):
                     successful=False, reason=f'{parameter.name} is read from the '
                     'crazyflies.yaml at start-up; only firmware parameters (<name>.params.*, '
                     'all.params.*) can be set')
+            if parameter.name.endswith('.params.' + GROUP_MASK):
+                try:
+                    _group_mask(parameter.value, parameter.name)
+                except ValueError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
+        for parameter in parameters:
             self.get_logger().info(f'firmware parameter {parameter.name} := {parameter.value}')
+            owner, _, name = parameter.name.partition('.params.')
+            if name == GROUP_MASK:
+                names = list(self.robots) if owner == BROADCAST else [owner]
+                for vehicle in names:
+                    self.swarm.vehicles[vehicle].commander.group_mask = int(parameter.value)
         return SetParametersResult(successful=True)
 
     # --- services and subscriptions -----------------------------------------------------
