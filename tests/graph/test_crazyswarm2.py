@@ -4,9 +4,10 @@ They run as subprocesses with PYTHONPATH at the pinned crazyflie_py (../shared/p
 $QUADFLIGHT_PEERS), on this test's private ROS domain with localhost discovery. The server runs
 in this process (quad_crazyswarm.node, on a Context of its own), so that its vehicles' history
 and the commands it carried out can be checked: hello_world.py (take off, hover, land),
-figure8.py (the uploaded figure-8 CSV flown by both vehicles) and swap.py (two vehicles swap
-places by go_to); and once through the command itself, with --record, from its bag. The
-examples sleep in real time: about 10 s (hello_world), 19 s (figure8) and 19 s (swap).
+figure8.py (the uploaded figure-8 CSV flown by both vehicles), swap.py (two vehicles swap
+places by go_to) and cmd_full_state.py (the figure-8 streamed); and hello_world.py once through
+the command itself, with --record, from its bag. The examples sleep in real time: about 10 s
+(hello_world), 19 s (figure8), 19 s (swap) and 12 s (cmd_full_state).
 """
 import os
 import pathlib
@@ -245,3 +246,30 @@ def test_the_command_serves_hello_world_and_records_it(tmp_path):
     assert max(heights) == pytest.approx(1.0, abs=AT_REST_M)
     # on the ground at the start; at the end landed (to the land's 4 cm, then dropped)
     assert heights[0] == pytest.approx(0.0, abs=1e-9) and heights[-1] <= 0.04 + 1e-6
+
+
+@needs_peers
+def test_cmd_full_state_streams_the_figure8_then_lands(server):
+    server = run_on(server, 'cmd_full_state.py')
+    vehicle = server.swarm.vehicles['cf231']
+    streamed = [s for s in vehicle.history if s.source is SetpointSource.STREAMING]
+    # the script streams figure8.csv at 30 Hz, offset 0.5 m up (where it took off to)
+    rows = figure8_csv()
+    assert streamed[-1].time_s - streamed[0].time_s == pytest.approx(rows[:, 0].sum(), abs=0.5)
+    # The track's extent is the figure-8's, from its start (the hover point, 0.5 m up). How
+    # closely it follows is the script's: its 30 Hz stream comes as timely as its process gets
+    # the CPU (measured 10 to 30 cm behind a held setpoint on the loaded 2-core machine), so
+    # only the shape is checked here; test_figure8 checks the tracking.
+    start = np.array(streamed[0].setpoint)
+    np.testing.assert_allclose(start, (0.0, 0.0, 0.5), atol=1e-6)
+    flown = np.array([s.position for s in streamed]) - start
+    planned = np.array([evaluate_csv(rows, t) for t in np.arange(0.0, rows[:, 0].sum(), 0.01)])
+    np.testing.assert_allclose(np.ptp(flown, axis=0)[:2], np.ptp(planned, axis=0)[:2],
+                               rtol=0.2)
+    # notify_setpoints_stop and land are sent together without waiting: they may come in
+    # either order (two services), and the vehicle lands either way
+    services = [service for _, _, service, _ in server.commands]
+    assert services[0] == 'takeoff'
+    assert sorted(services[1:]) == ['land', 'notify_setpoints_stop']
+    assert_landed(vehicle)
+    assert not server.refused
