@@ -20,7 +20,7 @@ import functools
 import math
 import time
 
-from crazyflie_interfaces.msg import FullState, Position
+from crazyflie_interfaces.msg import FullState, Position, Status
 from crazyflie_interfaces.srv import (Arm, GoTo, Land, NotifySetpointsStop, StartTrajectory,
                                       Takeoff, UploadTrajectory)
 from geometry_msgs.msg import PoseStamped
@@ -77,7 +77,8 @@ class CrazyflieServerNode(Node):
         self.robots = {robot.name: robot for robot in swarm.robots}
         self.swarm = Swarm(swarm.robots)
         self.realtime_factor = realtime_factor
-        self.refused = []  # (vehicle, what was refused and why), for the log and the tests
+        # (vehicle, what was refused and why) of the last refusals, for the log and the tests
+        self.refused = collections.deque(maxlen=COMMANDS_KEPT)
         # (sim time [s], vehicle, service, request) of the last commands carried out
         self.commands = collections.deque(maxlen=COMMANDS_KEPT)
         self._declare_parameters()
@@ -88,8 +89,8 @@ class CrazyflieServerNode(Node):
         self._serve(BROADCAST, list(self.robots))
         self._poses = {name: self.create_publisher(PoseStamped, f'{name}/pose', qos.STREAM)
                        for name in self.robots}
-        self._statuses = {name: self.create_publisher(conversions.Status, f'{name}/status',
-                                                      qos.STREAM) for name in self.robots}
+        self._statuses = {name: self.create_publisher(Status, f'{name}/status', qos.STREAM)
+                          for name in self.robots}
         self._tf = self.create_publisher(TFMessage, '/tf', qos.TF)
         self._next_pose_s = self._next_status_s = 0.0
         self._lag_warned = False
