@@ -41,7 +41,12 @@ def typestore():
     store = get_typestore(Stores.ROS2_JAZZY)
     types = {}
     for package, probe in PROJECT_INTERFACE_PACKAGES.items():
-        directory = interface_file(package, probe).parent
+        try:
+            directory = interface_file(package, probe).parent
+        except FileNotFoundError:
+            if package == 'quad_msgs':
+                raise
+            continue  # crazyflie_interfaces: only quad-fly --crazyswarm2 needs it
         for path in sorted(directory.glob('*.msg')):
             types.update(get_types_from_msg(path.read_text(), f'{package}/msg/{path.stem}'))
     store.register(types)
