@@ -22,3 +22,9 @@ def test_an_existing_bag_is_never_overwritten(tmp_path, capsys):
     (tmp_path / 'bag').mkdir()
     assert main(['--crazyswarm2', '--record', '--out', str(tmp_path)]) == 2
     assert 'already exists' in capsys.readouterr().err
+
+
+def test_a_mission_option_is_refused(tmp_path, capsys):
+    assert main(['--crazyswarm2', '--world', 'maze', '--out', str(tmp_path)]) == 2
+    error = capsys.readouterr().err
+    assert '--world does not apply' in error and error.count('\n') == 1

@@ -103,7 +103,18 @@ def mission_of(args) -> Mission:
         odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step)
 
 
+# The options of a mission, which a Crazyswarm2 server has none of.
+_MISSION_ONLY = ('world', 'vehicle', 'start', 'goal', 'wait_for_goal', 'total_time', 'in_process',
+                 'lock_step', 'foxglove', 'params', 'wind_speed', 'turbulence', 'seed',
+                 'odom_noise', 'odom_latency')
+
+
 def _crazyswarm2(args) -> int:
+    given = [name for name in _MISSION_ONLY if getattr(args, name) not in (None, False)]
+    if given:
+        raise UsageError(f"--crazyswarm2 serves Crazyswarm2's scripts, not a mission: "
+                         f"{', '.join('--' + n.replace('_', '-') for n in given)} "
+                         f"{'does' if len(given) == 1 else 'do'} not apply")
     from quad_bringup.recorder import BagRecorder
     from quad_crazyswarm.server import default_crazyflies, serve
     return serve(args.crazyswarm2 or default_crazyflies(), args.out,
