@@ -15,7 +15,7 @@ REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 SRC = REPOSITORY / 'src'
 PROJECT = sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').exists())
 PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
-INTERFACES = {'quad_msgs', 'tf2_msgs'}
+INTERFACES = {'quad_msgs', 'tf2_msgs', 'crazyflie_interfaces'}
 PURE = ('quad_config', 'quad_model', 'quad_world', 'quad_crazyflie')
 NODE_PACKAGES = ('quad_planner', 'quad_trajectory', 'quad_control', 'quad_sim')
 BELOW_THE_NODES = ({'quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_common'}
@@ -26,6 +26,7 @@ GENERIC_COMMON = {'quad_common.cli', 'quad_common.qos', 'quad_common.stamps',
                   'quad_common.stamp_messages', 'quad_common.ros_env', 'quad_common.node_main',
                   'quad_common.parameters', 'quad_common.decimation', 'quad_common.cdr',
                   'quad_common.heartbeat'}
+NODE_LAYER_AND_BELOW = BELOW_THE_NODES | set(NODE_PACKAGES)
 # What each Python package may import of the project (besides itself).
 ALLOWED = {
     'quad_config': set(),
@@ -40,6 +41,10 @@ ALLOWED = {
     'quad_tools': {'quad_common'},
     # The pure cores chained without ROS, for the tests, the benchmarks and a batch engine.
     'quad_harness': set(PURE) | set(NODE_PACKAGES),
+    # the bring-up level: compositions of the cores. quad_crazyswarm composes the commander, the
+    # controller and the simulator into Crazyswarm2's crazyflie_server (quad-fly --crazyswarm2
+    # starts it: quad_bringup may use it, never the other way)
+    'quad_crazyswarm': NODE_LAYER_AND_BELOW,
     'quad_bringup': set(PROJECT) | INTERFACES,
     # above the bring-up: quad-cf, real Crazyflies through cflib, exports of recorded flights
     'quad_hardware': set(PROJECT) | INTERFACES,
@@ -256,6 +261,7 @@ QUADROTOR = {'quad_msgs', 'quad_model', 'quad_world', 'quad_bringup', 'quad_harn
     ('quad_sim.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_planner'}),
     ('quad_planner.node', {'osqp', 'quad_trajectory', 'quad_control', 'quad_sim'}),
     ('quad_trajectory.node', {'quad_planner', 'quad_control', 'quad_sim'}),
+    ('quad_crazyswarm.node', {'osqp', 'quad_trajectory', 'quad_planner', 'quad_bringup'}),
 ])
 def test_a_node_module_loads_only_what_it_needs(module, forbidden):
     loaded = loaded_by(module)

@@ -5,6 +5,7 @@
              [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
              [--odom-latency PERIODS] [--restarts N] [--hang-timeout S]
+    quad-fly --crazyswarm2 [crazyflies.yaml] [--record] [--out DIR] [--realtime [FACTOR]]
 
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
 its events give goals); a goal from any other node replaces the current one. The world file's
@@ -41,7 +42,7 @@ def _interrupt(signum, frame):
 def parse_arguments(argv):
     parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                             formatter_class=argparse.RawDescriptionHelpFormatter,
-                            epilog='\n'.join(__doc__.splitlines()[8:]))
+                            epilog='\n'.join(__doc__.splitlines()[9:]))
     parser.add_argument('--world', help='world JSON file or the name of a shipped world '
                         '(config/worlds/: default, maze, forest, window; default: default)')
     parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
@@ -93,6 +94,10 @@ def parse_arguments(argv):
     parser.add_argument('--hang-timeout', type=float, default=DEFAULT_HANG_TIMEOUT_S,
                         metavar='S', help="[s] wall time without a node's heartbeat after "
                         f'which it counts as hung (default {DEFAULT_HANG_TIMEOUT_S:g})')
+    parser.add_argument('--crazyswarm2', nargs='?', const='', metavar='crazyflies.yaml',
+                        help="serve the file's enabled robots as Crazyswarm2's crazyflie_server "
+                        'until Ctrl-C, in real time (default: config/crazyflies.yaml; '
+                        'docs/crazyswarm2.md); --record, --out and --realtime apply')
     return parser.parse_args(argv)
 
 
@@ -108,9 +113,29 @@ def mission_of(args) -> Mission:
         restart_limit=args.restarts, hang_timeout_s=args.hang_timeout)
 
 
+# The options of a mission, which a Crazyswarm2 server has none of.
+_MISSION_ONLY = ('world', 'vehicle', 'start', 'goal', 'wait_for_goal', 'total_time', 'in_process',
+                 'lock_step', 'foxglove', 'params', 'wind_speed', 'turbulence', 'seed',
+                 'odom_noise', 'odom_latency')
+
+
+def _crazyswarm2(args) -> int:
+    given = [name for name in _MISSION_ONLY if getattr(args, name) not in (None, False)]
+    if given:
+        raise UsageError(f"--crazyswarm2 serves Crazyswarm2's scripts, not a mission: "
+                         f"{', '.join('--' + n.replace('_', '-') for n in given)} "
+                         f"{'does' if len(given) == 1 else 'do'} not apply")
+    from quad_tools.recorder import BagRecorder
+    from quad_crazyswarm.server import default_crazyflies, serve
+    return serve(args.crazyswarm2 or default_crazyflies(), args.out,
+                 BagRecorder if args.record else None, args.realtime)
+
+
 def main(argv=None) -> int:
     try:
         args = parse_arguments(sys.argv[1:] if argv is None else argv)
+        if args.crazyswarm2 is not None:
+            return _crazyswarm2(args)
         mission = mission_of(args)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
