@@ -1,6 +1,6 @@
 """Crazyswarm2's own example scripts, unchanged, against `quad-fly --crazyswarm2`.
 
-They run as subprocesses with PYTHONPATH at the pinned crazyflie_py (../shared/peers, or
+They run as subprocesses with PYTHONPATH at the pinned crazyflie_py (shared/peers above, or
 $QUADFLIGHT_PEERS), on this test's private ROS domain with localhost discovery. The server runs
 in this process (quad_crazyswarm.node, on a Context of its own), so that its vehicles' history
 and the commands it carried out can be checked: hello_world.py (take off, hover, land),

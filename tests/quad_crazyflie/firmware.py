@@ -1,7 +1,7 @@
 """The Crazyflie firmware's own pptraj.c, compiled for the tests, and the pinned Crazyswarm2
 client (crazyflie_py) beside it.
 
-Both come from the workplace's pinned copies in ../shared/peers (never part of the project): a
+Both come from the workplace's pinned copies in shared/peers (never part of the project): a
 test that needs them skips, saying why, where that folder or a C compiler is absent. The driver
 below is the tests' own: it reads raw poly4d pieces (the 132-byte struct poly4d of pptraj.h,
 the bytes of our raw export), evaluates them with piecewise_eval / piecewise_eval_reversed at
@@ -130,7 +130,7 @@ def _compiled() -> pathlib.Path:
 def firmware_driver() -> pathlib.Path:
     """The compiled driver, or a skip naming what is missing."""
     _skip_unless((FIRMWARE / 'pptraj.c').exists(),
-                 f'the firmware\'s pinned pptraj.c is not at {FIRMWARE} (../shared/peers is '
+                 f'the firmware\'s pinned pptraj.c is not at {FIRMWARE} (shared/peers is '
                  'the workplace\'s, absent from a plain clone)')
     _skip_unless(shutil.which('gcc') is not None, 'no gcc to compile the firmware\'s pptraj.c')
     return _compiled()
@@ -172,7 +172,7 @@ def uav_trajectory():
     """Crazyswarm2's crazyflie_py.uav_trajectory (the pinned copy), or a skip."""
     _skip_unless((CRAZYFLIE_PY / 'crazyflie_py' / 'uav_trajectory.py').exists(),
                  f'Crazyswarm2\'s pinned crazyflie_py is not at {CRAZYFLIE_PY} '
-                 '(../shared/peers is the workplace\'s, absent from a plain clone)')
+                 '(shared/peers is the workplace\'s, absent from a plain clone)')
     import importlib.util
     spec = importlib.util.spec_from_file_location(
         'pinned_uav_trajectory', CRAZYFLIE_PY / 'crazyflie_py' / 'uav_trajectory.py')

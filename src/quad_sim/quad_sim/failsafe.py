@@ -26,7 +26,7 @@ from quad_config.fields import documented, require, require_positive
 from quad_model.rotations import heading_of, quaternion_to_matrix, vee
 from quad_model.vehicle import VehicleParams
 
-# [s] crazyflie-firmware src/modules/src/supervisor.c: COMMANDER_WDT_TIMEOUT_STABILIZE and
+# [s] crazyflie-firmware's supervisor (supervisor.c): COMMANDER_WDT_TIMEOUT_STABILIZE and
 # COMMANDER_WDT_TIMEOUT_SHUTDOWN (M2T(500), M2T(2000)).
 FIRMWARE_STABILIZE_TIMEOUT_S = 0.5
 FIRMWARE_SHUTDOWN_TIMEOUT_S = 2.0
