@@ -16,6 +16,7 @@ from quad_common import names
 SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
            names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
 BRINGUP_PACKAGE = 'quad_bringup'
+TOOLS_PACKAGE = 'quad_tools'  # quad-record's package (ros2 run quad_tools quad-record)
 # [nice levels] how far below the other nodes the lock-step loop (sim and controller) runs in
 # separate processes. The loop never sleeps, so at equal priority it held the planner and the
 # trajectory server to a third of a core while they planned: on 2 cores, 1 of 8 replanning events
@@ -55,7 +56,7 @@ class ProcessGraph:
                     env, niceness))
             if mission.record:
                 self.recorder = NodeProcess(
-                    RECORDER_NODE, BRINGUP_PACKAGE, 'quad-record',
+                    RECORDER_NODE, TOOLS_PACKAGE, 'quad-record',
                     ['-o', mission.bag_path, '--use-sim-time'],
                     log_dir / f'{RECORDER_NODE}.log', env)
             if mission.foxglove_port is not None:
