@@ -26,6 +26,7 @@ NO_WALL_BUDGET = {'quad_trajectory': {'ros__parameters': {'time_budget_s': 30.0}
 # trajectory's clock origin (the graph's switch time follows the wall clock; the core takes the
 # graph's, so both evaluate the trajectory at the same times).
 TRACKING_AGREEMENT_M = 1e-6
+REPORT_POSITION_ROUNDING_M = 1e-6  # quad_bringup.mission.report rounds to 6 decimals
 
 
 def report(folder):
@@ -74,8 +75,9 @@ def test_the_same_static_mission_flies_the_same_in_both_engines(tmp_path):
     params.write_text(yaml.safe_dump(NO_WALL_BUDGET))
     options = [*HOP, '--params', str(params)]
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    done = subprocess.run([sys.executable, '-m', 'quad_bringup.fly', *options, '--in-process',
-                           '--out', str(tmp_path / 'graph')], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, '-m', 'quad_bringup.mission.fly', *options,
+                           '--in-process', '--out', str(tmp_path / 'graph')],
+                          capture_output=True, text=True,
                           timeout=300, env=env)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     graph = report(tmp_path / 'graph')
@@ -93,8 +95,10 @@ def test_the_same_static_mission_flies_the_same_in_both_engines(tmp_path):
     assert core['tracking_samples'] == graph['tracking_samples']
     for key in ('tracking_error_rms_m', 'tracking_error_max_m'):
         assert math.isclose(core[key], graph[key], rel_tol=0, abs_tol=TRACKING_AGREEMENT_M), key
-    np.testing.assert_allclose(core['final_position'], graph['final_position'],
-                               atol=TRACKING_AGREEMENT_M)
+    # report.json rounds a position to 1 um, so two that agree to TRACKING_AGREEMENT_M may read
+    # that much further apart.
+    np.testing.assert_allclose(core['final_position'], graph['final_position'], rtol=0,
+                               atol=TRACKING_AGREEMENT_M + REPORT_POSITION_ROUNDING_M)
     print('tracking RMS graph', graph['tracking_error_rms_m'], 'core',
           core['tracking_error_rms_m'])
 

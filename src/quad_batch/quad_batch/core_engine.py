@@ -1,11 +1,11 @@
 """The core engine: one quad-fly mission flown by the pure cores in one loop, without ROS.
 
-The same mission (quad-fly's own options, checked by quad_bringup.fly) and the same parameters
-(config/<node>.yaml, the vehicle's gains, --params, the mission's overrides: the files each node
-of the graph reads, in the same order) drive the planner (quad_planner.Planner), the trajectory
-builder (quad_trajectory.build_trajectory) and the closed-loop harness (the SE3 controller and
-the simulator in lock-step, through quad_batch.harness); the report is quad-fly's
-(quad_bringup.report), so a batch's table reads both engines alike.
+The same mission (quad-fly's own options, checked by quad_bringup.mission.fly) and the same
+parameters (config/<node>.yaml, the vehicle's gains, --params, the mission's overrides: the files
+each node of the graph reads, in the same order) drive the planner (quad_planner.Planner), the
+trajectory builder (quad_trajectory.build_trajectory) and the closed-loop harness (the SE3
+controller and the simulator in lock-step, through quad_batch.harness); the report is quad-fly's
+(quad_bringup.mission.report), so a batch's table reads both engines alike.
 
 What the lock-step graph does, and this loop with it: the sim publishes the state at t, the
 controller answers with the command for the reference at t (quad_control.reference's rules:

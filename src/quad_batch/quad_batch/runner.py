@@ -88,7 +88,7 @@ def _last_line(path: pathlib.Path) -> str:
 
 def _run_graph(task: MissionTask, folder: pathlib.Path) -> tuple:
     """(exit code, timed out) of quad-fly --in-process."""
-    command = [sys.executable, '-m', 'quad_bringup.fly', *task.argv, '--in-process',
+    command = [sys.executable, '-m', 'quad_bringup.mission.fly', *task.argv, '--in-process',
                '--out', str(folder)]
     with open(folder / LOG_FILE, 'w') as log:
         # In the mission's folder: `-m` puts the working directory first on sys.path, and the

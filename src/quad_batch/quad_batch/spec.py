@@ -16,8 +16,8 @@ no rclpy).
 Files are relative to the spec's folder. An `exclude` entry drops every mission whose factors
 match all its keys; an `include` entry adds one mission (its factors; those it leaves out take
 quad-fly's defaults). A factor left out of `factors` takes quad-fly's default. Each mission is
-checked as quad-fly checks its own command line (quad_bringup.fly), so a world that does not
-load or an option quad-fly refuses is refused here, naming the entry.
+checked as quad-fly checks its own command line (quad_bringup.mission.fly), so a world that does
+not load or an option quad-fly refuses is refused here, naming the entry.
 """
 from __future__ import annotations
 
