@@ -59,7 +59,11 @@ def test_quad_bag_play_names_the_shipped_layout_and_quad_tools_none(tmp_path):
             lines[name] = player.stderr.readline()
         finally:
             player.send_signal(signal.SIGINT)
-            player.communicate(timeout=60)
+            try:
+                player.communicate(timeout=60)
+            except subprocess.TimeoutExpired:
+                player.kill()  # leave no player behind, then fail on its exit code
+                player.communicate()
         assert player.returncode == 0
     assert f'(layout: {layout_path()})' in lines['quad-bag'], lines
     assert 'Foxglove view on ws://' in lines['quad_tools'] and 'layout' not in lines['quad_tools']
