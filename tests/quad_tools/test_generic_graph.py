@@ -123,9 +123,13 @@ def test_the_tools_publish_list_echo_hz_record_and_replay_a_graph_of_standard_me
     with Spinner(ros_context) as executor:
         executor.add_node(listener)
         played = run('bag', 'play', bag, '--topics', CHATTER, POSE, '--rate', 4)
-        wait_for(lambda: len(chatter) == counts[CHATTER][1] and poses, 'the replay', 5)
+        # A volatile reader gets only what is published after it has matched the player's writer,
+        # and the player starts publishing at once: the first samples can go before discovery
+        # ends (as with ros2 bag play). The latched pose always comes; of the stream, what came.
+        wait_for(lambda: chatter and poses, 'the replay')
+        time.sleep(1.0)  # the rest of the stream, at 4x the recorded rate
     listener.destroy_node()
     node.destroy_node()
     assert f'published {counts[CHATTER][1] + 1} messages' in played.stderr
-    assert {m.data for m in chatter} == {'hello'}
+    assert {m.data for m in chatter} == {'hello'} and len(chatter) <= counts[CHATTER][1]
     assert poses[0].header.frame_id == 'world' and poses[0].pose.position.x == 2.5
