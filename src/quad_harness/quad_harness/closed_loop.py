@@ -59,17 +59,22 @@ class FlightLog:
         return np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
 
 
+def flight_periods(duration: float, control_rate_hz: float) -> tuple[float, int]:
+    """(control period [s], number of periods) of a flight of `duration` [s]; ValueError naming
+    the argument that is not a finite number > 0."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f'duration must be a finite number > 0, got {duration!r}')
+    if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
+        raise ValueError(f'control_rate_hz must be a finite number > 0, got {control_rate_hz!r}')
+    return 1.0 / control_rate_hz, int(round(duration * control_rate_hz))
+
+
 def fly(simulator: QuadrotorSimulator, controller: SE3Controller, reference: Reference,
         duration: float, control_rate_hz: float = 500.0, wind=None) -> FlightLog:
     """Run `duration` [s] of closed-loop flight from the simulator's current state, the
     controller's stateful step at every period; `wind` (a quad_sim.wind.Wind at this control
     period, None: calm) gives the wind of each period."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f'duration must be a finite number > 0, got {duration!r}')
-    if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
-        raise ValueError(f'control_rate_hz must be a finite number > 0, got {control_rate_hz!r}')
-    period = 1.0 / control_rate_hz
-    steps = int(round(duration * control_rate_hz))
+    period, steps = flight_periods(duration, control_rate_hz)
     times, positions, desired, orientations, commands = [], [], [], [], []
     saturated, limited = [], []
     crashed = False

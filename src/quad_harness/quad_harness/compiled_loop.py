@@ -14,12 +14,11 @@ soak tests want the arithmetic alone.
 """
 from __future__ import annotations
 
-import math
 
 import numba
 import numpy as np
 
-from quad_harness.closed_loop import FlightLog
+from quad_harness.closed_loop import FlightLog, flight_periods
 import quad_control.kernels as kernels
 from quad_control.controller import SE3Controller
 from quad_model.flat_outputs import TrajectoryEvaluator
@@ -32,12 +31,7 @@ def fly_compiled(simulator: QuadrotorSimulator, controller: SE3Controller,
                  control_rate_hz: float = 500.0, winds=None) -> FlightLog:
     """`fly(simulator, controller, evaluator.at, duration, control_rate_hz)` in one compiled
     call; `winds` (n, 3) [m/s] the wind of each period (None: calm)."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f'duration must be a finite number > 0, got {duration!r}')
-    if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
-        raise ValueError(f'control_rate_hz must be a finite number > 0, got {control_rate_hz!r}')
-    period = 1.0 / control_rate_hz
-    steps = int(round(duration * control_rate_hz))
+    period, steps = flight_periods(duration, control_rate_hz)
     winds = np.zeros((steps, 3)) if winds is None else np.ascontiguousarray(winds, float)
     if winds.shape != (steps, 3) or not np.all(np.isfinite(winds)):
         raise ValueError(f'winds must be ({steps}, 3) finite numbers [m/s], got shape '
