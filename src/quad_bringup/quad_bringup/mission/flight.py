@@ -32,6 +32,12 @@ EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 PROGRESS_PERIOD_S = 1.0  # [s] wall time between progress lines
 SPIN_TIMEOUT_S = 0.05    # [s] longest wait of one executor turn of the orchestrator
 CHECK_PERIOD_S = 0.1     # [s] wall time between checks of the processes and the timeouts
+# [s] longest wall time spent reading the ground truth that is still queued when a node died:
+# the monitor reads it losslessly and may lag behind the sim, so the sim time of the death is
+# the newest one once the queue is read (in lock-step the sim has stopped; in real time it has
+# not, and the budget bounds the wait).
+DRAIN_BUDGET_S = 0.5
+DRAIN_QUIET_S = 0.05     # [s] the queue counts as read when no newer sim time came for this long
 
 # Who must subscribe to what before the goal is sent: the graph of docs/architecture.md.
 REQUIRED_SUBSCRIPTIONS = (
@@ -87,7 +93,7 @@ def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str
         pending = condition()
         if not pending:
             return
-        failure = _supervise(graph, monitor)
+        failure = _supervise(executor, graph, monitor)
         if failure:
             raise FlightError(failure)
         if time.monotonic() > deadline:
@@ -96,12 +102,22 @@ def _spin_until(executor, monitor, graph, condition, timeout_s: float, what: str
         _spin_for(executor, monitor, CHECK_PERIOD_S)
 
 
-def _supervise(graph, monitor: FlightMonitor) -> str:
+def _drained_sim_time_s(executor, monitor: FlightMonitor) -> float:
+    """[s] the newest sim time once the ground truth still queued for the monitor is read."""
+    end = time.monotonic() + DRAIN_BUDGET_S
+    latest, quiet_since = monitor.latest_time_ns(), time.monotonic()
+    while time.monotonic() < end and time.monotonic() - quiet_since < DRAIN_QUIET_S:
+        executor.spin_once(timeout_sec=DRAIN_QUIET_S / 5)
+        if monitor.latest_time_ns() != latest:
+            latest, quiet_since = monitor.latest_time_ns(), time.monotonic()
+    return latest * 1e-9
+
+
+def _supervise(executor, graph, monitor: FlightMonitor) -> str:
     """Kill a hung node, restart a dead one (quad_bringup.mission.supervision), note the ones back;
     the failure that ends the mission ('' when none): the sim's or the recorder's end, or a
     node past its restart limit."""
     supervisor, now = monitor.supervisor, time.monotonic()
-    sim_s = monitor.latest_time_ns() * 1e-9
     for node_name, silent_s in monitor.heartbeats.hung(now):
         monitor.heartbeats.forget(node_name)
         supervisor.killed(node_name, f'hung (no heartbeat for {silent_s:.1f} s): killed')
@@ -115,6 +131,7 @@ def _supervise(graph, monitor: FlightMonitor) -> str:
                     f'{process.log_path}:\n{process.log_tail()}')
         process.restart(reason)
         monitor.heartbeats.forget(process.name)
+        sim_s = _drained_sim_time_s(executor, monitor)
         supervisor.restarted(process.name, reason, now, sim_s, process.pid)
         print(f'quad-fly: {process.name} {reason} at sim {sim_s:.2f} s: restarted (pid '
               f'{process.pid}, restart {supervisor.count(process.name)} of '
@@ -122,6 +139,7 @@ def _supervise(graph, monitor: FlightMonitor) -> str:
     for record in supervisor.pending():
         seen = monitor.status_at.get(STATUS_OF[record.node])
         if seen is not None and seen > record.died_wall_s:
+            sim_s = max(monitor.status_sim_ns[STATUS_OF[record.node]] * 1e-9, record.died_sim_s)
             supervisor.back(record, seen, sim_s)
             print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
                   f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)
@@ -177,7 +195,7 @@ def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
         if now >= next_progress and not monitor.finished:
             print(_progress_line(monitor), flush=True)
             next_progress += PROGRESS_PERIOD_S
-        failure = _supervise(graph, monitor) or monitor.progress.overdue(now)
+        failure = _supervise(executor, graph, monitor) or monitor.progress.overdue(now)
         if failure:
             raise FlightError(failure)
         if now > deadline:

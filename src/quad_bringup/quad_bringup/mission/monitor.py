@@ -88,6 +88,9 @@ class FlightMonitor(Node):
             mission.timeouts.planning_wall_s)
         self.status = {}
         self.status_at = {}  # topic -> time.monotonic() [s] of its last status
+        # topic -> [ns] the newest sim time this monitor had seen when that status came: a
+        # restarted node's status is published before it can act, so no later sim time counts.
+        self.status_sim_ns = {}
         # Who is alive (heartbeats) and what was restarted (quad_bringup.mission.supervision).
         self.heartbeats = Heartbeats(mission.hang_timeout_s)
         self.supervisor = Supervisor(mission.restart_limit)
@@ -141,6 +144,7 @@ class FlightMonitor(Node):
             if keep_status:
                 self.status[topic] = msg
                 self.status_at[topic] = time.monotonic()
+                self.status_sim_ns[topic] = self.latest_time_ns()
             try:
                 handler(msg)
             except Exception as error:  # any node may publish anything on these topics
