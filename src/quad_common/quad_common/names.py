@@ -40,6 +40,23 @@ TRAJECTORY_STATUS = '/trajectory/status'
 SIM_STATUS = '/sim/status'
 CONTROL_STATUS = '/control/status'
 
+POSE = '/pose'  # geometry_msgs/PoseStamped of a swarm's vehicle, as Crazyswarm2 publishes it
+ALL_NAMESPACE = 'all'  # Crazyswarm2's namespace of broadcasts to every vehicle
+
+
+def vehicle_topic(vehicle, topic: str) -> str:
+    """`topic` of one vehicle of a swarm, under its namespace as Crazyswarm2 names them:
+    '/cf1/odom' for ('cf1', '/odom'); a one-vehicle world's vehicle is None and keeps the
+    global name ('/odom')."""
+    return topic if vehicle is None else f'/{vehicle}{topic}'
+
+
+def vehicle_frame(vehicle) -> str:
+    """The body frame of one vehicle of a swarm ('cf1': /tf carries map -> cf1, as
+    Crazyswarm2's); base_link for a one-vehicle world (vehicle None)."""
+    return BASE_FRAME if vehicle is None else vehicle
+
+
 # Decimated copies of the control-rate streams, for viewers (quad_common.view_copies): the copy
 # of /odom is /_view/odom. A name with a token that starts with '_' is hidden in ROS (`ros2 topic
 # list`, rosbag2 and quad-record leave such topics out unless asked: quad_tools.graph.is_hidden),
