@@ -2,8 +2,6 @@
 obstacles, the paths, the vehicle and its track (and the goal tool), and plots of the position
 against the reference, the tracking error and the rotor speeds. That it names only topics and
 fields the graph publishes is checked against a recorded flight (tests/graph)."""
-import pytest
-
 from quad_bringup.view.foxglove_layout import layout_path, layout_topics, load_layout, panel_ids
 from quad_config.paths import config_dir
 
@@ -42,8 +40,6 @@ def test_the_plots_compare_position_and_reference_and_show_error_and_rotors():
     assert '/control/status' in layout_topics(layout)
 
 
-@pytest.mark.skip(reason='known defect: quad-bag play --foxglove sometimes ignores the Ctrl-C '
-                  'sent right after its first line (twice in clean-clone runs)')
 def test_quad_bag_play_names_the_shipped_layout_and_quad_tools_none(tmp_path):
     # quad-bag is quad_tools' player with the layout given by the bring-up (view.replay).
     import pathlib

@@ -12,7 +12,9 @@ its Foxglove layout for the player to show (main's `layout`).
 """
 import dataclasses
 import pathlib
+import signal
 import sys
+import threading
 import time
 
 import yaml
@@ -280,22 +282,25 @@ def _play_main(args, layout, view_name: str) -> int:
 
     from quad_common.ros_env import configure_ros_environment
     configure_ros_environment()
-    # Ctrl-C stops the replay between messages instead of tearing the context down mid-publish.
+    # Ctrl-C stops the replay between messages instead of tearing the context down mid-publish:
+    # it sets a flag that the loops read. A KeyboardInterrupt would be raised wherever Python
+    # next runs, which may be inside a callback of the Foxglove server's extension that does not
+    # pass it on (the player then went on waiting for a viewer).
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    interrupted = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: interrupted.set())
     view = None
     try:
         if args.foxglove is not None:
             view = FoxgloveView(args.foxglove, name=view_name)
-        count = play(args.bag, args.rate, args.topics, args.wait_s,
+        count = play(args.bag, args.rate, args.topics, args.wait_s, should_stop=interrupted.is_set,
                      clock_rate_hz=args.clock_hz, view=view, layout=layout)
-    except KeyboardInterrupt:
-        count = None
     finally:
         if view is not None:
             view.close()
         rclpy.try_shutdown()
-    if count is not None:
-        print(f'quad-bag: published {count} messages', file=sys.stderr)
+    stopped = ' (stopped by Ctrl-C)' if interrupted.is_set() else ''
+    print(f'quad-bag: published {count} messages{stopped}', file=sys.stderr)
     return 0
 
 
