@@ -4,7 +4,8 @@
 #                packages (quad_msgs, tf2_msgs, crazyflie_interfaces)
 #   make demo    set up if needed, then fly the default world, record it and write the report
 #                (a new out/flight-<time>/ each run; DEMO_ARGS passes other quad-fly options)
-#   make test    set up if needed, then run the whole test suite
+#   make test    set up if needed, then run the whole test suite (the fast tiers on every core,
+#                then the whole-graph tier alone; PYTEST_ARGS is passed to both)
 #   make bench   set up if needed, build .venv-rotorpy (rotorpy from PyPI, the baseline of the
 #                rotorpy comparisons; no torch), then run every benchmark with it to the end
 #                (figures and ratios go to benchmarks/results/, emptied first), then
@@ -27,6 +28,7 @@ ROTORPY_VERSION := 3.0.0
 ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)
 DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
+TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
 
 .PHONY: setup demo test bench bench-compare lint clean
 
@@ -46,8 +48,17 @@ $(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SOURCES) tools/build_msgs.sh tools/patch_cmak
 demo: setup
 	$(VENV)/bin/quad-fly $(DEMO_ARGS)
 
+# The fast tiers (cores, nodes on private contexts, pages without flights) on TEST_WORKERS
+# processes, then the whole-graph tier alone: its flights need the cores for their own processes
+# and some are timed by the wall clock (real time, restarts). Both tiers always run; exit code 5
+# (PYTEST_ARGS selected nothing in a tier) is no failure.
 test: setup
-	$(PY) -m pytest $(PYTEST_ARGS)
+	@status=0; \
+	for tier in '-m "not graph" -n $(TEST_WORKERS)' '-m graph'; do \
+		echo "== pytest $$tier $(PYTEST_ARGS)"; \
+		eval $(PY) -m pytest $$tier --durations=15 $(PYTEST_ARGS); code=$$?; \
+		[ $$code -eq 0 ] || [ $$code -eq 5 ] || status=$$code; \
+	done; exit $$status
 
 $(ROTORPY_STAMP):
 	$(PYTHON) -m venv $(ROTORPY_VENV)

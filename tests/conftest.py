@@ -1,6 +1,7 @@
 """Test-wide ROS isolation and helpers.
 
-Every run picks its own ROS_DOMAIN_ID (unless QUADFLIGHT_TEST_DOMAIN_ID pins one) and keeps
+Every run (and every worker of pytest -n) picks its own ROS_DOMAIN_ID (unless
+QUADFLIGHT_TEST_DOMAIN_ID pins one) and keeps
 discovery on localhost, so concurrent runs on one machine never see each other. This happens at
 import, before any test module imports rclpy; child processes inherit it.
 """
@@ -10,7 +11,11 @@ import pytest
 
 from quad_common.ros_env import configure_ros_environment
 
-TEST_DOMAIN_ID = int(os.environ.get('QUADFLIGHT_TEST_DOMAIN_ID', 1 + os.getpid() % 200))
+# A worker of pytest -n (make test) is a process of its own, so the pid tells workers apart; a
+# pinned domain is offset by the worker's number (gw0, gw1, ...) for the same reason.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+TEST_DOMAIN_ID = (int(os.environ['QUADFLIGHT_TEST_DOMAIN_ID']) + _WORKER
+                  if 'QUADFLIGHT_TEST_DOMAIN_ID' in os.environ else 1 + os.getpid() % 200)
 os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 configure_ros_environment()

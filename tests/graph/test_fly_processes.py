@@ -221,14 +221,7 @@ def test_a_hung_controller_is_found_by_its_heartbeat_killed_and_restarted(tmp_pa
     assert_no_survivors(report)
 
 
-# Known defect, open: a restarted trajectory server can leave the next goal's path unbuilt (seen
-# in a clean-clone run: 'no trajectory came within 30 s for the plan switching at 11.339 s'; its
-# recovery waits recovery_wait_s for the controller's latched status and races it). Quarantined
-# until the recovery rule is fixed, so that it does not decide CI by chance.
-@pytest.mark.parametrize('node', [
-    pytest.param('quad_trajectory', marks=pytest.mark.skip(
-        reason='known defect: the restarted trajectory server may not build the next path')),
-    'quad_planner'])
+@pytest.mark.parametrize('node', ['quad_trajectory', 'quad_planner'])
 def test_a_planner_or_trajectory_server_killed_mid_flight_comes_back_resending_nothing(
         tmp_path, node):
     """The new node takes the graph's latched state and sends nothing already in force (the

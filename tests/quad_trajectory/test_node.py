@@ -186,18 +186,32 @@ def test_bad_parameters_are_refused_at_start_up(ros_context):
                        parameter_overrides=[Parameter('vehicle', value='/no/vehicle.yaml')])
 
 
-def test_without_the_planners_map_a_path_fails_until_the_map_comes(ros_context, ros_executor):
+def test_a_path_before_the_planners_map_waits_for_it_and_is_built_when_it_comes(
+        ros_context, ros_executor):
+    """A restarted node may get the latched /planned_path before the latched map."""
     planner = FakePlanner(ros_context, ros_executor, with_map=False)
-    node = start_node(ros_context, ros_executor)
+    node = start_node(ros_context, ros_executor, Parameter('recovery_wait_s', value=0.0))
     assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
     # No IDLE before the map: quad-fly waits for a status before it sends the first goal.
     assert not planner.statuses
+    planner.path_pub.publish(path_msg(WAYPOINTS))
+    assert planner.wait(lambda: node._held_path is not None)
+    assert not planner.statuses and not planner.trajectories, 'built without the map'
+    planner.map_pub.publish(occupancy_map_to_msg(MAP, 0))
+    assert planner.wait(lambda: planner.answers() > 0)
+    assert planner.statuses[-1].state == TrajectoryStatus.SUCCEEDED and planner.trajectories
+
+
+def test_without_the_planners_map_a_path_fails_after_map_wait_s(ros_context, ros_executor):
+    planner = FakePlanner(ros_context, ros_executor, with_map=False)
+    start_node(ros_context, ros_executor, Parameter('recovery_wait_s', value=0.0),
+               Parameter('map_wait_s', value=0.3))
+    assert planner.wait(lambda: planner.path_pub.get_subscription_count() > 0)
     status = planner.send(path_msg(WAYPOINTS))
     assert (status.state, status.error_code) == (TrajectoryStatus.FAILED,
                                                  TrajectoryStatus.ERROR_NO_MAP)
     assert names.OCCUPANCY_MAP in status.message and not planner.trajectories
     planner.map_pub.publish(occupancy_map_to_msg(MAP, 0))
-    assert planner.wait(lambda: node.occupancy_map is not None)
     assert planner.wait(lambda: planner.statuses[-1].state == TrajectoryStatus.IDLE)
     assert planner.send(path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
 

@@ -145,10 +145,15 @@ class TrajectoryConfig:
         '/control/status, which says which switch times it has seen: a node restarted '
         'mid-flight then answers the latched /planned_path only if its predecessor had not; '
         'a path waits no longer than this without a controller')
+    map_wait_s: float = documented(
+        10.0, '[s] node: wall time a path that came before the planner\'s latched '
+        '/occupancy_map waits for it before it fails with ERROR_NO_MAP: the planner publishes '
+        'its map before its first path, but a node restarted mid-flight may get the latched '
+        'path first (under load, seconds first)')
 
     def __post_init__(self):
         require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s',
-                             'recovery_wait_s')
+                             'recovery_wait_s', 'map_wait_s')
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',
                          'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
                          'finite_difference_step', 'scale_tolerance', 'max_time_scale',

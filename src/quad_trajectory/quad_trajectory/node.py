@@ -86,13 +86,15 @@ class TrajectoryNode(Node):
                                  LATCHED)
         # A node restarted mid-flight gets the planner's latched /planned_path, which its
         # predecessor may have answered already: paths wait (recovery_wait_s at most) for the
-        # controller's latched status, which names the switch times it has seen.
+        # controller's latched status, which names the switch times it has seen. The latched
+        # path may also come before the latched map: it waits for that too (map_wait_s at most).
         self._answered: list = []   # switch times [ns] the controller named, newest last
         self._controller_heard = False
-        self._waiting_path = None
+        self._held_path = None      # the newest path that came while one could not be built
+        self._held_since = None     # time.monotonic() [s] the first held path came
         self._recovery_ends = time.monotonic() + self.config.recovery_wait_s
-        self._recovery_timer = self.create_timer(
-            0.1, self._end_recovery, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(0.1, self._release_held_path,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
         if not self.config.collision_check:
             self._status_publisher.publish(conversions.idle_status(self._now()))
@@ -128,6 +130,7 @@ class TrajectoryNode(Node):
         self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
         if first:
             self._status_publisher.publish(conversions.idle_status(self._now()))
+            self._release_held_path()
         self._map_stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
         self.get_logger().info(f'occupancy map from {msg.source or "the planner"} (version '
                                f'{msg.version}): {"x".join(map(str, grid.shape))} at '
@@ -154,7 +157,7 @@ class TrajectoryNode(Node):
                 self._answered = self._answered[-(ANSWERED_KEPT - 1):] + [stamp_ns]
         if not self._controller_heard:
             self._controller_heard = True
-            self._end_recovery()
+            self._release_held_path()
         dropped = self.flown.follow(msg)
         if dropped is not None:
             self._fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
@@ -172,19 +175,30 @@ class TrajectoryNode(Node):
                                   f'no {names.OCCUPANCY_MAP} from the planner yet: the '
                                   'trajectory cannot be checked for collisions')
 
-    def _end_recovery(self) -> None:
-        """The controller's status came, or recovery_wait_s passed: answer the path kept."""
-        if not (self._controller_heard or time.monotonic() >= self._recovery_ends):
+    def _holding(self) -> bool:
+        """Whether a path must wait: for the controller's status at start-up (recovery_wait_s at
+        most), for the planner's map (map_wait_s at most; then it fails with ERROR_NO_MAP)."""
+        now = time.monotonic()
+        if not self._controller_heard and now < self._recovery_ends:
+            return True
+        return (self.config.collision_check and self.occupancy_map is None
+                and self._held_since is not None and now < self._held_since
+                + self.config.map_wait_s)
+
+    def _release_held_path(self) -> None:
+        """Answer the path held, once nothing holds it any more."""
+        if self._held_path is None or self._holding():
             return
-        self._recovery_timer.cancel()
-        waiting, self._waiting_path = self._waiting_path, None
-        if waiting is not None:
-            self._on_path(waiting)
+        held, self._held_path, self._held_since = self._held_path, None, None
+        self._build_path(held)
 
     def _on_path(self, msg: Path) -> None:
-        if not self._recovery_timer.is_canceled():
-            self._waiting_path = msg  # the newest: /planned_path keeps one
-            return
+        if self._held_since is None:
+            self._held_since = time.monotonic()
+        self._held_path = msg  # the newest: /planned_path keeps one
+        self._release_held_path()
+
+    def _build_path(self, msg: Path) -> None:
         count = len(msg.poses)
         switch_ns = stamp_to_nanoseconds(msg.header.stamp)
         if switch_ns in self._answered:
