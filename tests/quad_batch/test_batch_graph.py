@@ -1,6 +1,7 @@
 """One small real batch on a local Ray with 2 CPUs: four short default-world missions of the
 graph engine, one of them failing (its goal lies inside a block). The first run is stopped with
-SIGINT once a mission has succeeded: the finished missions are kept and no process is left. The
+SIGINT once a mission has succeeded (one mission at a time, so that some are still to fly): the
+finished missions are kept and no process is left. The
 second run resumes: it flies only the missions not done (one that succeeded before is made
 undone, and flies to the same row apart from its timings and the micrometres of its switch
 phase), and the table and summary cover all
@@ -86,15 +87,16 @@ def rows(out: pathlib.Path) -> dict:
         return {row['mission_id']: row for row in csv.DictReader(stream)}
 
 
-@pytest.mark.skip(reason='known defect: the SIGINT is timed by the first success, and on a '
-                  'quiet machine every mission can end before it (exit 1, not 130)')
 def test_a_small_batch_stops_on_sigint_and_resumes(tmp_path):
     spec = tmp_path / 'spec.yaml'
     spec.write_text(yaml.safe_dump(SPEC))
     (tmp_path / 'no_wall_budget.yaml').write_text(yaml.safe_dump(NO_WALL_BUDGET))
     out = tmp_path / 'batch'
     missions = out / 'missions'
-    first = quad_batch(str(spec), '--out', str(out), '--max-parallel', '2')
+    # One mission at a time, so that the SIGINT (at most half a second after the first success)
+    # comes while the next is flying and before the last: with two at a time, on a quiet machine
+    # all four had ended before it.
+    first = quad_batch(str(spec), '--out', str(out), '--max-parallel', '1')
     wait_for_success(first, missions, RUN_TIMEOUT_S)
     first.send_signal(signal.SIGINT)
     log = first.communicate(timeout=120)[0]
