@@ -1,6 +1,7 @@
 """The long pass of the property tests on the files a user writes (tests/quad_bringup/
-test_user_files.py): world files with events, vehicle files, parameter files, each generated
-file loaded or refused in one line (exit 2 through quad-fly), none a traceback.
+test_user_files.py, tests/quad_batch/test_spec_files.py): world files with events, vehicle
+files, parameter files, batch specs, each generated file loaded or refused in one line (exit 2
+through quad-fly or quad-batch), none a traceback.
 
     python benchmarks/user_files.py [--examples N]
 
@@ -16,7 +17,7 @@ import time
 
 from common import ROOT, write_results
 
-TESTS = 'tests/quad_bringup/test_user_files.py'
+TESTS = ('tests/quad_bringup/test_user_files.py', 'tests/quad_batch/test_spec_files.py')
 
 
 def main(argv=None) -> int:
@@ -26,7 +27,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     env = {**os.environ, 'QUADFLIGHT_PROPERTY_EXAMPLES': str(args.examples)}
     started = time.monotonic()
-    done = subprocess.run([sys.executable, '-m', 'pytest', TESTS, '-q', '-p', 'no:cacheprovider'],
+    done = subprocess.run([sys.executable, '-m', 'pytest', *TESTS, '-q', '-p', 'no:cacheprovider'],
                           cwd=ROOT, env=env, capture_output=True, text=True)
     wall_s = time.monotonic() - started
     summary = (done.stdout.strip().splitlines() or [''])[-1]

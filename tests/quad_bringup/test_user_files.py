@@ -1,11 +1,11 @@
 """Property tests on every file a user writes: world files (with events), vehicle files and
-parameter files. Each generated file either loads or is refused with one line that names the file
-(and, through quad-fly, exit code 2); none gives a traceback.
+parameter files (batch specs: tests/quad_batch/test_spec_files.py). Each generated file either
+loads or is refused with one line that names the file (and, through quad-fly, exit code 2); none
+gives a traceback.
 
 Files are valid ones with one part replaced (by any JSON/YAML value: NaN, infinities, huge and
 negative numbers, empty and long arrays, strings, nesting), deleted, or added. The pass here is
 short (fixed seed); benchmarks/user_files.py runs it long (QUADFLIGHT_PROPERTY_EXAMPLES).
-There is no batch spec in this project yet (quad-batch is still to come).
 """
 import copy
 import json

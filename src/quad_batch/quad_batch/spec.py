@@ -245,7 +245,11 @@ def load_spec(path) -> BatchSpec:
         data = read_yaml(path)
     except ConfigError as error:
         raise SpecError(str(error).replace('\n', ' ')) from None
-    return spec_from_mapping(data, path.resolve())
+    try:
+        return spec_from_mapping(data, path.resolve())
+    except SpecError as error:
+        named = str(path) in str(error) or str(path.resolve()) in str(error)
+        raise SpecError(str(error) if named else f'{path}: {error}') from None
 
 
 def describe(factors: typing.Mapping) -> str:
