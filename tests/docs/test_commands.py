@@ -18,9 +18,19 @@ def page_param(page: pathlib.Path):
     return pytest.param(page, marks=marks, id=str(page.relative_to(REPOSITORY)))
 
 
+def bring_the_checkout_up_to_date():
+    """`make setup` in the checkout itself, a no-op when .venv is current: a page's `make` runs
+    in a workspace whose .venv is the checkout's (a symlink), and would otherwise redo a stale
+    step from there, installing the workspace's paths into the checkout's .venv."""
+    done = subprocess.run(['make', '--no-print-directory', 'setup'], cwd=REPOSITORY,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+
+
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize('page', [page_param(page) for page in RUNNABLE])
 def test_the_commands_of_the_page_run_as_written(page, tmp_path):
+    bring_the_checkout_up_to_date()
     session = Session(workspace(tmp_path))
     try:
         for block in blocks(page):
