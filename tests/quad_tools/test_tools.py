@@ -94,7 +94,11 @@ def test_play_republishes_with_timing_and_latching(ros_context, ros_executor, tm
     spin_until(ros_executor, lambda: False, 0.2)
     assert clock[0] == 1_000 and 450_000_000 <= clock[-1] <= 450_002_000
     assert clock == sorted(clock) and len({c // 10_000_000 for c in clock}) == len(clock)
-    assert len(clock) > 30, 'the clock ticks between the 20 Hz messages too'
+    # Between two messages the player sleeps in steps of one tick: the ticks it sends then are
+    # at times no message has. How many depends on how late the machine wakes it (under load a
+    # sleep of 5 ms took over 20), so the test asks for one, not for a rate.
+    message_stamps = {1_000, *(2_000 + i * 50_000_000 for i in range(10))}
+    assert set(clock) - message_stamps, 'the clock ticks between the 20 Hz messages too'
 
 
 def test_rate_statistics():
