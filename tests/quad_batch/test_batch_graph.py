@@ -45,9 +45,12 @@ SWITCH_PHASE_SPREAD_M = 1e-5
 
 
 def quad_batch(*args):
+    """quad-batch started as from the background of a script (nohup, `cmd &`, CI runners),
+    which starts it with SIGINT ignored: it must stop on Ctrl-C all the same."""
     env = dict(os.environ, PYTHONUNBUFFERED='1')
     return subprocess.Popen([sys.executable, '-m', 'quad_batch.cli', *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
 
 
 def outcomes(missions: pathlib.Path) -> dict:
@@ -94,8 +97,7 @@ def test_a_small_batch_stops_on_sigint_and_resumes(tmp_path):
     out = tmp_path / 'batch'
     missions = out / 'missions'
     # One mission at a time, so that the SIGINT (at most half a second after the first success)
-    # comes while the next is flying and before the last: with two at a time, on a quiet machine
-    # all four had ended before it.
+    # comes while the next is flying and before the last.
     first = quad_batch(str(spec), '--out', str(out), '--max-parallel', '1')
     wait_for_success(first, missions, RUN_TIMEOUT_S)
     first.send_signal(signal.SIGINT)

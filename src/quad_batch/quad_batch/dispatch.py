@@ -95,7 +95,11 @@ def run_batch(tasks: typing.Sequence[MissionTask], on_result: typing.Callable,
     than the pool has domains), calling on_result(task, result) as each finishes; False when
     interrupted (the finished ones were all handed to on_result)."""
     ray = start_ray(address, num_cpus)
-    previous = signal.signal(signal.SIGTERM, _stop)
+    # Ctrl-C and SIGTERM stop the batch. SIGINT is set here, not inherited: a process started in
+    # the background of a script (nohup, `cmd &`, many CI runners) inherits it ignored, and the
+    # batch then ran to its end through a Ctrl-C.
+    previous = {sig: signal.signal(sig, handler) for sig, handler in (
+        (signal.SIGTERM, _stop), (signal.SIGINT, signal.default_int_handler))}
     remote = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(function)
     progress = progress or BatchProgress(len(tasks))
     pool, pending, running = DomainPool(), collections.deque(tasks), {}
@@ -126,5 +130,6 @@ def run_batch(tasks: typing.Sequence[MissionTask], on_result: typing.Callable,
                 on_result(running[ref], result)
         return False
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         ray.shutdown()
