@@ -131,7 +131,9 @@ class WorldEvent:
     add_blocks: typing.Tuple[Block, ...] = ()
     remove_blocks: typing.Tuple[str, ...] = ()
     goal: typing.Optional[tuple] = None
-    """[m] (3,) a goal, sent on /goal_pose like any other"""
+    """[m] (3,) a goal, sent on /goal_pose like any other (the vehicle's, in a swarm)"""
+    vehicle: typing.Optional[str] = None
+    """the vehicle whose goal it is (a swarm's world); None in a one-vehicle world"""
 
     def update(self, stamp_ns: int) -> typing.Optional[WorldUpdate]:
         """The world update this event publishes at `stamp_ns`, or None (a goal only)."""
@@ -143,7 +145,8 @@ class WorldEvent:
         update = self.update(0)
         parts = [update.describe()] if update else []
         if self.goal is not None:
-            parts.append('goal (' + ', '.join(f'{v:g}' for v in self.goal) + ')')
+            owner = f'{self.vehicle} ' if self.vehicle is not None else ''
+            parts.append(owner + 'goal (' + ', '.join(f'{v:g}' for v in self.goal) + ')')
         return '; '.join(parts)
 
 
@@ -160,7 +163,7 @@ class Scene:
     events: typing.Tuple[WorldEvent, ...] = ()
 
 
-EVENT_KEYS = ('time', 'add_blocks', 'remove_blocks', 'goal')
+EVENT_KEYS = ('time', 'add_blocks', 'remove_blocks', 'goal', 'vehicle')
 
 
 def load_scene(spec) -> Scene:
@@ -170,21 +173,23 @@ def load_scene(spec) -> Scene:
                    {"time": 6.0, "remove_blocks": ["door"]},
                    {"time": 4.0, "goal": [5.0, 3.5, 2.0]}]
 
-    `time` [s] of sim time after the first goal is sent. WorldFileError naming the file, the
-    event index and the field for a malformed event, or for one that cannot be applied when the
-    events are replayed in time order (removing a block that is not there, a name taken)."""
+    In a world with `vehicles`, a goal names its vehicle: {"time": 2.0, "vehicle": "cf2",
+    "goal": [...]}. `time` [s] of sim time after the first goal is sent. WorldFileError naming
+    the file, the event index and the field for a malformed event, or for one that cannot be
+    applied when the events are replayed in time order (removing a block that is not there, a name taken)."""
     world = load_world(spec)
     data = read_json(world.source, WorldFileError, 'world file')
     entries = data.get('events') or []
     if not isinstance(entries, list):
         _fail(world.source, 'events', f'expected a list of events, got {entries!r}')
-    events = tuple(_parse_event(world.source, index, entry)
+    names = tuple(spec.name for spec in world.vehicles)
+    events = tuple(_parse_event(world.source, index, entry, names)
                    for index, entry in enumerate(entries))
     _check_replay(world, events)
     return Scene(world, events)
 
 
-def _parse_event(source: str, index: int, entry) -> WorldEvent:
+def _parse_event(source: str, index: int, entry, vehicle_names=()) -> WorldEvent:
     field = f'events[{index}]'
     if not isinstance(entry, dict):
         _fail(source, field, f'expected an object with "time" and one of "add_blocks", '
@@ -212,7 +217,27 @@ def _parse_event(source: str, index: int, entry) -> WorldEvent:
         goal = tuple(_vector(source, f'{field}.goal', entry['goal'], 3))
     if not blocks and not removals and goal is None:
         _fail(source, field, 'does nothing: give add_blocks, remove_blocks or a goal')
-    return WorldEvent(time_s, index, blocks, tuple(removals), goal)
+    vehicle = _event_vehicle(source, field, entry, goal, vehicle_names)
+    return WorldEvent(time_s, index, blocks, tuple(removals), goal, vehicle)
+
+
+def _event_vehicle(source: str, field: str, entry: dict, goal, vehicle_names):
+    """The vehicle an event's goal is for: named in a swarm's world, absent in a one-vehicle
+    world."""
+    vehicle = entry.get('vehicle')
+    if vehicle is None:
+        if goal is not None and vehicle_names:
+            _fail(source, f'{field}.vehicle', f'missing: a goal in a world with vehicles names '
+                  f'its vehicle (one of {", ".join(vehicle_names)})')
+        return None
+    if not vehicle_names:
+        _fail(source, f'{field}.vehicle', 'this world has no "vehicles" to name')
+    if vehicle not in vehicle_names:
+        _fail(source, f'{field}.vehicle', f'{vehicle!r} is not a vehicle of this world (its '
+              f'vehicles: {", ".join(vehicle_names)})')
+    if goal is None:
+        _fail(source, f'{field}.goal', 'missing: an event naming a vehicle gives its goal')
+    return vehicle
 
 
 def _check_replay(world: World, events) -> None:

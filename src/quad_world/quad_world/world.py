@@ -7,8 +7,10 @@ optional start, goal, planning resolution and margin:
      "blocks": [{"extents": [...], "color": [r, g, b], "name": "door"}, ...],
      "start": [x, y, z], "goal": [x, y, z], "resolution": 0.1, "margin": 0.2}
 
-All lengths in metres, map frame (ENU). Unknown keys are ignored; anything malformed raises
-WorldFileError naming the file and the field.
+or, for a swarm, a `vehicles` list (each with its name, start and goals) and an optional
+`separation` in place of `start` and `goal` (quad_world.vehicles). All lengths in metres, map
+frame (ENU). Unknown keys are ignored; anything malformed raises WorldFileError naming the file
+and the field.
 """
 import dataclasses
 import math
@@ -19,6 +21,8 @@ import numpy as np
 from quad_config.fields import ConfigError
 from quad_config.files import read_json
 from quad_config.paths import WORLDS, resolve
+from quad_model.separation import SeparationModel
+from quad_world.vehicles import VehicleSpec, parse_separation, parse_vehicles
 
 # RGB in [0, 1] of a block whose file gives no colour (the grey of the rotorpy renderer).
 DEFAULT_BLOCK_COLOR = (0.5, 0.5, 0.5)
@@ -100,14 +104,33 @@ class World:
     """[m] obstacle inflation the file suggests, if any."""
     source: str = '<world>'
     """Where the world came from (file path), for error messages."""
+    vehicles: typing.Tuple[VehicleSpec, ...] = ()
+    """The swarm's vehicles (quad_world.vehicles); () for a one-vehicle world (start, goal)."""
+    separation: SeparationModel = SeparationModel()
+    """How close two vehicles may come (the downwash ellipsoid)."""
 
     def __post_init__(self):
         object.__setattr__(self, 'bounds', _frozen_vector(self.bounds, 6))
         object.__setattr__(self, 'blocks', tuple(self.blocks))
+        object.__setattr__(self, 'vehicles', tuple(self.vehicles))
         for name in ('start', 'goal'):
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, _frozen_vector(value, 3))
+
+    @property
+    def vehicle_specs(self) -> typing.Tuple[VehicleSpec, ...]:
+        """Every vehicle the world flies: its `vehicles`, or the one unnamed vehicle (name None)
+        of its start and goal."""
+        if self.vehicles:
+            return self.vehicles
+        return (VehicleSpec(name=None, start=self.start,
+                            goals=() if self.goal is None else (self.goal,)),)
+
+    @property
+    def vehicle_names(self) -> tuple:
+        """The namespaces of the world's vehicles: (None,) for a one-vehicle world."""
+        return tuple(spec.name for spec in self.vehicle_specs)
 
     @property
     def low(self) -> np.ndarray:
@@ -140,6 +163,10 @@ class World:
         for name in ('resolution', 'margin'):
             if getattr(self, name) is not None:
                 data[name] = getattr(self, name)
+        if self.vehicles:
+            data['vehicles'] = [spec.to_dict() for spec in self.vehicles]
+        if self.separation != SeparationModel():
+            data['separation'] = dataclasses.asdict(self.separation)
         return data
 
     def in_bounds(self, points) -> np.ndarray:
@@ -264,8 +291,10 @@ def _parse_world(data, source: str) -> World:
     _check_unique_names(source, blocks)
     points = {name: _vector(source, name, data[name], 3)
               for name in ('start', 'goal') if data.get(name) is not None}
-    return World(bounds=bounds, blocks=blocks, start=points.get('start'),
-                 goal=points.get('goal'),
-                 resolution=_optional_positive(source, data, 'resolution', allow_zero=False),
-                 margin=_optional_positive(source, data, 'margin', allow_zero=True),
-                 source=source)
+    world = World(bounds=bounds, blocks=blocks, start=points.get('start'),
+                  goal=points.get('goal'),
+                  resolution=_optional_positive(source, data, 'resolution', allow_zero=False),
+                  margin=_optional_positive(source, data, 'margin', allow_zero=True),
+                  source=source, separation=parse_separation(source, data, _fail))
+    vehicles = parse_vehicles(source, data, world, _fail, _vector)
+    return dataclasses.replace(world, vehicles=vehicles) if vehicles else world
