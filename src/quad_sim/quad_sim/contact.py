@@ -19,6 +19,7 @@ class Contact(enum.Enum):
     FREE = dynamics.FREE
     OBSTACLE = dynamics.OBSTACLE            # inside a block (boundary included)
     OUT_OF_BOUNDS = dynamics.OUT_OF_BOUNDS  # outside the world's bounds
+    VEHICLE = dynamics.VEHICLE              # inside another vehicle's separation (a swarm)
 
 
 class WorldGeometry:

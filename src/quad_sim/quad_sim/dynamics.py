@@ -50,8 +50,9 @@ MODEL_SIZE = 38
 # Option bits.
 LAG, DRAG, GROUND, BOUNDED = 1, 2, 4, 8
 
-# Contact codes returned by `classify` and `advance`.
-FREE, OBSTACLE, OUT_OF_BOUNDS = 0, 1, 2
+# Contact codes returned by `classify` and `advance`; VEHICLE is the swarm's (quad_sim.swarm):
+# inside another vehicle's separation ellipsoid.
+FREE, OBSTACLE, OUT_OF_BOUNDS, VEHICLE = 0, 1, 2, 3
 
 # quad_model's rotation formulas, compiled and inlined: LLVM drops the entries a caller ignores.
 _rotation = numba.njit(cache=True, inline='always')(rotation_from_quaternion)

@@ -108,6 +108,18 @@ class SimLoop:
         last one goes on while it is younger than command_timeout_s, then the failsafe levels
         the vehicle at hover thrust, then stops the motors (quad_sim.failsafe).
         """
+        applied = self.applied_command(command)
+        if self.wind is None:
+            result = self.simulator.step(applied, self._period_s)
+        else:
+            result = self.simulator.step(applied, self._period_s, self.wind.advance())
+        self.account(result)
+        return result
+
+    def applied_command(self, command=None):
+        """The first half of `advance`: the command this period applies for `command` (None:
+        none new), counted as `advance` counts it. A swarm's loop (quad_sim.swarm_loop) steps
+        every vehicle at once between the halves."""
         if command is None:
             self.command_timeouts += 1
             stage = self.watchdog.stage(self.command_age_s)
@@ -117,15 +129,15 @@ class SimLoop:
             self._command_ns = self.time_ns
             stage = FailsafeStage.OFF
         self._enter(stage)
-        if self.wind is None:
-            result = self.simulator.step(applied, self._period_s)
-        else:
-            result = self.simulator.step(applied, self._period_s, self.wind.advance())
+        return applied
+
+    def account(self, result: StepResult) -> None:
+        """The second half of `advance`: count the period stepped, apply a pending reset, note
+        what changed."""
         self.steps += 1
         if self._reset_pending:
             self._apply_reset()
         self._track(result)
-        return result
 
     @property
     def wind_speed(self) -> tuple:

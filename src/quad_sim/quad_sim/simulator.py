@@ -78,7 +78,10 @@ class QuadrotorSimulator:
     """Fixed-step RK4 simulator of one quadrotor, optionally in a world with floor and blocks."""
 
     def __init__(self, params: VehicleParams, config: SimulatorConfig = SimulatorConfig(),
-                 world=None, initial_state: VehicleState | None = None):
+                 world=None, initial_state: VehicleState | None = None, storage=None):
+        """`storage` (None: its own): arrays (13,) and (4,) to hold the rigid body and the
+        rotor speeds in place, rows of a swarm's stacked arrays (quad_sim.swarm) that one
+        compiled call steps for every vehicle."""
         self.params = params
         self.config = config
         self.geometry = WorldGeometry.from_world(world) if world is not None else WorldGeometry()
@@ -87,8 +90,11 @@ class QuadrotorSimulator:
         self._substep = 1.0 / config.physics_rate_hz
         self._limits = (float(params.rotor_speed_min), float(params.rotor_speed_max))
         # Preallocated flat state: the rigid body (dynamics layout) and the actual rotor speeds.
-        self._body = np.zeros(dynamics.RIGID_BODY_SIZE)
-        self._rotors = np.zeros(4)
+        if storage is None:
+            self._body = np.zeros(dynamics.RIGID_BODY_SIZE)
+            self._rotors = np.zeros(4)
+        else:
+            self._body, self._rotors = storage
         self._wind = np.zeros(3)  # [m/s] the wind of the current step (held over it)
         self._time_ns = 0
         self._on_ground = False
@@ -247,6 +253,44 @@ class QuadrotorSimulator:
             count = max(1, math.ceil(duration / self._substep - 1e-9))
             self._freeze(Contact(contact), int(block), start + substeps_done * duration / count)
 
+    def substeps(self, duration: float) -> tuple:
+        """(sub-steps, their length h [s]) that `step` splits `duration` [s] > 0 into."""
+        count = max(1, math.ceil(duration / self._substep - 1e-9))
+        return count, duration / count
+
+    @property
+    def model(self) -> tuple:
+        """(model vector, option bits, (low, high) rotor speed limits [rad/s]): what a compiled
+        step of this vehicle passes to dynamics.advance (quad_sim.swarm stacks them)."""
+        return self._model, self._options, self._limits
+
+    def account_step(self, duration: float, clipped: bool, contact: int, block: int,
+                     on_ground: bool, substeps_done: int) -> StepResult:
+        """After a compiled call stepped this vehicle's storage one period of `duration` [s]
+        (or held it, crashed): what `step` would have returned, its clock and crash kept the
+        same way."""
+        start = self.time
+        if self._crash is None:
+            self._on_ground = bool(on_ground)
+            if contact != dynamics.FREE:
+                _, h = self.substeps(duration)
+                self._freeze(Contact(contact), int(block), start + substeps_done * h)
+        self._time_ns += round(duration * 1e9)
+        if self._crash is not None:
+            return self._crash._replace(time=self.time, clipped=clipped)
+        return StepResult(self.time, False, self._on_ground, clipped)
+
+    def collide(self, other: str, normalised_distance: float, time: float) -> StepResult:
+        """Crash into another vehicle named `other` at `time` [s]: frozen as after any crash
+        (a vehicle already crashed keeps its first crash). The crash, as a StepResult."""
+        if self._crash is None:
+            for i in (3, 4, 5, 10, 11, 12):
+                self._body[i] = 0.0
+            self._freeze(Contact.VEHICLE, -1, time,
+                         f'collided with {other} (normalised distance '
+                         f'{normalised_distance:.3g} < 1 of the separation)')
+        return self._crash._replace(time=self.time)
+
     def state_derivative(self, rotor_speed_command, wind=_CALM) -> np.ndarray:
         """The equations of motion at the current state: d/dt of position, velocity,
         quaternion x y z w, body rates (13) and the 4 rotor speeds, under the command (clipped
@@ -273,10 +317,11 @@ class QuadrotorSimulator:
             raise SimulatorError(f'rotor speed command must be finite, got {values}')
         return tuple(min(max(v, low), high) for v in values), True
 
-    def _freeze(self, contact: Contact, block: int, time: float) -> None:
+    def _freeze(self, contact: Contact, block: int, time: float, text: str = '') -> None:
         block = block if contact is Contact.OBSTACLE else None
         x, y, z = self._body[0:3].tolist()
-        message = f'crashed at ({x:.3f}, {y:.3f}, {z:.3f}) m: {_contact_text(contact, block)}'
+        message = (f'crashed at ({x:.3f}, {y:.3f}, {z:.3f}) m: '
+                   f'{text or _contact_text(contact, block)}')
         self._crash = StepResult(time, True, self._on_ground, False, contact, block, message)
 
 
