@@ -99,6 +99,19 @@ class SimNodeConfig:
                                drag=self.drag, ground=self.ground)
 
 
+@dataclasses.dataclass(frozen=True)
+class SwarmConfig:
+    """The swarm's own parameters of the simulator node (declared for a world with vehicles)."""
+
+    telemetry_rate_hz: float = documented(
+        100.0, "[Hz of sim time] rate of each vehicle's /cfN/pose, and of its /cfN/odom and "
+               '/cfN/sim/ground_truth when control is on board (a Crazyflie radio streams its '
+               'pose at 100 Hz; offboard, /cfN/odom runs at the control rate)')
+
+    def __post_init__(self):
+        require_positive(self, 'telemetry_rate_hz')
+
+
 SECTIONS = (SimNodeConfig, WindConfig, OdometryNoiseConfig, FailsafeConfig)
 """The dataclasses whose fields are the quad_sim node's parameters."""
 
@@ -165,3 +178,8 @@ def build_loop(config: SimNodeConfig, wind: WindConfig = WindConfig(),
                    wind=None if wind.calm else Wind(wind, period_ns * 1e-9, wind_stream),
                    sensor=None if noise.exact else OdometrySensor(noise, config.control_rate_hz,
                                                                   noise_stream))
+
+
+def swarm_world(world) -> bool:
+    """Whether the simulator node runs `world` (None: no world) as a swarm."""
+    return world is not None and bool(world.vehicles)

@@ -1,4 +1,5 @@
-"""Every message conversion of quad_sim: odometry, rotor speeds, clock and sim status.
+"""Every message conversion of quad_sim: odometry, rotor speeds, clock, sim status, and a
+swarm's poses and transforms.
 
 nav_msgs/Odometry convention (its message comment): the pose is in header.frame_id (`map`), the
 twist in child_frame_id (`base_link`), so the linear velocity is the body-frame R^T v and the
@@ -11,9 +12,11 @@ sends one odometry per control period and rebuilding it would cost more than the
 from __future__ import annotations
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import RotorSpeeds, SimStatus
 from rosgraph_msgs.msg import Clock
+from tf2_msgs.msg import TFMessage
 
 from quad_common.names import BASE_FRAME, MAP_FRAME
 from quad_common.stamps import NANOSECONDS_PER_SECOND, set_stamp
@@ -104,3 +107,36 @@ _PHASES = {'idle': SimStatus.IDLE, 'running': SimStatus.RUNNING, 'crashed': SimS
 _MODES = {'lock_step': SimStatus.MODE_LOCK_STEP, 'real_time': SimStatus.MODE_REAL_TIME}
 _FAILSAFE = {'off': SimStatus.FAILSAFE_OFF, 'levelling': SimStatus.FAILSAFE_LEVELLING,
              'motors_stopped': SimStatus.FAILSAFE_MOTORS_STOPPED}
+
+
+# -- a swarm's pose and transforms ---------------------------------------------------------------
+
+def fill_pose(msg: PoseStamped, rigid_body, stamp_ns: int) -> None:
+    """Write the position and orientation of 13 rigid-body floats into a PoseStamped (its
+    frame_id left as the caller set it: map), as Crazyswarm2 publishes a vehicle's pose."""
+    set_stamp(msg.header.stamp, stamp_ns)
+    position, orientation = msg.pose.position, msg.pose.orientation
+    position.x, position.y, position.z = rigid_body[0], rigid_body[1], rigid_body[2]
+    orientation.x, orientation.y = rigid_body[6], rigid_body[7]
+    orientation.z, orientation.w = rigid_body[8], rigid_body[9]
+
+
+def swarm_transforms(frames) -> TFMessage:
+    """One TFMessage of map -> frame for each of `frames` (the vehicles' frames, 'cf1', ...)."""
+    transforms = []
+    for frame in frames:
+        transform = TransformStamped()
+        transform.header.frame_id = MAP_FRAME
+        transform.child_frame_id = frame
+        transform.transform.rotation.w = 1.0
+        transforms.append(transform)
+    return TFMessage(transforms=transforms)
+
+
+def fill_swarm_transforms(msg: TFMessage, rigid_bodies, stamp_ns: int) -> None:
+    """Every transform of `msg` (swarm_transforms) to its vehicle's pose at `stamp_ns`."""
+    for transform, body in zip(msg.transforms, rigid_bodies):
+        set_stamp(transform.header.stamp, stamp_ns)
+        translation, rotation = transform.transform.translation, transform.transform.rotation
+        translation.x, translation.y, translation.z = body[0], body[1], body[2]
+        rotation.x, rotation.y, rotation.z, rotation.w = body[6], body[7], body[8], body[9]

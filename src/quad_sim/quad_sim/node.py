@@ -15,6 +15,10 @@ crash check uses the current world; a bad update is refused with a warning, the 
 service ~/reset (std_srvs/Trigger) puts the vehicle back at its
 start without turning the clock back.
 
+A world file with `vehicles` makes it the swarm's simulator: every vehicle under its namespace
+(/cf1/odom, ...), stepped in one compiled call, offboard or with an onboard law
+(SwarmSimulation, below).
+
 Lock-step (default): publish the state at t, wait for the command stamped t, step to t + dt,
 publish again. The step runs inside the command callback, so one round trip costs one publish and
 one callback on each side. No period runs without its command: while none comes (a controller
@@ -36,7 +40,7 @@ from __future__ import annotations
 import math
 import time
 
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from quad_msgs.msg import RotorSpeeds, SimStatus, WorldUpdate
 from rclpy.clock import Clock as RosClock
@@ -46,21 +50,27 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
 from quad_common import names
 from quad_common.node_main import run_node
 from quad_common.parameters import declare_parameters
-from quad_common.qos import LATCHED, STREAM
+from quad_common.decimation import Decimator
+from quad_common.qos import LATCHED, STREAM, TF
 from quad_common.scene import VehicleScene
 from quad_common.stamps import set_stamp, stamp_to_nanoseconds
 from quad_common.view_copies import ViewCopies
 from quad_common.world_updates import world_update_from_msg
-from quad_sim.config import SimNodeConfig, build_loop
-from quad_sim.conversions import fill_clock, fill_odometry, sim_status_msg
+from quad_config.fields import ConfigError
+from quad_sim.config import (SimNodeConfig, SwarmConfig, build_loop, load_world_file,
+                             swarm_world)
+from quad_sim.conversions import (fill_clock, fill_odometry, fill_pose, fill_swarm_transforms,
+                                  sim_status_msg, swarm_transforms)
 from quad_sim.failsafe import FailsafeConfig
 from quad_sim.loop import SimMode
 from quad_sim.sensors import OdometryNoiseConfig
 from quad_sim.simulator import SimulatorError
+from quad_sim.swarm_loop import build_swarm_loop
 from quad_sim.wind import WindConfig
 from quad_world.updates import WorldUpdateError
 
@@ -76,12 +86,24 @@ MAX_CATCH_UP_PERIODS = 10
 class SimulatorNode(Node):
     """quad_sim: see the module docstring."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, onboard=None, **node_kwargs):
+        """`onboard`: each vehicle's control law inside the step (quad_onboard gives it), for a
+        world with vehicles; None: commands come on /cmd_rotor_speeds (offboard)."""
         super().__init__(names.SIM_NODE, **node_kwargs)
         self.config = declare_parameters(self, SimNodeConfig)
         self.wind_config = declare_parameters(self, WindConfig)
         self.noise_config = declare_parameters(self, OdometryNoiseConfig)
         self.failsafe_config = declare_parameters(self, FailsafeConfig)
+        self.swarm = None
+        world = load_world_file(self.config.world_file)
+        if swarm_world(world):
+            # Every vehicle under its namespace (SwarmSimulation, below); the rest of this class is
+            # the one-vehicle node, unchanged.
+            self.swarm = SwarmSimulation(self, world, onboard)
+            return
+        if onboard is not None:
+            raise ConfigError(f'control on board needs a world with "vehicles"; '
+                              f'{self.config.world_file or "no world"} has none')
         self.loop = build_loop(self.config, self.wind_config, self.noise_config,
                                self.failsafe_config)
         self._lock_step = self.config.mode == SimMode.LOCK_STEP.value
@@ -280,9 +302,280 @@ class SimulatorNode(Node):
 
     def close(self) -> None:
         """Stop the timers (quad_common.node_main calls this before destroying the node)."""
+        if self.swarm is not None:
+            self.swarm.close()
+            return
         self._watchdog.cancel()
         if self._pacer is not None:
             self._pacer.cancel()
+
+
+# -- a swarm: every vehicle of a world with `vehicles` under its namespace --------------------
+#
+# The simulator node's swarm: every vehicle of a world with `vehicles`, under its namespace.
+#
+# quad_sim.node's SimulatorNode runs this when its world file has `vehicles` (a one-vehicle world
+# keeps the node's own single-vehicle path and global names). For each vehicle cfN
+# (quad_common.names.vehicle_topic):
+# - /cfN/odom (Odometry, STREAM; child frame cfN) and /cfN/sim/ground_truth: every control period
+#   when control is offboard (its controller answers each), at telemetry_rate_hz when it is on
+#   board (what a real swarm's radio carries up);
+# - /cfN/pose (geometry_msgs/PoseStamped in map, as Crazyswarm2 publishes it) at
+#   telemetry_rate_hz;
+# - /cfN/sim/status (SimStatus, LATCHED: on every change and every status_period_s) and
+#   /cfN/vehicle_description (LATCHED: the YAML of its VehicleParams);
+# - offboard: subscribes /cfN/cmd_rotor_speeds (RotorSpeeds, STREAM).
+# And for the swarm: /clock, /sim/status (LATCHED: crashed when any vehicle is, naming each),
+# /tf (one TFMessage of map -> cfN for every vehicle per publish, at tf_rate_hz), /world_updates
+# and ~/reset (every vehicle to its start), as for one vehicle.
+#
+# Lock-step offboard: publish every vehicle's state at t, wait for every vehicle's command stamped
+# t, step them all in one compiled call (quad_sim.swarm), publish again; while one is missing no
+# sim time passes and every command_timeout_s the waiting states are published again. Onboard
+# (an `onboard` law given to the node: quad_onboard), each vehicle's controller runs inside the
+# step: lock-step runs the periods back to back, a few per executor callback so that
+# subscriptions (the trajectories) are served between them; real time paces them by the wall
+# clock.
+
+# Lock-step onboard: control periods run per executor callback (then the executor serves the
+# subscriptions): 5 periods = one 100 Hz telemetry period at 500 Hz control.
+ONBOARD_PERIODS_PER_CALLBACK = 5
+# [s] the steady timer of lock-step onboard: shorter than any period it runs, so that it is
+# due again as soon as the executor is free.
+ONBOARD_TICK_S = 1e-4
+
+
+class SwarmSimulation:
+    """The publishers, subscriptions and stepping of a swarm on the simulator node `node`."""
+
+    def __init__(self, node, world, onboard=None):
+        self.node = node
+        self.swarm_config = declare_parameters(node, SwarmConfig)
+        config = node.config
+        try:
+            self.loop = build_swarm_loop(config, world, node.wind_config, node.noise_config,
+                                         node.failsafe_config)
+        except SimulatorError as error:
+            raise ConfigError(f'vehicles: {error}') from None
+        self.onboard = onboard
+        self.names = self.loop.names
+        count = len(self.loop)
+        self._lock_step = config.mode == SimMode.LOCK_STEP.value
+        self._clock_msg = Clock()
+        self._clock_period_ns = round(1e9 / config.clock_rate_hz)
+        self._next_clock_ns = 0
+        self._telemetry = Decimator(self.swarm_config.telemetry_rate_hz)
+        self._tf_due = Decimator(config.tf_rate_hz)
+        self._odom_msgs = [self._odometry(name) for name in self.names]
+        self._truth_msgs = [self._odometry(name) for name in self.names]
+        self._pose_msgs = [PoseStamped() for _ in self.names]
+        for msg in self._pose_msgs:
+            msg.header.frame_id = names.MAP_FRAME
+        self._tf_msg = swarm_transforms([names.vehicle_frame(name) for name in self.names])
+        topic = names.vehicle_topic
+        self._odom_pubs = [node.create_publisher(Odometry, topic(n, names.ODOM), STREAM)
+                           for n in self.names]
+        self._truth_pubs = [node.create_publisher(Odometry, topic(n, names.GROUND_TRUTH), STREAM)
+                            for n in self.names]
+        self._pose_pubs = [node.create_publisher(PoseStamped, topic(n, names.POSE), STREAM)
+                           for n in self.names]
+        self._status_pubs = [node.create_publisher(SimStatus, topic(n, names.SIM_STATUS), LATCHED)
+                             for n in self.names]
+        for name, simulator in zip(self.names, self.loop.swarm.simulators):
+            node.create_publisher(String, topic(name, names.VEHICLE_DESCRIPTION), LATCHED).publish(
+                String(data=simulator.params.description))
+        self._swarm_status_pub = node.create_publisher(SimStatus, names.SIM_STATUS, LATCHED)
+        self._clock_pub = node.create_publisher(Clock, names.CLOCK, STREAM)
+        self._tf_pub = node.create_publisher(TFMessage, names.TF, TF)
+        self._command_subs = []
+        if onboard is None:
+            self._command_subs = [node.create_subscription(
+                RotorSpeeds, topic(name, names.CMD_ROTOR_SPEEDS),
+                lambda msg, index=index: self._on_command(index, msg), STREAM)
+                for index, name in enumerate(self.names)]
+        else:
+            onboard.attach(node, self.names, [s.params for s in self.loop.swarm.simulators])
+        node.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update, STREAM)
+        node.create_service(Trigger, '~/reset', self._on_reset)
+        self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._started_at = None
+        self._awaiting_ns = None             # lock-step offboard: stamp of the states waiting
+        self._commands = [None] * count      # this period's commands (offboard)
+        self._missing = set()                # vehicles whose command of this period is due
+        self._last_offer = 0.0
+        self._status_at = -math.inf
+        self._command_timeout_s = node.failsafe_config.command_timeout_s
+        self._runner = None
+        watch_period = min(self._command_timeout_s / 4, config.status_period_s)
+        self._watchdog = node.create_timer(watch_period, self._on_watchdog, clock=self._steady)
+        if onboard is not None or not config.wait_for_controller:
+            self._start()
+        else:
+            self.loop.note(f'waiting for a controller on every vehicle: subscribers on '
+                           f'{topic(self.names[0], names.ODOM)}, ... and publishers on '
+                           f'{topic(self.names[0], names.CMD_ROTOR_SPEEDS)}, ...')
+        self._publish_statuses(force=True)
+
+    @staticmethod
+    def _odometry(name) -> Odometry:
+        msg = Odometry()
+        msg.header.frame_id = names.MAP_FRAME
+        msg.child_frame_id = names.vehicle_frame(name)
+        return msg
+
+    # -- start-up and stepping --------------------------------------------------------------
+
+    def _controllers_present(self) -> bool:
+        return all(pub.get_subscription_count() > 0 for pub in self._odom_pubs) and all(
+            sub.get_publisher_count() > 0 for sub in self._command_subs)
+
+    def _start(self) -> None:
+        self._started_at = time.monotonic()
+        period_s = self.loop.period_ns * 1e-9
+        if not self._lock_step:
+            self._runner = self.node.create_timer(
+                period_s / self.node.config.real_time_factor, self._on_pace, clock=self._steady)
+        elif self.onboard is not None:
+            self._runner = self.node.create_timer(ONBOARD_TICK_S, self._on_onboard_tick,
+                                                  clock=self._steady)
+        self._publish_states(self.loop.measured_rigid_bodies())
+
+    def _publish_states(self, measured) -> None:
+        """Publish the states of this period: /clock when due, each vehicle's odometry (every
+        period offboard, at the telemetry rate onboard), poses and /tf when due."""
+        now_ns = self.loop.time_ns
+        if now_ns >= self._next_clock_ns:
+            fill_clock(self._clock_msg, now_ns)
+            self._clock_pub.publish(self._clock_msg)
+            self._next_clock_ns = now_ns + self._clock_period_ns
+        telemetry = self._telemetry.due(now_ns)
+        if self.onboard is None or telemetry:
+            truths = self.loop.swarm.bodies.tolist()
+            for msg, pub, body in zip(self._odom_msgs, self._odom_pubs, measured):
+                fill_odometry(msg, body, now_ns)
+                pub.publish(msg)
+            for msg, pub, body in zip(self._truth_msgs, self._truth_pubs, truths):
+                fill_odometry(msg, body, now_ns)
+                pub.publish(msg)
+        if self.onboard is None and self._lock_step:
+            self._awaiting_ns = now_ns
+            self._missing = set(range(len(self.loop)))
+            self._last_offer = time.monotonic()
+        if telemetry:
+            for msg, pub, body in zip(self._pose_msgs, self._pose_pubs, measured):
+                fill_pose(msg, body, now_ns)
+                pub.publish(msg)
+        if self._tf_due.due(now_ns):
+            fill_swarm_transforms(self._tf_msg, measured, now_ns)
+            self._tf_pub.publish(self._tf_msg)
+
+    def _advance(self, commands) -> None:
+        """One control period of every vehicle, then publish the states."""
+        self.loop.advance(commands)
+        try:
+            self._publish_states(self.loop.measured_rigid_bodies())
+            self._publish_statuses()
+        except _rclpy.RCLError:
+            if self.node.context.ok():
+                raise
+
+    def _onboard_period(self) -> None:
+        measured = self._measured_for_onboard
+        commands = self.onboard.commands(self.loop.time_ns, measured)
+        self._advance(commands)
+
+    @property
+    def _measured_for_onboard(self) -> list:
+        # The true states for the law: the noise and latency of the odometry are applied to what
+        # is published (the law on board reads its own estimator, not the radio's stream).
+        return self.loop.swarm.bodies.tolist()
+
+    def _on_onboard_tick(self) -> None:
+        for _ in range(ONBOARD_PERIODS_PER_CALLBACK):
+            self._onboard_period()
+
+    def _on_command(self, index: int, msg: RotorSpeeds) -> None:
+        command = msg.rotor_speeds.tolist()
+        if not all(math.isfinite(v) for v in command):
+            self.loop.reject(index, f'rotor speeds not finite: {command}')
+            return
+        if not self._lock_step:
+            self._commands[index] = command
+            return
+        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
+        if stamp_ns != self._awaiting_ns or index not in self._missing:
+            self.loop.reject(index, f'stamp {stamp_ns * 1e-9:.6f} s, waiting for '
+                                    f'{(self._awaiting_ns or 0) * 1e-9:.6f} s')
+            return
+        self._commands[index] = command
+        self._missing.discard(index)
+        if self._missing:
+            return
+        commands, self._commands = self._commands, [None] * len(self.loop)
+        self._awaiting_ns = None
+        try:
+            self._advance(commands)
+        except SimulatorError as error:
+            self.loop.note(f'step refused: {error}')
+
+    def _on_pace(self) -> None:
+        elapsed = time.monotonic() - self._started_at
+        due = int(elapsed * self.node.config.real_time_factor * 1e9 // self.loop.period_ns)
+        for _ in range(max(0, min(due - self.loop.steps, 10))):
+            if self.onboard is not None:
+                self._onboard_period()
+            else:
+                commands, self._commands = self._commands, [None] * len(self.loop)
+                self._advance(commands)
+
+    def _on_watchdog(self) -> None:
+        now = time.monotonic()
+        if self._started_at is None:
+            if self._controllers_present():
+                self.loop.note('controllers found: starting')
+                self._start()
+        elif (self._awaiting_ns is not None and self._missing
+              and now - self._last_offer > self._command_timeout_s):
+            waiting = ', '.join(self.loop.swarm.label(i) for i in sorted(self._missing))
+            for index in self._missing:
+                self._odom_pubs[index].publish(self._odom_msgs[index])
+            self._last_offer = now
+            self.loop.note(f'lock-step: waiting for the command of t = '
+                           f'{self._awaiting_ns * 1e-9:.3f} s from {waiting}')
+        self._publish_statuses(force=now - self._status_at >= self.node.config.status_period_s)
+
+    def _publish_statuses(self, force: bool = False) -> None:
+        elapsed = time.monotonic() - self._started_at if self._started_at is not None else 0.0
+        changed = False
+        for loop, pub in zip(self.loop.loops, self._status_pubs):
+            if loop.take_changed() or force:
+                pub.publish(sim_status_msg(loop.report(elapsed)))
+                changed = True
+        if changed:
+            self._swarm_status_pub.publish(sim_status_msg(self.loop.report(elapsed)))
+            self._status_at = time.monotonic()
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        try:
+            problem = self.loop.apply_world_update(world_update_from_msg(msg))
+        except WorldUpdateError as error:
+            problem = str(error)
+        if problem:
+            self.node.get_logger().warning(f'world update refused: {problem}')
+            self.loop.note(f'world update refused: {problem}')
+        self._publish_statuses()
+
+    def _on_reset(self, request, response):
+        replies = {loop.request_reset() for loop in self.loop.loops}
+        response.message = '; '.join(sorted(replies)).replace('vehicle', 'every vehicle', 1)
+        response.success = True
+        self._publish_statuses(force=True)
+        return response
+
+    def close(self) -> None:
+        self._watchdog.cancel()
+        if self._runner is not None:
+            self._runner.cancel()
 
 
 def main(args=None) -> int:
