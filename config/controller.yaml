@@ -36,3 +36,5 @@ quad_control:
     status_period_s: 1.0       # [s] sim time between periodic /control/status messages
     reference_marker_rate_hz: 50.0  # [Hz of sim time] /reference_marker for viewers; 0 = none
     view_rate_hz: 50.0         # [Hz of sim time] copies for viewers (/_view/...); 0 = none
+    vehicles: []               # a swarm's namespaces served, one law each; [] = global topics
+    vehicle_presets: []        # each of vehicles' preset or file; [] = `vehicle` for all

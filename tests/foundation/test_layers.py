@@ -45,6 +45,9 @@ ALLOWED = {
     # controller and the simulator into Crazyswarm2's crazyflie_server (quad-fly --crazyswarm2
     # starts it: quad_bringup may use it, never the other way)
     'quad_crazyswarm': NODE_LAYER_AND_BELOW,
+    # quad_onboard composes the simulator node and the controller's cores: a swarm's
+    # simulator with every vehicle's law on board (quad-fly --control onboard starts it)
+    'quad_onboard': NODE_LAYER_AND_BELOW,
     'quad_bringup': set(PROJECT) | INTERFACES,
     # above the bring-up: quad-cf, real Crazyflies through cflib, exports of recorded flights
     'quad_hardware': set(PROJECT) | INTERFACES,

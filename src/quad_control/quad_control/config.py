@@ -139,6 +139,13 @@ class ControllerNodeConfig:
     # The copies of /cmd_rotor_speeds, /reference and /tracking_error for viewers
     # (quad_common.view_copies).
     view_rate_hz: float = view_rate_field()
+    vehicles: tuple[str, ...] = documented(
+        (), "namespaces of the swarm's vehicles this node controls, one law each ('cf1', "
+            "'cf2': /cf1/odom in, /cf1/cmd_rotor_speeds out, ...); empty: the one vehicle of a "
+            'one-vehicle world, on the global topics')
+    vehicle_presets: tuple[str, ...] = documented(
+        (), "each of `vehicles`' preset or vehicle file, in the same order (a world's "
+            "per-vehicle `vehicle`); empty: `vehicle` for every one")
 
     def __post_init__(self):
         require(bool(self.map_frame) and bool(self.base_frame),
@@ -146,6 +153,20 @@ class ControllerNodeConfig:
         require_non_negative(self, 'status_period_s', 'reference_marker_rate_hz',
                              'view_rate_hz')
         require_positive(self, 'switch_tolerance_m', 'switch_tolerance_mps')
+        require(all(name and '/' not in name for name in self.vehicles)
+                and len(set(self.vehicles)) == len(self.vehicles),
+                f'vehicles must be distinct namespace names without "/", got {self.vehicles}')
+        require(not self.vehicle_presets or len(self.vehicle_presets) == len(self.vehicles),
+                f'vehicle_presets must be empty or one per vehicle ({len(self.vehicles)}), got '
+                f'{len(self.vehicle_presets)}')
+
+    def served_vehicles(self) -> list:
+        """(namespace, vehicle preset or file) of each vehicle served: [(None, vehicle)] for
+        the one vehicle of global topics."""
+        if not self.vehicles:
+            return [(None, self.vehicle)]
+        presets = self.vehicle_presets or (self.vehicle,) * len(self.vehicles)
+        return list(zip(self.vehicles, presets))
 
 
 def load_controller_config(path, node_name: str = 'quad_control'

@@ -29,6 +29,13 @@ previous one is kept; a malformed odometry message gets no command (the simulato
 then reports it) and a warning in the status. Per-message work reuses prebuilt messages and logs
 nothing.
 
+A swarm: with `vehicles` (cf1, cf2, ...) the node serves each namespace with a law of its own
+(one VehicleControl each, the same compiled law): /cf1/odom in, /cf1/cmd_rotor_speeds,
+/cf1/reference, /cf1/tracking_error and /cf1/control/status out, /cf1/trajectory and
+/cf1/vehicle_description checked per vehicle, the body frame named as the vehicle ('cf1'). Each
+odometry is answered on arrival, as for one vehicle, so the lock-step simulator gets every
+command as soon as it is computed. /reference_marker is the one vehicle's only.
+
 The vehicle: the rotors are commanded only once /vehicle_description (the simulator's vehicle,
 latched) has come and equals this node's `vehicle`; on a mismatch the node commands nothing,
 its status is FAULT and names every field that differs.
@@ -67,18 +74,39 @@ _MODE_TEXT = {
     ControlMode.TRACKING: 'tracking the trajectory',
     ControlMode.HOLDING: 'trajectory ended: holding its final point',
 }
-_AWAITING_VEHICLE = (f'waiting for {names.VEHICLE_DESCRIPTION} (the simulated vehicle) before '
-                     'commanding the rotors')
+_AWAITING_VEHICLE = ('waiting for {} (the simulated vehicle) before commanding the rotors')
 
 
 class ControllerNode(Node):
-    """quad_control: see the module docstring."""
+    """quad_control: see the module docstring. One VehicleControl per vehicle it serves: the
+    one vehicle of global topics (`vehicles` empty), or each namespace of `vehicles`."""
 
     def __init__(self, **node_kwargs):
         super().__init__(names.CONTROLLER_NODE, **node_kwargs)
         self.gains = declare_parameters(self, ControllerGains)
         self.config = declare_parameters(self, ControllerNodeConfig)
-        self.controller = SE3Controller(load_vehicle(self.config.vehicle), self.gains)
+        self.vehicles = [VehicleControl(self, name, load_vehicle(spec))
+                         for name, spec in self.config.served_vehicles()]
+
+    def __getattr__(self, name):
+        # A one-vehicle node reads as that vehicle's controller (its counters, schedule, law).
+        vehicles = self.__dict__.get('vehicles')
+        if vehicles is not None and len(vehicles) == 1:
+            return getattr(vehicles[0], name)
+        raise AttributeError(name)
+
+
+class VehicleControl:
+    """One vehicle's controller on the node: its law, reference schedule, topics and status."""
+
+    def __init__(self, node: Node, vehicle, params):
+        self.node = node
+        self.vehicle = vehicle
+        self.config = node.config
+        self.controller = SE3Controller(params, node.gains)
+        # The vehicle's body frame: base_link for the one vehicle, its name in a swarm.
+        self.body_frame = (self.config.base_frame if vehicle is None
+                           else names.vehicle_frame(vehicle))
         self.vehicle_check = VehicleCheck(self.controller.params)
         self.schedule = ReferenceSchedule()
         self.statistics = TrackingStatistics()
@@ -98,31 +126,44 @@ class ControllerNode(Node):
         self._status_due_ns = 0
         self._status_period_ns = round(self.config.status_period_s * 1e9)
         self._build_messages()
-        self._command_pub = self.create_publisher(RotorSpeeds, names.CMD_ROTOR_SPEEDS, STREAM)
-        self._reference_pub = self.create_publisher(Odometry, names.REFERENCE, STREAM)
-        self._error_pub = self.create_publisher(TrackingError, names.TRACKING_ERROR, STREAM)
-        self._status_pub = self.create_publisher(ControlStatus, names.CONTROL_STATUS, LATCHED)
+        topic = self.topic
+        self._command_pub = node.create_publisher(RotorSpeeds, topic(names.CMD_ROTOR_SPEEDS),
+                                                  STREAM)
+        self._reference_pub = node.create_publisher(Odometry, topic(names.REFERENCE), STREAM)
+        self._error_pub = node.create_publisher(TrackingError, topic(names.TRACKING_ERROR),
+                                                STREAM)
+        self._status_pub = node.create_publisher(ControlStatus, topic(names.CONTROL_STATUS),
+                                                 LATCHED)
+        # What viewers draw of the reference: the one vehicle's (a swarm's viewer draws each
+        # vehicle's /cfN/reference).
         self._reference_marker = ReferenceMarkerPublisher(
-            self, self.controller.params, self.config.reference_marker_rate_hz,
+            node, self.controller.params,
+            self.config.reference_marker_rate_hz if vehicle is None else 0.0,
             self.config.map_frame)
-        self._view = ViewCopies(self, self.config.view_rate_hz, {
-            names.CMD_ROTOR_SPEEDS: RotorSpeeds, names.REFERENCE: Odometry,
-            names.TRACKING_ERROR: TrackingError})
-        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
+        self._view = ViewCopies(node, self.config.view_rate_hz, {
+            topic(names.CMD_ROTOR_SPEEDS): RotorSpeeds, topic(names.REFERENCE): Odometry,
+            topic(names.TRACKING_ERROR): TrackingError})
+        node.create_subscription(PolynomialTrajectory, topic(names.TRAJECTORY),
+                                 self._on_trajectory, LATCHED)
+        node.create_subscription(String, topic(names.VEHICLE_DESCRIPTION), self._on_vehicle,
                                  LATCHED)
-        self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
         # Raw: the fields are read from the bytes (quad_common.odometry, 2 us) instead of
         # deserializing a whole Odometry (37 us) on the critical path of every step.
-        self.create_subscription(Odometry, names.ODOM, self._on_odometry, STREAM, raw=True)
+        node.create_subscription(Odometry, topic(names.ODOM), self._on_odometry, STREAM,
+                                 raw=True)
         self._publish_status()
+
+    def topic(self, topic: str) -> str:
+        """`topic` of this vehicle: under its namespace, global for the one vehicle (None)."""
+        return names.vehicle_topic(self.vehicle, topic)
 
     def _build_messages(self) -> None:
         """The per-step messages, built once and refilled (frame ids never change)."""
         self._command_msg = RotorSpeeds()
-        self._command_msg.header.frame_id = self.config.base_frame
+        self._command_msg.header.frame_id = self.body_frame
         self._reference_msg = Odometry()
         self._reference_msg.header.frame_id = self.config.map_frame
-        self._reference_msg.child_frame_id = self.config.base_frame
+        self._reference_msg.child_frame_id = self.body_frame
         self._error_msg = TrackingError()
         self._error_msg.header.frame_id = self.config.map_frame
 
@@ -137,7 +178,7 @@ class ControllerNode(Node):
             trajectory = trajectory_from_msg(msg)
         except TrajectoryMessageError as error:
             self._message = f'rejected a trajectory, keeping the previous one: {error}'
-            self.get_logger().warning(self._message)
+            self.node.get_logger().warning(self._message)
         else:
             self._schedule_trajectory(trajectory, stamp_to_nanoseconds(msg.header.stamp))
         self._publish_status()
@@ -168,7 +209,7 @@ class ControllerNode(Node):
         elif self.commands and late > 0.0:
             self.late_trajectories += 1
             self._message += f' ({late:.3f} s late: started on arrival)'
-            self.get_logger().warning(self._message)
+            self.node.get_logger().warning(self._message)
 
     def _on_it_now(self, trajectory, start: float) -> bool:
         """Whether the vehicle is on `trajectory` (from `start` [s]) now, within the switch
@@ -201,12 +242,12 @@ class ControllerNode(Node):
         self._last_dropped_ns = stamp_ns
         self._message = f'dropped the trajectory of switch time {stamp_ns * 1e-9:.3f} s: {why}; ' \
             'the one in force goes on'
-        self.get_logger().warning(self._message)
+        self.node.get_logger().warning(self._message)
 
     def _on_vehicle(self, msg: String) -> None:
         problem = self.vehicle_check.update(msg.data)
         if problem:
-            self.get_logger().error(f'refusing to fly: {problem}')
+            self.node.get_logger().error(f'refusing to fly: {problem}')
             self._hold_off(ControlMode.FAULT, f'refusing to fly: {problem}')
 
     def _cleared_to_fly(self) -> bool:
@@ -215,7 +256,8 @@ class ControllerNode(Node):
         if check.problem:
             return False
         if not check.received and self.config.require_vehicle_description:
-            self._hold_off(ControlMode.WAITING, _AWAITING_VEHICLE)
+            self._hold_off(ControlMode.WAITING,
+                           _AWAITING_VEHICLE.format(self.topic(names.VEHICLE_DESCRIPTION)))
             return False
         return True
 
@@ -231,7 +273,7 @@ class ControllerNode(Node):
         except Exception:
             # SIGINT/SIGTERM can shut the context down in the middle of this callback; its next
             # publish then fails, which is the shutdown, not an error worth a traceback.
-            if self.context.ok():
+            if self.node.context.ok():
                 raise
 
     def _control(self, data: bytes) -> None:
@@ -267,9 +309,9 @@ class ControllerNode(Node):
             self._error_pub.publish(self._error_msg)
         self._reference_marker.update(stamp_ns, reference.position)
         if view:
-            self._view.publish(names.CMD_ROTOR_SPEEDS, command)
-            self._view.publish(names.REFERENCE, self._reference_msg)
-            self._view.publish(names.TRACKING_ERROR, self._error_msg)
+            self._view.publish(self.topic(names.CMD_ROTOR_SPEEDS), command)
+            self._view.publish(self.topic(names.REFERENCE), self._reference_msg)
+            self._view.publish(self.topic(names.TRACKING_ERROR), self._error_msg)
         self._account(stamp_ns, output.saturated, norm(output.position_error))
 
     # -- status ---------------------------------------------------------------------------------
@@ -300,7 +342,7 @@ class ControllerNode(Node):
         if error != self._odometry_error:
             self._odometry_error = error
             self._message = f'no command for an odometry message: {error}'
-            self.get_logger().warning(self._message)
+            self.node.get_logger().warning(self._message)
             self._publish_status()
 
     def status_report(self) -> ControlStatusReport:

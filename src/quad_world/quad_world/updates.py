@@ -176,7 +176,8 @@ def load_scene(spec) -> Scene:
     In a world with `vehicles`, a goal names its vehicle: {"time": 2.0, "vehicle": "cf2",
     "goal": [...]}. `time` [s] of sim time after the first goal is sent. WorldFileError naming
     the file, the event index and the field for a malformed event, or for one that cannot be
-    applied when the events are replayed in time order (removing a block that is not there, a name taken)."""
+    applied when the events are replayed in time order (removing a block that is not there, a
+    name taken)."""
     world = load_world(spec)
     data = read_json(world.source, WorldFileError, 'world file')
     entries = data.get('events') or []
