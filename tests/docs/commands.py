@@ -39,7 +39,8 @@ COMMAND_TIMEOUT_S = 300
 STOP_TIMEOUT_S = 60
 # The node of each node executable, which is ready once the graph lists it.
 NODE_OF = {'quad-planner-node': 'quad_planner', 'quad-trajectory-node': 'quad_trajectory',
-           'quad-controller-node': 'quad_control', 'quad-sim-node': 'quad_sim'}
+           'quad-controller-node': 'quad_control', 'quad-sim-node': 'quad_sim',
+           'quad-onboard-node': 'quad_sim'}
 FENCE = re.compile(r'^(\s*)```(\w*)\s*$')
 EXITS = re.compile(r'#.*\bexits? (\d+)\b')
 

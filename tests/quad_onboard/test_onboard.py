@@ -58,6 +58,36 @@ def test_the_batch_law_steps_every_vehicle_as_its_own_controller():
     assert laws.commands_computed == 50
 
 
+def test_tracking_on_board_follows_the_reference_of_the_schedule():
+    params = [CRAZYFLIE, MEAM620]
+    laws = OnboardLaws(params)
+    lone = [SE3Controller(p) for p in params]
+    legs = [min_snap_through(np.array([[0.0, 0, 1], [2.0, 0, 1], [2.0, 1, 1.5]]), [1.5, 1.0]),
+            min_snap_through(np.array([[0.0, 1, 1], [0.0, 3, 1]]), [2.0])]
+    for index, leg in enumerate(legs):
+        laws.submit(index, leg, 100_000_000)
+    scheduled = [laws.schedules[i].trajectories.in_force(0.2) for i in range(2)]
+    bodies = np.zeros((2, 13))
+    bodies[:, 9] = 1.0
+    bodies[:, 0:3] = [[0.0, 0, 1], [0.0, 1, 1]]
+    for step in range(0, 1500, 7):  # before, during (both segments) and after the legs
+        time_ns = 2_000_000 * step
+        speeds = laws.commands(time_ns, bodies).copy()
+        for index, controller in enumerate(lone):
+            entry = scheduled[index]
+            t = time_ns * 1e-9
+            if t < entry.start_time:
+                hover = laws.schedules[index].hover_reference
+                reference = FlatOutputs.hover(hover.position, hover.yaw)
+            else:
+                reference = entry.evaluator.at(t - entry.start_time)
+            body = bodies[index].tolist()
+            expected = controller.compute_motion(body[0:3], body[3:6], body[6:10], body[10:13],
+                                                 reference, t)
+            assert speeds[index] == pytest.approx(expected.rotor_speeds, rel=1e-12), (step, index)
+    assert [mode.name for mode in laws.modes] == ['HOLDING', 'HOLDING']
+
+
 def swarm_world(tmp_path):
     vehicles = [{'name': 'cf1', 'start': [1.0, 1.0, 1.0], 'goal': [3.0, 1.0, 1.0]},
                 {'name': 'cf2', 'start': [1.0, 3.0, 1.0], 'goal': [1.0, 3.0, 1.0]}]

@@ -14,6 +14,7 @@ uploaded one.
 """
 from __future__ import annotations
 
+import bisect
 import typing
 
 import numpy as np
@@ -25,6 +26,29 @@ from quad_control.reference import ReferenceSchedule
 from quad_model.vehicle import VehicleParams
 
 _SPEEDS = slice(kernels.ROTOR_SPEEDS, kernels.ROTOR_SPEEDS + 4)
+
+
+# quad_model.flat_outputs.TrajectoryEvaluator.tables' 20 values (derivative d of axis a at
+# 4 d + a, axes x, y, z, yaw) in quad_control.kernels' reference layout (18).
+_REFERENCE_OF_TABLE = [4 * d + a for d in range(5) for a in range(3)] + [3, 7, 11]
+
+
+class _Tables:
+    """A scheduled trajectory's evaluation tables: its reference rows inside its span."""
+
+    def __init__(self, entry):
+        self.entry = entry
+        self.matrices, breakpoints, _, _ = entry.evaluator.tables()
+        self.breakpoints = breakpoints.tolist()
+        self.exponents = np.arange(self.matrices.shape[2], dtype=np.float64)
+        self.last = len(self.breakpoints) - 2
+
+    def row(self, t: float) -> np.ndarray:
+        """The reference row at t [s] from the trajectory's start, t in [0, duration]: the
+        evaluator's `at`, operation for operation (the same matrix product)."""
+        index = min(max(bisect.bisect_right(self.breakpoints, t) - 1, 0), self.last)
+        tau = t - self.breakpoints[index]
+        return (self.matrices[index] @ (tau ** self.exponents))[_REFERENCE_OF_TABLE]
 
 
 class OnboardLaws:
@@ -42,6 +66,8 @@ class OnboardLaws:
         self._times = np.zeros(count)
         self._outputs = np.zeros((count, kernels.OUTPUT_SIZE))
         self.commands_computed = 0
+        self._last_references = [None] * count
+        self._evaluators = {}
 
     def __len__(self) -> int:
         return len(self.schedules)
@@ -61,6 +87,14 @@ class OnboardLaws:
         """(n, kernels.OUTPUT_SIZE) the last step's outputs (kernels' output layout)."""
         return self._outputs
 
+    def _tables(self, entry) -> _Tables:
+        tables = self._evaluators.get(id(entry))
+        if tables is None or tables.entry is not entry:
+            if len(self._evaluators) > 4 * len(self):
+                self._evaluators.clear()  # trajectories no longer in force
+            tables = self._evaluators[id(entry)] = _Tables(entry)
+        return tables
+
     def position_error_norm(self, index: int) -> float:
         """[m] |p - p_d| of vehicle `index` at the last step (0 before any)."""
         error = self._outputs[index, kernels.POSITION_ERROR:kernels.POSITION_ERROR + 3]
@@ -72,9 +106,22 @@ class OnboardLaws:
         (integral action), in one compiled call. The array is reused by the next call."""
         t = time_ns * 1e-9
         self._states[:] = rigid_bodies
+        last = self._last_references
         for index, (schedule, body) in enumerate(zip(self.schedules, self._states.tolist())):
+            entry = schedule.trajectories.in_force(t)
+            if (entry is not None and entry is schedule.active
+                    and entry.start_time <= t <= entry.end_time):
+                # Tracking the trajectory in force (ReferenceSchedule.reference_at's case with
+                # nothing to update): its row straight from the evaluator's tables, without
+                # building a FlatOutputs (half the cost of a period on board).
+                self._references[index] = self._tables(entry).row(t - entry.start_time)
+                last[index] = None
+                continue
             reference = schedule.reference_at(t, body[0:3], body[6:10])
-            self._references[index] = kernels.reference_row(reference)
+            if reference is not last[index]:
+                # A hover or a held end is the same object period after period: its row stays.
+                self._references[index] = kernels.reference_row(reference)
+                last[index] = reference
         self._times[:] = t
         kernels.control(self._states, self._references, self._parameters, self._integrators,
                         self._times, self._outputs)

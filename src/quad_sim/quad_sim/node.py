@@ -338,8 +338,9 @@ class SimulatorNode(Node):
 # clock.
 
 # Lock-step onboard: control periods run per executor callback (then the executor serves the
-# subscriptions): 5 periods = one 100 Hz telemetry period at 500 Hz control.
-ONBOARD_PERIODS_PER_CALLBACK = 5
+# subscriptions): 25 periods = 50 ms of sim time at 500 Hz, a few ms of wall time, so that a
+# trajectory waits at most that long, and the executor's own cost is shared by 25 periods.
+ONBOARD_PERIODS_PER_CALLBACK = 25
 # [s] the steady timer of lock-step onboard: shorter than any period it runs, so that it is
 # due again as soon as the executor is free.
 ONBOARD_TICK_S = 1e-4
@@ -455,8 +456,11 @@ class SwarmSimulation:
                 fill_odometry(msg, body, now_ns)
                 pub.publish(msg)
             for msg, pub, body in zip(self._truth_msgs, self._truth_pubs, truths):
-                fill_odometry(msg, body, now_ns)
-                pub.publish(msg)
+                # Only to whoever listens (a recorder, the report): N more publishes a period
+                # otherwise, for nobody (a subscriber count costs ~2 us).
+                if pub.get_subscription_count():
+                    fill_odometry(msg, body, now_ns)
+                    pub.publish(msg)
         if self.onboard is None and self._lock_step:
             self._awaiting_ns = now_ns
             self._missing = set(range(len(self.loop)))

@@ -269,16 +269,15 @@ class QuadrotorSimulator:
         """After a compiled call stepped this vehicle's storage one period of `duration` [s]
         (or held it, crashed): what `step` would have returned, its clock and crash kept the
         same way."""
-        start = self.time
         if self._crash is None:
-            self._on_ground = bool(on_ground)
-            if contact != dynamics.FREE:
-                _, h = self.substeps(duration)
-                self._freeze(Contact(contact), int(block), start + substeps_done * h)
+            self._on_ground = on_ground = bool(on_ground)
+            if contact == dynamics.FREE:  # the per-step case, kept short
+                self._time_ns += round(duration * 1e9)
+                return StepResult(self._time_ns * 1e-9, False, on_ground, clipped)
+            _, h = self.substeps(duration)
+            self._freeze(Contact(contact), int(block), self.time + substeps_done * h)
         self._time_ns += round(duration * 1e9)
-        if self._crash is not None:
-            return self._crash._replace(time=self.time, clipped=clipped)
-        return StepResult(self.time, False, self._on_ground, clipped)
+        return self._crash._replace(time=self.time, clipped=clipped)
 
     def collide(self, other: str, normalised_distance: float, time: float) -> StepResult:
         """Crash into another vehicle named `other` at `time` [s]: frozen as after any crash

@@ -17,6 +17,7 @@ World collisions are each vehicle's, as for one vehicle.
 """
 from __future__ import annotations
 
+import math
 import typing
 
 import numba
@@ -39,7 +40,15 @@ def advance_swarm(bodies, rotors, commands, models, options, limits, bounds, blo
     """dynamics.advance for every vehicle i with flying[i]: `count` sub-steps of `h` [s] of
     bodies[i] (n, 13) and rotors[i] (n, 4) in place, holding commands[i] [rad/s] clipped to
     limits[i] (low, high) and winds[i] [m/s]; models[i] and options[i] its vehicle's. Writes
-    outcome[i] = (sub-steps done, contact code, block, on ground, clipped)."""
+    outcome[i] = (sub-steps done, contact code, block, on ground, clipped) and returns -1; or,
+    stepping nothing, returns the first vehicle whose command or wind is not finite."""
+    for i in range(bodies.shape[0]):
+        for k in range(4):
+            if not math.isfinite(commands[i, k]):
+                return i
+        for k in range(3):
+            if not math.isfinite(winds[i, k]):
+                return i
     for i in range(bodies.shape[0]):
         if not flying[i]:
             continue
@@ -60,6 +69,7 @@ def advance_swarm(bodies, rotors, commands, models, options, limits, bounds, blo
         outcome[i, _BLOCK] = block
         outcome[i, _ON_GROUND] = on_ground
         outcome[i, _CLIPPED] = clipped
+    return -1
 
 
 @numba.njit(cache=True)
@@ -155,18 +165,22 @@ class SwarmSimulator:
         QuadrotorSimulator.step gives (commands clipped, crashes frozen), and vehicles that came
         within the separation crashed, naming each other. SimulatorError naming the vehicle for
         a command or wind that is not finite, or a bad duration; nothing is stepped then."""
-        commands = self._checked(commands, 4, 'rotor speed command')
-        winds = self._calm if winds is None else self._checked(winds, 3, 'wind')
-        if not (np.isfinite(duration) and duration > 0.0):
+        commands = self._shaped(commands, 4, 'rotor speed command')
+        winds = self._calm if winds is None else self._shaped(winds, 3, 'wind')
+        if not (math.isfinite(duration) and duration > 0.0):
             raise SimulatorError(f'step duration must be a finite number > 0, got {duration!r}')
-        for index, simulator in enumerate(self.simulators):
-            self._flying[index] = not simulator.crashed
+        self._flying[:] = [not simulator.crashed for simulator in self.simulators]
         self._outcome[:] = 0
         first = self.simulators[0]
         count, h = first.substeps(duration)
-        advance_swarm(self.bodies, self.rotors, commands, self._models, self._options,
-                      self._limits, first.geometry.bounds, first.geometry.blocks, count, h,
-                      winds, self._flying, self._outcome)
+        bad = advance_swarm(self.bodies, self.rotors, commands, self._models, self._options,
+                            self._limits, first.geometry.bounds, first.geometry.blocks, count,
+                            h, winds, self._flying, self._outcome)
+        if bad >= 0:
+            what, values = (('rotor speed command', commands[bad])
+                            if not np.isfinite(commands[bad]).all() else ('wind', winds[bad]))
+            raise SimulatorError(f'{self.label(bad)}: {what} must be finite, got '
+                                 f'{values.tolist()}')
         outcome = self._outcome.tolist()
         results = [simulator.account_step(duration, bool(row[_CLIPPED]), row[_CONTACT],
                                           row[_BLOCK], bool(row[_ON_GROUND]), row[_DONE])
@@ -175,20 +189,15 @@ class SwarmSimulator:
             self._collide(results)
         return results
 
-    def _checked(self, values, width: int, what: str) -> np.ndarray:
+    def _shaped(self, values, width: int, what: str) -> np.ndarray:
         array = np.asarray(values, dtype=np.float64)
         if array.shape != (len(self), width):
             raise SimulatorError(f'{what}s must be ({len(self)}, {width}), got {array.shape}')
-        if not np.isfinite(array).all():
-            index = int(np.flatnonzero(~np.isfinite(array).all(axis=1))[0])
-            raise SimulatorError(f'{self.label(index)}: {what} must be finite, got '
-                                 f'{array[index].tolist()}')
         return array
 
     def _collide(self, results: list) -> None:
         """Both vehicles of every pair within the separation crash, naming each other."""
-        for index, simulator in enumerate(self.simulators):
-            self._flying[index] = not simulator.crashed
+        self._flying[:] = [not result.crashed for result in results]
         found = separation_conflicts(self.bodies, self._inverse_radii, self._flying,
                                      self._pairs, self._distances)
         time = self.time_ns * 1e-9
