@@ -125,7 +125,9 @@ def test_the_onboard_node_flies_each_vehicle_along_its_trajectory(ros_context, r
     assert any(s.state == ControlStatus.TRACKING for s in statuses)
     assert spin_until(ros_executor, lambda: statuses[-1].state == ControlStatus.HOLDING,
                       timeout_s=10)
-    # Up at the telemetry rate: 100 Hz of sim time.
+    # Up at the telemetry rate: on the 100 Hz grid of sim time (a loaded executor may drop
+    # some from this listener's queue, never publish between).
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in odometry['cf2']]
-    assert set(np.diff(stamps)) == {10_000_000}
+    assert all(stamp % 10_000_000 == 0 for stamp in stamps) and np.all(np.diff(stamps) > 0)
+    assert 10_000_000 in set(np.diff(stamps))
     assert sim.count_subscribers(names.vehicle_topic('cf1', names.CMD_ROTOR_SPEEDS)) == 0

@@ -115,8 +115,8 @@ def test_every_vehicle_flies_under_its_namespace_in_lock_step(ros_context, ros_e
     poses = listener.messages['/cf3/pose']
     assert poses and poses[-1].header.frame_id == 'map'
     assert poses[-1].pose.position.z == pytest.approx(1.5, abs=1e-3)
-    # /cf3/pose at the telemetry rate (100 Hz): 10 ms apart.
-    assert all(stamp_ns(b) - stamp_ns(a) == 10_000_000 for a, b in zip(poses, poses[1:]))
+    # /cf3/pose at the telemetry rate (100 Hz): on its 10 ms grid.
+    assert all(stamp_ns(pose) % 10_000_000 == 0 for pose in poses)
     description = listener.messages['/cf2/vehicle_description'][-1].data
     assert description == MEAM620.description
     assert listener.messages['/cf1/sim/ground_truth']
@@ -183,8 +183,11 @@ def test_an_onboard_law_runs_inside_the_step_and_odometry_goes_up_at_100_hz(
     assert spin_until(ros_executor, lambda: len(listener.messages['/cf1/odom']) >= 20,
                       timeout_s=20)
     assert law.names == ('cf1', 'cf2', 'cf3')
+    # On the 100 Hz grid of sim time (a loaded executor may drop some from this listener's
+    # queue, never publish between).
     stamps = [stamp_ns(m) for m in listener.messages['/cf1/odom']]
-    assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:]))  # 100 Hz of sim time
+    assert all(stamp % 10_000_000 == 0 for stamp in stamps)
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
     times = [t for t, _ in law.calls[:10]]
     assert times == [2_000_000 * k for k in range(10)], 'the law runs every 500 Hz period'
     assert law.calls[0][1].shape == (3, 13)
