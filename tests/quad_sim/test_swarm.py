@@ -129,3 +129,29 @@ def test_starts_within_the_separation_or_in_a_block_are_refused():
         SwarmSimulator(inside, world=WORLD)
     with pytest.raises(SimulatorError, match='one vehicle or more'):
         SwarmSimulator([])
+
+
+def test_the_swarm_loop_keeps_each_vehicle_s_failsafe_reset_and_status():
+    from quad_sim.config import SimNodeConfig
+    from quad_sim.loop import SimPhase
+    from quad_sim.swarm_loop import build_swarm_loop
+    from quad_world.world import load_world
+    world = load_world('swarm4')
+    loop = build_swarm_loop(SimNodeConfig(vehicle='crazyflie'), world)
+    assert loop.names == ('cf1', 'cf2', 'cf3', 'cf4') and len(loop) == 4
+    starts = np.array([spec.start for spec in world.vehicles])
+    assert np.array_equal(loop.swarm.positions, starts)
+    hover = [CRAZYFLIE.hover_rotor_speed * 1.05] * 4
+    for _ in range(50):
+        loop.advance([hover, hover, None, hover])  # cf3's command does not come
+    assert loop.loops[2].command_timeouts == 50 and loop.loops[0].command_timeouts == 0
+    assert loop.report(1.0).command_timeouts == 50 and loop.time_ns == 50 * loop.period_ns
+    climbed = loop.swarm.positions[:, 2] - starts[:, 2]
+    # A 5 % thrust surplus for 0.1 s, behind the 72 ms motor lag: millimetres up.
+    assert np.all(climbed[[0, 1, 3]] > 0.001), 'a thrust surplus climbs'
+    for vehicle_loop in loop.loops:
+        vehicle_loop.request_reset()
+    loop.advance([hover] * 4)
+    assert np.array_equal(loop.swarm.positions, starts), 'reset at the end of the period'
+    assert loop.time_ns == 51 * loop.period_ns, 'the clock never goes back'
+    assert loop.report(1.0).phase is SimPhase.RUNNING and not loop.crashed()
