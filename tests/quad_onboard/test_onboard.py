@@ -133,21 +133,16 @@ def test_the_onboard_node_flies_each_vehicle_along_its_trajectory(ros_context, r
     assert sim.count_subscribers(names.vehicle_topic('cf1', names.CMD_ROTOR_SPEEDS)) == 0
 
 
-@pytest.mark.parametrize('world, words', [
-    ('default', 'control on board needs a world with "vehicles"'),
-    ('bad', "vehicles[1].name: 'cf1' is also the name of vehicles[0]"),
-])
-def test_the_console_script_refuses_a_world_it_cannot_fly_with_exit_2(tmp_path, world, words):
+def test_the_console_script_refuses_a_world_it_cannot_fly_with_exit_2(tmp_path):
     import subprocess
     import sys
     from pathlib import Path
-    if world == 'bad':
-        path = tmp_path / 'bad.json'
-        path.write_text(json.dumps({'bounds': {'extents': [0, 5, 0, 5, 0, 3]}, 'vehicles': [
-            {'name': 'cf1', 'start': [1, 1, 1]}, {'name': 'cf1', 'start': [3, 1, 1]}]}))
-        world = str(path)
+    path = tmp_path / 'bad.json'
+    path.write_text(json.dumps({'bounds': {'extents': [0, 5, 0, 5, 0, 3]}, 'vehicles': [
+        {'name': 'cf1', 'start': [1, 1, 1]}, {'name': 'cf1', 'start': [3, 1, 1]}]}))
     script = Path(sys.prefix) / 'bin' / 'quad-onboard-node'
-    done = subprocess.run([str(script), '--ros-args', '-p', f'world_file:={world}'],
+    done = subprocess.run([str(script), '--ros-args', '-p', f'world_file:={path}'],
                           capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2 and words in done.stderr
+    assert done.returncode == 2
+    assert "vehicles[1].name: 'cf1' is also the name of vehicles[0]" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr

@@ -194,10 +194,19 @@ def test_an_onboard_law_runs_inside_the_step_and_odometry_goes_up_at_100_hz(
     assert listener.messages['/cf2/pose'][-1].pose.position.x == pytest.approx(3.0, abs=1e-3)
 
 
-def test_a_one_vehicle_world_refuses_an_onboard_law(ros_context, tmp_path):
+def test_a_one_vehicle_world_on_board_flies_its_vehicle_on_the_global_topics(
+        ros_context, ros_executor, tmp_path):
     path = tmp_path / 'one.json'
     path.write_text(json.dumps({'bounds': {'extents': [0, 5, 0, 5, 0, 3]},
-                                'start': [1, 1, 1]}))
-    with pytest.raises(Exception, match='needs a world with "vehicles"'):
-        SimulatorNode(onboard=HoverLaw(), context=ros_context,
-                      parameter_overrides=[Parameter('world_file', value=str(path))])
+                                'start': [1, 2, 1]}))
+    listener = Listener(ros_context, ros_executor, {
+        names.ODOM: (Odometry, STREAM), names.POSE: (PoseStamped, STREAM)})
+    law = HoverLaw()
+    sim = make_sim(ros_context, ros_executor, str(path), onboard=law)
+    assert spin_until(ros_executor, lambda: len(listener.messages[names.ODOM]) >= 5
+                      and listener.messages[names.POSE], timeout_s=20)
+    assert law.names == (None,) and sim.swarm is not None
+    last = listener.messages[names.ODOM][-1]
+    assert last.child_frame_id == 'base_link'
+    assert [last.pose.pose.position.x, last.pose.pose.position.y] == pytest.approx([1, 2],
+                                                                                   abs=1e-3)

@@ -14,6 +14,8 @@ would:
 The node is named quad_sim (the simulator's parameters apply) and also declares the controller's
 gains (quad_control.config.ControllerGains: config/controller.yaml's, one set for every vehicle).
 A malformed trajectory is refused with a warning in the vehicle's status, the one in force kept.
+A world without `vehicles` is one vehicle on board, on the global topics (/odom, /pose,
+/trajectory, /control/status).
 """
 from __future__ import annotations
 

@@ -96,14 +96,12 @@ class SimulatorNode(Node):
         self.failsafe_config = declare_parameters(self, FailsafeConfig)
         self.swarm = None
         world = load_world_file(self.config.world_file)
-        if swarm_world(world):
-            # Every vehicle under its namespace (SwarmSimulation, below); the rest of this class is
-            # the one-vehicle node, unchanged.
+        if swarm_world(world) or onboard is not None:
+            # Every vehicle under its namespace (SwarmSimulation, below), or on board the one
+            # vehicle of a world without vehicles, on the global topics; the rest of this class
+            # is the one-vehicle node, unchanged.
             self.swarm = SwarmSimulation(self, world, onboard)
             return
-        if onboard is not None:
-            raise ConfigError(f'control on board needs a world with "vehicles"; '
-                              f'{self.config.world_file or "no world"} has none')
         self.loop = build_loop(self.config, self.wind_config, self.noise_config,
                                self.failsafe_config)
         self._lock_step = self.config.mode == SimMode.LOCK_STEP.value

@@ -13,8 +13,10 @@ import typing
 import numpy as np
 
 from quad_model.rotations import quaternion_from_yaw
+from quad_model.separation import SeparationModel
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
+from quad_sim.config import initial_state
 from quad_sim.failsafe import FailsafeConfig, FailsafeStage
 from quad_sim.loop import SimLoop, SimMode, SimPhase, SimReport
 from quad_sim.sensors import OdometryNoiseConfig, OdometrySensor
@@ -131,15 +133,21 @@ def build_swarm_loop(config, world, wind: WindConfig = WindConfig(),
     """The loop of every vehicle of `world` (a quad_world World with `vehicles`) for the sim
     node's configuration `config` (quad_sim.config.SimNodeConfig): each vehicle its own
     VehicleParams (its `vehicle`, else config.vehicle), start, wind and odometry noise (apart
-    streams of wind.seed). quad_sim.simulator.SimulatorError naming the vehicle if one cannot
-    start."""
-    floor = float(world.bounds[4])
-    fleet = []
-    for spec in world.vehicles:
-        params = load_vehicle(spec.vehicle or config.vehicle)
-        fleet.append(SwarmVehicle(spec.name, params, start_state(
-            spec.start, config.initial_yaw, params, floor, config.start_hovering)))
-    swarm = SwarmSimulator(fleet, config.simulator_config, world, world.separation)
+    streams of wind.seed). A world without vehicles (or None: no world) is one unnamed vehicle
+    starting as the one-vehicle node's does (quad_sim.config.initial_state). SimulatorError
+    (quad_sim.simulator) naming the vehicle if one cannot start."""
+    if world is None or not world.vehicles:
+        params = load_vehicle(config.vehicle)
+        fleet = [SwarmVehicle(None, params, initial_state(config, params, world))]
+    else:
+        floor = float(world.bounds[4])
+        fleet = []
+        for spec in world.vehicles:
+            params = load_vehicle(spec.vehicle or config.vehicle)
+            fleet.append(SwarmVehicle(spec.name, params, start_state(
+                spec.start, config.initial_yaw, params, floor, config.start_hovering)))
+    separation = world.separation if world is not None else SeparationModel()
+    swarm = SwarmSimulator(fleet, config.simulator_config, world, separation)
     period_ns = config.control_period_ns
     streams = [np.random.default_rng(s)
                for s in np.random.SeedSequence(wind.seed).spawn(2 * len(fleet))]
