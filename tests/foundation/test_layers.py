@@ -16,10 +16,10 @@ SRC = REPOSITORY / 'src'
 PROJECT = sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').exists())
 PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
 INTERFACES = {'quad_msgs', 'tf2_msgs', 'crazyflie_interfaces'}
-PURE = ('quad_config', 'quad_model', 'quad_world', 'quad_crazyflie')
+PURE = ('quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_deconfliction')
 NODE_PACKAGES = ('quad_planner', 'quad_trajectory', 'quad_control', 'quad_sim')
-BELOW_THE_NODES = ({'quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_common'}
-                   | INTERFACES)
+BELOW_THE_NODES = ({'quad_config', 'quad_model', 'quad_world', 'quad_crazyflie', 'quad_common',
+                    'quad_deconfliction'} | INTERFACES)
 # What the generic ROS tools may use of quad_common: its ROS helpers that know no quadrotor (not
 # its topic names, messages, odometry, world or trajectory conversions).
 GENERIC_COMMON = {'quad_common.cli', 'quad_common.qos', 'quad_common.stamps',
@@ -35,6 +35,10 @@ ALLOWED = {
     # the Crazyflie firmware's side (trajectory memory, float32 evaluation, high-level
     # commander): vehicle-side logic a simulator or an onboard composition steps
     'quad_crazyflie': {'quad_config', 'quad_model'},
+    # the swarm's deconfliction: separation on the exact polynomials and space-time planning on
+    # the inflated map, below the node packages so that the planner and the trajectory server
+    # may both call it (the trajectory server hands it its min-snap as the smoother)
+    'quad_deconfliction': {'quad_config', 'quad_model', 'quad_world'},
     'quad_common': {'quad_config', 'quad_model', 'quad_world'} | INTERFACES,
     **{name: BELOW_THE_NODES for name in NODE_PACKAGES},
     # Beside the node packages: imported by the bring-up only, and never by a node.

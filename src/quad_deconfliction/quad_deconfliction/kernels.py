@@ -1,0 +1,106 @@
+"""The compiled inner loops of the space-time search (numba, cached on disk; no rclpy).
+
+States are (tick, lattice node) flattened as tick * nodes + node. A move takes one tick to one of
+the 26 neighbours or waits in place (move 26). The search is A* in time: the cost is the ticks
+taken plus `length_weight` times the lattice length flown (so among the plans that arrive
+equally early the shortest is taken), the estimate the Chebyshev distance in nodes (a lower bound
+of the ticks still needed, one node per axis per tick) or the wait until the goal is never
+reserved again, whichever is later, plus the weighted straight-line length. A state is closed
+when it is popped; its parent move is recorded then (lazy deletion: a state may be pushed more
+than once, the first pop wins).
+"""
+import heapq
+import math
+
+import numba
+import numpy as np
+
+WAIT = 26
+"""The move index of waiting in place."""
+
+
+@numba.njit(cache=True)
+def _estimate(node, tick, goal, hover_free_from, shape, length_weight):
+    nz = shape[2]
+    ny = shape[1]
+    x, y, z = node // (ny * nz), (node // nz) % ny, node % nz
+    gx, gy, gz = goal // (ny * nz), (goal // nz) % ny, goal % nz
+    dx, dy, dz = abs(x - gx), abs(y - gy), abs(z - gz)
+    steps = max(dx, max(dy, dz))
+    wait = hover_free_from[goal] - tick
+    return max(steps, wait) + length_weight * math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@numba.njit(cache=True)
+def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_from, shape,
+                      start, goal, max_ticks, max_expansions, length_weight, parents):
+    """A* from (tick 0, `start`) to `goal` at a tick from which it is never reserved again.
+
+    move_free        bool (nodes, 27): the move leaves the node to a free neighbour by a free
+                     chord (27: waiting, free on every free node)
+    offsets          int64 (27,) flat-index offsets of the moves
+    move_lengths     float64 (27,) [nodes] their lengths (0 for the wait)
+    reserved         bool (ticks, nodes): the node is within another vehicle's envelope around
+                     that tick; ticks beyond the last row repeat it (everyone hovers by then)
+    hover_free_from  int64 (nodes,) the first tick from which the node is never reserved
+    parents          int8 (max_ticks * nodes,), -1 on entry: the move that closed each state
+    Returns (goal tick or -1, expansions)."""
+    nodes = move_free.shape[0]
+    last_row = reserved.shape[0] - 1
+    heap = [(_estimate(start, 0, goal, hover_free_from, shape, length_weight), 0.0,
+             np.int64(start), np.int64(WAIT))]
+    expansions = 0
+    while len(heap) > 0 and expansions < max_expansions:
+        _, negative_cost, state, move = heapq.heappop(heap)
+        if parents[state] >= 0:
+            continue
+        parents[state] = move
+        expansions += 1
+        tick, node = state // nodes, state % nodes
+        if node == goal and tick >= hover_free_from[goal]:
+            return tick, expansions
+        following = tick + 1
+        if following >= max_ticks:
+            continue
+        row = min(following, last_row)
+        cost = -negative_cost
+        for m in range(27):
+            if not move_free[node, m]:
+                continue
+            neighbour = node + offsets[m]
+            if reserved[row, neighbour]:
+                continue
+            successor = following * nodes + neighbour
+            if parents[successor] >= 0:
+                continue
+            successor_cost = cost + 1.0 + length_weight * move_lengths[m]
+            estimate = successor_cost + _estimate(neighbour, following, goal, hover_free_from,
+                                                  shape, length_weight)
+            heapq.heappush(heap, (estimate, -successor_cost, np.int64(successor),
+                                  np.int64(m)))
+    return -1, expansions
+
+
+@numba.njit(cache=True)
+def mark_envelopes(reserved, ticks, points, low, pitch, shape, radii):
+    """reserved[tick, node] = True for every lattice node whose position lies strictly inside
+    the axis-aligned ellipsoid of `radii` [m] around points[k] [m] at ticks[k].
+
+    The node (a, b, c) is at low + (a, b, c) * pitch [m]."""
+    ny, nz = shape[1], shape[2]
+    for k in range(points.shape[0]):
+        first = np.empty(3, dtype=np.int64)
+        last = np.empty(3, dtype=np.int64)
+        for axis in range(3):
+            first[axis] = max(int(math.ceil((points[k, axis] - radii[axis] - low[axis])
+                                            / pitch)), 0)
+            last[axis] = min(int(math.floor((points[k, axis] + radii[axis] - low[axis])
+                                            / pitch)), shape[axis] - 1)
+        for a in range(first[0], last[0] + 1):
+            u = (low[0] + a * pitch - points[k, 0]) / radii[0]
+            for b in range(first[1], last[1] + 1):
+                v = (low[1] + b * pitch - points[k, 1]) / radii[1]
+                for c in range(first[2], last[2] + 1):
+                    w = (low[2] + c * pitch - points[k, 2]) / radii[2]
+                    if u * u + v * v + w * w < 1.0:
+                        reserved[ticks[k], (a * ny + b) * nz + c] = True

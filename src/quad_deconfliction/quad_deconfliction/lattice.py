@@ -1,0 +1,214 @@
+"""The space-time search's graph: a lattice of the inflated map's voxels, its moves, the
+reservations of the other vehicles, and a found path as timed waypoints (pure: no ROS).
+
+The lattice takes every `stride`-th voxel centre of the OccupancyMap on each axis (the map's
+0.1 m voxels are finer than a swarm needs to route around its members). A node is free when its
+voxel is; a move to one of the 26 neighbours is free when the straight chord between the two
+centres touches free voxels only (OccupancyMap.blocked_chords, the obstacle check's exact
+traversal). Every move takes one tick of `tick_s`.
+
+The other vehicles reserve, at tick k, every node inside their envelope (the downwash ellipsoid
+grown by `allowance` [m] on each axis) around any of their sampled positions in
+[(k - 1/2), (k + 1/2)] ticks. The allowance covers what the plan's own smooth trajectory does
+between the nodes (half a diagonal move, and the smoothing's departure from the polyline); it is a
+search heuristic, not the guarantee: every smoothed trajectory is verified on the exact
+polynomials (separation_check) before it is accepted.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+import math
+
+import numpy as np
+
+from quad_deconfliction import kernels
+
+MOVES = np.array([m for m in itertools.product((-1, 0, 1), repeat=3) if any(m)] + [(0, 0, 0)],
+                 dtype=np.int64)
+"""(27, 3) the 26 neighbour steps in node units, then the wait (index kernels.WAIT)."""
+ENVELOPE_SAMPLES_PER_TICK = 8
+"""samples of each other vehicle's exact trajectory per tick when its envelope is reserved: at
+1.5 m/s and 0.25 s ticks they are 4.7 cm apart, within the allowance's smoothing share"""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Lattice:
+    """Every `stride`-th voxel of an inflated OccupancyMap, and which moves between them are
+    free."""
+
+    occupancy_map: object
+    stride: int
+    low: np.ndarray
+    """(3,) [m] the position of node (0, 0, 0)"""
+    shape: tuple
+    move_free: np.ndarray
+    """bool (nodes, 27)"""
+
+    @classmethod
+    def of(cls, occupancy_map, spacing_m: float) -> 'Lattice':
+        """The lattice of nodes about `spacing_m` [m] apart (a whole number of voxels, >= 1)."""
+        stride = max(int(round(spacing_m / occupancy_map.resolution)), 1)
+        offset = stride // 2
+        shape = tuple(max((n - offset + stride - 1) // stride, 1) for n in occupancy_map.shape)
+        low = occupancy_map.low + (offset + 0.5) * occupancy_map.resolution
+        voxels = offset + stride * np.indices(shape).reshape(3, -1).T
+        free = ~occupancy_map.occupied[tuple(voxels.T)]
+        return cls(occupancy_map, stride, low, shape,
+                   _free_moves(occupancy_map, offset, stride, shape, free))
+
+    @property
+    def pitch(self) -> float:
+        """[m] the distance between neighbouring nodes along an axis."""
+        return self.stride * self.occupancy_map.resolution
+
+    @property
+    def nodes(self) -> int:
+        return math.prod(self.shape)
+
+    @functools.cached_property
+    def offsets(self) -> np.ndarray:
+        """(27,) int64 the flat-index offsets of the moves."""
+        _, ny, nz = self.shape
+        return MOVES @ np.array([ny * nz, nz, 1], dtype=np.int64)
+
+    @functools.cached_property
+    def move_lengths(self) -> np.ndarray:
+        return np.linalg.norm(MOVES, axis=1).astype(np.float64)
+
+    def positions(self, nodes) -> np.ndarray:
+        """(k, 3) [m] the positions of flat node indices (k,)."""
+        index = np.stack(np.unravel_index(np.asarray(nodes, dtype=np.int64), self.shape), -1)
+        return self.low + index * self.pitch
+
+    def nearest_free(self, point):
+        """The free node nearest `point` [m] (3,) joined to it by a free chord, or None."""
+        point = np.asarray(point, dtype=np.float64)
+        centre = np.round((point - self.low) / self.pitch).astype(np.int64)
+        around = centre + np.array(list(itertools.product((-1, 0, 1), repeat=3)))
+        inside = np.all((around >= 0) & (around < np.array(self.shape)), axis=1)
+        nodes = np.ravel_multi_index(tuple(around[inside].T), self.shape)
+        nodes = nodes[self.move_free[nodes, kernels.WAIT]]
+        if nodes.size == 0:
+            return None
+        positions = self.positions(nodes)
+        order = np.argsort(np.linalg.norm(positions - point, axis=1), kind='stable')
+        chords = np.empty((2 * order.size, 3))
+        chords[0::2], chords[1::2] = point, positions[order]
+        blocked = self.occupancy_map.blocked_chords(chords)[0::2]
+        free = np.flatnonzero(~blocked)
+        return int(nodes[order[free[0]]]) if free.size else None
+
+
+def _free_moves(occupancy_map, offset, stride, shape, free) -> np.ndarray:
+    """bool (nodes, 27): the move from each free node reaches a free node through free voxels
+    only. The chord between two voxel centres lies inside the box of voxels they span, at least
+    half a voxel from its faces, so every voxel it touches (closed voxels, edges and corners
+    included) is in that box: a box of free voxels (counted with a summed-volume table) frees
+    the move; conservative by the box's other voxels."""
+    nodes = math.prod(shape)
+    voxel = offset + stride * np.indices(shape).reshape(3, -1).T
+    table = np.zeros(tuple(n + 1 for n in occupancy_map.shape), dtype=np.int64)
+    table[1:, 1:, 1:] = occupancy_map.occupied.astype(np.int64).cumsum(0).cumsum(1).cumsum(2)
+    result = np.zeros((nodes, 27), dtype=np.bool_)
+    result[:, kernels.WAIT] = free
+    for m, step in enumerate(MOVES[:kernels.WAIT]):
+        target = np.indices(shape).reshape(3, -1).T + step
+        inside = np.all((target >= 0) & (target < np.array(shape)), axis=1) & free
+        candidates = np.flatnonzero(inside)
+        first = voxel[candidates] + np.minimum(step, 0) * stride
+        last = voxel[candidates] + np.maximum(step, 0) * stride + 1
+        result[candidates, m] = _box_count(table, first, last) == 0
+    return result
+
+
+def _box_count(table, first, last) -> np.ndarray:
+    """Occupied voxels in the boxes [first, last) (n, 3) by inclusion-exclusion."""
+    total = np.zeros(first.shape[0], dtype=np.int64)
+    for corner in itertools.product((0, 1), repeat=3):
+        pick = np.where(np.array(corner)[:, None], last.T, first.T)
+        sign = (-1) ** (3 - sum(corner))
+        total += sign * table[tuple(pick)]
+    return total
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Reservations:
+    """Which nodes the other vehicles' envelopes cover at each tick from `start_time`."""
+
+    reserved: np.ndarray
+    """bool (ticks, nodes); the last row holds for every later tick (all others hover)"""
+    hover_free_from: np.ndarray
+    """int64 (nodes,) the first tick from which a node is never reserved again"""
+
+    @classmethod
+    def of(cls, lattice: Lattice, motions, start_time: float, tick_s: float,
+           radii: np.ndarray) -> 'Reservations':
+        """The envelopes (ellipsoids of `radii` [m]) of `motions` on `lattice`, tick 0 at
+        `start_time` [s]."""
+        end = max([m.end_time for m in motions], default=start_time)
+        ticks = max(int(math.ceil((end - start_time) / tick_s)), 0) + 2
+        reserved = np.zeros((ticks, lattice.nodes), dtype=np.bool_)
+        fractions = (np.arange(ENVELOPE_SAMPLES_PER_TICK) + 0.5) / ENVELOPE_SAMPLES_PER_TICK
+        tick_of = np.repeat(np.arange(ticks), ENVELOPE_SAMPLES_PER_TICK)
+        times = start_time + (tick_of + np.tile(fractions, ticks) - 0.5) * tick_s
+        for motion in motions:
+            kernels.mark_envelopes(reserved, tick_of, np.ascontiguousarray(
+                motion.positions(times)), lattice.low, lattice.pitch,
+                np.array(lattice.shape, dtype=np.int64), np.asarray(radii, dtype=np.float64))
+        ever = reserved.any(axis=0)
+        last = ticks - 1 - np.argmax(reserved[::-1], axis=0)
+        hover_free_from = np.where(ever, last + 1, 0).astype(np.int64)
+        # A node reserved in the last row stays reserved for ever: no goal there.
+        hover_free_from[reserved[-1]] = np.iinfo(np.int32).max
+        return cls(reserved, hover_free_from)
+
+
+@dataclasses.dataclass(frozen=True)
+class SpaceTimePath:
+    """A found plan: the node at every tick 0..arrival."""
+
+    nodes: np.ndarray
+    expansions: int
+
+
+def search(lattice: Lattice, reservations: Reservations, start: int, goal: int,
+           max_ticks: int, max_expansions: int, length_weight: float):
+    """(SpaceTimePath or None, expansions): the earliest arrival at `goal` that is never
+    disturbed afterwards, from `start` at tick 0."""
+    max_ticks = max(int(max_ticks), reservations.reserved.shape[0])
+    if reservations.hover_free_from[goal] >= max_ticks:
+        return None, 0
+    parents = np.full(max_ticks * lattice.nodes, -1, dtype=np.int8)
+    arrival, expansions = kernels.space_time_search(
+        lattice.move_free, lattice.offsets, lattice.move_lengths, reservations.reserved,
+        reservations.hover_free_from, np.array(lattice.shape, dtype=np.int64), start, goal,
+        max_ticks, max_expansions, length_weight, parents)
+    if arrival < 0:
+        return None, expansions
+    nodes = np.empty(arrival + 1, dtype=np.int64)
+    node = goal
+    for tick in range(arrival, -1, -1):
+        nodes[tick] = node
+        node -= lattice.offsets[parents[tick * lattice.nodes + node]]
+    return SpaceTimePath(nodes, expansions), expansions
+
+
+def timed_waypoints(path: SpaceTimePath, lattice: Lattice, tick_s: float,
+                    max_run_ticks: int) -> tuple:
+    """((w, 3) [m] waypoints, (w - 1,) [s] segment durations) through the path's nodes: one
+    wherever the move changes (a turn, a wait beginning or ending) and at least every
+    `max_run_ticks` ticks, each at its tick's time, so that the smooth trajectory keeps the
+    schedule the search reserved."""
+    nodes = path.nodes
+    if nodes.size == 1:
+        return lattice.positions(nodes[[0, 0]]), np.array([tick_s])
+    steps = np.diff(nodes)
+    keep = [0]
+    for tick in range(1, nodes.size - 1):
+        if steps[tick] != steps[tick - 1] or tick - keep[-1] >= max_run_ticks:
+            keep.append(tick)
+    keep.append(nodes.size - 1)
+    keep = np.array(keep)
+    return lattice.positions(nodes[keep]), np.diff(keep) * tick_s
