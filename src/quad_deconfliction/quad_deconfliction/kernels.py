@@ -82,25 +82,28 @@ def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_fro
 
 
 @numba.njit(cache=True)
-def mark_envelopes(reserved, ticks, points, low, pitch, shape, radii):
+def mark_envelopes(reserved, last, ticks, points, low, pitch, shape, radii):
     """reserved[tick, node] = True for every lattice node whose position lies strictly inside
-    the axis-aligned ellipsoid of `radii` [m] around points[k] [m] at ticks[k].
+    the axis-aligned ellipsoid of `radii` [m] around points[k] [m] at ticks[k], and last[node]
+    raised to the latest such tick.
 
     The node (a, b, c) is at low + (a, b, c) * pitch [m]."""
     ny, nz = shape[1], shape[2]
     for k in range(points.shape[0]):
-        first = np.empty(3, dtype=np.int64)
-        last = np.empty(3, dtype=np.int64)
+        box_first = np.empty(3, dtype=np.int64)
+        box_last = np.empty(3, dtype=np.int64)
         for axis in range(3):
-            first[axis] = max(int(math.ceil((points[k, axis] - radii[axis] - low[axis])
-                                            / pitch)), 0)
-            last[axis] = min(int(math.floor((points[k, axis] + radii[axis] - low[axis])
-                                            / pitch)), shape[axis] - 1)
-        for a in range(first[0], last[0] + 1):
+            box_first[axis] = max(int(math.ceil((points[k, axis] - radii[axis] - low[axis])
+                                                / pitch)), 0)
+            box_last[axis] = min(int(math.floor((points[k, axis] + radii[axis] - low[axis])
+                                                / pitch)), shape[axis] - 1)
+        for a in range(box_first[0], box_last[0] + 1):
             u = (low[0] + a * pitch - points[k, 0]) / radii[0]
-            for b in range(first[1], last[1] + 1):
+            for b in range(box_first[1], box_last[1] + 1):
                 v = (low[1] + b * pitch - points[k, 1]) / radii[1]
-                for c in range(first[2], last[2] + 1):
+                for c in range(box_first[2], box_last[2] + 1):
                     w = (low[2] + c * pitch - points[k, 2]) / radii[2]
                     if u * u + v * v + w * w < 1.0:
-                        reserved[ticks[k], (a * ny + b) * nz + c] = True
+                        node = (a * ny + b) * nz + c
+                        reserved[ticks[k], node] = True
+                        last[node] = max(last[node], ticks[k])

@@ -133,36 +133,52 @@ def _box_count(table, first, last) -> np.ndarray:
     return total
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
 class Reservations:
-    """Which nodes the other vehicles' envelopes cover at each tick from `start_time`."""
+    """Which nodes the other vehicles' envelopes (ellipsoids of `radii` [m]) cover at each
+    tick from `start_time` [s]; vehicles are added one by one as they are planned."""
 
-    reserved: np.ndarray
-    """bool (ticks, nodes); the last row holds for every later tick (all others hover)"""
-    hover_free_from: np.ndarray
-    """int64 (nodes,) the first tick from which a node is never reserved again"""
+    def __init__(self, lattice: Lattice, start_time: float, tick_s: float, radii):
+        self.lattice, self.start_time, self.tick_s = lattice, float(start_time), float(tick_s)
+        self.radii = np.asarray(radii, dtype=np.float64)
+        self.reserved = np.zeros((2, lattice.nodes), dtype=np.bool_)
+        """bool (ticks, nodes); the last row holds for every later tick (all others hover)"""
+        self.last = np.full(lattice.nodes, -1, dtype=np.int64)
 
     @classmethod
     def of(cls, lattice: Lattice, motions, start_time: float, tick_s: float,
-           radii: np.ndarray) -> 'Reservations':
-        """The envelopes (ellipsoids of `radii` [m]) of `motions` on `lattice`, tick 0 at
-        `start_time` [s]."""
-        end = max([m.end_time for m in motions], default=start_time)
-        ticks = max(int(math.ceil((end - start_time) / tick_s)), 0) + 2
-        reserved = np.zeros((ticks, lattice.nodes), dtype=np.bool_)
-        fractions = (np.arange(ENVELOPE_SAMPLES_PER_TICK) + 0.5) / ENVELOPE_SAMPLES_PER_TICK
-        tick_of = np.repeat(np.arange(ticks), ENVELOPE_SAMPLES_PER_TICK)
-        times = start_time + (tick_of + np.tile(fractions, ticks) - 0.5) * tick_s
+           radii) -> 'Reservations':
+        table = cls(lattice, start_time, tick_s, radii)
         for motion in motions:
-            kernels.mark_envelopes(reserved, tick_of, np.ascontiguousarray(
-                motion.positions(times)), lattice.low, lattice.pitch,
-                np.array(lattice.shape, dtype=np.int64), np.asarray(radii, dtype=np.float64))
-        ever = reserved.any(axis=0)
-        last = ticks - 1 - np.argmax(reserved[::-1], axis=0)
-        hover_free_from = np.where(ever, last + 1, 0).astype(np.int64)
-        # A node reserved in the last row stays reserved for ever: no goal there.
-        hover_free_from[reserved[-1]] = np.iinfo(np.int32).max
-        return cls(reserved, hover_free_from)
+            table.add(motion)
+        return table
+
+    def add(self, motion) -> None:
+        """Reserve `motion`'s envelope at every tick (it hovers at its end in the last row)."""
+        ticks = max(int(math.ceil((motion.end_time - self.start_time) / self.tick_s)), 0) + 2
+        if ticks > self.reserved.shape[0]:
+            # The rows beyond the old last one are the others hovering: copies of it.
+            old = self.reserved.shape[0]
+            grown = np.empty((ticks, self.lattice.nodes), dtype=np.bool_)
+            grown[:old] = self.reserved
+            grown[old:] = self.reserved[-1]
+            self.last[self.reserved[-1]] = ticks - 1
+            self.reserved = grown
+        rows = self.reserved.shape[0]
+        fractions = (np.arange(ENVELOPE_SAMPLES_PER_TICK) + 0.5) / ENVELOPE_SAMPLES_PER_TICK
+        tick_of = np.repeat(np.arange(rows), ENVELOPE_SAMPLES_PER_TICK)
+        times = self.start_time + (tick_of + np.tile(fractions, rows) - 0.5) * self.tick_s
+        kernels.mark_envelopes(self.reserved, self.last, tick_of,
+                               np.ascontiguousarray(motion.positions(times)), self.lattice.low,
+                               self.lattice.pitch, np.array(self.lattice.shape, dtype=np.int64),
+                               self.radii)
+
+    @property
+    def hover_free_from(self) -> np.ndarray:
+        """int64 (nodes,) the first tick from which a node is never reserved again (a node
+        reserved in the last row: never, so no goal there)."""
+        result = self.last + 1
+        result[self.reserved[-1]] = np.iinfo(np.int32).max
+        return result
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,12 +194,13 @@ def search(lattice: Lattice, reservations: Reservations, start: int, goal: int,
     """(SpaceTimePath or None, expansions): the earliest arrival at `goal` that is never
     disturbed afterwards, from `start` at tick 0."""
     max_ticks = max(int(max_ticks), reservations.reserved.shape[0])
-    if reservations.hover_free_from[goal] >= max_ticks:
+    hover_free_from = reservations.hover_free_from
+    if hover_free_from[goal] >= max_ticks:
         return None, 0
     parents = np.full(max_ticks * lattice.nodes, -1, dtype=np.int8)
     arrival, expansions = kernels.space_time_search(
         lattice.move_free, lattice.offsets, lattice.move_lengths, reservations.reserved,
-        reservations.hover_free_from, np.array(lattice.shape, dtype=np.int64), start, goal,
+        hover_free_from, np.array(lattice.shape, dtype=np.int64), start, goal,
         max_ticks, max_expansions, length_weight, parents)
     if arrival < 0:
         return None, expansions

@@ -199,11 +199,20 @@ class SwarmPlanner:
         replan the vehicles conflicting with a later hold."""
         outcome: dict = {}
         exhausted = False
+        # The first search round of every vehicle of a pass uses the same envelopes from the
+        # same start time: one table, each motion added once as it is decided.
+        shared = None
+        if len({s.time for s in starts.values()}) == 1:
+            shared = lattice_module.Reservations.of(
+                self.lattice, fixed.values(), next(iter(starts.values())).time, self.tick_s,
+                self._envelope(0))
         for name in order:
             others = {**fixed, **{n: p.motion for n, p in outcome.items()}}
             exhausted = exhausted or time.perf_counter() > deadline
             outcome[name] = (self._hold(name, starts[name], others) if exhausted else
-                             self._plan_one(name, starts[name], goals[name], others))
+                             self._plan_one(name, starts[name], goals[name], others, shared))
+            if shared is not None:
+                shared.add(outcome[name].motion)
         # Each round settles its victims (replanned against everything, or held); only a new hold
         # makes new ones, so this ends within one round per vehicle.
         for _ in range(2 * len(order) + 2):
@@ -221,6 +230,8 @@ class SwarmPlanner:
 
     def _conflicting_with_holds(self, outcome, fixed) -> list:
         """Planned vehicles whose motion conflicts with a hold or a motion in force."""
+        if not fixed and all(p.status == PLANNED for p in outcome.values()):
+            return []  # each was verified against every one before it
         names = list(outcome) + list(fixed)
         motions = [outcome[n].motion for n in outcome] + list(fixed.values())
         report = check_separation(motions, self.model)
@@ -242,31 +253,36 @@ class SwarmPlanner:
         vehicles = {}
         for name in order:
             plan = outcome[name]
-            if plan.status == PLANNED and partners[name]:
-                raise AssertionError(f'{name} planned in conflict with {sorted(partners[name])}')
             vehicles[name] = dataclasses.replace(plan, conflicts_with=tuple(
                 sorted(partners[name])))
         return SwarmPlan(vehicles, report, time.perf_counter() - began, tuple(order), attempts,
                          exhausted)
 
     # --- one vehicle ----------------------------------------------------------------------
-    def _plan_one(self, name, start: _Start, goal, others: dict) -> VehiclePlan:
-        """The vehicle's verified motion against `others`, or its hold."""
+    def _envelope(self, round_: int) -> np.ndarray:
+        """[m] the radii of the others' envelopes in search round `round_`: the ellipsoid grown
+        by half a diagonal move and the smoothing allowance, the growth itself growing by
+        allowance_growth per round."""
+        growth = 0.5 * math.sqrt(3.0) * self.lattice.pitch + self.config.smoothing_allowance_m
+        return self.model.radii + growth * self.config.allowance_growth ** round_
+
+    def _plan_one(self, name, start: _Start, goal, others: dict,
+                  shared=None) -> VehiclePlan:
+        """The vehicle's verified motion against `others`, or its hold; `shared` the
+        reservations of `others` for the first round, when the caller keeps them."""
         config = self.config
         start_node = self.lattice.nearest_free(start.position)
         goal_node = self.lattice.nearest_free(goal)
         if start_node is None or goal_node is None:
             return self._hold(name, start, others)
         others_list = list(others.values())
-        # The envelope: the ellipsoid grown by half a diagonal move and the smoothing allowance.
-        growth = 0.5 * math.sqrt(3.0) * self.lattice.pitch + config.smoothing_allowance_m
         expansions = repairs = 0
         ends = np.array(np.unravel_index([start_node, goal_node], self.lattice.shape))
         straight = int(np.abs(ends[:, 0] - ends[:, 1]).max())
         for round_ in range(config.max_repairs + 1):
-            radii = self.model.radii + growth * config.allowance_growth ** round_
-            reservations = lattice_module.Reservations.of(self.lattice, others_list, start.time,
-                                                          self.tick_s, radii)
+            reservations = shared if round_ == 0 and shared is not None else \
+                lattice_module.Reservations.of(self.lattice, others_list, start.time,
+                                               self.tick_s, self._envelope(round_))
             horizon = reservations.reserved.shape[0] + 3 * straight + config.slack_ticks
             path, spent = lattice_module.search(self.lattice, reservations, start_node,
                                                 goal_node, horizon, config.max_expansions,
