@@ -38,11 +38,11 @@ def swap(count: int, radius: float = 3.0, pillar: bool = False) -> Scene:
 
 
 def door(per_group: int = 4) -> Scene:
-    """Two groups facing each other across a wall with one door 0.8 m wide and 2 m high
-    (0.4 m wide once inflated by the margin: one vehicle at a time), each flying to the
+    """Two groups facing each other across a wall with one door 0.8 m wide and 0.8 m high
+    (0.4 x 0.4 m once inflated by the margin: one vehicle at a time), each flying to the
     other's side."""
     wall = [Block([-0.1, 0.1, -4.0, -0.4, 0.0, 3.0]), Block([-0.1, 0.1, 0.4, 4.0, 0.0, 3.0]),
-            Block([-0.1, 0.1, -0.4, 0.4, 2.0, 3.0])]
+            Block([-0.1, 0.1, -0.4, 0.4, 1.9, 3.0]), Block([-0.1, 0.1, -0.4, 0.4, 0.0, 1.1])]
     requests = []
     ys = np.linspace(-1.5, 1.5, per_group)
     for side, x in (('w', -2.5), ('e', 2.5)):

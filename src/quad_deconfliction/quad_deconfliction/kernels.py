@@ -3,9 +3,10 @@
 States are (tick, lattice node) flattened as tick * nodes + node. A move takes one tick to one of
 the 26 neighbours or waits in place (move 26). The search is A* in time: the cost is the ticks
 taken plus `length_weight` times the lattice length flown (so among the plans that arrive
-equally early the shortest is taken), the estimate the Chebyshev distance in nodes (a lower bound
-of the ticks still needed, one node per axis per tick) or the wait until the goal is never
-reserved again, whichever is later, plus the weighted straight-line length. A state is closed
+equally early the shortest is taken); the estimate is the fewest moves to the goal on the free
+lattice (moves_to_goal: a lower bound of the ticks still needed that knows the walls) or the
+wait until the goal is never reserved again, whichever is later, plus the weighted
+straight-line length. A state is closed
 when it is popped; its parent move is recorded then (lazy deletion: a state may be pushed more
 than once, the first pop wins).
 """
@@ -20,20 +21,44 @@ WAIT = 26
 
 
 @numba.njit(cache=True)
-def _estimate(node, tick, goal, hover_free_from, shape, length_weight):
+def moves_to_goal(move_free, offsets, goal):
+    """int64 (nodes,) the fewest moves from each node to `goal` on the free lattice, ignoring
+    the other vehicles (a breadth-first search backwards; moves are symmetric), -1 where the
+    goal cannot be reached: the search's estimate of the ticks still needed."""
+    nodes = move_free.shape[0]
+    distance = np.full(nodes, -1, dtype=np.int64)
+    queue = np.empty(nodes, dtype=np.int64)
+    distance[goal] = 0
+    queue[0] = goal
+    head, tail = 0, 1
+    while head < tail:
+        node = queue[head]
+        head += 1
+        for m in range(26):
+            if not move_free[node, m]:
+                continue
+            neighbour = node + offsets[m]
+            if distance[neighbour] < 0:
+                distance[neighbour] = distance[node] + 1
+                queue[tail] = neighbour
+                tail += 1
+    return distance
+
+
+@numba.njit(cache=True)
+def _estimate(node, tick, goal, hover_free_from, moves, shape, length_weight):
     nz = shape[2]
     ny = shape[1]
     x, y, z = node // (ny * nz), (node // nz) % ny, node % nz
     gx, gy, gz = goal // (ny * nz), (goal // nz) % ny, goal % nz
     dx, dy, dz = abs(x - gx), abs(y - gy), abs(z - gz)
-    steps = max(dx, max(dy, dz))
     wait = hover_free_from[goal] - tick
-    return max(steps, wait) + length_weight * math.sqrt(dx * dx + dy * dy + dz * dz)
+    return max(moves[node], wait) + length_weight * math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 @numba.njit(cache=True)
-def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_from, shape,
-                      start, goal, max_ticks, max_expansions, length_weight, parents):
+def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_from, moves,
+                      shape, start, goal, max_ticks, max_expansions, length_weight, parents):
     """A* from (tick 0, `start`) to `goal` at a tick from which it is never reserved again.
 
     move_free        bool (nodes, 27): the move leaves the node to a free neighbour by a free
@@ -43,11 +68,12 @@ def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_fro
     reserved         bool (ticks, nodes): the node is within another vehicle's envelope around
                      that tick; ticks beyond the last row repeat it (everyone hovers by then)
     hover_free_from  int64 (nodes,) the first tick from which the node is never reserved
+    moves            int64 (nodes,) moves_to_goal (-1: the goal is out of reach from there)
     parents          int8 (max_ticks * nodes,), -1 on entry: the move that closed each state
     Returns (goal tick or -1, expansions)."""
     nodes = move_free.shape[0]
     last_row = reserved.shape[0] - 1
-    heap = [(_estimate(start, 0, goal, hover_free_from, shape, length_weight), 0.0,
+    heap = [(_estimate(start, 0, goal, hover_free_from, moves, shape, length_weight), 0.0,
              np.int64(start), np.int64(WAIT))]
     expansions = 0
     while len(heap) > 0 and expansions < max_expansions:
@@ -68,14 +94,14 @@ def space_time_search(move_free, offsets, move_lengths, reserved, hover_free_fro
             if not move_free[node, m]:
                 continue
             neighbour = node + offsets[m]
-            if reserved[row, neighbour]:
+            if reserved[row, neighbour] or moves[neighbour] < 0:
                 continue
             successor = following * nodes + neighbour
             if parents[successor] >= 0:
                 continue
             successor_cost = cost + 1.0 + length_weight * move_lengths[m]
             estimate = successor_cost + _estimate(neighbour, following, goal, hover_free_from,
-                                                  shape, length_weight)
+                                                  moves, shape, length_weight)
             heapq.heappush(heap, (estimate, -successor_cost, np.int64(successor),
                                   np.int64(m)))
     return -1, expansions
@@ -107,3 +133,21 @@ def mark_envelopes(reserved, last, ticks, points, low, pitch, shape, radii):
                         node = (a * ny + b) * nz + c
                         reserved[ticks[k], node] = True
                         last[node] = max(last[node], ticks[k])
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) every kernel on a tiny lattice, so that no plan's
+    budget pays for it: seconds when they compile, milliseconds from the cache."""
+    move_free = np.zeros((2, 27), dtype=np.bool_)
+    move_free[:, WAIT] = True
+    move_free[0, 13] = move_free[1, 12] = True  # (0, 0, 1) and (0, 0, -1) between two nodes
+    offsets = np.zeros(27, dtype=np.int64)
+    offsets[13], offsets[12] = 1, -1
+    moves = moves_to_goal(move_free, offsets, 1)
+    reserved = np.zeros((2, 2), dtype=np.bool_)
+    last = np.full(2, -1, dtype=np.int64)
+    shape = np.array([1, 1, 2], dtype=np.int64)
+    mark_envelopes(reserved, last, np.zeros(1, dtype=np.int64), np.zeros((1, 3)), np.zeros(3),
+                   1.0, shape, np.full(3, 0.1))
+    space_time_search(move_free, offsets, np.ones(27), reserved, last + 1, moves, shape, 0, 1, 4,
+                      100, 0.01, np.full(8, -1, dtype=np.int8))

@@ -77,6 +77,16 @@ class Lattice:
     def move_lengths(self) -> np.ndarray:
         return np.linalg.norm(MOVES, axis=1).astype(np.float64)
 
+    def moves_to(self, goal: int) -> np.ndarray:
+        """int64 (nodes,) the fewest moves from each node to `goal` (-1: unreachable), kept for
+        the last few goals (a swarm's replans ask for the same ones again)."""
+        cache = self.__dict__.setdefault('_moves_to', {})
+        if goal not in cache:
+            if len(cache) >= 64:
+                cache.pop(next(iter(cache)))
+            cache[goal] = kernels.moves_to_goal(self.move_free, self.offsets, goal)
+        return cache[goal]
+
     def positions(self, nodes) -> np.ndarray:
         """(k, 3) [m] the positions of flat node indices (k,)."""
         index = np.stack(np.unravel_index(np.asarray(nodes, dtype=np.int64), self.shape), -1)
@@ -195,12 +205,13 @@ def search(lattice: Lattice, reservations: Reservations, start: int, goal: int,
     disturbed afterwards, from `start` at tick 0."""
     max_ticks = max(int(max_ticks), reservations.reserved.shape[0])
     hover_free_from = reservations.hover_free_from
-    if hover_free_from[goal] >= max_ticks:
+    moves = lattice.moves_to(goal)
+    if hover_free_from[goal] >= max_ticks or moves[start] < 0:
         return None, 0
     parents = np.full(max_ticks * lattice.nodes, -1, dtype=np.int8)
     arrival, expansions = kernels.space_time_search(
         lattice.move_free, lattice.offsets, lattice.move_lengths, reservations.reserved,
-        hover_free_from, np.array(lattice.shape, dtype=np.int64), start, goal,
+        hover_free_from, moves, np.array(lattice.shape, dtype=np.int64), start, goal,
         max_ticks, max_expansions, length_weight, parents)
     if arrival < 0:
         return None, expansions

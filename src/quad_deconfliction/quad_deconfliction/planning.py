@@ -31,6 +31,7 @@ import typing
 
 import numpy as np
 
+from quad_deconfliction import kernels
 from quad_deconfliction import lattice as lattice_module
 from quad_deconfliction.config import DeconflictionConfig
 from quad_deconfliction.motion import Motion, hover_trajectory
@@ -146,6 +147,7 @@ class SwarmPlanner:
                  config: DeconflictionConfig = DeconflictionConfig(),
                  model: SeparationModel = SeparationModel()):
         self.map, self.smoother, self.config, self.model = occupancy_map, smoother, config, model
+        kernels.warm_up()  # compiling is no plan's budget
         self.lattice = lattice_module.Lattice.of(occupancy_map, config.lattice_spacing_m)
         self.tick_s = self.lattice.pitch / config.cruise_speed_mps
 
