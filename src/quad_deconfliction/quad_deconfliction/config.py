@@ -15,9 +15,10 @@ class DeconflictionConfig:
         'twice the downwash ellipsoid\'s horizontal radius, so two vehicles pass on neighbouring '
         'nodes, and coarse enough that a 16-vehicle search stays within milliseconds')
     cruise_speed_mps: float = documented(
-        1.0, '[m/s] speed of an axis-aligned lattice move (one node per tick); diagonal moves '
-        'are up to sqrt(3) faster, within the trajectory server\'s 1.5 m/s limit for the '
-        'horizontal diagonals that a swarm mostly flies')
+        0.8, '[m/s] speed of an axis-aligned lattice move (one node per tick); diagonal moves '
+        'are up to sqrt(3) faster: 1.13 m/s on the horizontal diagonals a swarm mostly flies, '
+        'under the trajectory server\'s 1.5 m/s limit (the smoothing overshoots it: see '
+        'docs/deconfliction.md)')
     smoothing_allowance_m: float = documented(
         0.05, '[m] what the smooth trajectory may depart from the lattice polyline, added to the '
         'envelope with half a diagonal move (each repair round grows it)')
@@ -29,8 +30,12 @@ class DeconflictionConfig:
         4, '[ticks] a waypoint at least this often along a straight run, so the smooth '
         'trajectory keeps the reserved schedule (the repair takes every node)')
     length_weight: float = documented(
-        0.01, '[ticks per node length] cost of the distance flown beside the arrival tick: '
-        'among equally early plans the shortest')
+        0.1, '[ticks per node length] cost of the distance flown beside the arrival tick: '
+        'among equally early plans the shortest, and no zig-zag for a tenth of a tick')
+    ramp_ticks: int = documented(
+        3, '[ticks] no waypoint this close to either end of a plan: the search\'s moves take '
+        'full speed at once, the smooth trajectory needs time to speed up from rest and slow '
+        'down to it')
     slack_ticks: int = documented(
         60, '[ticks] the search horizon beyond the others\' last motion and three times the '
         'straight-line ticks to the goal')
@@ -53,7 +58,7 @@ class DeconflictionConfig:
                          'max_run_ticks', 'slack_ticks', 'max_expansions', 'budget_s',
                          'stop_deceleration_mps2', 'obstacle_spacing_fraction')
         require_non_negative(self, 'smoothing_allowance_m', 'max_repairs', 'max_restarts',
-                             'length_weight')
+                             'length_weight', 'ramp_ticks')
 
     @classmethod
     def from_mapping(cls, values, where: str = 'deconfliction') -> 'DeconflictionConfig':

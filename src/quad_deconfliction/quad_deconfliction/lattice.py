@@ -224,17 +224,20 @@ def search(lattice: Lattice, reservations: Reservations, start: int, goal: int,
 
 
 def timed_waypoints(path: SpaceTimePath, lattice: Lattice, tick_s: float,
-                    max_run_ticks: int) -> tuple:
+                    max_run_ticks: int, ramp_ticks: int = 0) -> tuple:
     """((w, 3) [m] waypoints, (w - 1,) [s] segment durations) through the path's nodes: one
     wherever the move changes (a turn, a wait beginning or ending) and at least every
     `max_run_ticks` ticks, each at its tick's time, so that the smooth trajectory keeps the
-    schedule the search reserved."""
+    schedule the search reserved; none within `ramp_ticks` of either end, where the trajectory
+    speeds up from rest and slows down to it (the search's moves take full speed at once)."""
     nodes = path.nodes
     if nodes.size == 1:
         return lattice.positions(nodes[[0, 0]]), np.array([tick_s])
     steps = np.diff(nodes)
     keep = [0]
     for tick in range(1, nodes.size - 1):
+        if tick < ramp_ticks or tick > nodes.size - 1 - ramp_ticks:
+            continue
         if steps[tick] != steps[tick - 1] or tick - keep[-1] >= max_run_ticks:
             keep.append(tick)
     keep.append(nodes.size - 1)

@@ -93,7 +93,8 @@ class SwarmPlan:
     planning_time_s    [s] wall time
     order              the priority order of the kept attempt
     attempts           priority orders tried
-    budget_exhausted   the budget ran out before every vehicle had a plan"""
+    budget_exhausted   the budget ran out before every vehicle had a plan
+    checked            the vehicles' names in the order of the separation's pair indices"""
 
     vehicles: dict
     separation: SeparationReport
@@ -101,6 +102,16 @@ class SwarmPlan:
     order: tuple
     attempts: int
     budget_exhausted: bool
+    checked: tuple = ()
+
+    @property
+    def closest(self) -> tuple:
+        """(name, name, time [s], normalised distance) of the closest approach checked."""
+        approach = self.separation.closest
+        if approach is None:
+            return ()
+        i, j = approach.pair
+        return (self.checked[i], self.checked[j], approach.time, approach.distance)
 
     @property
     def held(self) -> tuple:
@@ -258,7 +269,7 @@ class SwarmPlanner:
             vehicles[name] = dataclasses.replace(plan, conflicts_with=tuple(
                 sorted(partners[name])))
         return SwarmPlan(vehicles, report, time.perf_counter() - began, tuple(order), attempts,
-                         exhausted)
+                         exhausted, tuple(names))
 
     # --- one vehicle ----------------------------------------------------------------------
     def _envelope(self, round_: int) -> np.ndarray:
@@ -304,12 +315,11 @@ class SwarmPlanner:
     def _smooth(self, path, start: _Start, goal, run: int, others) -> typing.Optional[Motion]:
         """The path smoothed and verified (map and separation), or None."""
         waypoints, durations = lattice_module.timed_waypoints(path, self.lattice, self.tick_s,
-                                                              run)
-        waypoints[0] = start.position
-        last = np.linalg.norm(goal - waypoints[-1])
-        if last > 1e-6:
-            waypoints = np.vstack([waypoints, goal])
-            durations = np.append(durations, self.tick_s * max(1.0, last / self.lattice.pitch))
+                                                              run, self.config.ramp_ticks)
+        # The exact start and goal replace their nodes (within half a diagonal move of them,
+        # which the envelope allows for); the last segment also takes the time to slow to rest.
+        waypoints[0], waypoints[-1] = start.position, goal
+        durations[-1] += self.config.cruise_speed_mps / self.config.stop_deceleration_mps2
         if start.speed > 0.0:
             # From a moving start the first segment also turns the velocity round.
             durations[0] = max(durations[0], start.speed / self.config.stop_deceleration_mps2)
