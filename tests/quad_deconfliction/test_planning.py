@@ -125,7 +125,7 @@ def block_in_one_path(plan, occupancy_world, vehicle: str):
     """A 0.4 m block on `vehicle`'s path that no other motion touches (inflated), and the time
     it reaches it."""
     motion = plan.motions[vehicle]
-    for time in np.linspace(2.0, motion.end_time - 1.0, 40):
+    for time in np.linspace(3.0, motion.end_time - 1.0, 40):
         x, y, _ = motion.positions([time])[0]
         block = Block([x - 0.2, x + 0.2, y - 0.2, y + 0.2, 0.0, 3.0], name='appeared')
         world = occupancy_world(block)
@@ -148,7 +148,7 @@ def test_a_block_appearing_in_one_path_of_a_crowded_swarm_replans_that_vehicle_c
                                        scenes.MAP_MARGIN_M)
     new_map, reached = block_in_one_path(plan, world_with, 'cf4')
     assert first_collision(plan.motions['cf4'].pieces[0][1], new_map, 0.25) is not None
-    switch_time = reached - 1.5  # seen 1.5 s ahead
+    switch_time = reached - 2.5  # seen 2.5 s ahead
     result = planner.replan(plan.motions, plan.order, 'cf4', scene.requests[3].goal,
                             switch_time, occupancy_map=new_map, budget_s=BUDGET_S)
     assert result.vehicles['cf4'].status == PLANNED

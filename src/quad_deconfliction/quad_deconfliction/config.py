@@ -49,6 +49,11 @@ class DeconflictionConfig:
     stop_deceleration_mps2: float = documented(
         1.5, '[m/s^2] how hard a moving vehicle that must hold brakes (half the trajectory '
         'server\'s 3 m/s^2 acceleration limit, as its own stops)')
+    max_speed_mps: float = documented(
+        1.5, '[m/s] speed limit of a plan from rest (the trajectory server\'s max_speed_mps): '
+        'the whole swarm\'s plan is slowed uniformly to meet it, which keeps every separation')
+    max_acceleration_mps2: float = documented(
+        3.0, '[m/s^2] acceleration limit, applied like max_speed_mps (the trajectory server\'s)')
     obstacle_spacing_fraction: float = documented(
         0.25, '[voxel edges] sample spacing of the obstacle check of every smooth trajectory '
         '(quad_world.collision, the trajectory server\'s default)')
@@ -56,7 +61,8 @@ class DeconflictionConfig:
     def __post_init__(self):
         require_positive(self, 'lattice_spacing_m', 'cruise_speed_mps', 'allowance_growth',
                          'max_run_ticks', 'slack_ticks', 'max_expansions', 'budget_s',
-                         'stop_deceleration_mps2', 'obstacle_spacing_fraction')
+                         'stop_deceleration_mps2', 'obstacle_spacing_fraction', 'max_speed_mps',
+                         'max_acceleration_mps2')
         require_non_negative(self, 'smoothing_allowance_m', 'max_repairs', 'max_restarts',
                              'length_weight', 'ramp_ticks')
 

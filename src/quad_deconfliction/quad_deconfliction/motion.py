@@ -120,6 +120,24 @@ class Motion:
         kept = tuple(piece for piece in self.pieces if piece[0] < switch_time)
         return Motion(kept + ((switch_time, trajectory),))
 
+    def time_scaled(self, scale: float, origin: float) -> 'Motion':
+        """The same paths `scale` times slower about time `origin` [s]: the position at
+        origin + scale (t - origin) is this motion's at t. Scaling every motion of a swarm alike
+        keeps every pair's distances, only later."""
+        return Motion(tuple((origin + scale * (start - origin), trajectory.time_scaled(scale))
+                            for start, trajectory in self.pieces))
+
+    def peak_speed_and_acceleration(self, step_s: float = 0.005) -> tuple:
+        """([m/s], [m/s^2]) the highest speed and acceleration sampled every `step_s` [s]."""
+        speed = acceleration = 0.0
+        for _, trajectory in self.pieces:
+            times = np.append(np.arange(0.0, trajectory.duration, step_s), trajectory.duration)
+            speed = max(speed, float(np.linalg.norm(
+                trajectory.evaluate(times, 1)[:, :POSITION_AXES], axis=1).max()))
+            acceleration = max(acceleration, float(np.linalg.norm(
+                trajectory.evaluate(times, 2)[:, :POSITION_AXES], axis=1).max()))
+        return speed, acceleration
+
     def breakpoints(self, since: float, until: float) -> np.ndarray:
         """[s] every segment boundary and piece switch of the motion within [since, until]."""
         points = [self._starts]

@@ -41,6 +41,8 @@ from quad_model.separation import SeparationModel
 from quad_world.collision import first_collision
 
 PLANNED = 'planned'
+TIME_SCALE_MARGIN = 0.01
+"""[-] the uniform slow-down of a plan from rest goes this much beyond what its samples need"""
 HELD = 'held'
 UNCHANGED = 'unchanged'
 
@@ -94,7 +96,9 @@ class SwarmPlan:
     order              the priority order of the kept attempt
     attempts           priority orders tried
     budget_exhausted   the budget ran out before every vehicle had a plan
-    checked            the vehicles' names in the order of the separation's pair indices"""
+    checked            the vehicles' names in the order of the separation's pair indices
+    time_scale         [-] the uniform slow-down applied for the speed and acceleration limits
+                       (1: none; replans are not slowed: the others are in force)"""
 
     vehicles: dict
     separation: SeparationReport
@@ -103,6 +107,7 @@ class SwarmPlan:
     attempts: int
     budget_exhausted: bool
     checked: tuple = ()
+    time_scale: float = 1.0
 
     @property
     def closest(self) -> tuple:
@@ -178,7 +183,29 @@ class SwarmPlanner:
                   for r in requests}
         goals = {r.name: np.asarray(r.goal, float) for r in requests}
         order = [r.name for r in sorted(requests, key=lambda r: -r.priority)]
-        return self._prioritized(order, starts, goals, fixed, deadline, began)
+        plan = self._prioritized(order, starts, goals, fixed, deadline, began)
+        return plan if fixed else self._within_limits(plan, start_time, began)
+
+    def _within_limits(self, plan: 'SwarmPlan', start_time: float, began) -> 'SwarmPlan':
+        """The plan slowed uniformly until every trajectory keeps the speed and acceleration
+        limits: the lattice's moves and the smoothing overshoot them, and the same stretch of
+        every motion about the start keeps every distance, so the separation holds exactly."""
+        peaks = [p.motion.peak_speed_and_acceleration() for p in plan.vehicles.values()]
+        scale = max([1.0] + [max(speed / self.config.max_speed_mps,
+                                 math.sqrt(acceleration / self.config.max_acceleration_mps2))
+                             for speed, acceleration in peaks])
+        if scale == 1.0:
+            return plan
+        # A little more than the samples say, for what falls between them (5 ms samples).
+        scale *= 1.0 + TIME_SCALE_MARGIN
+        vehicles = {name: dataclasses.replace(
+            p, motion=p.motion.time_scaled(scale, start_time),
+            arrival_time=start_time + scale * (p.arrival_time - start_time))
+            for name, p in plan.vehicles.items()}
+        report = check_separation([vehicles[n].motion for n in plan.checked], self.model)
+        return dataclasses.replace(plan, vehicles=vehicles, separation=report,
+                                   planning_time_s=time.perf_counter() - began,
+                                   time_scale=scale)
 
     def _validate(self, requests, fixed) -> None:
         names = [r.name for r in requests]
