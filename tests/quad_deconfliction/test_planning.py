@@ -7,6 +7,7 @@ import functools
 import numpy as np
 import pytest
 
+from quad_deconfliction.config import DeconflictionConfig
 from quad_deconfliction.motion import Motion
 from quad_deconfliction.planning import HELD, PLANNED, UNCHANGED, SwarmPlanner, VehicleRequest
 from quad_deconfliction.separation_check import SeparationCheck, check_separation
@@ -18,6 +19,7 @@ from quad_world.world import Block
 from tests.quad_deconfliction import scenes
 
 FINE = SeparationCheck(initial_step_s=0.01)
+LIMITS = DeconflictionConfig()
 # The smoother's min-snap reaches its waypoints to ~1e-12 m (tests/quad_trajectory); a goal is
 # the last waypoint.
 GOAL_TOLERANCE_M = 1e-9
@@ -60,6 +62,10 @@ def assert_solved(plan, requests, occupancy_map) -> None:
                                    atol=GOAL_TOLERANCE_M)
         np.testing.assert_allclose(vehicle.motion.end_point, request.goal, atol=GOAL_TOLERANCE_M)
         assert_clear_of(occupancy_map, vehicle.motion)
+        # Slowed to the limits by the plan's samples, with 1 % to spare for what falls
+        # between them; sampled again here at the same 5 ms.
+        speed, acceleration = vehicle.motion.peak_speed_and_acceleration()
+        assert speed <= LIMITS.max_speed_mps and acceleration <= LIMITS.max_acceleration_mps2
     assert plan.separation.separated
     assert_separated(plan.motions.values())
 
@@ -116,6 +122,12 @@ def test_goals_exchanged_mid_flight_replan_both_vehicles_from_the_switch_time():
     np.testing.assert_allclose(result.motions['cf2'].end_point, goals['cf1'], atol=1e-9)
     replanned = [n for n, v in result.vehicles.items() if v.status == PLANNED]
     replanned_correctly(plan.motions, result, switch_time, replanned)
+    # Replans take the plan's slow-down; from a moving start they may pass the limits by the
+    # start state's own demands, not by the lattice's overshoot (at most a few per cent here).
+    for name in replanned:
+        speed, acceleration = result.motions[name].peak_speed_and_acceleration()
+        assert speed <= 1.1 * LIMITS.max_speed_mps
+        assert acceleration <= 1.1 * LIMITS.max_acceleration_mps2
     for name, vehicle in result.vehicles.items():
         if vehicle.status == UNCHANGED:
             assert vehicle.motion is plan.motions[name]

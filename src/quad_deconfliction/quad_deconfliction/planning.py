@@ -166,6 +166,11 @@ class SwarmPlanner:
         kernels.warm_up()  # compiling is no plan's budget
         self.lattice = lattice_module.Lattice.of(occupancy_map, config.lattice_spacing_m)
         self.tick_s = self.lattice.pitch / config.cruise_speed_mps
+        """[s] a lattice move's duration for a plan from rest"""
+        self.replan_time_scale = 1.0
+        """[-] the slow-down of the last plan from rest, which its replans' moves take too
+        (they cannot be slowed afterwards: the others are in force)"""
+        self._tick = self.tick_s
 
     # --- the swarm from rest -------------------------------------------------------------
     def plan(self, requests, in_force: typing.Optional[dict] = None, start_time: float = 0.0,
@@ -183,8 +188,13 @@ class SwarmPlanner:
                   for r in requests}
         goals = {r.name: np.asarray(r.goal, float) for r in requests}
         order = [r.name for r in sorted(requests, key=lambda r: -r.priority)]
+        self._tick = self.tick_s
         plan = self._prioritized(order, starts, goals, fixed, deadline, began)
-        return plan if fixed else self._within_limits(plan, start_time, began)
+        if fixed:
+            return plan
+        plan = self._within_limits(plan, start_time, began)
+        self.replan_time_scale = plan.time_scale
+        return plan
 
     def _within_limits(self, plan: 'SwarmPlan', start_time: float, began) -> 'SwarmPlan':
         """The plan slowed uniformly until every trajectory keeps the speed and acceleration
@@ -244,7 +254,7 @@ class SwarmPlanner:
         shared = None
         if len({s.time for s in starts.values()}) == 1:
             shared = lattice_module.Reservations.of(
-                self.lattice, fixed.values(), next(iter(starts.values())).time, self.tick_s,
+                self.lattice, fixed.values(), next(iter(starts.values())).time, self._tick,
                 self._envelope(0))
         for name in order:
             others = {**fixed, **{n: p.motion for n, p in outcome.items()}}
@@ -282,10 +292,18 @@ class SwarmPlanner:
                     victims.append(names[k])
         return list(dict.fromkeys(victims))
 
-    def _result(self, outcome, fixed, order, attempts, exhausted, began) -> SwarmPlan:
+    def _result(self, outcome, fixed, order, attempts, exhausted, began,
+                since=None) -> SwarmPlan:
+        """The plan of `outcome` with `fixed` in force; from `since` [s] (a replan's switch)
+        only the pairs with a vehicle of `outcome` are checked."""
         names = list(outcome) + list(fixed)
         motions = [outcome[n].motion for n in outcome] + list(fixed.values())
-        report = check_separation(motions, self.model)
+        pairs = None
+        if since is not None:
+            pairs = [(i, j) for i in range(len(outcome)) for j in range(i + 1, len(names))]
+        report = check_separation(motions, self.model, pairs=pairs, since=since,
+                                  until=None if since is None else max(
+                                      [since] + [m.end_time for m in motions]))
         partners: dict = {n: set() for n in names}
         for i, j in report.conflicting_pairs:
             partners[names[i]].add(names[j])
@@ -322,7 +340,7 @@ class SwarmPlanner:
         for round_ in range(config.max_repairs + 1):
             reservations = shared if round_ == 0 and shared is not None else \
                 lattice_module.Reservations.of(self.lattice, others_list, start.time,
-                                               self.tick_s, self._envelope(round_))
+                                               self._tick, self._envelope(round_))
             horizon = reservations.reserved.shape[0] + 3 * straight + config.slack_ticks
             path, spent = lattice_module.search(self.lattice, reservations, start_node,
                                                 goal_node, horizon, config.max_expansions,
@@ -341,7 +359,7 @@ class SwarmPlanner:
 
     def _smooth(self, path, start: _Start, goal, run: int, others) -> typing.Optional[Motion]:
         """The path smoothed and verified (map and separation), or None."""
-        waypoints, durations = lattice_module.timed_waypoints(path, self.lattice, self.tick_s,
+        waypoints, durations = lattice_module.timed_waypoints(path, self.lattice, self._tick,
                                                               run, self.config.ramp_ticks)
         # The exact start and goal replace their nodes (within half a diagonal move of them,
         # which the envelope allows for); the last segment also takes the time to slow to rest.
@@ -372,7 +390,7 @@ class SwarmPlanner:
                       else start.previous.switched(start.time, hover_trajectory(start.position)))
             return VehiclePlan(name, HELD, motion, arrival_time=start.time)
         velocity = start.derivatives[0]
-        duration = max(2.0 * start.speed / self.config.stop_deceleration_mps2, self.tick_s)
+        duration = max(2.0 * start.speed / self.config.stop_deceleration_mps2, self._tick)
         stop = start.position + 0.5 * velocity * duration
         try:
             trajectory = self.smoother(np.stack([start.position, stop]), np.array([duration]),
@@ -402,6 +420,7 @@ class SwarmPlanner:
         if occupancy_map is not None and occupancy_map is not self.map:
             self.map = occupancy_map
             self.lattice = lattice_module.Lattice.of(occupancy_map, self.config.lattice_spacing_m)
+        self._tick = self.tick_s * self.replan_time_scale
         goals = {n: m.end_point for n, m in motions.items()} | dict(goals or {})
         goals[name] = np.asarray(goal, dtype=float)
         starts = {n: self._start_of(m, switch_time) for n, m in motions.items()}
@@ -410,21 +429,24 @@ class SwarmPlanner:
         alone = self._plan_one(name, starts[name], goals[name], others)
         if alone.status == PLANNED:
             outcome = {name: alone}
-            return self._replan_result(outcome, motions, order, 1, False, began)
+            return self._replan_result(outcome, motions, order, 1, False, began, switch_time)
         lower = order[order.index(name) + 1:]
         fixed = {n: m for n, m in motions.items() if n != name and n not in lower}
         outcome, exhausted = self._attempt([name] + lower, starts, goals, fixed, deadline)
-        return self._replan_result(outcome, motions, order, 2, exhausted, began)
+        return self._replan_result(outcome, motions, order, 2, exhausted, began, switch_time)
 
     def _start_of(self, motion: Motion, switch_time: float) -> _Start:
         values = motion.derivatives_at(switch_time, 3)
         moving = bool(np.any(np.abs(values[1:]) > 1e-9))
         return _Start(values[0], values[1:] if moving else None, switch_time, motion)
 
-    def _replan_result(self, outcome, motions, order, attempts, exhausted, began) -> SwarmPlan:
+    def _replan_result(self, outcome, motions, order, attempts, exhausted, began,
+                       switch_time) -> SwarmPlan:
+        """The replan's result; its separation report covers the pairs with a replanned
+        vehicle from the switch on (the others' pairs are as they were)."""
         fixed = {n: m for n, m in motions.items() if n not in outcome}
         result = self._result(outcome, fixed, [n for n in order if n in outcome], attempts,
-                              exhausted, began)
+                              exhausted, began, since=switch_time)
         vehicles = {n: result.vehicles.get(n) or VehiclePlan(
             n, UNCHANGED, motions[n], arrival_time=motions[n].end_time) for n in order}
         return dataclasses.replace(result, vehicles=vehicles)
