@@ -111,13 +111,14 @@ def replan_figures() -> dict:
     swarm = SwarmPlanner(solo_planner.map, TimedMinSnap())
     plan = swarm.plan(scene.requests, budget_s=60.0)
     solo = solo_baseline(solo_planner, scene.requests)['trajectories']
-    latencies, solo_latencies, outcomes, separations = [], [], [], []
+    latencies, solo_latencies, outcomes, separations, replanned = [], [], [], [], []
     for request in scene.requests:
         goal = request.goal + np.array([0.0, 0.0, REPLAN_GOAL_RAISE_M])
         began = time.perf_counter()
         result = swarm.replan(plan.motions, plan.order, request.name, goal, REPLAN_SWITCH_S)
         latencies.append(time.perf_counter() - began)
         outcomes.append(result.vehicles[request.name].status)
+        replanned.append(result.vehicles[request.name].motion)
         separations.append(result.separation.lower_bound)
         # Today's replan of the same event: the vehicle alone, from its solo trajectory's state.
         state = solo[request.name].evaluate_derivatives(REPLAN_SWITCH_S, 3)[:, :3]
@@ -131,7 +132,7 @@ def replan_figures() -> dict:
             'median_s': statistics.median(latencies), 'max_s': max(latencies),
             'solo_median_s': statistics.median(solo_latencies),
             'planned': outcomes.count('planned'), 'held': outcomes.count('held'),
-            'separation_lower_bound': min(separations)}
+            'separation_lower_bound': min(separations), **dynamics(replanned)}
 
 
 def ratios(results: dict) -> dict:
@@ -171,7 +172,9 @@ def main(argv=None) -> int:
     print(f"replanning with {replan['vehicles_in_flight']} in flight: median "
           f"{1e3 * replan['median_s']:.1f} ms, max {1e3 * replan['max_s']:.1f} ms (solo replan "
           f"median {1e3 * replan['solo_median_s']:.1f} ms), {replan['planned']} planned, "
-          f"{replan['held']} held, separation >= {replan['separation_lower_bound']:.3f}")
+          f"{replan['held']} held, separation >= {replan['separation_lower_bound']:.3f}, max "
+          f"speed {replan['max_speed_mps']:.2f} m/s, max acceleration "
+          f"{replan['max_acceleration_mps2']:.2f} m/s^2")
     sixteen = next(row for row in rows if row['vehicles'] == 16)
     met = {'planning_16_s': sixteen['planning_time_s'] <= TARGETS['planning_16_s'],
            'makespan_over_solo': all(r['makespan_over_solo'] <= TARGETS['makespan_over_solo']
