@@ -36,6 +36,13 @@ def planner_of(scene_name: str, world=None) -> SwarmPlanner:
     return SwarmPlanner(occupancy_map, TimedMinSnap())
 
 
+@functools.lru_cache(maxsize=None)
+def plan_of(scene_name: str):
+    """The scene's plan, made once for the tests that read it (the planner keeps no state a
+    plan changes but the slow-down its replans take, which the same plan sets again)."""
+    return planner_of(scene_name).plan(SCENES[scene_name]().requests, budget_s=BUDGET_S)
+
+
 SCENES = {'swap-8': lambda: scenes.swap(8), 'swap-16': lambda: scenes.swap(16),
           'swap-8-pillar': lambda: scenes.swap(8, pillar=True),
           'swap-16-pillar': lambda: scenes.swap(16, pillar=True),
@@ -75,7 +82,7 @@ def assert_solved(plan, requests, occupancy_map) -> None:
 def test_each_scene_is_planned_with_the_separation_kept_and_every_goal_reached(scene_name):
     scene = SCENES[scene_name]()
     planner = planner_of(scene_name)
-    plan = planner.plan(scene.requests, budget_s=BUDGET_S)
+    plan = plan_of(scene_name)
     assert_solved(plan, scene.requests, planner.map)
     assert plan.makespan == pytest.approx(max(v.arrival_time for v in plan.vehicles.values()))
 
@@ -83,8 +90,7 @@ def test_each_scene_is_planned_with_the_separation_kept_and_every_goal_reached(s
 def test_the_door_is_crossed_one_vehicle_at_a_time():
     """Inflated, the door leaves a 0.4 x 0.4 m hole: every vehicle goes through it, and never
     two inside the wall at once (the envelope the planner keeps is 0.34 m along x)."""
-    scene = scenes.door(4)
-    plan = planner_of('door-8').plan(scene.requests, budget_s=BUDGET_S)
+    plan = plan_of('door-8')
     times = np.linspace(0.0, plan.separation.until, 4001)
     positions = np.array([m.positions(times) for m in plan.motions.values()])
     in_wall = np.abs(positions[..., 0]) < 0.1
@@ -109,13 +115,14 @@ def replanned_correctly(old: dict, result, switch_time: float, replanned) -> Non
 def test_goals_exchanged_mid_flight_replan_both_vehicles_from_the_switch_time():
     scene = scenes.swap(8)
     planner = planner_of('swap-8')
-    plan = planner.plan(scene.requests, budget_s=BUDGET_S)
+    plan = plan_of('swap-8')
     goals = {r.name: r.goal for r in scene.requests}
     # cf1 takes cf2's goal, where cf2 would hover for ever: cf1 alone cannot be planned, so the
     # vehicles after it (cf2 among them, with cf1's goal) are replanned from the switch as well.
     switch_time = 2.0
     result = planner.replan(plan.motions, plan.order, 'cf1', goals['cf2'], switch_time,
-                            goals={'cf2': goals['cf1']}, budget_s=BUDGET_S)
+                            goals={'cf2': goals['cf1']}, budget_s=BUDGET_S,
+                            time_scale=plan.time_scale)
     assert result.held == ()
     assert result.vehicles['cf1'].status == result.vehicles['cf2'].status == PLANNED
     np.testing.assert_allclose(result.motions['cf1'].end_point, goals['cf2'], atol=1e-9)
@@ -152,7 +159,7 @@ def block_in_one_path(plan, occupancy_world, vehicle: str):
 def test_a_block_appearing_in_one_path_of_a_crowded_swarm_replans_that_vehicle_clear_of_it():
     scene = SCENES['swap-12']()
     planner = planner_of('swap-12')
-    plan = planner.plan(scene.requests, budget_s=BUDGET_S)
+    plan = plan_of('swap-12')
     assert_solved(plan, scene.requests, planner.map)
 
     def world_with(block):
@@ -162,7 +169,8 @@ def test_a_block_appearing_in_one_path_of_a_crowded_swarm_replans_that_vehicle_c
     assert first_collision(plan.motions['cf4'].pieces[0][1], new_map, 0.25) is not None
     switch_time = reached - 2.5  # seen 2.5 s ahead
     result = planner.replan(plan.motions, plan.order, 'cf4', scene.requests[3].goal,
-                            switch_time, occupancy_map=new_map, budget_s=BUDGET_S)
+                            switch_time, occupancy_map=new_map, budget_s=BUDGET_S,
+                            time_scale=plan.time_scale)
     assert result.vehicles['cf4'].status == PLANNED
     assert_clear_of(new_map, result.motions['cf4'], since=switch_time)
     np.testing.assert_allclose(result.motions['cf4'].end_point, scene.requests[3].goal,
@@ -196,12 +204,11 @@ def test_an_exhausted_budget_holds_every_vehicle_and_plans_nothing_in_conflict()
 def test_a_moving_vehicle_that_must_hold_brakes_from_its_reference():
     """cf1 is replanned to a goal inside another's hover: no plan, so from the switch it
     brakes to rest along its velocity, continuing its reference's state."""
-    scene = scenes.swap(8)
     planner = planner_of('swap-8')
-    plan = planner.plan(scene.requests, budget_s=BUDGET_S)
+    plan = plan_of('swap-8')
     occupied_goal = plan.motions['cf3'].end_point
     result = planner.replan(plan.motions, plan.order, 'cf1', occupied_goal, 2.0,
-                            budget_s=0.0)
+                            budget_s=0.0, time_scale=plan.time_scale)
     vehicle = result.vehicles['cf1']
     assert vehicle.status == HELD
     np.testing.assert_allclose(vehicle.motion.derivatives_at(2.0 + 1e-9),

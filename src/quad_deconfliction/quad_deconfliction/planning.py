@@ -188,7 +188,9 @@ class SwarmPlanner:
                   for r in requests}
         goals = {r.name: np.asarray(r.goal, float) for r in requests}
         order = [r.name for r in sorted(requests, key=lambda r: -r.priority)]
-        self._tick = self.tick_s
+        # Beside motions in force the plan cannot be slowed afterwards: its moves take the last
+        # plan's slow-down, as replans do.
+        self._tick = self.tick_s * (self.replan_time_scale if fixed else 1.0)
         plan = self._prioritized(order, starts, goals, fixed, deadline, began)
         if fixed:
             return plan
@@ -403,7 +405,7 @@ class SwarmPlanner:
     # --- live ------------------------------------------------------------------------------
     def replan(self, motions: dict, order, name: str, goal, switch_time: float,
                goals: typing.Optional[dict] = None, budget_s: typing.Optional[float] = None,
-               occupancy_map=None) -> SwarmPlan:
+               occupancy_map=None, time_scale: typing.Optional[float] = None) -> SwarmPlan:
         """Replan vehicle `name` to `goal` [m] from `switch_time` [s].
 
         motions  {name: Motion} every vehicle's motion in force
@@ -411,6 +413,8 @@ class SwarmPlanner:
         goals    {name: goal} of the others (their motions' end points when None), for
                  replanning the lower-priority ones when `name` alone fails
         occupancy_map  a changed map (a new obstacle) to plan on from now on (None: the same)
+        time_scale     the slow-down the replanned moves take (the plan's time_scale; None:
+                       that of this planner's last plan from rest)
         The vehicles replanned start at their references' state at switch_time; no motion
         changes before it. Vehicles not replanned are returned as 'unchanged'."""
         began = time.perf_counter()
@@ -420,7 +424,7 @@ class SwarmPlanner:
         if occupancy_map is not None and occupancy_map is not self.map:
             self.map = occupancy_map
             self.lattice = lattice_module.Lattice.of(occupancy_map, self.config.lattice_spacing_m)
-        self._tick = self.tick_s * self.replan_time_scale
+        self._tick = self.tick_s * (self.replan_time_scale if time_scale is None else time_scale)
         goals = {n: m.end_point for n, m in motions.items()} | dict(goals or {})
         goals[name] = np.asarray(goal, dtype=float)
         starts = {n: self._start_of(m, switch_time) for n, m in motions.items()}
