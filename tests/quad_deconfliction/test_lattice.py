@@ -91,3 +91,17 @@ def test_the_reservations_grow_with_a_longer_motion_and_hold_its_hover():
 def test_a_bad_setting_is_refused_naming_it(field, value):
     with pytest.raises(ConfigError, match=field):
         DeconflictionConfig(**{field: value})
+
+
+def test_a_lattice_updated_for_a_new_block_equals_one_built_from_scratch():
+    world = World([0, 4, 0, 1, 0, 1])
+    before = OccupancyMap.from_world(world, 0.1, 0.1)
+    lattice = Lattice.of(before, 0.2)
+    block = Block([1.25, 1.6, 0.3, 0.55, 0.2, 0.7], name='new')
+    after = before.updated(World([0, 4, 0, 1, 0, 1], (block,)), [block])
+    updated = lattice.updated(after)
+    rebuilt = Lattice.of(after, 0.2)
+    assert not np.array_equal(lattice.move_free, rebuilt.move_free)
+    np.testing.assert_array_equal(updated.move_free, rebuilt.move_free)
+    removed = updated.updated(before)
+    np.testing.assert_array_equal(removed.move_free, lattice.move_free)

@@ -53,10 +53,29 @@ class Lattice:
         offset = stride // 2
         shape = tuple(max((n - offset + stride - 1) // stride, 1) for n in occupancy_map.shape)
         low = occupancy_map.low + (offset + 0.5) * occupancy_map.resolution
-        voxels = offset + stride * np.indices(shape).reshape(3, -1).T
-        free = ~occupancy_map.occupied[tuple(voxels.T)]
+        nodes = np.arange(math.prod(shape))
         return cls(occupancy_map, stride, low, shape,
-                   _free_moves(occupancy_map, offset, stride, shape, free))
+                   _free_moves(occupancy_map, offset, stride, shape, nodes))
+
+    def updated(self, occupancy_map) -> 'Lattice':
+        """This lattice on a changed map of the same grid (a block added or removed): only the
+        nodes whose moves reach a changed voxel are looked at again."""
+        old = self.occupancy_map
+        if (occupancy_map.shape != old.shape or occupancy_map.resolution != old.resolution
+                or not np.array_equal(occupancy_map.bounds, old.bounds)):
+            return Lattice.of(occupancy_map, self.pitch)
+        changed = np.argwhere(occupancy_map.occupied != old.occupied)
+        move_free = self.move_free.copy()
+        if changed.size:
+            # A node's moves span the voxels within one stride of its own.
+            offset = self.stride // 2
+            first = np.maximum((changed.min(axis=0) - offset) // self.stride - 1, 0)
+            last = np.minimum(-((offset - changed.max(axis=0)) // self.stride) + 1,
+                              np.array(self.shape) - 1)
+            box = np.indices(tuple(last - first + 1)).reshape(3, -1).T + first
+            nodes = np.ravel_multi_index(tuple(box.T), self.shape)
+            move_free[nodes] = _free_moves(occupancy_map, offset, self.stride, self.shape, nodes)
+        return Lattice(occupancy_map, self.stride, self.low, self.shape, move_free)
 
     @property
     def pitch(self) -> float:
@@ -111,20 +130,21 @@ class Lattice:
         return int(nodes[order[free[0]]]) if free.size else None
 
 
-def _free_moves(occupancy_map, offset, stride, shape, free) -> np.ndarray:
-    """bool (nodes, 27): the move from each free node reaches a free node through free voxels
-    only. The chord between two voxel centres lies inside the box of voxels they span, at least
-    half a voxel from its faces, so every voxel it touches (closed voxels, edges and corners
-    included) is in that box: a box of free voxels (counted with a summed-volume table) frees
-    the move; conservative by the box's other voxels."""
-    nodes = math.prod(shape)
-    voxel = offset + stride * np.indices(shape).reshape(3, -1).T
+def _free_moves(occupancy_map, offset, stride, shape, nodes) -> np.ndarray:
+    """bool (len(nodes), 27): the move from each of `nodes` (flat indices), when free, reaches
+    a free node through free voxels only. The chord between two voxel centres lies inside the
+    box of voxels they span, at least half a voxel from its faces, so every voxel it touches
+    (closed voxels, edges and corners included) is in that box: a box of free voxels (counted
+    with a summed-volume table) frees the move; conservative by the box's other voxels."""
+    index = np.stack(np.unravel_index(nodes, shape), axis=-1)
+    voxel = offset + stride * index
+    free = ~occupancy_map.occupied[tuple(voxel.T)]
     table = np.zeros(tuple(n + 1 for n in occupancy_map.shape), dtype=np.int64)
     table[1:, 1:, 1:] = occupancy_map.occupied.astype(np.int64).cumsum(0).cumsum(1).cumsum(2)
-    result = np.zeros((nodes, 27), dtype=np.bool_)
+    result = np.zeros((len(nodes), 27), dtype=np.bool_)
     result[:, kernels.WAIT] = free
     for m, step in enumerate(MOVES[:kernels.WAIT]):
-        target = np.indices(shape).reshape(3, -1).T + step
+        target = index + step
         inside = np.all((target >= 0) & (target < np.array(shape)), axis=1) & free
         candidates = np.flatnonzero(inside)
         first = voxel[candidates] + np.minimum(step, 0) * stride

@@ -423,7 +423,7 @@ class SwarmPlanner:
             raise ValueError(f'no motion in force for vehicle {name!r}')
         if occupancy_map is not None and occupancy_map is not self.map:
             self.map = occupancy_map
-            self.lattice = lattice_module.Lattice.of(occupancy_map, self.config.lattice_spacing_m)
+            self.lattice = self.lattice.updated(occupancy_map)
         self._tick = self.tick_s * (self.replan_time_scale if time_scale is None else time_scale)
         goals = {n: m.end_point for n, m in motions.items()} | dict(goals or {})
         goals[name] = np.asarray(goal, dtype=float)
