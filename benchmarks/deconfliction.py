@@ -33,12 +33,16 @@ from common import write_results
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from quad_deconfliction.config import DeconflictionConfig  # noqa: E402
+from quad_deconfliction.lattice import Lattice  # noqa: E402
 from quad_deconfliction.motion import Motion  # noqa: E402
 from quad_deconfliction.planning import SwarmPlanner  # noqa: E402
 from quad_planner.planner import Planner  # noqa: E402
 from quad_trajectory.builder import build_trajectory  # noqa: E402
 from quad_trajectory.config import TrajectoryConfig  # noqa: E402
 from quad_trajectory.timed_waypoints import TimedMinSnap  # noqa: E402
+from quad_world.occupancy import OccupancyMap  # noqa: E402
+from quad_world.world import Block  # noqa: E402
 from tests.quad_deconfliction import scenes  # noqa: E402
 
 COUNTS = (4, 8, 16, 32)
@@ -135,6 +139,25 @@ def replan_figures() -> dict:
             'separation_lower_bound': min(separations), **dynamics(replanned)}
 
 
+def lattice_update_figures() -> dict:
+    """A 0.4 m block appearing in the 16-swap's room: the lattice updated where the map changed,
+    against the lattice built again (what a replan on the new map would pay otherwise)."""
+    scene = scenes.swap(REPLAN_COUNT)
+    before = OccupancyMap.from_world(scene.world, scenes.MAP_RESOLUTION_M, scenes.MAP_MARGIN_M)
+    lattice = Lattice.of(before, DeconflictionConfig().lattice_spacing_m)
+    block = Block([1.0, 1.4, 1.0, 1.4, 0.0, 3.0], name='appeared')
+    after = before.updated(scenes.with_block(scene, block), [block])
+    updates, rebuilds = [], []
+    for _ in range(3):
+        began = time.perf_counter()
+        lattice.updated(after)
+        updates.append(time.perf_counter() - began)
+        began = time.perf_counter()
+        Lattice.of(after, DeconflictionConfig().lattice_spacing_m)
+        rebuilds.append(time.perf_counter() - began)
+    return {'update_s': min(updates), 'rebuild_s': min(rebuilds)}
+
+
 def ratios(results: dict) -> dict:
     by_count = {row['vehicles']: row for row in results['swap']}
     sixteen = by_count[16]
@@ -147,7 +170,9 @@ def ratios(results: dict) -> dict:
         'separation_16': sixteen['separation_lower_bound'],
         'replan_target_over_median': TARGETS['replan_median_s'] / results['replan']['median_s'],
         'solo_replan_over_swarm_replan': results['replan']['solo_median_s']
-        / results['replan']['median_s']}
+        / results['replan']['median_s'],
+        'lattice_rebuild_over_update': results['lattice']['rebuild_s']
+        / results['lattice']['update_s']}
 
 
 def main(argv=None) -> int:
@@ -175,6 +200,9 @@ def main(argv=None) -> int:
           f"{replan['held']} held, separation >= {replan['separation_lower_bound']:.3f}, max "
           f"speed {replan['max_speed_mps']:.2f} m/s, max acceleration "
           f"{replan['max_acceleration_mps2']:.2f} m/s^2")
+    lattice = lattice_update_figures()
+    print(f"a new block: lattice updated in {1e3 * lattice['update_s']:.1f} ms, rebuilt in "
+          f"{1e3 * lattice['rebuild_s']:.1f} ms")
     sixteen = next(row for row in rows if row['vehicles'] == 16)
     met = {'planning_16_s': sixteen['planning_time_s'] <= TARGETS['planning_16_s'],
            'makespan_over_solo': all(r['makespan_over_solo'] <= TARGETS['makespan_over_solo']
@@ -184,7 +212,8 @@ def main(argv=None) -> int:
            and replan['separation_lower_bound'] >= TARGETS['separation'],
            'replan_median_s': replan['median_s'] <= TARGETS['replan_median_s']}
     print('targets: ' + ', '.join(f"{k} {'met' if v else 'MISSED'}" for k, v in met.items()))
-    write_results('deconfliction', {'swap': rows, 'replan': replan, 'targets': TARGETS,
+    write_results('deconfliction', {'swap': rows, 'replan': replan, 'lattice': lattice,
+                                    'targets': TARGETS,
                                     'met': met, 'date': time.strftime('%Y-%m-%d'),
                                     'note': 'wall times on a shared 2-core machine'}, ratios)
     return 0 if all(met.values()) else 1
