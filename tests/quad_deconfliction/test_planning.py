@@ -6,6 +6,8 @@ import functools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from quad_deconfliction.config import DeconflictionConfig
 from quad_deconfliction.motion import Motion
@@ -225,3 +227,22 @@ def test_a_moving_vehicle_that_must_hold_brakes_from_its_reference():
 def test_bad_requests_are_refused_naming_the_vehicle(requests, message):
     with pytest.raises(ValueError, match=message):
         planner_of('swap-8').plan(requests)
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(st.lists(st.tuples(st.integers(0, 11), st.integers(0, 11), st.integers(0, 3)),
+                min_size=12, max_size=12, unique=True))
+def test_random_swarms_are_never_planned_in_conflict(cells):
+    """Six vehicles between random cells of a 0.6 m grid (starts and goals distinct): whatever
+    holds, no planned vehicle conflicts with any other, and each planned one reaches its goal."""
+    points = [np.array([-3.3 + 0.6 * i, -3.3 + 0.6 * j, 0.6 + 0.6 * k]) for i, j, k in cells]
+    requests = [VehicleRequest(f'v{n}', points[n], points[n + 6]) for n in range(6)]
+    planner = planner_of('swap-8')
+    plan = planner.plan(requests, budget_s=BUDGET_S)
+    assert_separated([p.motion for p in plan.vehicles.values() if p.status == PLANNED])
+    for request in requests:
+        vehicle = plan.vehicles[request.name]
+        if vehicle.status == PLANNED:
+            assert vehicle.conflicts_with == ()
+            np.testing.assert_allclose(vehicle.motion.end_point, request.goal,
+                                       atol=GOAL_TOLERANCE_M)
