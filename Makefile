@@ -24,7 +24,9 @@ MSG_SOURCES := $(foreach p,$(MSG_PACKAGES),$(wildcard src/$(p)/msg/*.msg src/$(p
 	src/$(p)/CMakeLists.txt src/$(p)/package.xml)
 ROTORPY_VENV := .venv-rotorpy
 ROTORPY_VERSION := 3.0.0
-ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)
+# numba too: benchmarks/robustness.py runs the project's controller (quad_control.kernels) in
+# rotorpy's plant, in rotorpy's interpreter.
+ROTORPY_STAMP := $(ROTORPY_VENV)/.stamp-rotorpy-$(ROTORPY_VERSION)-numba
 DEMO_ARGS ?= --record
 PYTEST_ARGS ?=
 
@@ -52,7 +54,7 @@ test: setup
 $(ROTORPY_STAMP):
 	$(PYTHON) -m venv $(ROTORPY_VENV)
 	$(ROTORPY_VENV)/bin/python -m pip --disable-pip-version-check --quiet install \
-		rotorpy==$(ROTORPY_VERSION)
+		rotorpy==$(ROTORPY_VERSION) "numba>=0.60,<0.69"
 	touch $@
 
 # Every script of benchmarks/ but the shared module and the comparison.

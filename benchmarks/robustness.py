@@ -1,20 +1,30 @@
 """Benchmark: tracking under a real Crazyflie's physics, side by side with rotorpy, in one run.
 
 Who: the project's controller (config/controller_crazyflie.yaml: integral action, rotor-drag
-feed-forward, motor-lag lead) and rotorpy's SE3Control (its own gains for its Crazyflie).
+feed-forward, motor-lag lead, disturbance observer), the same without its disturbance observer
+('today': issue 11's law) and rotorpy's SE3Control (its own gains for its Crazyflie).
 Plant: each in rotorpy's Multirotor (aero on, RK45 per control period) and in quad_sim (RK4 at
 1 kHz, aerodynamics and motor lag on), the same vehicle (rotorpy's Crazyflie, our 'crazyflie'
 preset). Tracks: seeded min-snap tracks through random waypoints at 1 and 2 m/s average.
-Wind: none, 2 m/s constant along x, and Dryden turbulence (sigma 0.5 m/s on the 2 m/s mean,
-quad_sim.wind, the same seeded series in both plants). Control at 500 Hz; the vehicle starts
+Wind: none, 2 m/s constant along x, Dryden turbulence (sigma 0.5, 1.0 and 1.5 m/s on the 2 m/s
+mean, quad_sim.wind, the same seeded series in both plants), sinusoidal gusts of 2 m/s amplitude
+along x at 0.2, 0.5, 1 and 2 Hz (no mean), and a 2 m/s step along y 1 s into the track (the
+gust cases: every one but the first three, GUST_WINDS). Control at 500 Hz; the vehicle starts
 at the track's start hovering for 2 s (the integral action settles in the wind), then flies
 it. Figures: tracking RMS and max per case (|p - p_d| over the track), the issue's targets in
-rotorpy's plant, and the ratio to rotorpy's SE3Control in the same case.
+rotorpy's plant, and the ratios to rotorpy's SE3Control and to 'today' in the same case; then,
+in quad_sim's plant with rotorpy's motion-capture noise on the odometry (quad-fly --odom-noise
+mocap), the rotor-command jitter (RMS of the command's change per period) of ours and today's.
 
 First the physics itself: tools/make_rotorpy_fixture.py is re-run live in rotorpy's
 interpreter; its derivatives must equal the stored fixture and quad_sim's (1e-9).
 
     .venv/bin/python benchmarks/robustness.py [--rotorpy-python PATH] [--tracks N]
+        [--winds NAME,...] [--speeds 1,2] [--plants rotorpy,quad_sim] [--quick]
+
+A rotorpy-plant flight costs ~30-50 s of rotorpy's Python RK45 on this machine: the whole run
+(every wind, both speeds, both plants) takes ~40 minutes; --quick flies the gust cases at both
+speeds in rotorpy's plant only (the targets), a few minutes.
 
 rotorpy runs in its own interpreter (`make bench` builds .venv-rotorpy and passes it); without
 one this benchmark fails rather than skip. Writes benchmarks/results/robustness.json.
@@ -22,6 +32,7 @@ one this benchmark fails rather than skip. Writes benchmarks/results/robustness.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import subprocess
 import sys
@@ -35,6 +46,7 @@ from quad_control.controller import SE3Controller
 from quad_model.flat_outputs import TrajectoryEvaluator
 from quad_model.state import VehicleState
 from quad_model.vehicle import load_vehicle
+from quad_sim.sensors import MOCAP_DENSITIES, OdometryNoiseConfig, OdometrySensor
 from quad_sim.simulator import QuadrotorSimulator, SimulatorConfig
 from quad_sim.wind import Wind, WindConfig
 from quad_trajectory.minsnap import MinSnapProblem, solve_min_snap
@@ -46,24 +58,39 @@ CONTROL_RATE_HZ = 500.0
 SPEEDS = (1.0, 2.0)            # [m/s] average speed of the tracks
 WINDS = {'none': WindConfig(),
          'constant 2 m/s': WindConfig(wind_speed=(2.0, 0.0, 0.0)),
-         'dryden 0.5 m/s': WindConfig(wind_speed=(2.0, 0.0, 0.0), turbulence=0.5)}
+         'dryden 0.5 m/s': WindConfig(wind_speed=(2.0, 0.0, 0.0), turbulence=0.5),
+         'dryden 1.0 m/s': WindConfig(wind_speed=(2.0, 0.0, 0.0), turbulence=1.0),
+         'dryden 1.5 m/s': WindConfig(wind_speed=(2.0, 0.0, 0.0), turbulence=1.5),
+         'sine 0.2 Hz': (0.2, 2.0), 'sine 0.5 Hz': (0.5, 2.0), 'sine 1 Hz': (1.0, 2.0),
+         'sine 2 Hz': (2.0, 2.0), 'step 2 m/s': 2.0}
+GUST_WINDS = tuple(list(WINDS)[3:])
+STEP_DELAY_S = 1.0             # [s] into the track, the wind step
+QUICK_WINDS = GUST_WINDS
+CONTROLLERS = ('ours', 'today', 'rotorpy_se3')
+JITTER_WIND = 'none'           # the odometry-noise flights: calm, the 1 m/s track
 SEED = 20261111
 WAYPOINTS = 3                  # per track, SEGMENT_M apart in random horizontal directions
 SEGMENT_M = 5.0                # [m]
 HOVER_S = 2.0                  # [s] hover at the start before the track (not measured)
 TARGETS = {(1.0, 'none'): 0.010, (1.0, 'constant 2 m/s'): 0.015}  # [m] RMS, rotorpy's plant
 TARGET_2 = 0.025               # [m] RMS at 2 m/s, every case
-TARGET_RATIO = 0.3             # every case vs rotorpy's SE3Control
+TARGET_RATIO = 0.3             # every case vs rotorpy's SE3Control (issue 11)
+# Issue 22, in rotorpy's plant: gust cases at 1 and 2 m/s, every case vs SE3Control, gust cases
+# vs today's law, and no regression (calm, steady wind) beyond 10 % of today's.
+GUST_TARGETS = {1.0: 0.008, 2.0: 0.015}  # [m] RMS
+GUST_RATIO_SE3 = 0.15
+GUST_RATIO_TODAY = 0.5
+REGRESSION = 1.10
 GAINS = ROOT / 'config' / 'controller_crazyflie.yaml'
 PROJECT_SOURCES = [str(ROOT / 'src' / name)
-                   for name in ('quad_config', 'quad_model', 'quad_control')]
+                   for name in ('quad_config', 'quad_model', 'quad_common', 'quad_control')]
 
 # The rotorpy side: a worker in rotorpy's interpreter answering one JSON line per request.
 # 'fly' runs a whole flight in rotorpy's Multirotor with either controller (the project's is
 # imported from src/: pure Python, numpy and PyYAML); 'command' answers one SE3Control step for
 # the quad_sim plant.
 WORKER = r'''
-import json, sys
+import dataclasses, json, sys
 import numpy as np
 from rotorpy.vehicles.crazyflie_params import quad_params
 from rotorpy.vehicles.multirotor import Multirotor
@@ -85,6 +112,8 @@ def flat_outputs(f):
 def fly(job):
     vehicle = Multirotor(quad_params, aero=True, enable_ground=False)
     gains, node = load_controller_config(job['gains'])
+    if job['controller'] == 'today':
+        gains = dataclasses.replace(gains, disturbance_observer=False)
     ours = SE3Controller(load_vehicle(node.vehicle), gains)
     theirs = SE3Control(quad_params)
     state = {k: np.array(v, dtype=float) for k, v in job['initial'].items()}
@@ -93,7 +122,7 @@ def fly(job):
     for k, (flat, wind) in enumerate(zip(job['flats'], job['winds'])):
         t = k * dt
         positions.append(state['x'].tolist())
-        if job['controller'] == 'ours':
+        if job['controller'] != 'rotorpy_se3':
             output = ours.compute_motion(state['x'].tolist(), state['v'].tolist(),
                                          state['q'].tolist(), state['w'].tolist(),
                                          flat_outputs(flat), t)
@@ -173,7 +202,17 @@ def flat_rows(trajectory) -> list:
     return rows
 
 
-def wind_rows(config: WindConfig, steps: int, seed: int) -> list:
+def wind_rows(config, steps: int, seed: int) -> list:
+    """The wind [m/s] of each control period: a WindConfig's (quad_sim.wind), a sine
+    (frequency [Hz], amplitude [m/s]) along x, or a step of that speed [m/s] along y
+    STEP_DELAY_S into the track."""
+    times = (np.arange(steps) / CONTROL_RATE_HZ - HOVER_S)
+    if isinstance(config, tuple):
+        frequency, amplitude = config
+        return [[amplitude * float(np.sin(2 * np.pi * frequency * t)), 0.0, 0.0]
+                for t in times]
+    if isinstance(config, float):
+        return [[0.0, config if t >= STEP_DELAY_S else 0.0, 0.0] for t in times]
     wind = Wind(WindConfig(**{**config.__dict__, 'seed': seed}), 1.0 / CONTROL_RATE_HZ,
                 np.random.default_rng(seed))
     return [list(wind.advance()) for _ in range(steps)]
@@ -188,9 +227,21 @@ def initial_state(first, params) -> dict:
 
 # -- flights ------------------------------------------------------------------------------------
 
-def fly_quad_sim(controller_name, flats, winds, params, worker) -> np.ndarray:
+def project_controller(controller_name, params) -> SE3Controller:
+    """'ours' (the shipped gains) or 'today' (the same without the disturbance observer)."""
     gains, _ = load_controller_config(GAINS)
-    ours = SE3Controller(params, gains)
+    if controller_name == 'today':
+        gains = dataclasses.replace(gains, disturbance_observer=False)
+    return SE3Controller(params, gains)
+
+
+def fly_quad_sim(controller_name, flats, winds, params, worker, sensor=None,
+                 commands=None) -> np.ndarray:
+    """The positions [m] of a flight in quad_sim's plant; `sensor` an OdometrySensor between
+    the plant and the controller (None: the truth), `commands` a list the rotor commands are
+    appended to."""
+    ours = (project_controller(controller_name, params)
+            if controller_name != 'rotorpy_se3' else None)
     start = initial_state(flats[0], params)
     simulator = QuadrotorSimulator(
         params, SimulatorConfig(ground=False, motor_lag=True, drag=True),
@@ -200,7 +251,9 @@ def fly_quad_sim(controller_name, flats, winds, params, worker) -> np.ndarray:
     for k, (flat, wind) in enumerate(zip(flats, winds)):
         body = simulator.rigid_body
         positions.append(body[0:3])
-        if controller_name == 'ours':
+        if sensor is not None:
+            body = sensor.measure(body)
+        if ours is not None:
             command = ours.compute_motion(body[0:3], body[3:6], body[6:10], body[10:13],
                                           _flat_outputs(flat), k * period).rotor_speeds
         else:
@@ -208,6 +261,8 @@ def fly_quad_sim(controller_name, flats, winds, params, worker) -> np.ndarray:
                      'wind': wind, 'rotor_speeds': list(simulator.rotor_speeds)}
             command = worker.ask({'op': 'command', 't': k * period, 'state': state,
                                   'flat': flat})['command']
+        if commands is not None:
+            commands.append(command)
         simulator.step(command, period, wind)
     return np.array(positions)
 
@@ -254,11 +309,35 @@ def check_physics(python: str) -> dict:
 
 # -- main ---------------------------------------------------------------------------------------
 
-def main(argv=None) -> int:
+def parse_args(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rotorpy-python', help='interpreter that has rotorpy')
-    parser.add_argument('--tracks', type=int, default=2, help='tracks per speed (default 2)')
+    parser.add_argument('--tracks', type=int, default=1, help='tracks per speed (default 1)')
+    parser.add_argument('--winds', help='comma-separated wind names (default: all): '
+                        + ', '.join(WINDS))
+    parser.add_argument('--speeds', default='1,2', help='track speeds [m/s] (default 1,2)')
+    parser.add_argument('--plants', default='rotorpy,quad_sim',
+                        help='plants (default rotorpy,quad_sim)')
+    parser.add_argument('--quick', action='store_true',
+                        help='the gust cases in rotorpy\'s plant only (the targets)')
     args = parser.parse_args(argv)
+    winds = QUICK_WINDS if args.quick else (
+        tuple(w.strip() for w in args.winds.split(',')) if args.winds else tuple(WINDS))
+    plants = ('rotorpy',) if args.quick else tuple(args.plants.split(','))
+    try:
+        speeds = tuple(float(v) for v in args.speeds.split(','))
+    except ValueError:
+        parser.error(f'--speeds must be numbers, got {args.speeds!r}')
+    unknown = [w for w in winds if w not in WINDS] + [
+        p for p in plants if p not in ('rotorpy', 'quad_sim')] + [
+        str(v) for v in speeds if v not in SPEEDS]
+    if unknown or args.tracks < 1:
+        parser.error(f'unknown winds, plants or speeds (or --tracks < 1): {unknown}')
+    return args, winds, plants, speeds
+
+
+def main(argv=None) -> int:
+    args, winds, plants, speeds = parse_args(argv)
     python = rotorpy_python(args.rotorpy_python)
     if python is None:
         print('robustness: rotorpy is required (make bench builds .venv-rotorpy)')
@@ -269,66 +348,115 @@ def main(argv=None) -> int:
     cases = []
     started = time.perf_counter()
     try:
-        for speed in SPEEDS:
+        for speed in speeds:
             for index, trajectory in enumerate(tracks(speed, args.tracks, SEED)):
                 flats = flat_rows(trajectory)
-                for wind_name, wind_config in WINDS.items():
-                    winds = wind_rows(wind_config, len(flats), SEED + index)
-                    case = {'speed_m_s': speed, 'track': index, 'wind': wind_name,
-                            'duration_s': trajectory.duration}
-                    for plant, fly in (('rotorpy', fly_rotorpy), ('quad_sim', fly_quad_sim)):
-                        for who in ('ours', 'rotorpy_se3'):
-                            rms, peak = errors_of(fly(who, flats, winds, params, worker), flats)
-                            case[f'{plant}/{who}'] = {'rms_m': rms, 'max_m': peak}
-                    cases.append(case)
-                    print_case(case)
+                for wind_name in winds:
+                    cases.append(fly_case(speed, index, trajectory, flats, wind_name, plants,
+                                          params, worker))
+                    print_case(cases[-1], plants)
+        jitter = None if args.quick else measure_jitter(params, worker)
     finally:
         worker.close()
     verdict = judge(cases)
     print(f'({time.perf_counter() - started:.0f} s)')
     write_results('robustness', {'control_rate_hz': CONTROL_RATE_HZ, 'seed': SEED,
-                                 'physics': physics, 'cases': cases, 'targets': verdict},
-                  robustness_ratios)
+                                 'physics': physics, 'cases': cases, 'jitter': jitter,
+                                 'targets': verdict}, robustness_ratios)
     return 0 if physics['passed'] else 1
+
+
+def fly_case(speed, index, trajectory, flats, wind_name, plants, params, worker) -> dict:
+    winds = wind_rows(WINDS[wind_name], len(flats), SEED + index)
+    case = {'speed_m_s': speed, 'track': index, 'wind': wind_name,
+            'duration_s': trajectory.duration}
+    for plant in plants:
+        fly = fly_rotorpy if plant == 'rotorpy' else fly_quad_sim
+        for who in CONTROLLERS:
+            rms, peak = errors_of(fly(who, flats, winds, params, worker), flats)
+            case[f'{plant}/{who}'] = {'rms_m': rms, 'max_m': peak}
+    return case
+
+
+def measure_jitter(params, worker) -> dict:
+    """Rotor-command jitter [rad/s] (RMS of the change of each rotor's command per period, over
+    the track) of ours and today's, calm, the 1 m/s track, in quad_sim's plant with rotorpy's
+    motion-capture noise on the odometry (the same seeded noise for both), and their RMS."""
+    flats = flat_rows(tracks(1.0, 1, SEED)[0])
+    winds = wind_rows(WINDS[JITTER_WIND], len(flats), SEED)
+    lead = int(round(HOVER_S * CONTROL_RATE_HZ))
+    out = {}
+    for who in ('ours', 'today'):
+        sensor = OdometrySensor(OdometryNoiseConfig(**MOCAP_DENSITIES), CONTROL_RATE_HZ,
+                                np.random.default_rng(SEED))
+        commands = []
+        rms, peak = errors_of(fly_quad_sim(who, flats, winds, params, worker, sensor,
+                                           commands), flats)
+        change = np.diff(np.array(commands)[lead:], axis=0)
+        out[who] = {'jitter_rad_s': float(np.sqrt(np.mean(change ** 2))), 'rms_m': rms,
+                    'max_m': peak}
+    out['jitter_ratio'] = out['ours']['jitter_rad_s'] / out['today']['jitter_rad_s']
+    print(f'odometry noise (mocap), calm, 1 m/s, quad_sim: rotor-command jitter ours '
+          f'{out["ours"]["jitter_rad_s"]:.1f} rad/s, today {out["today"]["jitter_rad_s"]:.1f} '
+          f'rad/s (x{out["jitter_ratio"]:.2f}); RMS ours {out["ours"]["rms_m"] * 1e3:.2f} mm, '
+          f'today {out["today"]["rms_m"] * 1e3:.2f} mm')
+    return out
 
 
 def robustness_ratios(results: dict) -> dict:
     """rotorpy's SE3Control's tracking RMS over ours in rotorpy's plant, in the worst case and
-    on average over the cases (higher is better)."""
+    on average over the cases (higher is better), and today's over ours on the gust cases."""
+    cases = [c for c in results['cases'] if 'rotorpy/ours' in c]
+    if not cases:
+        return {}
     ratios = [case['rotorpy/rotorpy_se3']['rms_m'] / case['rotorpy/ours']['rms_m']
-              for case in results['cases']]
-    return {'se3control_rms_over_ours_worst': min(ratios),
-            'se3control_rms_over_ours_mean': sum(ratios) / len(ratios)}
+              for case in cases]
+    out = {'se3control_rms_over_ours_worst': min(ratios),
+           'se3control_rms_over_ours_mean': sum(ratios) / len(ratios)}
+    gusts = [c['rotorpy/today']['rms_m'] / c['rotorpy/ours']['rms_m'] for c in cases
+             if c['wind'] in GUST_WINDS]
+    if gusts:
+        out['today_rms_over_ours_gusts_worst'] = min(gusts)
+    return out
 
 
-def print_case(case: dict) -> None:
+def print_case(case: dict, plants) -> None:
     cells = []
-    for plant in ('rotorpy', 'quad_sim'):
-        ours, theirs = case[f'{plant}/ours'], case[f'{plant}/rotorpy_se3']
+    for plant in plants:
+        ours, today, theirs = (case[f'{plant}/{who}'] for who in CONTROLLERS)
         cells.append(f'{plant}: ours {ours["rms_m"] * 1e3:5.2f}/{ours["max_m"] * 1e3:5.2f} mm, '
-                     f'SE3Control {theirs["rms_m"] * 1e3:6.2f}/{theirs["max_m"] * 1e3:6.2f} mm '
-                     f'(x{ours["rms_m"] / theirs["rms_m"]:.2f})')
+                     f'today {today["rms_m"] * 1e3:5.2f} (x{ours["rms_m"] / today["rms_m"]:.2f})'
+                     f', SE3Control {theirs["rms_m"] * 1e3:6.2f} '
+                     f'(x{ours["rms_m"] / theirs["rms_m"]:.3f})')
     print(f'{case["speed_m_s"]:.0f} m/s track {case["track"]} {case["wind"]:>15} '
-          f'({case["duration_s"]:4.1f} s), RMS/max: ' + '; '.join(cells))
+          f'({case["duration_s"]:4.1f} s), RMS/max: ' + '; '.join(cells), flush=True)
 
 
 def judge(cases: list) -> dict:
-    """The issue's targets, in rotorpy's plant."""
+    """The issues' targets, in rotorpy's plant (issue 11's and issue 22's)."""
     failures = []
-    for case in cases:
+    for case in (c for c in cases if 'rotorpy/ours' in c):
         ours = case['rotorpy/ours']['rms_m']
+        today = case['rotorpy/today']['rms_m']
         ratio = ours / case['rotorpy/rotorpy_se3']['rms_m']
-        limit = TARGET_2 if case['speed_m_s'] == 2.0 else TARGETS.get(
-            (case['speed_m_s'], case['wind']))
         name = f'{case["speed_m_s"]:.0f} m/s track {case["track"]} {case["wind"]}'
+        gust = case['wind'] in GUST_WINDS
+        limit = (GUST_TARGETS.get(case['speed_m_s']) if gust else
+                 TARGET_2 if case['speed_m_s'] == 2.0 else
+                 TARGETS.get((case['speed_m_s'], case['wind'])))
         if limit is not None and ours > limit:
             failures.append(f'{name}: RMS {ours * 1e3:.2f} mm > {limit * 1e3:.1f} mm')
-        if ratio > TARGET_RATIO:
-            failures.append(f'{name}: x{ratio:.2f} of SE3Control > x{TARGET_RATIO}')
-    worst_ratio = max(c['rotorpy/ours']['rms_m'] / c['rotorpy/rotorpy_se3']['rms_m']
-                      for c in cases)
+        if ratio > GUST_RATIO_SE3:
+            failures.append(f'{name}: x{ratio:.3f} of SE3Control > x{GUST_RATIO_SE3}')
+        if gust and ours > GUST_RATIO_TODAY * today:
+            failures.append(f'{name}: x{ours / today:.2f} of today > x{GUST_RATIO_TODAY}')
+        if not gust and ours > REGRESSION * today:
+            failures.append(f'{name}: x{ours / today:.2f} of today > x{REGRESSION} (regression)')
+    judged = [c for c in cases if 'rotorpy/ours' in c]
+    worst_ratio = max((c['rotorpy/ours']['rms_m'] / c['rotorpy/rotorpy_se3']['rms_m']
+                       for c in judged), default=float('nan'))
     print(f'targets (rotorpy plant): {"all met" if not failures else "; ".join(failures)}; '
-          f'worst ratio to SE3Control x{worst_ratio:.2f}')
+          f'worst ratio to SE3Control x{worst_ratio:.3f}')
     return {'met': not failures, 'failures': failures, 'worst_ratio': worst_ratio}
 
 

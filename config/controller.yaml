@@ -25,6 +25,12 @@ quad_control:
     integral_gain: [12.0, 12.0, 30.0]      # [1/s^3] K_i: slowest PID pole -1.7 rad/s
     integral_limit: [3.0, 3.0, 3.0]        # [m/s^2] bound of d per axis (anti-windup)
     integral_error_band: 0.1         # [m] integrate only while |e_p| is below (anti-windup)
+    disturbance_observer: false      # external acceleration estimated from the rotor command
+    disturbance_observer_bandwidth: 50.0   # [rad/s] w of its second-order low-pass H(s)
+    disturbance_observer_damping: 0.7      # [-] zeta of H(s)
+    disturbance_observer_limit: [5.0, 5.0, 5.0]  # [m/s^2] bound of the estimate per axis
+    disturbance_rate_feedforward: true     # the estimate's rate fed forward as jerk
+    disturbance_rate_bandwidth: 100.0      # [rad/s] low-pass of that rate (velocity noise)
     drag_compensation: true          # rotor-drag feed-forward (Faessler et al. 2018)
     motor_lag_compensation: true     # feed-forward taken one motor time constant ahead
     vehicle: meam620           # preset (config/vehicles/) or vehicle file; = the simulated one

@@ -17,3 +17,7 @@ quad_control:
     angular_rate_gain: [50.0, 50.0, 25.0]  # [1/s]   K_w, inertia-scaled
     seed_attitude_gain: [5.72e-3, 5.72e-3, 2.89e-3]        # [N m] the same, times the inertia
     seed_angular_rate_gain: [7.15e-4, 7.15e-4, 7.225e-4]   # [N m s/rad]
+    # The disturbance observer (issue 22; quad_control/disturbance.py): gusts the integral
+    # action is too slow for. The defaults of its bandwidth, damping, bound and rate
+    # feed-forward are the ones docs/realism.md measured on this vehicle.
+    disturbance_observer: true

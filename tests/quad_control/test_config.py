@@ -30,6 +30,10 @@ def test_shipped_yaml_sets_every_field():
     ({'velocity_gain': (1.0, float('nan'), 3.0)}, 'velocity_gain'),
     ({'min_force_norm': 0.0}, 'min_force_norm'),
     ({'positon_gain': (1.0, 1.0, 1.0)}, 'positon_gain'),
+    ({'disturbance_observer_bandwidth': 0.0}, 'disturbance_observer_bandwidth'),
+    ({'disturbance_observer_damping': float('inf')}, 'disturbance_observer_damping'),
+    ({'disturbance_observer_limit': (1.0, 0.0, 1.0)}, 'disturbance_observer_limit'),
+    ({'disturbance_rate_bandwidth': -1.0}, 'disturbance_rate_bandwidth'),
 ])
 def test_bad_gains_name_the_field(mapping, word):
     with pytest.raises(ConfigError, match=word):

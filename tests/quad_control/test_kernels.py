@@ -56,7 +56,8 @@ def natural_scales(params) -> dict:
             'rotor_speeds_squared': params.rotor_speed_max ** 2,
             'desired_rotation': 1.0, 'desired_angular_velocity': 1.0,
             'desired_angular_acceleration': 1.0, 'position_error': 1.0, 'velocity_error': 1.0,
-            'attitude_error': 1.0, 'angular_velocity_error': 1.0, 'disturbance_estimate': 1.0}
+            'attitude_error': 1.0, 'angular_velocity_error': 1.0, 'disturbance_estimate': 1.0,
+            'observed_disturbance': 1.0}
 
 
 def assert_outputs_agree(compiled: ControlOutput, python: ControlOutput, params) -> None:
@@ -153,6 +154,33 @@ def test_the_pinned_cases_integrate_and_saturate():
         integrated += controller.disturbance != (0.0, 0.0, 0.0)
         saturated += any(o.saturated or o.force_limited for o in outputs)
     assert integrated >= 5 and saturated >= 5
+
+
+@pytest.mark.parametrize('preset', sorted(PRESETS))
+@pytest.mark.parametrize('rate_feedforward', (False, True))
+def test_the_disturbance_observer_agrees_over_a_moving_flight(preset, rate_feedforward):
+    """The observer on (rotor model, drag model, rate feed-forward on and off) over 40 steps of a
+    state that moves and turns, with a gap that restarts it and a stateless step: its estimate,
+    its internal state and every output agree."""
+    params, gains = PRESETS[preset]
+    gains = dataclasses.replace(gains, disturbance_observer=True,
+                                disturbance_rate_feedforward=rate_feedforward)
+    controllers = pair(params, gains)
+    reference = FlatOutputs(position=(0.1, -0.2, 1.0), velocity=(1.0, 0.5, 0.0),
+                            acceleration=(0.5, -0.3, 0.2), jerk=(1.0, 0.0, -1.0),
+                            snap=(0.0, 2.0, 0.0), yaw=0.3, yaw_rate=0.2)
+    t = 1.0
+    for k in range(40):
+        angle = 0.02 * k
+        motion = ((0.01 * math.sin(k), 0.002 * k, 1.0), (1.0 + 0.1 * math.cos(k), 0.5, 0.05),
+                  (math.sin(angle / 2) * 0.6, 0.0, math.sin(angle / 2) * 0.8,
+                   math.cos(angle / 2)), (0.1, -0.2 * math.sin(k), 0.05))
+        t += 0.5 if k == 20 else PERIOD_S  # a gap beyond MAX_INTEGRATION_STEP_S at step 20
+        compiled, python = step_both(controllers, motion, reference, None if k == 30 else t)
+        assert_outputs_agree(compiled, python, params)
+    assert any(controllers[1].observed_disturbance)
+    np.testing.assert_allclose(controllers[0].observed_disturbance,
+                               controllers[1].observed_disturbance, rtol=RELATIVE, atol=RELATIVE)
 
 
 # -- random states and references ---------------------------------------------------------------

@@ -93,6 +93,38 @@ class ControllerGains:
         0.1, '[m] integrate only while |e_p| is below this: a large error is a transient (a '
         'recovery, a fall) for the PD terms, not a steady disturbance (conditional '
         'integration, a second anti-windup)')
+    disturbance_observer: bool = documented(
+        False, 'disturbance observer (quad_control.disturbance): the external acceleration '
+        'estimated each stateful step from the commanded rotor speeds (through the motor lag), '
+        'the vehicle model (thrust, still-air rotor drag) and the measured velocity, and '
+        'subtracted from the desired force beside the integral action (which then only trims '
+        'what the model gets wrong in position); holds the track in gusts the integral is too '
+        'slow for. Off: the law of issue 11 (config/controller_crazyflie.yaml turns it on)')
+    disturbance_observer_bandwidth: float = documented(
+        50.0, '[rad/s] w of the observer\'s H(s) = w^2 / (s^2 + 2 zeta w s + w^2) from the '
+        'external acceleration to its estimate: well above the gusts it must follow (2 Hz, '
+        '12.6 rad/s: gain 1.0 and 21 deg lag at zeta 0.7), above the Crazyflie\'s 72 ms motor '
+        'lag (14 rad/s), and w h = 0.1 at 500 Hz (the discrete step stays the continuous '
+        'filter); odometry velocity noise reaches the estimate through s H(s), which peaks near '
+        'w and rolls off above it (docs/realism.md: the sweep 15-80 rad/s that chose it, and '
+        'the rotor-command jitter it costs)')
+    disturbance_observer_damping: float = documented(
+        0.7, '[-] zeta of the observer: 0.7, the flattest gain without overshoot (a '
+        'Butterworth pair); a ramp is followed with the lag 2 zeta / w')
+    disturbance_observer_limit: tuple[float, ...] = documented(
+        (5.0, 5.0, 5.0), '[m/s^2] bound of the observer\'s estimate per world axis (5 m/s^2: '
+        'half of g, twenty times the Crazyflie\'s rotor drag in a 2 m/s gust; an estimate '
+        'beyond it is a fault, not a wind)')
+    disturbance_rate_feedforward: bool = documented(
+        True, "with the disturbance observer: the estimate's rate (filtered) is subtracted from "
+        "the reference's jerk, so that the desired body rates and the motor-lag lead turn the "
+        "force with the disturbance instead of after it (the attitude loop and the rotors' lag "
+        "would otherwise delay the compensation by ~50 deg at 1 Hz on the Crazyflie)")
+    disturbance_rate_bandwidth: float = documented(
+        100.0, "[rad/s] the first-order low-pass of the estimate's rate: d_hat's derivative "
+        "carries the odometry velocity noise at the gain w^2 (L2 times the innovation), this "
+        "rolls it off above the bandwidth; 100 rad/s: twice the observer's, a 7 deg lag at "
+        "2 Hz (docs/realism.md)")
     drag_compensation: bool = documented(
         True, 'rotor-drag feed-forward (Faessler, Franchi & Scaramuzza 2018, RA-L "Differential '
         'flatness of quadrotor dynamics subject to rotor drag"): adds (sum of rotor speeds) '
@@ -109,8 +141,11 @@ class ControllerGains:
         require_choice(self, 'law', LAWS)
         _require_positive_triple(self, 'position_gain', 'velocity_gain', 'attitude_gain',
                                  'angular_rate_gain', 'seed_attitude_gain',
-                                 'seed_angular_rate_gain', 'integral_gain', 'integral_limit')
-        require_positive(self, 'min_force_norm', 'min_heading_norm', 'integral_error_band')
+                                 'seed_angular_rate_gain', 'integral_gain', 'integral_limit',
+                                 'disturbance_observer_limit')
+        require_positive(self, 'min_force_norm', 'min_heading_norm', 'integral_error_band',
+                         'disturbance_observer_bandwidth', 'disturbance_observer_damping',
+                         'disturbance_rate_bandwidth')
         require(0.0 < self.max_tilt < math.pi / 2,
                 f'max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}')
 

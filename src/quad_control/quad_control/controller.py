@@ -48,6 +48,7 @@ import typing
 
 import numpy as np
 
+from quad_control import disturbance as observer
 from quad_control import kernels
 from quad_control.attitude import attitude_error, desired_attitude
 from quad_control.config import GEOMETRIC_LAW, ControllerGains
@@ -80,6 +81,9 @@ class ControlOutput(typing.NamedTuple):
     velocity_error          [m/s] (3,) v - v_d, world frame
     attitude_error          [-] (3,) e_R, body frame (|e_R| = sine of the angle error)
     angular_velocity_error  [rad/s] (3,) w - R^T R_d w_d, body frame (for either law)
+    disturbance_estimate    [m/s^2] (3,) the integral action's estimate d, world frame
+    observed_disturbance    [m/s^2] (3,) the disturbance observer's estimate d_hat of the
+                            external acceleration (quad_control.disturbance), world frame
     """
 
     thrust: float
@@ -95,6 +99,7 @@ class ControlOutput(typing.NamedTuple):
     attitude_error: Vector3
     angular_velocity_error: Vector3
     disturbance_estimate: Vector3 = _ZERO
+    observed_disturbance: Vector3 = _ZERO
 
 
 # [s] a longer gap between two stateful steps is not integrated over (a paused or reset clock).
@@ -132,6 +137,19 @@ class SE3Controller:
         self._band_squared = gains.integral_error_band ** 2
         self._disturbance: Vector3 = _ZERO
         self._last_time = None
+        # The disturbance observer (quad_control.disturbance): its rates L1, L2, the model's
+        # constants, and its state (ready: a modelled acceleration of the last step is known).
+        self._observer = gains.disturbance_observer
+        self._observer_rates = observer.observer_rates(gains.disturbance_observer_bandwidth,
+                                                       gains.disturbance_observer_damping)
+        self._model_drag = drag if self._rotor_drag is not None else _ZERO
+        self._observer_ready = False
+        self._predicted_velocity: Vector3 = _ZERO
+        self._observed: Vector3 = _ZERO
+        self._observed_rate: Vector3 = _ZERO
+        self._modelled_speeds = (0.0, 0.0, 0.0, 0.0)
+        self._commanded_speeds = (0.0, 0.0, 0.0, 0.0)
+        self._modelled_acceleration: Vector3 = _ZERO
         # The compiled step's constants and integral state (quad_control.kernels' layouts).
         self._parameters = kernels.parameter_vector(params, gains, self.mixer,
                                                     MAX_INTEGRATION_STEP_S)
@@ -170,11 +188,20 @@ class SE3Controller:
         self._disturbance = (x, y, z)
         self._integrator[0:3] = self._disturbance
 
+    @property
+    def observed_disturbance(self) -> Vector3:
+        """[m/s^2] the disturbance observer's estimate d_hat (world frame)."""
+        if self.compiled:
+            return tuple(self._integrator[kernels.OBSERVED:kernels.OBSERVED + 3].tolist())
+        return self._observed
+
     def reset(self) -> None:
-        """Forget the disturbance estimate and the time of the last step."""
+        """Forget the disturbance estimates and the time of the last step."""
         self.disturbance = _ZERO
         self._last_time = None
-        self._integrator[3] = math.nan
+        self._observer_ready = False
+        self._observed = self._observed_rate = _ZERO
+        self._integrator[:] = kernels.new_integrators(1)[0]
 
     def compute(self, state: VehicleState, reference: FlatOutputs, t=None) -> ControlOutput:
         """Thrust, moments and rotor speeds that steer `state` onto `reference` at time `t` [s]
@@ -209,9 +236,17 @@ class SE3Controller:
         acceleration, jerk, snap = reference.acceleration, reference.jerk, reference.snap
         if self._rotor_drag is not None:
             acceleration, jerk, snap = self._add_drag(rotation, reference)
+        step = self._integration_step(t)
         if gains.integral:
             # The estimate so far: the first step (zero estimate) is the plain law's.
             acceleration = sub(acceleration, self._disturbance)
+        if self._observer:
+            self._observe(velocity, step, t)
+            acceleration = sub(acceleration, self._observed)
+            if gains.disturbance_rate_feedforward:
+                # The force must turn with the disturbance: its rate leads the attitude
+                # (body rates) and the thrust (motor-lag lead) as the reference's jerk does.
+                jerk = sub(jerk, self._observed_rate)
         force = self._desired_force(position_error, velocity_error, acceleration)
         limited = self._limit_force(force)
         force_limited = limited is not force
@@ -237,8 +272,9 @@ class SE3Controller:
         else:
             moments = self._seed_moments(omega, e_rotation)
         rotor_speeds, saturated = self.mixer.mix(thrust, moments)
-        step = self._integration_step(t)
-        if step and not (force_limited or saturated) and \
+        if self._observer and t is not None:
+            self._remember_command(rotation, velocity, rotor_speeds)
+        if step and gains.integral and not (force_limited or saturated) and \
                 dot(position_error, position_error) <= self._band_squared:
             # Anti-windup: nothing is integrated while the command is limited.
             self._integrate(position_error, step)
@@ -246,7 +282,40 @@ class SE3Controller:
                              desired.rotation,
                              desired.angular_velocity, desired.angular_acceleration,
                              position_error, velocity_error, e_rotation, e_omega,
-                             self._disturbance)
+                             self._disturbance, self._observed)
+
+    def _observe(self, velocity, step: float, t) -> None:
+        """The observer's step to this measurement: over `step` [s] from the last one, or a
+        restart (v_hat = v, d_hat kept) at a stateful step that has no previous one."""
+        if step and self._observer_ready:
+            rate_1, rate_2 = self._observer_rates
+            previous = self._observed
+            self._predicted_velocity, self._observed = observer.observe(
+                velocity, self._predicted_velocity, self._observed,
+                self._modelled_acceleration, step, rate_1, rate_2,
+                self.gains.disturbance_observer_limit)
+            self._observed_rate = observer.filtered_rate(
+                self._observed_rate, previous, self._observed, step,
+                self.gains.disturbance_rate_bandwidth)
+            self._modelled_speeds = observer.rotor_response(
+                self._modelled_speeds, self._commanded_speeds, step,
+                self.params.motor_time_constant)
+        elif t is not None:
+            self._predicted_velocity = tuple(velocity)
+            self._observed_rate = _ZERO
+            self._observer_ready = False
+
+    def _remember_command(self, rotation, velocity, rotor_speeds) -> None:
+        """The command of this step and the acceleration the model says it produces over the
+        next one (the rotors taken at their modelled speeds now; at a restart, at the command)."""
+        if not self._observer_ready:
+            self._modelled_speeds = rotor_speeds
+        self._commanded_speeds = rotor_speeds
+        params = self.params
+        self._modelled_acceleration = observer.modelled_acceleration(
+            rotation, velocity, self._modelled_speeds, self._mass, self._gravity,
+            params.thrust_coefficient, self._model_drag)
+        self._observer_ready = True
 
     def _thrust_lead(self, force: Vector3, jerk: Vector3) -> float:
         """[N] tau du1/dt of the reference: the thrust a first-order rotor lag of time constant
@@ -256,7 +325,7 @@ class SE3Controller:
 
     def _integration_step(self, t) -> float:
         """[s] the time to integrate over at the step at `t` (0: none), remembering `t`."""
-        if t is None or not self.gains.integral:
+        if t is None or not (self.gains.integral or self._observer):
             return 0.0
         last, self._last_time = self._last_time, float(t)
         if last is None:

@@ -19,8 +19,12 @@ Layouts (float64 rows; the *_SIZE constants are the row lengths):
   world frame, SI), yaw [rad], yaw rate [rad/s], yaw acceleration [rad/s^2];
 - parameters (PARAMETERS_SIZE): the vehicle, gains and mixer constants of one controller,
   built by `parameter_vector`;
-- integrator (INTEGRATOR_SIZE = 4): the disturbance estimate [m/s^2] (3, world frame) and the
-  time [s] of the previous stateful step (NaN: none yet), updated in place;
+- integrator (INTEGRATOR_SIZE = 25): the integral action's disturbance estimate [m/s^2] (3,
+  world frame), the time [s] of the previous stateful step (NaN: none yet), then the
+  disturbance observer's state (quad_control.disturbance): v_hat [m/s] (3), d_hat [m/s^2] (3,
+  at OBSERVED), the modelled rotor speeds [rad/s] (4), the last commanded ones (4), the
+  modelled acceleration over the next step [m/s^2] (3), 1.0 once those are known, and the
+  filtered rate of d_hat [m/s^3] (3); updated in place;
 - times (N,): the step's time [s], NaN for a stateless step (nothing integrated or remembered);
 - output (OUTPUT_SIZE): what ControlOutput holds, in the offsets below (flags as 0.0 / 1.0).
 """
@@ -31,6 +35,7 @@ import math
 import numba
 import numpy as np
 
+from quad_control import disturbance
 from quad_control.config import GEOMETRIC_LAW, ControllerGains
 from quad_model import vector3
 from quad_model.rotations import rotation_from_quaternion
@@ -38,7 +43,15 @@ from quad_model.vehicle import VehicleParams
 
 STATE_SIZE = 13
 REFERENCE_SIZE = 18
-INTEGRATOR_SIZE = 4
+INTEGRATOR_SIZE = 25
+# Integrator offsets of the observer's state.
+_PREDICTED = 4          # 3: v_hat [m/s]
+OBSERVED = 7            # 3: d_hat [m/s^2]
+_MODELLED_SPEEDS = 10   # 4 [rad/s]
+_COMMANDED_SPEEDS = 14  # 4 [rad/s]
+_MODELLED_ACCELERATION = 18  # 3 [m/s^2]
+_READY = 21
+_OBSERVED_RATE = 22     # 3 [m/s^3]
 
 # Parameter offsets.
 _MASS, _GRAVITY = 0, 1
@@ -68,7 +81,14 @@ _ROLL_PITCH = 44        # 8: (c_x, c_y) per rotor, w^2 per N m of roll and pitch
 _YAW = 52               # 4: w^2 per N m of yaw moment, per rotor
 _LOW, _HIGH = 56, 57    # [rad^2/s^2] the squared rotor speed limits
 _MIN_THRUST, _MAX_THRUST = 58, 59  # [N] the collective thrust limits
-PARAMETERS_SIZE = 60
+_OBSERVER = 60          # 1.0: the disturbance observer on
+_OBSERVER_RATES = 61    # 2: L1 [1/s], L2 [1/s^2]
+_OBSERVER_LIMIT = 63    # 3 [m/s^2]
+_MOTOR_TIME_CONSTANT = 66  # [s] the observer's rotor model
+_MODEL_DRAG = 67        # 3: the observer's drag model k_d, k_d, k_z [kg/rad] (0: none)
+_RATE_FEEDFORWARD = 70  # 1.0: the estimate's rate subtracted from the jerk
+_RATE_BANDWIDTH = 71    # [rad/s]
+PARAMETERS_SIZE = 72
 
 # Output offsets.
 THRUST = 0
@@ -84,7 +104,8 @@ VELOCITY_ERROR = 28
 ATTITUDE_ERROR = 31
 ANGULAR_VELOCITY_ERROR = 34
 DISTURBANCE = 37
-OUTPUT_SIZE = 40
+OBSERVED_DISTURBANCE = 40
+OUTPUT_SIZE = 43
 
 # quad_model's formulas, compiled and inlined (as quad_sim.dynamics does).
 _inline = numba.njit(cache=True, inline='always')
@@ -92,6 +113,11 @@ _rotation = _inline(rotation_from_quaternion)
 _add, _sub, _scale = _inline(vector3.add), _inline(vector3.sub), _inline(vector3.scale)
 _multiply, _dot, _cross = _inline(vector3.multiply), _inline(vector3.dot), _inline(vector3.cross)
 _norm, _rotate = _inline(vector3.norm), _inline(vector3.rotate)
+# The disturbance observer's formulas (quad_control.disturbance), likewise.
+_observe = _inline(disturbance.observe)
+_rotor_response = _inline(disturbance.rotor_response)
+_modelled_acceleration = _inline(disturbance.modelled_acceleration)
+_filtered_rate = _inline(disturbance.filtered_rate)
 
 
 @_inline
@@ -140,6 +166,15 @@ def parameter_vector(params: VehicleParams, gains: ControllerGains, mixer, max_s
     p[_YAW:_YAW + 4] = yaw
     p[_LOW], p[_HIGH] = low, high
     p[_MIN_THRUST], p[_MAX_THRUST] = mixer.min_thrust, mixer.max_thrust
+    p[_OBSERVER] = float(gains.disturbance_observer)
+    p[_OBSERVER_RATES:_OBSERVER_RATES + 2] = disturbance.observer_rates(
+        gains.disturbance_observer_bandwidth, gains.disturbance_observer_damping)
+    p[_OBSERVER_LIMIT:_OBSERVER_LIMIT + 3] = gains.disturbance_observer_limit
+    p[_MOTOR_TIME_CONSTANT] = params.motor_time_constant
+    if p[_DRAG_ON]:
+        p[_MODEL_DRAG:_MODEL_DRAG + 3] = drag
+    p[_RATE_FEEDFORWARD] = float(gains.disturbance_rate_feedforward)
+    p[_RATE_BANDWIDTH] = gains.disturbance_rate_bandwidth
     return p
 
 
@@ -156,7 +191,8 @@ def output_row(output) -> list:
             *output.desired_rotation[1], *output.desired_rotation[2],
             *output.desired_angular_velocity, *output.desired_angular_acceleration,
             *output.position_error, *output.velocity_error, *output.attitude_error,
-            *output.angular_velocity_error, *output.disturbance_estimate]
+            *output.angular_velocity_error, *output.disturbance_estimate,
+            *output.observed_disturbance]
 
 
 def new_integrators(count: int) -> np.ndarray:
@@ -196,7 +232,7 @@ def step(position, velocity, orientation, angular_velocity, reference_position,
 def _write(out, result):
     """`_law`'s result into an output row."""
     (thrust, moments, speeds, saturated, force_limited, rotation, rate, acceleration,
-     position_error, velocity_error, e_rotation, e_omega, disturbance) = result
+     position_error, velocity_error, e_rotation, e_omega, estimate, observed) = result
     out[THRUST] = thrust
     _put(out, MOMENTS, moments)
     for i in range(4):
@@ -211,7 +247,8 @@ def _write(out, result):
     _put(out, VELOCITY_ERROR, velocity_error)
     _put(out, ATTITUDE_ERROR, e_rotation)
     _put(out, ANGULAR_VELOCITY_ERROR, e_omega)
-    _put(out, DISTURBANCE, disturbance)
+    _put(out, DISTURBANCE, estimate)
+    _put(out, OBSERVED_DISTURBANCE, observed)
 
 
 @numba.njit(cache=True)
@@ -234,9 +271,15 @@ def _law(position, velocity, orientation, omega, reference_position, reference_v
     if p[_DRAG_ON] != 0.0:
         acceleration, jerk, snap = _add_drag(p, rotation, reference_velocity, acceleration, jerk,
                                              snap)
-    disturbance = _triple(integrator, 0)
+    step = _integration_step(p, integrator, t)
+    estimate = _triple(integrator, 0)
     if p[_INTEGRAL] != 0.0:
-        acceleration = _sub(acceleration, disturbance)
+        acceleration = _sub(acceleration, estimate)
+    if p[_OBSERVER] != 0.0:
+        _observer_step(p, integrator, velocity, step, t)
+        acceleration = _sub(acceleration, _triple(integrator, OBSERVED))
+        if p[_RATE_FEEDFORWARD] != 0.0:
+            jerk = _sub(jerk, _triple(integrator, _OBSERVED_RATE))
     force = _desired_force(p, position_error, velocity_error, acceleration)
     force_limited, limited = _limit_force(p, force)
     if force_limited:
@@ -259,24 +302,67 @@ def _law(position, velocity, orientation, omega, reference_position, reference_v
                    -kr[1] * e_rotation[1] - kw[1] * omega[1],
                    -kr[2] * e_rotation[2] - kw[2] * omega[2])
     speeds, saturated = _mix(p, thrust, moments)
-    step = _integration_step(p, integrator, t)
-    if step != 0.0 and not (force_limited or saturated) and \
+    if p[_OBSERVER] != 0.0 and not math.isnan(t):
+        _remember_command(p, integrator, rotation, velocity, speeds)
+    if step != 0.0 and p[_INTEGRAL] != 0.0 and not (force_limited or saturated) and \
             _dot(position_error, position_error) <= p[_BAND_SQUARED]:
         # Anti-windup as in SE3Controller._integrate; the estimate is used from the next step.
         for axis in range(3):
             limit = p[_INTEGRAL_LIMIT + axis]
             integrator[axis] = min(max(
-                disturbance[axis] + p[_INTEGRAL_GAIN + axis] * position_error[axis] * step,
+                estimate[axis] + p[_INTEGRAL_GAIN + axis] * position_error[axis] * step,
                 -limit), limit)
     return (thrust, moments, speeds, saturated, force_limited, desired_rotation, desired_rate,
             desired_acceleration, position_error, velocity_error, e_rotation, e_omega,
-            _triple(integrator, 0))
+            _triple(integrator, 0), _triple(integrator, OBSERVED))
+
+
+@numba.njit(cache=True)
+def _quadruple(row, offset):
+    return (row[offset], row[offset + 1], row[offset + 2], row[offset + 3])
+
+
+@numba.njit(cache=True)
+def _observer_step(p, integrator, velocity, step, t):
+    """SE3Controller._observe."""
+    if step != 0.0 and integrator[_READY] != 0.0:
+        previous = _triple(integrator, OBSERVED)
+        predicted, observed = _observe(
+            velocity, _triple(integrator, _PREDICTED), _triple(integrator, OBSERVED),
+            _triple(integrator, _MODELLED_ACCELERATION), step, p[_OBSERVER_RATES],
+            p[_OBSERVER_RATES + 1], _triple(p, _OBSERVER_LIMIT))
+        _put(integrator, _PREDICTED, predicted)
+        _put(integrator, OBSERVED, observed)
+        _put(integrator, _OBSERVED_RATE, _filtered_rate(
+            _triple(integrator, _OBSERVED_RATE), previous, observed, step, p[_RATE_BANDWIDTH]))
+        speeds = _rotor_response(_quadruple(integrator, _MODELLED_SPEEDS),
+                                 _quadruple(integrator, _COMMANDED_SPEEDS), step,
+                                 p[_MOTOR_TIME_CONSTANT])
+        for i in range(4):
+            integrator[_MODELLED_SPEEDS + i] = speeds[i]
+    elif not math.isnan(t):
+        _put(integrator, _PREDICTED, velocity)
+        _put(integrator, _OBSERVED_RATE, _ZERO)
+        integrator[_READY] = 0.0
+
+
+@numba.njit(cache=True)
+def _remember_command(p, integrator, rotation, velocity, speeds):
+    """SE3Controller._remember_command."""
+    for i in range(4):
+        if integrator[_READY] == 0.0:
+            integrator[_MODELLED_SPEEDS + i] = speeds[i]
+        integrator[_COMMANDED_SPEEDS + i] = speeds[i]
+    _put(integrator, _MODELLED_ACCELERATION, _modelled_acceleration(
+        rotation, velocity, _quadruple(integrator, _MODELLED_SPEEDS), p[_MASS], p[_GRAVITY],
+        p[_THRUST_COEFFICIENT], _triple(p, _MODEL_DRAG)))
+    integrator[_READY] = 1.0
 
 
 @numba.njit(cache=True)
 def _integration_step(p, integrator, t):
     """SE3Controller._integration_step: [s] to integrate over (0: none), remembering t."""
-    if math.isnan(t) or p[_INTEGRAL] == 0.0:
+    if math.isnan(t) or (p[_INTEGRAL] == 0.0 and p[_OBSERVER] == 0.0):
         return 0.0
     last = integrator[3]
     integrator[3] = t
