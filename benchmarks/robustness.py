@@ -41,6 +41,7 @@ import time
 import numpy as np
 
 from common import ROOT, RotorpyError, rotorpy_python, write_results
+from quad_config.files import read_ros_parameters
 from quad_control.config import load_controller_config
 from quad_control.controller import SE3Controller
 from quad_model.flat_outputs import TrajectoryEvaluator
@@ -67,7 +68,6 @@ GUST_WINDS = tuple(list(WINDS)[3:])
 STEP_DELAY_S = 1.0             # [s] into the track, the wind step
 QUICK_WINDS = GUST_WINDS
 CONTROLLERS = ('ours', 'today', 'rotorpy_se3')
-JITTER_WIND = 'none'           # the odometry-noise flights: calm, the 1 m/s track
 SEED = 20261111
 WAYPOINTS = 3                  # per track, SEGMENT_M apart in random horizontal directions
 SEGMENT_M = 5.0                # [m]
@@ -82,6 +82,9 @@ GUST_RATIO_SE3 = 0.15
 GUST_RATIO_TODAY = 0.5
 REGRESSION = 1.10
 GAINS = ROOT / 'config' / 'controller_crazyflie.yaml'
+NOISE_GAINS = ROOT / 'config' / 'controller_odom_noise_mocap.yaml'
+JITTER_CONTROLLERS = ('today', 'ours', 'ours_noise')
+JITTER_WINDS = ('none', 'dryden 1.5 m/s')
 PROJECT_SOURCES = [str(ROOT / 'src' / name)
                    for name in ('quad_config', 'quad_model', 'quad_common', 'quad_control')]
 
@@ -228,10 +231,13 @@ def initial_state(first, params) -> dict:
 # -- flights ------------------------------------------------------------------------------------
 
 def project_controller(controller_name, params) -> SE3Controller:
-    """'ours' (the shipped gains) or 'today' (the same without the disturbance observer)."""
+    """'ours' (the shipped gains), 'today' (the same without the disturbance observer) or
+    'ours_noise' (with what quad-fly --odom-noise mocap adds, NOISE_GAINS)."""
     gains, _ = load_controller_config(GAINS)
     if controller_name == 'today':
         gains = dataclasses.replace(gains, disturbance_observer=False)
+    if controller_name == 'ours_noise':
+        gains = dataclasses.replace(gains, **read_ros_parameters(NOISE_GAINS, 'quad_control'))
     return SE3Controller(params, gains)
 
 
@@ -318,6 +324,9 @@ def parse_args(argv):
     parser.add_argument('--speeds', default='1,2', help='track speeds [m/s] (default 1,2)')
     parser.add_argument('--plants', default='rotorpy,quad_sim',
                         help='plants (default rotorpy,quad_sim)')
+    parser.add_argument('--results', default='robustness',
+                        help='name of the results file under benchmarks/results/ (default '
+                        'robustness; another name for a partial run keeps the full one)')
     parser.add_argument('--quick', action='store_true',
                         help='the gust cases in rotorpy\'s plant only (the targets)')
     args = parser.parse_args(argv)
@@ -360,7 +369,7 @@ def main(argv=None) -> int:
         worker.close()
     verdict = judge(cases)
     print(f'({time.perf_counter() - started:.0f} s)')
-    write_results('robustness', {'control_rate_hz': CONTROL_RATE_HZ, 'seed': SEED,
+    write_results(args.results, {'control_rate_hz': CONTROL_RATE_HZ, 'seed': SEED,
                                  'physics': physics, 'cases': cases, 'jitter': jitter,
                                  'targets': verdict}, robustness_ratios)
     return 0 if physics['passed'] else 1
@@ -380,26 +389,29 @@ def fly_case(speed, index, trajectory, flats, wind_name, plants, params, worker)
 
 def measure_jitter(params, worker) -> dict:
     """Rotor-command jitter [rad/s] (RMS of the change of each rotor's command per period, over
-    the track) of ours and today's, calm, the 1 m/s track, in quad_sim's plant with rotorpy's
-    motion-capture noise on the odometry (the same seeded noise for both), and their RMS."""
+    the track) and tracking of today's law, ours and ours with quad-fly --odom-noise mocap's
+    gains, on the 1 m/s track in quad_sim's plant with rotorpy's motion-capture noise on the
+    odometry (the same seeded noise for each), calm and in sigma 1.5 m/s Dryden gusts."""
     flats = flat_rows(tracks(1.0, 1, SEED)[0])
-    winds = wind_rows(WINDS[JITTER_WIND], len(flats), SEED)
     lead = int(round(HOVER_S * CONTROL_RATE_HZ))
     out = {}
-    for who in ('ours', 'today'):
-        sensor = OdometrySensor(OdometryNoiseConfig(**MOCAP_DENSITIES), CONTROL_RATE_HZ,
-                                np.random.default_rng(SEED))
-        commands = []
-        rms, peak = errors_of(fly_quad_sim(who, flats, winds, params, worker, sensor,
-                                           commands), flats)
-        change = np.diff(np.array(commands)[lead:], axis=0)
-        out[who] = {'jitter_rad_s': float(np.sqrt(np.mean(change ** 2))), 'rms_m': rms,
-                    'max_m': peak}
-    out['jitter_ratio'] = out['ours']['jitter_rad_s'] / out['today']['jitter_rad_s']
-    print(f'odometry noise (mocap), calm, 1 m/s, quad_sim: rotor-command jitter ours '
-          f'{out["ours"]["jitter_rad_s"]:.1f} rad/s, today {out["today"]["jitter_rad_s"]:.1f} '
-          f'rad/s (x{out["jitter_ratio"]:.2f}); RMS ours {out["ours"]["rms_m"] * 1e3:.2f} mm, '
-          f'today {out["today"]["rms_m"] * 1e3:.2f} mm')
+    for wind_name in JITTER_WINDS:
+        winds = wind_rows(WINDS[wind_name], len(flats), SEED)
+        row = out[wind_name] = {}
+        for who in JITTER_CONTROLLERS:
+            sensor = OdometrySensor(OdometryNoiseConfig(**MOCAP_DENSITIES), CONTROL_RATE_HZ,
+                                    np.random.default_rng(SEED))
+            commands = []
+            rms, peak = errors_of(fly_quad_sim(who, flats, winds, params, worker, sensor,
+                                               commands), flats)
+            change = np.diff(np.array(commands)[lead:], axis=0)
+            row[who] = {'jitter_rad_s': float(np.sqrt(np.mean(change ** 2))), 'rms_m': rms,
+                        'max_m': peak}
+        today = row['today']
+        print(f'odometry noise (mocap), {wind_name}, 1 m/s, quad_sim: ' + ', '.join(
+            f'{who} jitter {row[who]["jitter_rad_s"]:.0f} rad/s '
+            f'(x{row[who]["jitter_rad_s"] / today["jitter_rad_s"]:.2f}) RMS '
+            f'{row[who]["rms_m"] * 1e3:.2f} mm' for who in JITTER_CONTROLLERS), flush=True)
     return out
 
 

@@ -28,3 +28,19 @@ def test_the_crazyflie_flies_every_world_in_wind_and_turbulence(world, tmp_path)
     print(f"{world}: RMS {report['tracking_error_rms_m'] * 1e3:.2f} mm, max "
           f"{report['tracking_error_max_m'] * 1e3:.2f} mm, clearance "
           f"{report['min_clearance_m'] * 1e3:.1f} mm")
+
+
+def test_the_crazyflie_holds_the_track_in_strong_turbulence(tmp_path):
+    """Issue 22: Dryden gusts of sigma 1.5 m/s on the default world, the disturbance observer
+    on (the crazyflie preset's gains). Bound: the issue's 8 mm RMS for gusts at 1 m/s; without
+    the observer this flight measures ~11 mm (docs/realism.md), so the bound sees it."""
+    mission = build_mission(world_file='default', out_dir=tmp_path, in_process=True,
+                            vehicle='crazyflie', turbulence=1.5)
+    code = run_flight(mission, write_parameters(mission))
+    report = report_of(tmp_path)
+    assert code == EXIT_OK, report['failure']
+    assert report['reached_goal'] and not report['crashed']
+    assert report['min_clearance_m'] >= load_vehicle('crazyflie').arm_length
+    assert report['tracking_error_rms_m'] <= 0.008
+    print(f"default, sigma 1.5 m/s: RMS {report['tracking_error_rms_m'] * 1e3:.2f} mm, max "
+          f"{report['tracking_error_max_m'] * 1e3:.2f} mm")

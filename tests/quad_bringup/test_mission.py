@@ -30,6 +30,10 @@ def test_a_preset_brings_its_controller_gains_and_a_vehicle_file_does_not(tmp_pa
         config_file('controller.yaml'), config_file('controller_crazyflie.yaml'), generated]
     assert config_file('controller_crazyflie.yaml') not in parameter_files(
         crazyflie, names.SIM_NODE, generated)
+    noisy = build_mission(vehicle='crazyflie', odom_noise='mocap', out_dir=tmp_path / 'c')
+    assert parameter_files(noisy, names.CONTROLLER_NODE, generated) == [
+        config_file('controller.yaml'), config_file('controller_crazyflie.yaml'),
+        config_file('controller_odom_noise_mocap.yaml'), generated]
     vehicle_file = tmp_path / 'mine.yaml'
     vehicle_file.write_text(config_file('vehicles/crazyflie.yaml').read_text())
     custom = build_mission(vehicle=str(vehicle_file), out_dir=tmp_path / 'b')

@@ -3,7 +3,8 @@
 The mission's world, start, goal and total time come from the command line, else from the world
 file (MEAM 620 JSON with the optional "start", "goal" and "total_time" [s] keys). Node parameters
 come from config/<node>.yaml, then, for the controller, the gains shipped for the vehicle
-(config/controller_<vehicle>.yaml, when there is one), then the user's --params file, then the
+(config/controller_<vehicle>.yaml, when there is one; with --odom-noise mocap,
+config/controller_odom_noise_mocap.yaml), then the user's --params file, then the
 mission's own overrides (world file, vehicle, start position, mode), which the orchestrator writes
 to DIR/params.yaml so that a run can be repeated node by node. The world and the vehicle are set
 once here for every node that needs them.
@@ -237,6 +238,7 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
 
 
 ODOM_NOISE_PRESETS = ('mocap',)
+ODOM_NOISE_GAINS = 'controller_odom_noise_mocap.yaml'  # the controller's, for that noise
 
 
 def _environment(wind_speed, turbulence, seed, odom_noise, odom_latency) -> dict:
@@ -314,6 +316,9 @@ def parameter_files(mission: Mission, node_name: str, generated: pathlib.Path) -
     gains = vehicle_gains_file(mission.vehicle_spec)
     if node_name == names.CONTROLLER_NODE and gains is not None:
         files.append(gains)
+    if node_name == names.CONTROLLER_NODE and 'velocity_noise_density' in mission.environment:
+        # --odom-noise mocap: the disturbance observer slowed to the noise it differentiates.
+        files.append(config_file(ODOM_NOISE_GAINS))
     if mission.params_file is not None:
         files.append(mission.params_file)
     return files + [generated]
