@@ -43,7 +43,7 @@ def run(step_integral, duration_s: float = 3.0):
         gust = step_integral(t0, t1)
         velocity = tuple(v + STEP_S * a + gust for v, a in zip(velocity, modelled))
         predicted, estimate = disturbance.observe(velocity, predicted, estimate, modelled,
-                                                  STEP_S, RATE_1, RATE_2, LIMIT)
+                                                  modelled, STEP_S, RATE_1, RATE_2, LIMIT)
         times.append(t1)
         estimates.append(estimate[0])
     return np.array(times), np.array(estimates)
@@ -116,7 +116,8 @@ def test_the_discrete_response_is_the_documented_filter_within_w_h(frequency_hz)
 
 def test_the_estimate_is_bounded():
     _, estimate = disturbance.observe((10.0, -10.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
-                                      (0.0, 0.0, 0.0), STEP_S, RATE_1, 1e6, (5.0, 4.0, 3.0))
+                                      (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), STEP_S, RATE_1, 1e6,
+                                      (5.0, 4.0, 3.0))
     assert estimate == (5.0, -4.0, 0.0)
 
 
@@ -133,7 +134,8 @@ def test_the_rotor_model_is_a_first_order_lag():
 def test_the_controller_recovers_a_constant_force_on_its_model(compiled):
     """The Crazyflie (72 ms motor lag, rotor drag) held level, moving along x at 0.5 m/s with a
     constant external acceleration d: the plant is the observer's own model (the command's
-    rotor speeds through the exact lag, the step's thrust and drag at the step's start), so
+    rotor speeds through the exact lag, the step's thrust and drag the mean of their values at
+    its ends, solved for the end's velocity by fixed-point iteration), so
     after the transients (the observer's exp(-zeta w t), and the rotor model's start at the
     first command instead of at hover, exp(-t / tau) = 1e-12 by the 2 s flown) the estimate
     is d to rounding; a
@@ -152,14 +154,21 @@ def test_the_controller_recovers_a_constant_force_on_its_model(compiled):
     orientation = (0.0, 0.0, 0.0, 1.0)
     rotation = rotation_from_quaternion(orientation)
     velocity, speeds = (0.5, 0.0, 0.0), (params.hover_rotor_speed,) * 4
+
+    def modelled(velocity, speeds):
+        return disturbance.modelled_acceleration(rotation, velocity, speeds, params.mass,
+                                                 params.gravity, params.thrust_coefficient, drag)
     for k in range(1000):
         output = controller.compute_motion((0.5 * k * STEP_S, 0.0, 1.0), velocity, orientation,
                                            (0.0, 0.0, 0.0), FlatOutputs.hover((0.0, 0.0, 1.0)),
                                            k * STEP_S)
-        modelled = disturbance.modelled_acceleration(
-            rotation, velocity, speeds, params.mass, params.gravity, params.thrust_coefficient,
-            drag)
-        velocity = tuple(v + STEP_S * (a + e) for v, a, e in zip(velocity, modelled, d))
+        start = modelled(velocity, speeds)
         speeds = disturbance.rotor_response(speeds, output.rotor_speeds, STEP_S,
                                             params.motor_time_constant)
+        end_velocity = velocity
+        for _ in range(5):  # the drag's h k_d w / m ~ 5e-4 an iteration: 1e-16 after five
+            end = modelled(end_velocity, speeds)
+            end_velocity = tuple(v + STEP_S * (0.5 * (a + b) + e)
+                                 for v, a, b, e in zip(velocity, start, end, d))
+        velocity = end_velocity
     np.testing.assert_allclose(controller.observed_disturbance, d, rtol=0, atol=1e-9)

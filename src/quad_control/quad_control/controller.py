@@ -241,7 +241,7 @@ class SE3Controller:
             # The estimate so far: the first step (zero estimate) is the plain law's.
             acceleration = sub(acceleration, self._disturbance)
         if self._observer:
-            self._observe(velocity, step, t)
+            self._observe(rotation, velocity, step, t)
             acceleration = sub(acceleration, self._observed)
             if gains.disturbance_rate_feedforward:
                 # The force must turn with the disturbance: its rate leads the attitude
@@ -284,37 +284,40 @@ class SE3Controller:
                              position_error, velocity_error, e_rotation, e_omega,
                              self._disturbance, self._observed)
 
-    def _observe(self, velocity, step: float, t) -> None:
-        """The observer's step to this measurement: over `step` [s] from the last one, or a
-        restart (v_hat = v, d_hat kept) at a stateful step that has no previous one."""
+    def _observe(self, rotation, velocity, step: float, t) -> None:
+        """The observer's step to this measurement: over `step` [s] from the last one (the
+        rotors' modelled speeds and a_model brought to now), or a restart (v_hat = v, d_hat
+        kept) at a stateful step that has no previous one."""
         if step and self._observer_ready:
+            speeds = observer.rotor_response(self._modelled_speeds, self._commanded_speeds,
+                                             step, self.params.motor_time_constant)
+            end = observer.modelled_acceleration(
+                rotation, velocity, speeds, self._mass, self._gravity,
+                self.params.thrust_coefficient, self._model_drag)
             rate_1, rate_2 = self._observer_rates
             previous = self._observed
             self._predicted_velocity, self._observed = observer.observe(
                 velocity, self._predicted_velocity, self._observed,
-                self._modelled_acceleration, step, rate_1, rate_2,
+                self._modelled_acceleration, end, step, rate_1, rate_2,
                 self.gains.disturbance_observer_limit)
             self._observed_rate = observer.filtered_rate(
                 self._observed_rate, previous, self._observed, step,
                 self.gains.disturbance_rate_bandwidth)
-            self._modelled_speeds = observer.rotor_response(
-                self._modelled_speeds, self._commanded_speeds, step,
-                self.params.motor_time_constant)
+            self._modelled_speeds, self._modelled_acceleration = speeds, end
         elif t is not None:
             self._predicted_velocity = tuple(velocity)
             self._observed_rate = _ZERO
             self._observer_ready = False
 
     def _remember_command(self, rotation, velocity, rotor_speeds) -> None:
-        """The command of this step and the acceleration the model says it produces over the
-        next one (the rotors taken at their modelled speeds now; at a restart, at the command)."""
+        """The command of this step, held until the next; at a restart the rotors are taken at
+        it, and a_model now from them."""
         if not self._observer_ready:
             self._modelled_speeds = rotor_speeds
+            self._modelled_acceleration = observer.modelled_acceleration(
+                rotation, velocity, rotor_speeds, self._mass, self._gravity,
+                self.params.thrust_coefficient, self._model_drag)
         self._commanded_speeds = rotor_speeds
-        params = self.params
-        self._modelled_acceleration = observer.modelled_acceleration(
-            rotation, velocity, self._modelled_speeds, self._mass, self._gravity,
-            params.thrust_coefficient, self._model_drag)
         self._observer_ready = True
 
     def _thrust_lead(self, force: Vector3, jerk: Vector3) -> float:

@@ -78,14 +78,15 @@ def modelled_acceleration(rotation, velocity, speeds, mass, gravity, thrust_coef
             b1[2] * dx + b2[2] * dy + b3[2] * dz - gravity)
 
 
-def observe(velocity, predicted, estimate, acceleration, step, rate_1, rate_2, limit):
+def observe(velocity, predicted, estimate, start, end, step, rate_1, rate_2, limit):
     """One observer step of `step` [s]: (v_hat [m/s], d_hat [m/s^2]) from the measured
-    `velocity`, the previous v_hat (`predicted`) and d_hat (`estimate`), a_model
-    (`acceleration`) over the step, L1 (`rate_1`), L2 (`rate_2`) and the bound `limit` of
-    d_hat per axis [m/s^2]."""
-    px = predicted[0] + step * (acceleration[0] + estimate[0])
-    py = predicted[1] + step * (acceleration[1] + estimate[1])
-    pz = predicted[2] + step * (acceleration[2] + estimate[2])
+    `velocity`, the previous v_hat (`predicted`) and d_hat (`estimate`), a_model at the step's
+    `start` and `end` (their mean, the trapezoid rule: the thrust and its direction change over
+    the step, and a_model at the start alone would lag them by half a step), L1 (`rate_1`), L2
+    (`rate_2`) and the bound `limit` of d_hat per axis [m/s^2]."""
+    px = predicted[0] + step * (0.5 * (start[0] + end[0]) + estimate[0])
+    py = predicted[1] + step * (0.5 * (start[1] + end[1]) + estimate[1])
+    pz = predicted[2] + step * (0.5 * (start[2] + end[2]) + estimate[2])
     ex, ey, ez = velocity[0] - px, velocity[1] - py, velocity[2] - pz
     g1, g2 = step * rate_1, step * rate_2
     return ((px + g1 * ex, py + g1 * ey, pz + g1 * ez),

@@ -276,7 +276,7 @@ def _law(position, velocity, orientation, omega, reference_position, reference_v
     if p[_INTEGRAL] != 0.0:
         acceleration = _sub(acceleration, estimate)
     if p[_OBSERVER] != 0.0:
-        _observer_step(p, integrator, velocity, step, t)
+        _observer_step(p, integrator, rotation, velocity, step, t)
         acceleration = _sub(acceleration, _triple(integrator, OBSERVED))
         if p[_RATE_FEEDFORWARD] != 0.0:
             jerk = _sub(jerk, _triple(integrator, _OBSERVED_RATE))
@@ -323,23 +323,26 @@ def _quadruple(row, offset):
 
 
 @numba.njit(cache=True)
-def _observer_step(p, integrator, velocity, step, t):
+def _observer_step(p, integrator, rotation, velocity, step, t):
     """SE3Controller._observe."""
     if step != 0.0 and integrator[_READY] != 0.0:
+        speeds = _rotor_response(_quadruple(integrator, _MODELLED_SPEEDS),
+                                 _quadruple(integrator, _COMMANDED_SPEEDS), step,
+                                 p[_MOTOR_TIME_CONSTANT])
+        end = _modelled_acceleration(rotation, velocity, speeds, p[_MASS], p[_GRAVITY],
+                                     p[_THRUST_COEFFICIENT], _triple(p, _MODEL_DRAG))
         previous = _triple(integrator, OBSERVED)
         predicted, observed = _observe(
-            velocity, _triple(integrator, _PREDICTED), _triple(integrator, OBSERVED),
-            _triple(integrator, _MODELLED_ACCELERATION), step, p[_OBSERVER_RATES],
+            velocity, _triple(integrator, _PREDICTED), previous,
+            _triple(integrator, _MODELLED_ACCELERATION), end, step, p[_OBSERVER_RATES],
             p[_OBSERVER_RATES + 1], _triple(p, _OBSERVER_LIMIT))
         _put(integrator, _PREDICTED, predicted)
         _put(integrator, OBSERVED, observed)
         _put(integrator, _OBSERVED_RATE, _filtered_rate(
             _triple(integrator, _OBSERVED_RATE), previous, observed, step, p[_RATE_BANDWIDTH]))
-        speeds = _rotor_response(_quadruple(integrator, _MODELLED_SPEEDS),
-                                 _quadruple(integrator, _COMMANDED_SPEEDS), step,
-                                 p[_MOTOR_TIME_CONSTANT])
         for i in range(4):
             integrator[_MODELLED_SPEEDS + i] = speeds[i]
+        _put(integrator, _MODELLED_ACCELERATION, end)
     elif not math.isnan(t):
         _put(integrator, _PREDICTED, velocity)
         _put(integrator, _OBSERVED_RATE, _ZERO)
@@ -349,13 +352,14 @@ def _observer_step(p, integrator, velocity, step, t):
 @numba.njit(cache=True)
 def _remember_command(p, integrator, rotation, velocity, speeds):
     """SE3Controller._remember_command."""
-    for i in range(4):
-        if integrator[_READY] == 0.0:
+    if integrator[_READY] == 0.0:
+        for i in range(4):
             integrator[_MODELLED_SPEEDS + i] = speeds[i]
+        _put(integrator, _MODELLED_ACCELERATION, _modelled_acceleration(
+            rotation, velocity, speeds, p[_MASS], p[_GRAVITY], p[_THRUST_COEFFICIENT],
+            _triple(p, _MODEL_DRAG)))
+    for i in range(4):
         integrator[_COMMANDED_SPEEDS + i] = speeds[i]
-    _put(integrator, _MODELLED_ACCELERATION, _modelled_acceleration(
-        rotation, velocity, _quadruple(integrator, _MODELLED_SPEEDS), p[_MASS], p[_GRAVITY],
-        p[_THRUST_COEFFICIENT], _triple(p, _MODEL_DRAG)))
     integrator[_READY] = 1.0
 
 
