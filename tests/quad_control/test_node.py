@@ -200,6 +200,10 @@ def test_bad_parameters_are_named(ros_context):
     with pytest.raises(ParameterError, match='view_rate_hz must be a finite number >= 0'):
         ControllerNode(context=ros_context, parameter_overrides=[
             Parameter('view_rate_hz', value=float('inf'))])
+    with pytest.raises(ParameterError,
+                       match='disturbance_observer_bandwidth must be a finite number > 0'):
+        ControllerNode(context=ros_context, parameter_overrides=[
+            Parameter('disturbance_observer_bandwidth', value=0.0)])
     with pytest.raises(ConfigError, match='missing.yaml'):
         ControllerNode(context=ros_context, parameter_overrides=[
             Parameter('vehicle', value='/nonexistent/missing.yaml')])
