@@ -6,8 +6,10 @@ h a_model + integral of d over the step, with a_model held over the step (as a c
 Then the discrete observer is a linear system whose steady-state responses are known in closed
 form (derived in the docstrings below from the update of quad_control.disturbance.observe), so
 the tolerances are the transient still left when the comparison starts (the envelope
-exp(-zeta w t) of the observer's poles, below 1e-9 after the 1 s settled here at w = 30 rad/s,
-zeta = 0.7) plus rounding (a few ulps of the largest quantity per step, ~1e-13 after 2000 steps),
+exp(-zeta w t) of the observer's poles, 6e-16 after the 1 s settled here at the shipped
+w = 50 rad/s, zeta = 0.7) plus rounding: the plant's velocity carries ~1e-15 m/s of it, which
+reaches d_hat through the stable filter at the gain ~L2 h per step, ~1e-14 m/s^2 (1e-12 taken;
+1e-10 for the ramp, whose values reach 7 m/s),
 and never a fitted number. The continuous H(s) = w^2 / (s^2 + 2 zeta w s + w^2) that the
 configuration documents differs from the discrete response by O(w h): the last test bounds that
 difference at the shipped rate.
@@ -26,7 +28,7 @@ BANDWIDTH = GAINS.disturbance_observer_bandwidth    # [rad/s]
 DAMPING = GAINS.disturbance_observer_damping
 STEP_S = 0.002                                      # [s] the node's 500 Hz
 LIMIT = (100.0, 100.0, 100.0)                       # [m/s^2] far above the cases: inactive
-SETTLE_S = 1.0                                      # [s] exp(-0.7 * 30 * 1) = 7.6e-10
+SETTLE_S = 1.0                                      # [s] exp(-0.7 * 50 * 1) = 6e-16
 TRANSIENT = math.exp(-DAMPING * BANDWIDTH * SETTLE_S) * 10.0  # the envelope, with margin
 RATE_1, RATE_2 = disturbance.observer_rates(BANDWIDTH, DAMPING)
 
@@ -111,6 +113,7 @@ def test_the_discrete_response_is_the_documented_filter_within_w_h(frequency_hz)
     omega = 2 * math.pi * frequency_hz
     continuous = BANDWIDTH ** 2 / (BANDWIDTH ** 2 - omega ** 2
                                    + 2j * DAMPING * BANDWIDTH * omega)
+    # tolerance: model (the discretisation's O(w h), not rounding)
     assert abs(discrete_response(omega) - continuous) <= 2 * BANDWIDTH * STEP_S * abs(continuous)
 
 
