@@ -22,9 +22,10 @@ interpreter; its derivatives must equal the stored fixture and quad_sim's (1e-9)
     .venv/bin/python benchmarks/robustness.py [--rotorpy-python PATH] [--tracks N]
         [--winds NAME,...] [--speeds 1,2] [--plants rotorpy,quad_sim] [--quick]
 
-A rotorpy-plant flight costs ~30-50 s of rotorpy's Python RK45 on this machine: the whole run
-(every wind, both speeds, both plants) takes ~40 minutes; --quick flies the gust cases at both
-speeds in rotorpy's plant only (the targets), a few minutes.
+A flight costs ~5 s on an idle 2-core machine (issue 11's 48 flights took 262 s; ten times that
+under load, SE3Control's RK45 in rotorpy's plant the slowest): the whole run (ten winds, both
+speeds, both plants, three controllers: 120 flights) ~10 minutes; --quick flies the gust cases
+at both speeds in rotorpy's plant only (the targets, 42 flights), ~4 minutes.
 
 rotorpy runs in its own interpreter (`make bench` builds .venv-rotorpy and passes it); without
 one this benchmark fails rather than skip. Writes benchmarks/results/robustness.json.
