@@ -106,8 +106,10 @@ class ControllerGains:
         '12.6 rad/s: gain 1.0 and 21 deg lag at zeta 0.7), above the Crazyflie\'s 72 ms motor '
         'lag (14 rad/s), and w h = 0.1 at 500 Hz (the discrete step stays the continuous '
         'filter); odometry velocity noise reaches the estimate through s H(s), which peaks near '
-        'w and rolls off above it (docs/realism.md: the sweep 15-80 rad/s that chose it, and '
-        'the rotor-command jitter it costs)')
+        'w and rolls off above it (docs/realism.md: the sweep 15-80 rad/s that chose it); for '
+        'exact or lightly noisy odometry: with rotorpy\'s motion-capture noise it multiplies the '
+        'rotor-command jitter by 4.6, and config/controller_odom_noise_mocap.yaml (15 rad/s, '
+        'no rate feed-forward) is what quad-fly --odom-noise mocap applies')
     disturbance_observer_damping: float = documented(
         0.7, '[-] zeta of the observer: 0.7, the flattest gain without overshoot (a '
         'Butterworth pair); a ramp is followed with the lag 2 zeta / w')
