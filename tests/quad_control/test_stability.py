@@ -158,3 +158,76 @@ def test_too_aggressive_attitude_gains_are_detected_as_unstable():
     gains = ControllerGains(attitude_gain=(4e5, 4e5, 1e5), angular_rate_gain=(1500.0,) * 3)
     eigenvalues, _ = poles(MEAM620, gains)
     assert np.abs(eigenvalues).max() > 1.0
+
+
+def observer_period_map(params, gains, config):
+    """period_map with the disturbance observer's state as well (the compiled law's integrator
+    row, quad_control.kernels' layout): the integral estimate, v_hat, d_hat, the modelled and the
+    commanded rotor speeds (offsets from hover), a_model (offset from its hover value, zero to
+    rounding) and the estimate's filtered rate: 16 + 3 + 20 states."""
+    from quad_control import disturbance, kernels
+    controller = SE3Controller(params, gains)
+    simulator = QuadrotorSimulator(params, config)
+    reference = FlatOutputs.hover(HOVER_POINT)
+    hover = params.hover_rotor_speed
+    row = controller.integrator_row
+    drag = (params.rotor_drag_coefficient, params.rotor_drag_coefficient,
+            params.induced_inflow_coefficient)
+    level = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    still = np.array(disturbance.modelled_acceleration(
+        level, (0.0, 0.0, 0.0), (hover,) * 4, params.mass, params.gravity,
+        params.thrust_coefficient, drag))
+    observed = kernels.OBSERVED
+    # (row slice, offset from hover) of each observer part, in the state's order after 19.
+    parts = ((slice(0, 3), 0.0), (slice(4, 7), 0.0), (slice(observed, observed + 3), 0.0),
+             (slice(10, 14), hover), (slice(14, 18), hover), (slice(18, 21), still),
+             (slice(22, 25), 0.0))
+
+    def step(x):
+        state = VehicleState(position=np.add(HOVER_POINT, x[0:3]), velocity=x[3:6],
+                             orientation=Rotation.from_rotvec(x[6:9]).as_quat(),
+                             angular_velocity=x[9:12], rotor_speeds=hover + x[12:16])
+        simulator.reset(state)
+        controller.reset()
+        start = 16
+        for part, offset in parts:
+            size = part.stop - part.start
+            row[part] = offset + x[start:start + size]
+            start += size
+        row[3], row[21] = 0.0, 1.0  # a previous step at t = 0, the observer running
+        command = controller.compute(simulator.state, reference, DT).rotor_speeds
+        simulator.step(command, DT)
+        after = simulator.state
+        return np.concatenate(
+            [after.position - HOVER_POINT, after.velocity,
+             Rotation.from_quat(after.orientation).as_rotvec(), after.angular_velocity,
+             after.rotor_speeds - hover] + [row[part] - offset for part, offset in parts])
+    return step, 39
+
+
+def test_the_disturbance_observer_keeps_the_crazyflie_stable():
+    """The shipped crazyflie gains (observer on, its rate fed forward) with motor lag and drag:
+    the 39-state sampled loop is stable, its slowest pole still the integral's (measured
+    -1.37 rad/s; the least damped, zeta 0.10, the lag-limited attitude loop's, as without the
+    observer); and with the noisy-odometry setting (15 rad/s, no rate) too."""
+    assert LAG_TOLERANT.disturbance_observer
+    real = SimulatorConfig(ground=False, motor_lag=True, drag=True)
+    noisy = dataclasses.replace(LAG_TOLERANT, disturbance_observer_bandwidth=15.0,
+                                disturbance_rate_feedforward=False)
+    for gains in (LAG_TOLERANT, noisy):
+        step, size = observer_period_map(CRAZYFLIE, gains, real)
+        # Rotor speeds are ~1800 rad/s: rounding of 1e-12 relative of them (see the top).
+        np.testing.assert_allclose(step(np.zeros(size)), 0.0,
+                                   atol=1e-12 * CRAZYFLIE.hover_rotor_speed)
+        eigenvalues = np.linalg.eigvals(jacobian(step, size))
+        assert np.abs(eigenvalues).max() < 1.0
+        nonzero = eigenvalues[np.abs(eigenvalues) > 1e-9]
+        assert (np.log(nonzero.astype(complex)) / DT).real.max() < -1.0
+
+
+def test_too_fast_an_observer_is_detected_as_unstable():
+    # The check can fail: at w = 2000 rad/s (w h = 4) the discrete observer itself diverges.
+    gains = dataclasses.replace(LAG_TOLERANT, disturbance_observer_bandwidth=2000.0)
+    step, size = observer_period_map(CRAZYFLIE, gains,
+                                     SimulatorConfig(ground=False, motor_lag=True, drag=True))
+    assert np.abs(np.linalg.eigvals(jacobian(step, size))).max() > 1.0
