@@ -41,3 +41,4 @@ quad_trajectory:
     start_delay_s: 0.5           # [s] /trajectory starts this long after it is published
     path_sample_step_s: 0.05     # [s] time step of the /trajectory_path samples
     recovery_wait_s: 1.0         # [s] wall: a path waits for /control/status at start-up (restart)
+    vehicles: []                 # a swarm's namespaces (cf1, ...); [] = one vehicle, global topics

@@ -15,7 +15,9 @@ YAML = REPOSITORY / 'config/trajectory.yaml'
 
 def test_yaml_documents_every_field_with_the_defaults():
     parameters = read_ros_parameters(YAML, TRAJECTORY_NODE)
-    fields = {f.name: f.default for f in dataclasses.fields(TrajectoryConfig)}
+    # (a list field's default is a tuple: configuration is immutable; YAML reads a list)
+    fields = {f.name: list(f.default) if isinstance(f.default, tuple) else f.default
+              for f in dataclasses.fields(TrajectoryConfig)}
     assert set(parameters) == set(fields)
     assert parameters == fields
     load_config(TrajectoryConfig, YAML, TRAJECTORY_NODE)

@@ -12,7 +12,14 @@ trajectory server or the controller reports late is tried again with twice the b
 max_attempts. The node follows /trajectory and /control/status to know the trajectories in force.
 GetPlan on ~/plan answers an explicit start and goal without flying it. Parameters: PlannerConfig
 (config/planner.yaml).
+
+A swarm (the `vehicles` parameter) is served by one node on one map: each vehicle has its own
+topics under its namespace (/cf1/goal_pose in; /cf1/planned_path, /cf1/planner/status out;
+/cf1/trajectory, /cf1/odom, ... followed) and its own goal, plans and trajectories in force, so a
+goal for one vehicle replans that vehicle alone, and a world update replans every vehicle whose
+trajectories in force it blocks. With no vehicle named, the one vehicle has the global topics.
 """
+import functools
 import time
 import traceback
 
@@ -60,13 +67,14 @@ GOAL_ERRORS = (PlanningErrorCode.INVALID_GOAL, PlanningErrorCode.GOAL_OUT_OF_BOU
                PlanningErrorCode.GOAL_OCCUPIED, PlanningErrorCode.UNREACHABLE)
 
 
-class PlannerNode(Node):
-    """The planner node; raises ConfigError/ParameterError for unusable parameters."""
+class VehiclePlanner:
+    """One vehicle's goals and plans on the node's map: its topics (the global ones for the
+    vehicle None of a one-vehicle world), the goal being planned for and the trajectories in
+    force. The map, the sim's rate and the latency budget are the node's, shared."""
 
-    def __init__(self, **node_kwargs):
-        super().__init__(names.PLANNER_NODE, **node_kwargs)
-        self.config = declare_parameters(self, PlannerConfig)
-        self.live = LivePlanner(self._build_planner(self.config))
+    def __init__(self, node: 'PlannerNode', vehicle):
+        self.node, self.vehicle = node, vehicle
+        self.config, self.live = node.config, node.live
         self.flown = FlownSchedule()  # the trajectories in force, as the controller flies them
         self.goal = None             # (3,) [m] the goal being planned for
         self.flown_goal = None       # (3,) [m] the goal of the last plan a trajectory came for
@@ -75,91 +83,47 @@ class PlannerNode(Node):
         self._waiting_goal = None    # a goal waiting for its start from /odom
         self._odometry = None        # the /odom subscription, only while a goal waits
         self._odometry_deadline = None
-        self.rate = SimRate()
-        self.budget = LatencyBudget(self.config.latency_budget_s, self.config.budget_margin)
         self._requested = {}         # switch time [ns] -> wall time [s] of the request
         self._cause = Trigger.GOAL   # the trigger of the current chain of attempts
         self._after_stop = None      # a stop for a late plan: plan again once it has come
         self._stopping = False       # the last request was a stop (an empty path)
-        steady = RosClock(clock_type=ClockType.STEADY_TIME)
-        self._steady = steady
-        self._path_publisher = self.create_publisher(Path, names.PLANNED_PATH, LATCHED)
-        self._grid_path_publisher = self.create_publisher(Path, names.GRID_PATH, LATCHED)
-        self._status_publisher = self.create_publisher(PlannerStatus, names.PLANNER_STATUS,
-                                                       LATCHED)
-        self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
-        self._map_publisher = self.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
-        self.create_subscription(PoseStamped, names.GOAL_POSE, self._on_goal, STREAM)
-        self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update, STREAM)
-        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY, self._on_trajectory,
-                                 LATCHED)
-        self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
-                                 LATCHED)
-        self.create_subscription(TrajectoryStatus, names.TRAJECTORY_STATUS,
+        topic = self.topic = functools.partial(names.vehicle_topic, vehicle)
+        self._path_publisher = node.create_publisher(Path, topic(names.PLANNED_PATH), LATCHED)
+        self._grid_path_publisher = node.create_publisher(Path, topic(names.GRID_PATH), LATCHED)
+        self.status_publisher = node.create_publisher(PlannerStatus, topic(names.PLANNER_STATUS),
+                                                      LATCHED)
+        node.create_subscription(PoseStamped, topic(names.GOAL_POSE), self._on_goal, STREAM)
+        node.create_subscription(PolynomialTrajectory, topic(names.TRAJECTORY),
+                                 self._on_trajectory, LATCHED)
+        node.create_subscription(ControlStatus, topic(names.CONTROL_STATUS),
+                                 self._on_control_status, LATCHED)
+        node.create_subscription(TrajectoryStatus, topic(names.TRAJECTORY_STATUS),
                                  self._on_trajectory_status, LATCHED)
-        self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
-        self.create_timer(RATE_PERIOD_S, self._sample_rate, clock=steady)
-        self._publish_world()
-        planner = self.live.planner
-        grid = planner.map
-        summary = (f'map {"x".join(map(str, grid.shape))} at {grid.resolution:g} m, margin '
-                   f'{grid.margin:g} m, {100 * grid.occupied.mean():.1f}% occupied, built in '
-                   f'{1e3 * planner.map_time_s:.1f} ms')
-        self._status_publisher.publish(
-            conversions.idle_status(planner.map_time_s, self._now(), self.config.frame_id,
-                                    summary))
-        self.get_logger().info(f'{self.config.world_file}: {summary}; kernels ready in '
-                               f'{planner.compile_time_s:.2f} s')
-
-    @staticmethod
-    def _build_planner(config: PlannerConfig) -> Planner:
-        if not config.world_file:
-            raise ConfigError('parameter world_file: required (a world JSON file or a shipped '
-                              "world's name, e.g. default)")
-        try:
-            return Planner.from_config(config)
-        except WorldFileError as error:
-            raise ConfigError(f'parameter world_file: {error}') from None
-        except OccupancyMapError as error:
-            raise ConfigError(f'parameter resolution/margin: {error}') from None
 
     def _now(self):
-        return self.get_clock().now().to_msg()
+        return self.node.get_clock().now().to_msg()
 
     def _now_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
+        return self.node.get_clock().now().nanoseconds
 
-    def _sample_rate(self) -> None:
-        self.rate.sample(time.monotonic(), self._now_ns() * 1e-9)
+    def _log(self):
+        return self.node.get_logger()
+
+    def _who(self) -> str:
+        """'cf1: ' before a log line of a swarm's vehicle, nothing for the one vehicle."""
+        return '' if self.vehicle is None else f'{self.vehicle}: '
 
     # -- the world ------------------------------------------------------------------------------
 
-    def _publish_world(self) -> None:
-        planner, stamp = self.live.planner, self._now()
-        self._marker_publisher.publish(
-            conversions.world_to_markers(planner.world, stamp, self.config.frame_id))
-        self._map_publisher.publish(occupancy_map_to_msg(
-            planner.map, self._now_ns(), self.live.version, str(planner.world.source),
-            self.config.frame_id, planner.world.blocks))
-
-    def _on_world_update(self, msg: WorldUpdate) -> None:
-        try:
-            update = world_update_from_msg(msg, self.config.frame_id)
-            changed = self.live.apply(update)
-        except WorldUpdateError as error:
-            self._fail(PlanningErrorCode.INVALID_UPDATE, f'world update refused: {error}',
-                       None, None)
-            return
-        self._publish_world()
-        self.get_logger().info(f'world update {self.live.version}: {update.describe()} '
-                               f'({len(changed)} blocks, map updated in '
-                               f'{1e3 * self.live.update_time_s:.1f} ms)')
+    def on_world_changed(self, update) -> None:
+        """A world update was applied to the map: replan when the trajectories in force touch
+        it (or the last attempt found no path), else say that it was applied."""
         now_s = self._now_ns() * 1e-9
         if self.goal is not None and (
                 self.blocked or self.live.first_collision(self.flown.schedule, now_s) is not None):
             self._replan(self.goal, Trigger.MAP)
             return
-        self._status_publisher.publish(conversions.updated_status(
+        self.status_publisher.publish(conversions.updated_status(
             f'world update {self.live.version} applied: {update.describe()}'
             + ('' if self.goal is None else '; the trajectory in force stays clear of it'),
             self.live.planner.map_time_s, self._now(), self.config.frame_id, self.live.version,
@@ -172,7 +136,7 @@ class PlannerNode(Node):
         try:
             goal = conversions.position_from_pose(msg, self.config.frame_id, 'goal')
         except PlanningError as error:
-            self._fail(error.code, error.message, None, goal)
+            self.fail(error.code, error.message, None, goal)
             return
         self._replan(goal, Trigger.GOAL)
 
@@ -193,8 +157,9 @@ class PlannerNode(Node):
         """A request switching the budget ahead of now (at the sim's rate), `not_before_ns` at
         the earliest; its wall time is kept to measure how long the graph takes to bring its
         trajectory."""
+        node = self.node
         request = PlanRequest(goal, trigger, max(not_before_ns, switch_time_ns(
-            self._now_ns(), self.budget.seconds, self.rate.rate, attempt)), attempt)
+            self._now_ns(), node.budget.seconds, node.rate.rate, attempt)), attempt)
         self._requested[request.switch_time_ns] = time.monotonic()
         while len(self._requested) > REQUESTS_KEPT:
             del self._requested[next(iter(self._requested))]
@@ -203,7 +168,7 @@ class PlannerNode(Node):
     def _plan(self, request: PlanRequest, start) -> None:
         frame_id = self.config.frame_id
         planner = self.live.planner
-        self._status_publisher.publish(conversions.planning_status(
+        self.status_publisher.publish(conversions.planning_status(
             start, request, planner.map_time_s, self._now(), frame_id, self.live.version))
         try:
             plan = self.live.plan(start, request.goal)
@@ -211,9 +176,9 @@ class PlannerNode(Node):
             self._refuse(request, start, error)
             return
         except Exception as error:  # the node must survive any request, and say why
-            self.get_logger().error(traceback.format_exc())
-            self._fail(PlanningErrorCode.INTERNAL, f'internal error: {error!r}', start,
-                       request.goal, request)
+            self._log().error(traceback.format_exc())
+            self.fail(PlanningErrorCode.INTERNAL, f'internal error: {error!r}', start,
+                      request.goal, request)
             return
         self.goal, self.blocked, self.request = request.goal, False, request
         self._stopping = False
@@ -222,14 +187,15 @@ class PlannerNode(Node):
             conversions.path_to_msg(plan.result.path, stamp, frame_id))
         self._path_publisher.publish(conversions.path_to_msg(plan.result.waypoints, stamp,
                                                              frame_id))
-        self._status_publisher.publish(conversions.status_from_result(
+        self.status_publisher.publish(conversions.status_from_result(
             plan, request, self._now(), frame_id, self.live.version))
-        self.get_logger().info(
-            f'planned ({request.trigger.name.lower()}, attempt {request.attempt}) from '
-            f'({", ".join(f"{v:.3f}" for v in start)}): '
+        self._log().info(
+            f'{self._who()}planned ({request.trigger.name.lower()}, attempt {request.attempt}) '
+            f'from ({", ".join(f"{v:.3f}" for v in start)}): '
             f'{plan.result.num_waypoints} waypoints, {plan.result.waypoints_length_m:.2f} m, '
             f'{1e3 * plan.result.planning_time_s:.1f} ms, switching at '
-            f'{request.switch_time_ns * 1e-9:.3f} s (budget {1e3 * self.budget.seconds:.0f} ms)')
+            f'{request.switch_time_ns * 1e-9:.3f} s (budget '
+            f'{1e3 * self.node.budget.seconds:.0f} ms)')
 
     def _in_flight(self, goal) -> bool:
         return self.flown_goal is not None and np.array_equal(goal, self.flown_goal)
@@ -238,7 +204,7 @@ class PlannerNode(Node):
         """A goal that cannot be flown: a new one is refused and the flight goes on; for the
         goal in flight (a map change) no path remains, so the vehicle stops."""
         if not self._in_flight(request.goal) or error.code not in GOAL_ERRORS:
-            self._fail(error.code, error.message, start, request.goal, request)
+            self.fail(error.code, error.message, start, request.goal, request)
             return
         self._brake(request.goal, error.code,
                     f'no path remains to the goal: braking to a hover ({error})', start)
@@ -250,16 +216,16 @@ class PlannerNode(Node):
         self.request, self.blocked, self._stopping = stop, True, True
         self._path_publisher.publish(conversions.path_to_msg(
             np.empty((0, 3)), nanoseconds_to_stamp(stop.switch_time_ns), self.config.frame_id))
-        self._fail(code, message, start, goal, stop, blocked=True)
+        self.fail(code, message, start, goal, stop, blocked=True)
 
-    def _fail(self, code, message: str, start, goal, request=None, blocked=False) -> None:
-        text = f'planning failed ({PlanningErrorCode(code).name}): {message}'
+    def fail(self, code, message: str, start, goal, request=None, blocked=False) -> None:
+        text = f'{self._who()}planning failed ({PlanningErrorCode(code).name}): {message}'
         # rclpy fixes a logging call site's severity at its first call: one site per severity.
         if blocked:
-            self.get_logger().error(text)
+            self._log().error(text)
         else:
-            self.get_logger().warning(text)
-        self._status_publisher.publish(conversions.status_from_error(
+            self._log().warning(text)
+        self.status_publisher.publish(conversions.status_from_error(
             code, message, start, goal, self.live.planner.map_time_s, self._now(),
             self.config.frame_id, request, self.live.version, blocked))
 
@@ -271,14 +237,15 @@ class PlannerNode(Node):
     def _wait_for_odometry(self, request: PlanRequest) -> None:
         self._waiting_goal = request
         if self._odometry is None:
-            self._odometry = self.create_subscription(Odometry, names.ODOM, self._on_odometry,
-                                                      STREAM, raw=True)
-            self._odometry_deadline = self.create_timer(
-                self.config.odometry_timeout_s, self._on_odometry_timeout, clock=self._steady)
+            self._odometry = self.node.create_subscription(
+                Odometry, self.topic(names.ODOM), self._on_odometry, STREAM, raw=True)
+            self._odometry_deadline = self.node.create_timer(
+                self.config.odometry_timeout_s, self._on_odometry_timeout,
+                clock=self.node.steady)
 
     def _stop_listening(self) -> None:
-        self.destroy_subscription(self._odometry)
-        self.destroy_timer(self._odometry_deadline)
+        self.node.destroy_subscription(self._odometry)
+        self.node.destroy_timer(self._odometry_deadline)
         self._odometry = self._odometry_deadline = None
 
     def _on_odometry(self, data: bytes) -> None:
@@ -289,9 +256,9 @@ class PlannerNode(Node):
         try:
             start = np.array(decode_odometry(data, self.config.frame_id).position)
         except OdometryError as error:
-            self._fail(PlanningErrorCode.NO_ODOMETRY,
-                       f'{names.ODOM} cannot give the start: {error}', None, waiting.goal,
-                       waiting)
+            self.fail(PlanningErrorCode.NO_ODOMETRY,
+                      f'{self.topic(names.ODOM)} cannot give the start: {error}', None,
+                      waiting.goal, waiting)
             return
         # The switch time counts from now: the wait for /odom is not the plan's.
         self._plan(self._request(waiting.goal, waiting.trigger, waiting.attempt), start)
@@ -299,10 +266,10 @@ class PlannerNode(Node):
     def _on_odometry_timeout(self) -> None:
         waiting, self._waiting_goal = self._waiting_goal, None
         self._stop_listening()
-        self._fail(PlanningErrorCode.NO_ODOMETRY,
-                   f'no {names.ODOM} within {self.config.odometry_timeout_s:g} s: the start of '
-                   'a plan is the next odometry position', None,
-                   None if waiting is None else waiting.goal, waiting)
+        self.fail(PlanningErrorCode.NO_ODOMETRY,
+                  f'no {self.topic(names.ODOM)} within {self.config.odometry_timeout_s:g} s: '
+                  'the start of a plan is the next odometry position', None,
+                  None if waiting is None else waiting.goal, waiting)
 
     # -- what the graph flies ---------------------------------------------------------------
 
@@ -310,12 +277,12 @@ class PlannerNode(Node):
         try:
             stamp_ns = self.flown.add(msg)
         except TrajectoryMessageError as error:
-            self.get_logger().warning(f'ignored a trajectory: {error}')
+            self._log().warning(f'{self._who()}ignored a trajectory: {error}')
             return
         self.flown.forget_before(self._now_ns() * 1e-9)
         requested = self._requested.pop(stamp_ns, None)
         if requested is not None:
-            self.budget.observe(time.monotonic() - requested)
+            self.node.budget.observe(time.monotonic() - requested)
         if stamp_ns == self._after_stop:
             # From rest at the stop's end: a way the moving vehicle could not take may need it.
             self._after_stop = None
@@ -375,32 +342,138 @@ class PlannerNode(Node):
         elif request.attempt < self.config.max_attempts:
             self._replan(request.goal, Trigger.RETRY, request.attempt + 1)
         else:
-            self._fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
-                       f'time ({why}): the trajectory in force goes on', None, request.goal,
-                       request)
+            self.fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
+                      f'time ({why}): the trajectory in force goes on', None, request.goal,
+                      request)
+
+
+class PlannerNode(Node):
+    """The planner node; raises ConfigError/ParameterError for unusable parameters."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(names.PLANNER_NODE, **node_kwargs)
+        self.config = declare_parameters(self, PlannerConfig)
+        self.live = LivePlanner(self._build_planner(self.config))
+        self.rate = SimRate()
+        self.budget = LatencyBudget(self.config.latency_budget_s, self.config.budget_margin)
+        self.steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._marker_publisher = self.create_publisher(MarkerArray, names.WORLD_MARKERS, LATCHED)
+        self._map_publisher = self.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
+        # vehicle name (None: the one vehicle of a world without a swarm) -> its planning
+        self.vehicles = {name: VehiclePlanner(self, name)
+                         for name in (self.config.vehicles or (None,))}
+        self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update, STREAM)
+        self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
+        self.create_timer(RATE_PERIOD_S, self._sample_rate, clock=self.steady)
+        self._publish_world()
+        planner = self.live.planner
+        grid = planner.map
+        summary = (f'map {"x".join(map(str, grid.shape))} at {grid.resolution:g} m, margin '
+                   f'{grid.margin:g} m, {100 * grid.occupied.mean():.1f}% occupied, built in '
+                   f'{1e3 * planner.map_time_s:.1f} ms')
+        for vehicle in self.vehicles.values():
+            vehicle.status_publisher.publish(
+                conversions.idle_status(planner.map_time_s, self._now(), self.config.frame_id,
+                                        summary))
+        served = (f' for {len(self.vehicles)} vehicles ({", ".join(self.config.vehicles)})'
+                  if self.config.vehicles else '')
+        self.get_logger().info(f'{self.config.world_file}: {summary}; kernels ready in '
+                               f'{planner.compile_time_s:.2f} s{served}')
+
+    @property
+    def _only(self) -> VehiclePlanner:
+        """The vehicle of a one-vehicle world (its goal and trajectories are the node's)."""
+        if len(self.vehicles) != 1:
+            raise AttributeError('a swarm has no single vehicle: see PlannerNode.vehicles')
+        return next(iter(self.vehicles.values()))
+
+    @property
+    def goal(self):
+        return self._only.goal
+
+    @property
+    def flown(self) -> FlownSchedule:
+        return self._only.flown
+
+    @staticmethod
+    def _build_planner(config: PlannerConfig) -> Planner:
+        if not config.world_file:
+            raise ConfigError('parameter world_file: required (a world JSON file or a shipped '
+                              "world's name, e.g. default)")
+        try:
+            return Planner.from_config(config)
+        except WorldFileError as error:
+            raise ConfigError(f'parameter world_file: {error}') from None
+        except OccupancyMapError as error:
+            raise ConfigError(f'parameter resolution/margin: {error}') from None
+
+    def _now(self):
+        return self.get_clock().now().to_msg()
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _sample_rate(self) -> None:
+        self.rate.sample(time.monotonic(), self._now_ns() * 1e-9)
+
+    # -- the world ------------------------------------------------------------------------------
+
+    def _publish_world(self) -> None:
+        planner, stamp = self.live.planner, self._now()
+        self._marker_publisher.publish(
+            conversions.world_to_markers(planner.world, stamp, self.config.frame_id))
+        self._map_publisher.publish(occupancy_map_to_msg(
+            planner.map, self._now_ns(), self.live.version, str(planner.world.source),
+            self.config.frame_id, planner.world.blocks))
+
+    def _on_world_update(self, msg: WorldUpdate) -> None:
+        try:
+            update = world_update_from_msg(msg, self.config.frame_id)
+            changed = self.live.apply(update)
+        except WorldUpdateError as error:
+            for vehicle in self.vehicles.values():
+                vehicle.fail(PlanningErrorCode.INVALID_UPDATE, f'world update refused: {error}',
+                             None, None)
+            return
+        self._publish_world()
+        self.get_logger().info(f'world update {self.live.version}: {update.describe()} '
+                               f'({len(changed)} blocks, map updated in '
+                               f'{1e3 * self.live.update_time_s:.1f} ms)')
+        for vehicle in self.vehicles.values():
+            vehicle.on_world_changed(update)
 
     # -- GetPlan ----------------------------------------------------------------------------
 
     def _on_plan_request(self, request, response):
+        """An explicit start and goal, not flown; its status goes to the one vehicle's topic
+        (a swarm's answer is the response alone, and a warning in the log)."""
         response.plan.header.frame_id = self.config.frame_id
         response.plan.header.stamp = self._now()
         try:
             start = conversions.position_from_pose(request.start, self.config.frame_id, 'start')
             goal = conversions.position_from_pose(request.goal, self.config.frame_id, 'goal')
         except PlanningError as error:
-            self._fail(error.code, error.message, None, None)
+            self._service_failed(error.code, error.message, None, None)
             return response
         query = PlanRequest(goal, Trigger.SERVICE, self._now_ns())
         try:
             plan = self.live.plan(start, goal)
         except PlanningError as error:
-            self._fail(error.code, error.message, start, goal, query)
+            self._service_failed(error.code, error.message, start, goal, query)
             return response
         response.plan = conversions.path_to_msg(plan.result.waypoints, self._now(),
                                                 self.config.frame_id)
-        self._status_publisher.publish(conversions.status_from_result(
-            plan, query, self._now(), self.config.frame_id, self.live.version))
+        if len(self.vehicles) == 1:
+            self._only.status_publisher.publish(conversions.status_from_result(
+                plan, query, self._now(), self.config.frame_id, self.live.version))
         return response
+
+    def _service_failed(self, code, message: str, start, goal, request=None) -> None:
+        if len(self.vehicles) == 1:
+            self._only.fail(code, message, start, goal, request)
+        else:
+            self.get_logger().warning(f'{PLAN_SERVICE}: planning failed '
+                                      f'({PlanningErrorCode(code).name}): {message}')
 
 
 def main(args=None) -> int:

@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 
+from quad_common.names import vehicle_names_problem
 from quad_config.fields import (documented, require, require_choice, require_non_negative,
                                 require_positive)
 from quad_model.vehicle import vehicle_field
@@ -145,8 +146,14 @@ class TrajectoryConfig:
         '/control/status, which says which switch times it has seen: a node restarted '
         'mid-flight then answers the latched /planned_path only if its predecessor had not; '
         'a path waits no longer than this without a controller')
+    vehicles: tuple[str, ...] = documented(
+        (), "node: the swarm's vehicles, each served on its own namespace's topics "
+        '(/cf1/planned_path in, /cf1/trajectory out, ...) with the one map; empty: one vehicle '
+        'on the global topics (/planned_path, /trajectory)')
 
     def __post_init__(self):
+        problem = vehicle_names_problem(self.vehicles)
+        require(not problem, f'vehicles: {problem}')
         require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s',
                              'recovery_wait_s')
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',

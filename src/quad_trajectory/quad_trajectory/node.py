@@ -17,8 +17,14 @@ home, the planner. The vehicle limits are those of the `vehicle` parameter; when
 /vehicle_description (the simulator's vehicle) differs, every build fails with
 ERROR_VEHICLE_MISMATCH naming the fields. The trajectories in force are those published here,
 less those /control/status reports dropped.
+
+A swarm (the `vehicles` parameter) is served by one node with one map and one vehicle model:
+each vehicle's paths come on its own namespace (/cf1/planned_path) and its trajectories, paths
+and statuses go out there (/cf1/trajectory, ...), built from its own trajectories in force. With
+no vehicle named, the one vehicle has the global topics.
 """
 import dataclasses
+import functools
 import time
 import traceback
 
@@ -58,6 +64,167 @@ from quad_world.updates import LiveWorld, WorldUpdateError
 ANSWERED_KEPT = 16
 
 
+class VehicleTrajectories:
+    """One vehicle's paths in and trajectories out: its topics (the global ones for the vehicle
+    None of a one-vehicle world) and its trajectories in force. The map, the vehicle model and
+    its check are the node's, shared."""
+
+    def __init__(self, node: 'TrajectoryNode', vehicle):
+        self.node, self.vehicle, self.config = node, vehicle, node.config
+        self.flown = FlownSchedule()  # what this node published, as the controller flies it
+        topic = functools.partial(names.vehicle_topic, vehicle)
+        self._trajectory_publisher = node.create_publisher(
+            PolynomialTrajectory, topic(names.TRAJECTORY), LATCHED)
+        self._path_publisher = node.create_publisher(Path, topic(names.TRAJECTORY_PATH),
+                                                     LATCHED)
+        self.status_publisher = node.create_publisher(TrajectoryStatus,
+                                                      topic(names.TRAJECTORY_STATUS), LATCHED)
+        node.create_subscription(ControlStatus, topic(names.CONTROL_STATUS),
+                                 self._on_control_status, LATCHED)
+        # A node restarted mid-flight gets the planner's latched /planned_path, which its
+        # predecessor may have answered already: paths wait (recovery_wait_s at most) for the
+        # controller's latched status, which names the switch times it has seen.
+        self._answered: list = []   # switch times [ns] the controller named, newest last
+        self.controller_heard = False
+        self._waiting_path = None
+        self.recovering = True
+        node.create_subscription(Path, topic(names.PLANNED_PATH), self._on_path, LATCHED)
+
+    def _now(self):
+        return self.node.get_clock().now().to_msg()
+
+    def _now_ns(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
+    def _who(self) -> str:
+        """'cf1: ' before a log line of a swarm's vehicle, nothing for the one vehicle."""
+        return '' if self.vehicle is None else f'{self.vehicle}: '
+
+    def _on_control_status(self, msg: ControlStatus) -> None:
+        for stamp in (msg.accepted_stamp, msg.trajectory_stamp, msg.last_dropped_stamp):
+            stamp_ns = stamp_to_nanoseconds(stamp)
+            if stamp_ns and stamp_ns not in self._answered:
+                self._answered = self._answered[-(ANSWERED_KEPT - 1):] + [stamp_ns]
+        if not self.controller_heard:
+            self.controller_heard = True
+            self.node.end_recovery()
+        dropped = self.flown.follow(msg)
+        if dropped is not None:
+            self.fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
+                      f'switch time {dropped * 1e-9:.3f} s: {msg.message}', 0, dropped)
+
+    # -- paths ----------------------------------------------------------------------------------
+
+    def end_recovery(self) -> None:
+        """Paths are answered from now on: the one kept while recovering first."""
+        self.recovering = False
+        waiting, self._waiting_path = self._waiting_path, None
+        if waiting is not None:
+            self._on_path(waiting)
+
+    def _on_path(self, msg: Path) -> None:
+        if self.recovering:
+            self._waiting_path = msg  # the newest: /planned_path keeps one
+            return
+        count = len(msg.poses)
+        switch_ns = stamp_to_nanoseconds(msg.header.stamp)
+        if switch_ns in self._answered:
+            # The latched path a predecessor of this node answered: its trajectory is in force
+            # (or was dropped) already; building it again would send it twice.
+            self.node.get_logger().info(
+                f'{self._who()}the path of switch time {switch_ns * 1e-9:.3f} s was answered '
+                'before this node started: not built again')
+            return
+        if switch_ns == 0:  # not a plan for a switch time: start after the delay, at rest
+            switch_ns = self._now_ns() + round(self.config.start_delay_s * 1e9)
+        kind = Kind.PLAN
+        self.status_publisher.publish(conversions.building_status(count, self._now(),
+                                                                  switch_ns, kind))
+        try:
+            self.node.check_inputs()
+            waypoints = conversions.waypoints_from_path(msg)
+            kind = path_kind(waypoints, self.config.merge_distance_m)
+            result, note = self._build(kind, waypoints, switch_ns * 1e-9)
+        except TrajectoryError as error:
+            self.fail(error.code, error.message, count, switch_ns, kind)
+            return
+        except Exception as error:  # the node must survive any path, and say why
+            self.node.get_logger().error(traceback.format_exc())
+            self.fail(TrajectoryErrorCode.INTERNAL, f'internal error: {error!r}', count,
+                      switch_ns, kind)
+            return
+        late_ns = self._now_ns() - switch_ns
+        if late_ns >= 0 and self._moving_at(switch_ns * 1e-9):
+            self.fail(TrajectoryErrorCode.LATE, f'ready {late_ns * 1e-9:.3f} s after its switch '
+                      f'time (built in {1e3 * result.solve_time_s:.1f} ms): the trajectory in '
+                      'force goes on', count, switch_ns, kind)
+            return
+        self._publish(result, switch_ns, kind, note)
+
+    def _moving_at(self, t: float) -> bool:
+        """Whether a trajectory is flown (not yet ended) at time t [s]: a plan late for a switch
+        then is dropped; at rest the controller starts it on arrival."""
+        entry = self.flown.schedule.in_force(t)
+        return entry is not None and t < entry.end_time
+
+    def _build(self, kind: Kind, waypoints: np.ndarray, switch_time: float):
+        """(TrajectoryResult, a note for the status) of one path, from the reference in force."""
+        node = self.node
+        entry = self.flown.schedule.in_force(switch_time)
+        start = None if entry is None else entry.reference_at(switch_time)
+        grid = node.occupancy_map if self.config.collision_check else None
+        if kind is Kind.STOP:
+            if entry is None:
+                raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
+                                      'a stop (a path with no pose) with no trajectory in force')
+            result, plan = build_stop(entry, switch_time, self.config, grid, node.vehicle,
+                                      node.escape_radius(start.position, None))
+            note = (f'stopping after {plan.distance_m:.2f} m'
+                    + ('' if plan.distance_m >= plan.braking_distance_m else
+                       f', short of an obstacle (open-space braking: '
+                       f'{plan.braking_distance_m:.2f} m)'))
+            return result, note
+        if kind is Kind.HOLD:
+            return build_hold(start if start is not None else FlatOutputs.hover(waypoints[-1]),
+                              waypoints[-1], self.config, grid, node.vehicle), ''
+        config, derivatives = self.config, {}
+        if start is not None:
+            waypoints[0] = start.position
+            derivatives = dict(start_velocity=start.velocity,
+                               start_acceleration=start.acceleration, start_jerk=start.jerk)
+            # total_time_s is the first flight's, from the start at rest: a replan takes its
+            # duration from the limits.
+            config = dataclasses.replace(config, total_time_s=0.0)
+        escape = node.escape_radius(waypoints[0], waypoints[1])
+        result = build_trajectory(waypoints, config, grid, node.vehicle, escape_radius=escape,
+                                  **derivatives)
+        return result, ('leaving the margin from a start inside it' if escape else '')
+
+    def _publish(self, result, switch_ns: int, kind: Kind, note: str) -> None:
+        stamp = nanoseconds_to_stamp(switch_ns)
+        self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, stamp))
+        self.flown.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
+        self.flown.forget_before(self._now_ns() * 1e-9)
+        self._path_publisher.publish(conversions.path_from_trajectory(
+            result.trajectory, stamp, self.config.path_sample_step_s))
+        self.status_publisher.publish(conversions.status_from_result(
+            result, self._now(), switch_ns, kind, note=note))
+        self.node.get_logger().info(
+            f'{self._who()}{kind.name.lower()}: {result.num_waypoints} waypoints, '
+            f'{result.total_time_s:.2f} s from {switch_ns * 1e-9:.3f} s, cost '
+            f'{result.cost_mean:.4g}, {result.iterations} iterations, time scale '
+            f'{result.time_scale:.3f} ({result.binding_limit or "no limit"} binding), '
+            f'{result.repair_rounds} repair rounds, {1e3 * result.solve_time_s:.1f} ms'
+            + (f'; {note}' if note else ''))
+
+    def fail(self, code, message: str, num_waypoints: int, switch_ns: int = 0,
+             kind: Kind = Kind.PLAN) -> None:
+        self.node.get_logger().warning(
+            f'{self._who()}trajectory failed ({TrajectoryErrorCode(code).name}): {message}')
+        self.status_publisher.publish(conversions.status_from_error(
+            code, message, num_waypoints, self._now(), switch_ns, kind))
+
+
 class TrajectoryNode(Node):
     """The trajectory server; raises ConfigError/ParameterError for unusable parameters."""
 
@@ -66,55 +233,65 @@ class TrajectoryNode(Node):
         self.config = declare_parameters(self, TrajectoryConfig)
         self.vehicle = load_vehicle(self.config.vehicle)
         self.vehicle_check = VehicleCheck(self.vehicle)
-        self.flown = FlownSchedule()  # what this node published, as the controller flies it
         self.occupancy_map = None
         self.live = None            # LiveWorld of the map's blocks, to apply updates to
         self.map_version = 0        # world updates the map holds
         self._map_stamp_ns = 0      # [ns] when the planner made the map: older updates are in it
-        self._trajectory_publisher = self.create_publisher(PolynomialTrajectory,
-                                                           names.TRAJECTORY, LATCHED)
-        self._path_publisher = self.create_publisher(Path, names.TRAJECTORY_PATH, LATCHED)
-        self._status_publisher = self.create_publisher(TrajectoryStatus,
-                                                       names.TRAJECTORY_STATUS, LATCHED)
         warm_up_s = warm_up(self.config, with_collision_check=self.config.collision_check)
         self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
         if self.config.collision_check:
             self.create_subscription(OccupancyMapMsg, names.OCCUPANCY_MAP, self._on_map, LATCHED)
             self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
                                      STREAM)
-        self.create_subscription(ControlStatus, names.CONTROL_STATUS, self._on_control_status,
-                                 LATCHED)
-        # A node restarted mid-flight gets the planner's latched /planned_path, which its
-        # predecessor may have answered already: paths wait (recovery_wait_s at most) for the
-        # controller's latched status, which names the switch times it has seen.
-        self._answered: list = []   # switch times [ns] the controller named, newest last
-        self._controller_heard = False
-        self._waiting_path = None
+        # vehicle name (None: the one vehicle of a world without a swarm) -> its trajectories
+        self.vehicles = {name: VehicleTrajectories(self, name)
+                         for name in (self.config.vehicles or (None,))}
         self._recovery_ends = time.monotonic() + self.config.recovery_wait_s
         self._recovery_timer = self.create_timer(
-            0.1, self._end_recovery, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_subscription(Path, names.PLANNED_PATH, self._on_path, LATCHED)
+            0.1, self.end_recovery, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if not self.config.collision_check:
-            self._status_publisher.publish(conversions.idle_status(self._now()))
+            self._publish_idle()
         # else IDLE once the map has come: a status says the node can build (quad-fly waits
         # for one; a path before the map would be refused, ERROR_NO_MAP)
         check = (f'collision check on {names.OCCUPANCY_MAP}' if self.config.collision_check
                  else 'no collision check')
-        self.get_logger().info(f'ready ({self.vehicle.name}, {check}; warm-up '
+        served = (f', {len(self.vehicles)} vehicles ({", ".join(self.config.vehicles)})'
+                  if self.config.vehicles else '')
+        self.get_logger().info(f'ready ({self.vehicle.name}, {check}{served}; warm-up '
                                f'{1e3 * warm_up_s:.1f} ms)')
+
+    @property
+    def _only(self) -> VehicleTrajectories:
+        """The vehicle of a one-vehicle world (its trajectories are the node's)."""
+        if len(self.vehicles) != 1:
+            raise AttributeError('a swarm has no single vehicle: see TrajectoryNode.vehicles')
+        return next(iter(self.vehicles.values()))
+
+    @property
+    def flown(self) -> FlownSchedule:
+        return self._only.flown
+
+    @property
+    def _controller_heard(self) -> bool:
+        return self._only.controller_heard
 
     def _now(self):
         return self.get_clock().now().to_msg()
 
-    def _now_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
+    def _publish_idle(self) -> None:
+        for vehicle in self.vehicles.values():
+            vehicle.status_publisher.publish(conversions.idle_status(self._now()))
+
+    def _fail_all(self, code, message: str) -> None:
+        for vehicle in self.vehicles.values():
+            vehicle.fail(code, message, 0)
 
     # -- inputs other than paths ----------------------------------------------------------------
 
     def _on_vehicle(self, msg: String) -> None:
         problem = self.vehicle_check.update(msg.data)
         if problem:
-            self._fail(TrajectoryErrorCode.VEHICLE_MISMATCH, problem, 0)
+            self._fail_all(TrajectoryErrorCode.VEHICLE_MISMATCH, problem)
 
     def _on_map(self, msg: OccupancyMapMsg) -> None:
         if self.occupancy_map is not None and msg.version <= self.map_version:
@@ -127,7 +304,7 @@ class TrajectoryNode(Node):
         first = self.occupancy_map is None
         self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
         if first:
-            self._status_publisher.publish(conversions.idle_status(self._now()))
+            self._publish_idle()
         self._map_stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
         self.get_logger().info(f'occupancy map from {msg.source or "the planner"} (version '
                                f'{msg.version}): {"x".join(map(str, grid.shape))} at '
@@ -147,22 +324,9 @@ class TrajectoryNode(Node):
         self.occupancy_map = self.occupancy_map.updated(world, changed)
         self.map_version += 1
 
-    def _on_control_status(self, msg: ControlStatus) -> None:
-        for stamp in (msg.accepted_stamp, msg.trajectory_stamp, msg.last_dropped_stamp):
-            stamp_ns = stamp_to_nanoseconds(stamp)
-            if stamp_ns and stamp_ns not in self._answered:
-                self._answered = self._answered[-(ANSWERED_KEPT - 1):] + [stamp_ns]
-        if not self._controller_heard:
-            self._controller_heard = True
-            self._end_recovery()
-        dropped = self.flown.follow(msg)
-        if dropped is not None:
-            self._fail(TrajectoryErrorCode.LATE, f'the controller dropped the trajectory of '
-                       f'switch time {dropped * 1e-9:.3f} s: {msg.message}', 0, dropped)
+    # -- what every build needs -----------------------------------------------------------------
 
-    # -- paths ----------------------------------------------------------------------------------
-
-    def _check_inputs(self) -> None:
+    def check_inputs(self) -> None:
         """TrajectoryError for what stops every build: a vehicle mismatch, no map yet."""
         if self.vehicle_check.problem:
             raise TrajectoryError(TrajectoryErrorCode.VEHICLE_MISMATCH,
@@ -172,92 +336,17 @@ class TrajectoryNode(Node):
                                   f'no {names.OCCUPANCY_MAP} from the planner yet: the '
                                   'trajectory cannot be checked for collisions')
 
-    def _end_recovery(self) -> None:
-        """The controller's status came, or recovery_wait_s passed: answer the path kept."""
-        if not (self._controller_heard or time.monotonic() >= self._recovery_ends):
-            return
-        self._recovery_timer.cancel()
-        waiting, self._waiting_path = self._waiting_path, None
-        if waiting is not None:
-            self._on_path(waiting)
+    def end_recovery(self) -> None:
+        """Each vehicle's controller status came, or recovery_wait_s passed: answer the paths
+        kept (a vehicle whose controller spoke answers at once)."""
+        timed_out = time.monotonic() >= self._recovery_ends
+        for vehicle in self.vehicles.values():
+            if vehicle.recovering and (timed_out or vehicle.controller_heard):
+                vehicle.end_recovery()
+        if all(not vehicle.recovering for vehicle in self.vehicles.values()):
+            self._recovery_timer.cancel()
 
-    def _on_path(self, msg: Path) -> None:
-        if not self._recovery_timer.is_canceled():
-            self._waiting_path = msg  # the newest: /planned_path keeps one
-            return
-        count = len(msg.poses)
-        switch_ns = stamp_to_nanoseconds(msg.header.stamp)
-        if switch_ns in self._answered:
-            # The latched path a predecessor of this node answered: its trajectory is in force
-            # (or was dropped) already; building it again would send it twice.
-            self.get_logger().info(f'the path of switch time {switch_ns * 1e-9:.3f} s was '
-                                   'answered before this node started: not built again')
-            return
-        if switch_ns == 0:  # not a plan for a switch time: start after the delay, at rest
-            switch_ns = self._now_ns() + round(self.config.start_delay_s * 1e9)
-        kind = Kind.PLAN
-        self._status_publisher.publish(conversions.building_status(count, self._now(),
-                                                                   switch_ns, kind))
-        try:
-            self._check_inputs()
-            waypoints = conversions.waypoints_from_path(msg)
-            kind = path_kind(waypoints, self.config.merge_distance_m)
-            result, note = self._build(kind, waypoints, switch_ns * 1e-9)
-        except TrajectoryError as error:
-            self._fail(error.code, error.message, count, switch_ns, kind)
-            return
-        except Exception as error:  # the node must survive any path, and say why
-            self.get_logger().error(traceback.format_exc())
-            self._fail(TrajectoryErrorCode.INTERNAL, f'internal error: {error!r}', count,
-                       switch_ns, kind)
-            return
-        late_ns = self._now_ns() - switch_ns
-        if late_ns >= 0 and self._moving_at(switch_ns * 1e-9):
-            self._fail(TrajectoryErrorCode.LATE, f'ready {late_ns * 1e-9:.3f} s after its switch '
-                       f'time (built in {1e3 * result.solve_time_s:.1f} ms): the trajectory in '
-                       'force goes on', count, switch_ns, kind)
-            return
-        self._publish(result, switch_ns, kind, note)
-
-    def _moving_at(self, t: float) -> bool:
-        """Whether a trajectory is flown (not yet ended) at time t [s]: a plan late for a switch
-        then is dropped; at rest the controller starts it on arrival."""
-        entry = self.flown.schedule.in_force(t)
-        return entry is not None and t < entry.end_time
-
-    def _build(self, kind: Kind, waypoints: np.ndarray, switch_time: float):
-        """(TrajectoryResult, a note for the status) of one path, from the reference in force."""
-        entry = self.flown.schedule.in_force(switch_time)
-        start = None if entry is None else entry.reference_at(switch_time)
-        grid = self.occupancy_map if self.config.collision_check else None
-        if kind is Kind.STOP:
-            if entry is None:
-                raise TrajectoryError(TrajectoryErrorCode.INVALID_PATH,
-                                      'a stop (a path with no pose) with no trajectory in force')
-            result, plan = build_stop(entry, switch_time, self.config, grid, self.vehicle,
-                                      self._escape_radius(start.position, None))
-            note = (f'stopping after {plan.distance_m:.2f} m'
-                    + ('' if plan.distance_m >= plan.braking_distance_m else
-                       f', short of an obstacle (open-space braking: '
-                       f'{plan.braking_distance_m:.2f} m)'))
-            return result, note
-        if kind is Kind.HOLD:
-            return build_hold(start if start is not None else FlatOutputs.hover(waypoints[-1]),
-                              waypoints[-1], self.config, grid, self.vehicle), ''
-        config, derivatives = self.config, {}
-        if start is not None:
-            waypoints[0] = start.position
-            derivatives = dict(start_velocity=start.velocity,
-                               start_acceleration=start.acceleration, start_jerk=start.jerk)
-            # total_time_s is the first flight's, from the start at rest: a replan takes its
-            # duration from the limits.
-            config = dataclasses.replace(config, total_time_s=0.0)
-        escape = self._escape_radius(waypoints[0], waypoints[1])
-        result = build_trajectory(waypoints, config, grid, self.vehicle, escape_radius=escape,
-                                  **derivatives)
-        return result, ('leaving the margin from a start inside it' if escape else '')
-
-    def _escape_radius(self, start, next_point) -> float:
+    def escape_radius(self, start, next_point) -> float:
         """[m] how far a start inside the inflated margin may cross occupied voxels on its way
         out: to the next waypoint (the free voxel the planner searched from), and a voxel."""
         grid = self.occupancy_map
@@ -266,29 +355,6 @@ class TrajectoryNode(Node):
         reach = grid.margin if next_point is None else float(np.linalg.norm(
             np.asarray(next_point) - np.asarray(start)))
         return reach + grid.resolution
-
-    def _publish(self, result, switch_ns: int, kind: Kind, note: str) -> None:
-        stamp = nanoseconds_to_stamp(switch_ns)
-        self._trajectory_publisher.publish(trajectory_to_msg(result.trajectory, stamp))
-        self.flown.schedule.add(result.trajectory, switch_ns * 1e-9, switch_ns)
-        self.flown.forget_before(self._now_ns() * 1e-9)
-        self._path_publisher.publish(conversions.path_from_trajectory(
-            result.trajectory, stamp, self.config.path_sample_step_s))
-        self._status_publisher.publish(conversions.status_from_result(
-            result, self._now(), switch_ns, kind, note=note))
-        self.get_logger().info(
-            f'{kind.name.lower()}: {result.num_waypoints} waypoints, {result.total_time_s:.2f} '
-            f's from {switch_ns * 1e-9:.3f} s, cost {result.cost_mean:.4g}, '
-            f'{result.iterations} iterations, time scale {result.time_scale:.3f} '
-            f'({result.binding_limit or "no limit"} binding), {result.repair_rounds} repair '
-            f'rounds, {1e3 * result.solve_time_s:.1f} ms' + (f'; {note}' if note else ''))
-
-    def _fail(self, code, message: str, num_waypoints: int, switch_ns: int = 0,
-              kind: Kind = Kind.PLAN) -> None:
-        self.get_logger().warning(
-            f'trajectory failed ({TrajectoryErrorCode(code).name}): {message}')
-        self._status_publisher.publish(conversions.status_from_error(
-            code, message, num_waypoints, self._now(), switch_ns, kind))
 
 
 def main(args=None) -> int:
