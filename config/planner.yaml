@@ -17,4 +17,3 @@ quad_planner:
     budget_margin: 2.0      # the budget is >= this x the slowest of the last 10 plans' wall time
     max_attempts: 3         # plans tried for a new goal when late (budget doubled each); a late
                             # replan around a changed map brakes instead
-    vehicles: []            # a swarm's namespaces (cf1, cf2, ...); [] = one vehicle, global topics

@@ -1,9 +1,12 @@
-"""One quad_planner node serving a swarm on a private rclpy Context: each vehicle's goal,
-odometry, paths and statuses on its own namespace, one map; a goal replans its vehicle alone and
-a world update replans exactly the vehicles whose trajectories in force it blocks."""
+"""One quad_planner node serving a swarm (a world with vehicles) on a private rclpy Context: each
+vehicle's goal, odometry, paths and statuses on its own namespace, one map; a goal replans its
+vehicle alone and a world update replans exactly the vehicles whose trajectories in force it
+blocks."""
 # Tolerances: a replan starts at the reference's position at the switch time, evaluated from the
 # same float64 coefficients on both sides of a message: atol 1e-9 m (tests/quad_planner/
 # test_node.py explains it).
+import json
+
 import numpy as np
 import pytest
 import rclpy
@@ -13,7 +16,6 @@ from quad_msgs.msg import PlannerStatus, PolynomialTrajectory, WorldUpdate
 from rclpy.parameter import Parameter
 
 from quad_common import names
-from quad_common.parameters import ParameterError
 from quad_common.qos import LATCHED, STREAM
 from quad_common.stamp_messages import nanoseconds_to_stamp
 from quad_common.stamps import stamp_to_nanoseconds
@@ -81,10 +83,15 @@ class VehicleProbe:
 
 
 @pytest.fixture
-def swarm(ros_context, ros_executor):
+def swarm(ros_context, ros_executor, tmp_path):
+    world = json.loads(BLOCK_FIELD.read_text())
+    del world['start'], world['goal']
+    world['vehicles'] = [{'name': name, 'start': list(start), 'goal': list(GOALS[name])}
+                         for name, start in STARTS.items()]
+    world_file = tmp_path / 'swarm.json'
+    world_file.write_text(json.dumps(world))
     planner = PlannerNode(context=ros_context, parameter_overrides=[
-        Parameter('world_file', value=str(BLOCK_FIELD)),
-        Parameter('vehicles', value=list(STARTS))])
+        Parameter('world_file', value=str(world_file))])
     ros_executor.add_node(planner)
     node = rclpy.create_node('swarm_probe', context=ros_context)
     ros_executor.add_node(node)
@@ -155,15 +162,3 @@ def test_a_world_update_replans_the_vehicles_it_blocks_and_no_other(swarm, ros_e
         answer = probes[vehicle].answer(counts[vehicle])
         assert (answer.state, answer.world_version) == (PlannerStatus.UPDATED, 1), answer.message
         assert len(probes[vehicle].paths) == paths[vehicle]
-
-
-@pytest.mark.parametrize('vehicles, words', [
-    (['cf1', 'cf1'], 'cf1 named more than once'),
-    (['cf1', 'all'], 'broadcasts'),
-    (['cf1', '2cf'], "'2cf' is not a vehicle namespace"),
-])
-def test_bad_vehicle_names_are_rejected_at_start_up(ros_context, vehicles, words):
-    with pytest.raises(ParameterError, match=words):
-        PlannerNode(context=ros_context, parameter_overrides=[
-            Parameter('world_file', value=str(BLOCK_FIELD)),
-            Parameter('vehicles', value=vehicles)])

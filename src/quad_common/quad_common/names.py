@@ -1,8 +1,6 @@
 """Topic, service and frame names of the node graph: the one home of the topic table of
 docs/topics.md (docs/architecture.md draws the graph)."""
 
-import re
-
 # Frames (REP-105): the world frame `map` (ENU, z up), the body frame `base_link` (FLU); `odom`
 # coincides with `map` (the simulated odometry does not drift); rotor_1..rotor_4 sit at the rotor
 # hubs, rotor i + 1 being entry i of quad_msgs/RotorSpeeds.
@@ -51,23 +49,6 @@ def vehicle_topic(vehicle, topic: str) -> str:
     '/cf1/odom' for ('cf1', '/odom'); a one-vehicle world's vehicle is None and keeps the
     global name ('/odom')."""
     return topic if vehicle is None else f'/{vehicle}{topic}'
-
-
-# A vehicle's name is its namespace: one ROS name token (Crazyswarm2's cf1, cf2, ...).
-VEHICLE_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*')
-
-
-def vehicle_names_problem(vehicles) -> str:
-    """What is wrong with a swarm's vehicle names ('' when nothing is): each must be a ROS name
-    token other than `all` (the namespace of broadcasts), and no two alike."""
-    for name in vehicles:
-        if not isinstance(name, str) or VEHICLE_NAME.fullmatch(name) is None:
-            return (f'{name!r} is not a vehicle namespace (a letter, then letters, digits or '
-                    "'_')")
-        if name == ALL_NAMESPACE:
-            return f'{name!r} is the namespace of broadcasts to every vehicle, not a vehicle'
-    duplicates = sorted({name for name in vehicles if list(vehicles).count(name) > 1})
-    return f'{", ".join(duplicates)} named more than once' if duplicates else ''
 
 
 def vehicle_frame(vehicle) -> str:

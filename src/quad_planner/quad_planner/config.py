@@ -3,7 +3,6 @@
 import dataclasses
 import math
 
-from quad_common.names import vehicle_names_problem
 from quad_config.fields import documented, require, require_choice, require_positive
 from quad_planner.pruning import PRUNING_METHODS
 from quad_planner.search import ALGORITHMS
@@ -43,10 +42,6 @@ class PlannerConfig:
         3, 'plans tried for a new goal when they miss their switch time (each retry doubles '
         'the budget); then the old trajectory goes on and the status says so. A replan around '
         'a changed map is not retried: when late, the vehicle brakes, then plans again')
-    vehicles: tuple[str, ...] = documented(
-        (), "the swarm's vehicles, each planned on its own namespace's topics (/cf1/goal_pose "
-        'in, /cf1/planned_path out, ...) against the one map; empty: one vehicle on the '
-        'global topics (/goal_pose, /planned_path)')
 
     def __post_init__(self):
         require(math.isfinite(self.resolution) and self.resolution >= 0,
@@ -64,8 +59,6 @@ class PlannerConfig:
         require(math.isfinite(self.budget_margin) and self.budget_margin >= 1.0,
                 f'budget_margin must be a finite number >= 1, got {self.budget_margin!r}')
         require(self.max_attempts >= 1, f'max_attempts must be >= 1, got {self.max_attempts}')
-        problem = vehicle_names_problem(self.vehicles)
-        require(not problem, f'vehicles: {problem}')
 
     @property
     def map_resolution(self):

@@ -13,8 +13,8 @@ max_attempts. The node follows /trajectory and /control/status to know the traje
 GetPlan on ~/plan answers an explicit start and goal without flying it. Parameters: PlannerConfig
 (config/planner.yaml).
 
-A swarm (the `vehicles` parameter) is served by one node on one map: each vehicle has its own
-topics under its namespace (/cf1/goal_pose in; /cf1/planned_path, /cf1/planner/status out;
+A swarm (a world file with `vehicles`) is served by one node on one map: each vehicle has its
+own topics under its namespace (/cf1/goal_pose in; /cf1/planned_path, /cf1/planner/status out;
 /cf1/trajectory, /cf1/odom, ... followed) and its own goal, plans and trajectories in force, so a
 goal for one vehicle replans that vehicle alone, and a world update replans every vehicle whose
 trajectories in force it blocks. With no vehicle named, the one vehicle has the global topics.
@@ -361,7 +361,7 @@ class PlannerNode(Node):
         self._map_publisher = self.create_publisher(OccupancyMapMsg, names.OCCUPANCY_MAP, LATCHED)
         # vehicle name (None: the one vehicle of a world without a swarm) -> its planning
         self.vehicles = {name: VehiclePlanner(self, name)
-                         for name in (self.config.vehicles or (None,))}
+                         for name in self.live.planner.world.vehicle_names}
         self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update, STREAM)
         self.create_service(GetPlan, PLAN_SERVICE, self._on_plan_request)
         self.create_timer(RATE_PERIOD_S, self._sample_rate, clock=self.steady)
@@ -375,8 +375,9 @@ class PlannerNode(Node):
             vehicle.status_publisher.publish(
                 conversions.idle_status(planner.map_time_s, self._now(), self.config.frame_id,
                                         summary))
-        served = (f' for {len(self.vehicles)} vehicles ({", ".join(self.config.vehicles)})'
-                  if self.config.vehicles else '')
+        swarm = planner.world.vehicles
+        served = (f' for {len(swarm)} vehicles ({", ".join(v.name for v in swarm)})'
+                  if swarm else '')
         self.get_logger().info(f'{self.config.world_file}: {summary}; kernels ready in '
                                f'{planner.compile_time_s:.2f} s{served}')
 

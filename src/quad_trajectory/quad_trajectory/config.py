@@ -9,11 +9,11 @@ import dataclasses
 
 import numpy as np
 
-from quad_common.names import vehicle_names_problem
 from quad_config.fields import (documented, require, require_choice, require_non_negative,
                                 require_positive)
 from quad_model.vehicle import vehicle_field
 from quad_world.collision import DEFAULT_SPACING_FRACTION
+from quad_world.vehicles import is_vehicle_name
 from quad_trajectory.minsnap import METHODS
 
 ANALYTIC = 'analytic'
@@ -147,13 +147,16 @@ class TrajectoryConfig:
         'mid-flight then answers the latched /planned_path only if its predecessor had not; '
         'a path waits no longer than this without a controller')
     vehicles: tuple[str, ...] = documented(
-        (), "node: the swarm's vehicles, each served on its own namespace's topics "
-        '(/cf1/planned_path in, /cf1/trajectory out, ...) with the one map; empty: one vehicle '
-        'on the global topics (/planned_path, /trajectory)')
+        (), "node: the swarm's vehicles (the world's, which quad-fly sets), each served on its "
+        "own namespace's topics (/cf1/planned_path in, /cf1/trajectory out, ...) with the one "
+        'map; empty: one vehicle on the global topics (/planned_path, /trajectory)')
 
     def __post_init__(self):
-        problem = vehicle_names_problem(self.vehicles)
-        require(not problem, f'vehicles: {problem}')
+        for name in self.vehicles:
+            require(is_vehicle_name(name), f'vehicles: {name!r} is not a vehicle name (a ROS '
+                    "namespace token, not 'all')")
+        twice = sorted({name for name in self.vehicles if self.vehicles.count(name) > 1})
+        require(not twice, f'vehicles: {", ".join(twice)} named more than once')
         require_non_negative(self, 'total_time_s', 'merge_distance_m', 'start_delay_s',
                              'recovery_wait_s')
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',

@@ -18,10 +18,10 @@ home, the planner. The vehicle limits are those of the `vehicle` parameter; when
 ERROR_VEHICLE_MISMATCH naming the fields. The trajectories in force are those published here,
 less those /control/status reports dropped.
 
-A swarm (the `vehicles` parameter) is served by one node with one map and one vehicle model:
-each vehicle's paths come on its own namespace (/cf1/planned_path) and its trajectories, paths
-and statuses go out there (/cf1/trajectory, ...), built from its own trajectories in force. With
-no vehicle named, the one vehicle has the global topics.
+A swarm (the `vehicles` parameter: the world's, which quad-fly sets) is served by one node with
+one map and one vehicle model: each vehicle's paths come on its own namespace (/cf1/planned_path)
+and its trajectories, paths and statuses go out there (/cf1/trajectory, ...), built from its own
+trajectories in force. With no vehicle named, the one vehicle has the global topics.
 """
 import dataclasses
 import functools
