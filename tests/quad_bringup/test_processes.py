@@ -32,7 +32,7 @@ def test_only_the_lock_step_loop_runs_lowered(tmp_path, monkeypatch, real_time_f
     mission = build_mission(out_dir=tmp_path, real_time_factor=real_time_factor)
     launch.ProcessGraph(mission, tmp_path)
     loop = {names.SIM_NODE, names.CONTROLLER_NODE}
-    assert set(started) == set(launch.SCRIPTS)
+    assert set(started) == set(mission.node_names)
     for name, niceness in started.items():
         expected = launch.LOOP_NICENESS if lowered and name in loop else 0
         assert niceness == expected, name

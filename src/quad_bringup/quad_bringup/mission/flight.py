@@ -17,13 +17,15 @@ from rclpy.signals import SignalHandlerOptions
 from quad_bringup.mission.flight_log import Outcome
 from quad_bringup.mission.launch import GraphStartError, InProcessGraph, ProcessGraph
 from quad_tools.messages import message_to_dict
-from quad_bringup.mission.mission import SETTLE_BEFORE_GOAL_S, Mission
+from quad_bringup.mission.mission import ONBOARD, ONBOARD_NODE, SETTLE_BEFORE_GOAL_S, Mission
 from quad_bringup.mission.monitor import FlightMonitor, Phase
 from quad_tools.record import RECORDER_NODE
 from quad_tools.recorder import lost_messages
 from quad_bringup.mission.supervision import STATUS_TOPICS as STATUS_OF
 from quad_bringup.mission.report import (FlightRecord, FlownSpan, StreamSamples, build_report,
                                          write_plots, write_report)
+from quad_bringup.mission.swarm_report import (SwarmRecord, build_swarm_report,
+                                               write_swarm_plots)
 from quad_common import names
 from quad_common.cli import bad_input
 from quad_common.ros_env import configure_ros_environment
@@ -59,21 +61,55 @@ class FlightError(RuntimeError):
     """The flight cannot go on: a node died, a phase timed out."""
 
 
+def _required(mission: Mission) -> tuple:
+    """(status topics, (topic, subscribing node) pairs) the graph must show before the goal:
+    the one vehicle's, or every vehicle's of a swarm under its namespace."""
+    if not mission.swarm:
+        return STATUS_TOPICS, REQUIRED_SUBSCRIPTIONS
+    statuses, subscriptions = [], []
+    onboard = mission.control == ONBOARD
+    for vehicle in mission.vehicle_names:
+        def topic(name, vehicle=vehicle):
+            return names.vehicle_topic(vehicle, name)
+        statuses += [topic(name) for name in STATUS_TOPICS]
+        subscriptions += [(topic(names.GOAL_POSE), names.PLANNER_NODE),
+                          (topic(names.PLANNED_PATH), names.TRAJECTORY_NODE)]
+        if onboard:
+            subscriptions.append((topic(names.TRAJECTORY), ONBOARD_NODE))
+        else:
+            subscriptions += [(topic(names.TRAJECTORY), names.CONTROLLER_NODE),
+                              (topic(names.ODOM), names.CONTROLLER_NODE),
+                              (topic(names.CMD_ROTOR_SPEEDS), names.SIM_NODE)]
+    return tuple(statuses), tuple(subscriptions)
+
+
+def _recorded_before_goal(mission: Mission) -> tuple:
+    """What the recorder must have subscribed to before the goal is sent."""
+    if not mission.swarm:
+        return RECORDED_BEFORE_GOAL
+    shared = (names.WORLD_MARKERS, names.CLOCK)
+    per_vehicle = (names.GOAL_POSE, names.ODOM, names.PLANNER_STATUS, names.TRAJECTORY_STATUS,
+                   names.SIM_STATUS, names.CONTROL_STATUS, names.GROUND_TRUTH)
+    return shared + tuple(names.vehicle_topic(vehicle, topic)
+                          for vehicle in mission.vehicle_names for topic in per_vehicle)
+
+
 def _missing_connections(monitor: FlightMonitor, mission: Mission) -> list:
     """What is not up yet, in words, for the start-up wait and its timeout message; FlightError
     when a node already reported a failure (a controller refusing a mismatched vehicle)."""
     if monitor.phase is Phase.FAILED:
         raise FlightError(monitor.progress.failure)
-    missing = [f'{topic} (no status from its node)' for topic in STATUS_TOPICS
+    statuses, subscriptions = _required(mission)
+    missing = [f'{topic} (no status from its node)' for topic in statuses
                if topic not in monitor.status]
-    wanted = list(REQUIRED_SUBSCRIPTIONS)
+    wanted = list(subscriptions)
     if mission.record:
-        wanted += [(topic, RECORDER_NODE) for topic in RECORDED_BEFORE_GOAL]
+        wanted += [(topic, RECORDER_NODE) for topic in _recorded_before_goal(mission)]
     for topic, node_name in wanted:
         subscribers = {info.node_name for info in monitor.get_subscriptions_info_by_topic(topic)}
         if node_name not in subscribers:
             missing.append(f'{node_name} subscribed to {topic}')
-    if not len(monitor.odom):
+    if not monitor.streaming():
         missing.append(f'{names.GROUND_TRUTH} flowing (the sim stepping)')
     return missing
 
@@ -151,6 +187,8 @@ def _supervise(executor, graph, monitor: FlightMonitor) -> str:
 
 
 def _progress_line(monitor: FlightMonitor) -> str:
+    if len(monitor.watches) > 1:
+        return _swarm_progress_line(monitor)
     progress = monitor.progress
     goal = ''
     if progress.current is not None:
@@ -160,37 +198,63 @@ def _progress_line(monitor: FlightMonitor) -> str:
             f'{goal}')
 
 
-def _tell_goal_outcomes(progress, told: dict) -> None:
-    """A line for every goal whose outcome changed since the last call (`told` remembers)."""
-    for number, record in enumerate(progress.goals, start=1):
-        if record.outcome is Outcome.PENDING or told.get(number) is record.outcome:
-            continue
-        told[number] = record.outcome
-        when = ''
-        if record.outcome is Outcome.REACHED and record.reached_ns is not None:
-            when = f' at {record.reached_ns * 1e-9:.2f} s'
-        print(f'quad-fly: goal {number} {record.describe()} ({record.source}) '
-              f'{record.outcome.value}{when}' + (f': {record.reason}' if record.reason else ''),
-              flush=True)
+def _swarm_progress_line(monitor: FlightMonitor) -> str:
+    """The swarm's line: vehicles reached out of N, and the slowest (farthest from its goal)."""
+    swarm = monitor.progress
+    slowest = swarm.remaining({name: watch.distance_to_goal()
+                               for name, watch in monitor.watches.items()})
+    line = (f'quad-fly: [{monitor.phase.value}] sim {monitor.latest_time_ns() * 1e-9:7.2f} s, '
+            f'reached {len(swarm.reached())}/{len(swarm.vehicles)}')
+    if slowest is not None:
+        name, number, count, distance = slowest
+        where = f'{distance:.2f} m away' if math.isfinite(distance) else 'no goal yet'
+        line += f', slowest {name} (goal {number}/{count}, {where})'
+    return line
 
 
-def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
-    """From the first goal to a finished monitor (with --wait-for-goal: until interrupted);
-    FlightError on a node death, a stuck graph or the flight's timeout."""
-    monitor.start()
+def _tell_goal_outcomes(monitor: FlightMonitor, told: dict) -> None:
+    """A line for every goal whose outcome changed since the last call (`told` remembers); a
+    swarm's name their vehicle."""
+    for vehicle, watch in monitor.watches.items():
+        who = '' if vehicle is None else f'{vehicle} '
+        for number, record in enumerate(watch.progress.goals, start=1):
+            if record.outcome is Outcome.PENDING or told.get((vehicle, number)) is record.outcome:
+                continue
+            told[(vehicle, number)] = record.outcome
+            when = ''
+            if record.outcome is Outcome.REACHED and record.reached_ns is not None:
+                when = f' at {record.reached_ns * 1e-9:.2f} s'
+            print(f'quad-fly: {who}goal {number} {record.describe()} ({record.source}) '
+                  f'{record.outcome.value}{when}'
+                  + (f': {record.reason}' if record.reason else ''), flush=True)
+
+
+def _tell_goals(mission: Mission) -> None:
+    if mission.swarm:
+        flying = [spec.name for spec in mission.vehicles if spec.goals]
+        print(f'quad-fly: {len(mission.vehicles)} vehicles ({mission.control} control); first '
+              f'goals sent to {", ".join(flying) or "none"}', flush=True)
+        return
     if mission.goals:
         goals = ', '.join(str(np.round(goal, 3).tolist()) for goal in mission.goals)
         print(f'quad-fly: goals {goals}; the first sent', flush=True)
     if mission.wait_for_goal or not mission.goals:
         print(f'quad-fly: flying the goals published on {names.GOAL_POSE} (RViz 2D Goal Pose, '
               'quad-topic pub)' + (' until Ctrl-C' if mission.wait_for_goal else ''), flush=True)
+
+
+def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
+    """From the first goal to a finished monitor (with --wait-for-goal: until interrupted);
+    FlightError on a node death, a stuck graph or the flight's timeout."""
+    monitor.start()
+    _tell_goals(mission)
     limit = math.inf if mission.wait_for_goal else mission.timeouts.flight_wall_s
     deadline = time.monotonic() + limit
     next_progress = time.monotonic()
     told = {}
     while not monitor.finished:
         _spin_for(executor, monitor, CHECK_PERIOD_S)
-        _tell_goal_outcomes(monitor.progress, told)
+        _tell_goal_outcomes(monitor, told)
         now = time.monotonic()
         if now >= next_progress and not monitor.finished:
             print(_progress_line(monitor), flush=True)
@@ -203,39 +267,55 @@ def _fly(monitor: FlightMonitor, executor, graph, mission: Mission) -> None:
                               f'({monitor.phase.value})')
 
 
-def _flown_spans(monitor: FlightMonitor) -> list:
+def _flown_spans(progress) -> list:
     """Each trajectory in force, until the next one took over."""
-    entries = list(monitor.progress.flown.schedule)
+    entries = list(progress.flown.schedule)
     untils = [entry.start_time for entry in entries[1:]] + [math.inf]
     return [FlownSpan(entry.trajectory, entry.start_time, until, entry.stamp_ns)
             for entry, until in zip(entries, untils)]
 
 
 def _flight_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
-                   processes: dict) -> FlightRecord:
-    """What the report needs; built from checked records only, so that it always succeeds."""
-    progress = monitor.progress
-    odom = (StreamSamples(*monitor.odom.arrays()) if len(monitor.odom)
+                   processes: dict, watch=None) -> FlightRecord:
+    """What the report needs of one vehicle (`watch`; None: the one vehicle's); built from
+    checked records only, so that it always succeeds."""
+    watch = watch or next(iter(monitor.watches.values()))
+    progress = watch.progress
+    odom = (StreamSamples(*watch.odom.arrays()) if len(watch.odom)
             else StreamSamples.empty())
     final = progress.final_goal()
     status = {name: None if msg is None else message_to_dict(msg) for name, msg in (
         ('planner', progress.plan_status), ('trajectory', progress.trajectory_status))}
+    spec = next((v for v in mission.vehicles if v.name == watch.vehicle), None)
     return FlightRecord(
         world=mission.world, world_file=str(mission.world_file),
-        vehicle=mission.vehicle.name, start=mission.start,
+        vehicle=mission.vehicle.name, start=mission.start if spec is None else spec.start,
         goal=None if final is None or not np.all(np.isfinite(final.position)) else final.position,
-        mode=mission.mode, odom=odom, flown=_flown_spans(monitor),
+        mode=mission.mode, odom=odom, flown=_flown_spans(progress),
         world_updates=list(monitor.world_updates),
         goals=[g.as_dict() for g in progress.goals], events=[e.as_dict() for e in progress.events],
         replans=[r.as_dict() for r in progress.replans],
         ignored_messages=list(progress.ignored), ignored_count=progress.ignored_count,
         environment=mission.environment,
         planner_status=status['planner'], trajectory_status=status['trajectory'],
-        grid_path=monitor.grid_path, waypoints=monitor.planned_path,
+        grid_path=watch.grid_path, waypoints=watch.planned_path,
         first_goal_ns=progress.first_goal_ns, end_ns=monitor.latest_time_ns(),
         flight_wall_time_s=wall_time_s, reached_goal=final is not None and final.outcome is
         Outcome.REACHED, crashed=progress.crashed, failure=progress.failure,
-        odom_lost=monitor.odom.lost, processes=processes, failsafe=list(progress.failsafe),
+        odom_lost=watch.odom.lost, processes=processes, failsafe=list(progress.failsafe),
+        restarts=[record.as_dict() for record in monitor.supervisor.restarts])
+
+
+def _swarm_record(monitor: FlightMonitor, mission: Mission, wall_time_s: float,
+                  processes: dict) -> SwarmRecord:
+    swarm = monitor.progress
+    return SwarmRecord(
+        vehicles={name: _flight_record(monitor, mission, wall_time_s, processes, watch)
+                  for name, watch in monitor.watches.items()},
+        control=mission.control, separation=mission.world.separation,
+        reached_goal=monitor.phase is Phase.SUCCEEDED, failure=swarm.failure,
+        failed_vehicle=swarm.failed_vehicle, first_goal_ns=swarm.first_goal_ns,
+        end_ns=monitor.latest_time_ns(), flight_wall_time_s=wall_time_s, processes=processes,
         restarts=[record.as_dict() for record in monitor.supervisor.restarts])
 
 
@@ -323,8 +403,58 @@ def _summary(report: dict, out_dir) -> str:
     ])
 
 
-def _write_outputs(record: FlightRecord, out_dir) -> None:
+def _swarm_summary(report: dict, out_dir) -> str:
+    swarm = report['swarm']
+    closest = swarm['min_separation']
+    outcome = 'EVERY VEHICLE REACHED ITS GOALS' if report['reached_goal'] else 'FAILED'
+    lines = [f'quad-fly: {outcome}' + (f': {report["failure"]}' if report['failure'] else ''),
+             f'  {swarm["reached"]}/{swarm["vehicles"]} vehicles reached their goals '
+             f'({swarm["control"]} control); makespan '
+             + ('n/a' if swarm['makespan_s'] is None else f'{swarm["makespan_s"]:.2f} s')]
+    if closest is not None:
+        lines.append(f'  closest approach {closest["normalised_distance"]:.2f} of the separation '
+                     f'({", ".join(closest["pair"])} at {closest["sim_time_s"]:.2f} s)'
+                     + (': A CONFLICT' if closest['conflict'] else ''))
+    for name, vehicle in report['vehicles'].items():
+        rms = vehicle['tracking_error_rms_m']
+        lines.append(f'  {name}: {"reached" if vehicle["reached_goal"] else "not reached"}, '
+                     f'tracking error RMS '
+                     + ('n/a' if rms is None else f'{1e3 * rms:.1f} mm')
+                     + (f': {vehicle["failure"]}' if vehicle['failure'] else ''))
+    rtf = report['real_time_factor']
+    lines.append(f'  flight: {report["flight_sim_time_s"] or 0:.2f} s sim in '
+                 f'{report["flight_wall_time_s"]:.2f} s wall (real-time factor '
+                 + ('n/a' if rtf is None else f'{rtf:.1f}') + ')')
+    if report['bag']:
+        lines.append(f'  bag: {report["bag"]["path"]}')
+    lines.append(f'  report: {out_dir}/report.json')
+    return '\n'.join(lines)
+
+
+def _write_swarm_outputs(record: SwarmRecord, out_dir) -> None:
+    """A swarm's report.json, plots and summary; a report is written whatever else fails."""
+    try:
+        report = build_swarm_report(record)
+    except Exception as error:  # the flight's record must never be lost to a report bug
+        report = {'failure': record.failure, 'reached_goal': record.reached_goal,
+                  'report_error': f'{type(error).__name__}: {error}'}
+        write_report(report, out_dir)
+        print(f'quad-fly: the report is incomplete ({report["report_error"]}): '
+              f'{out_dir}/report.json', flush=True)
+        return
+    write_report(report, out_dir)
+    try:
+        write_swarm_plots(record, out_dir)
+    except Exception as error:
+        print(f'quad-fly: plots not written: {type(error).__name__}: {error}', flush=True)
+    print(_swarm_summary(report, out_dir), flush=True)
+
+
+def _write_outputs(record, out_dir) -> None:
     """report.json, the plots and the summary; a report is written whatever else fails."""
+    if isinstance(record, SwarmRecord):
+        _write_swarm_outputs(record, out_dir)
+        return
     try:
         report = build_report(record)
     except Exception as error:  # the flight's record must never be lost to a report bug
@@ -395,7 +525,8 @@ def run_flight(mission: Mission, generated_params, interrupted_type=KeyboardInte
         pids = graph.pids()
         processes = {name: {'pid': pids.get(name), 'ended': ended}
                      for name, ended in graph.stop().items()}
-        record = _flight_record(monitor, mission, wall_time, processes)
+        record = (_swarm_record if mission.swarm else _flight_record)(
+            monitor, mission, wall_time, processes)
         record.bag = _bag_summary(mission)
         executor.remove_node(monitor)
         monitor.destroy_node()

@@ -5,6 +5,7 @@
              [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
              [--odom-latency PERIODS] [--restarts N] [--hang-timeout S]
+             [--control onboard|offboard]
     quad-fly --crazyswarm2 [crazyflies.yaml] [--record] [--out DIR] [--realtime [FACTOR]]
 
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
@@ -15,7 +16,8 @@ nodes publish until Ctrl-C. Exit code 0 when the last goal accepted was reached 
 (the report says why); 2 for a mission that cannot start (bad world, events, goal, parameters);
 130 when interrupted (Ctrl-C or SIGTERM: the nodes are still stopped and the bag and report
 written), except with --wait-for-goal, where Ctrl-C ends the session with the outcome of its
-last goal accepted.
+last goal accepted. A world with "vehicles" flies every vehicle's goals at once and ends when
+all are reached (exit 0) or one fails (exit 1, the report names it): docs/swarm.md.
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ import datetime
 import signal
 import sys
 
-from quad_bringup.view.foxglove_layout import layout_path
+from quad_bringup.view.foxglove_layout import layout_path, write_swarm_layout
 from quad_tools.foxglove_view import DEFAULT_PORT
 from quad_bringup.mission.mission import Mission, MissionError, build_mission, write_parameters
 from quad_bringup.mission.supervision import DEFAULT_HANG_TIMEOUT_S, DEFAULT_RESTART_LIMIT
@@ -42,7 +44,7 @@ def _interrupt(signum, frame):
 def parse_arguments(argv):
     parser = ArgumentParser(prog='quad-fly', description=__doc__.splitlines()[0],
                             formatter_class=argparse.RawDescriptionHelpFormatter,
-                            epilog='\n'.join(__doc__.splitlines()[9:]))
+                            epilog='\n'.join(__doc__.splitlines()[10:]))
     parser.add_argument('--world', help='world JSON file or the name of a shipped world '
                         '(config/worlds/: default, maze, forest, window; default: default)')
     parser.add_argument('--vehicle', metavar='NAME|FILE.yaml',
@@ -94,6 +96,11 @@ def parse_arguments(argv):
     parser.add_argument('--hang-timeout', type=float, default=DEFAULT_HANG_TIMEOUT_S,
                         metavar='S', help="[s] wall time without a node's heartbeat after "
                         f'which it counts as hung (default {DEFAULT_HANG_TIMEOUT_S:g})')
+    parser.add_argument('--control', choices=('onboard', 'offboard'),
+                        help="where each vehicle's controller runs: 'offboard', a controller "
+                        "node over /cmd_rotor_speeds (a one-vehicle world's only mode), or "
+                        "'onboard', inside the simulator's step as on a Crazyflie (a world with "
+                        'vehicles: its default; docs/swarm.md)')
     parser.add_argument('--crazyswarm2', nargs='?', const='', metavar='crazyflies.yaml',
                         help="serve the file's enabled robots as Crazyswarm2's crazyflie_server "
                         'until Ctrl-C, in real time (default: config/crazyflies.yaml; '
@@ -110,13 +117,13 @@ def mission_of(args) -> Mission:
         wait_for_goal=args.wait_for_goal, vehicle=args.vehicle, wind_speed=args.wind_speed,
         turbulence=args.turbulence, seed=args.seed, odom_noise=args.odom_noise,
         odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step,
-        restart_limit=args.restarts, hang_timeout_s=args.hang_timeout)
+        restart_limit=args.restarts, hang_timeout_s=args.hang_timeout, control=args.control)
 
 
 # The options of a mission, which a Crazyswarm2 server has none of.
 _MISSION_ONLY = ('world', 'vehicle', 'start', 'goal', 'wait_for_goal', 'total_time', 'in_process',
                  'lock_step', 'foxglove', 'params', 'wind_speed', 'turbulence', 'seed',
-                 'odom_noise', 'odom_latency')
+                 'odom_noise', 'odom_latency', 'control')
 
 
 def _crazyswarm2(args) -> int:
@@ -139,9 +146,12 @@ def main(argv=None) -> int:
         mission = mission_of(args)
     except (UsageError, MissionError) as error:
         return bad_input('quad-fly', error)
+    layout = layout_path()
+    if mission.swarm:  # every vehicle in the view: the shipped layout made for the swarm
+        layout = write_swarm_layout([spec.name for spec in mission.vehicles], mission.out_dir)
     if mission.foxglove_port is not None:
         print(f'quad-fly: Foxglove view on ws://localhost:{mission.foxglove_port} (Foxglove app '
-              f'or browser: open a connection to it; layout: {layout_path()})', flush=True)
+              f'or browser: open a connection to it; layout: {layout})', flush=True)
     from quad_bringup.mission.flight import run_flight
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -7,6 +7,12 @@ come from config/<node>.yaml, then, for the controller, the gains shipped for th
 mission's own overrides (world file, vehicle, start position, mode), which the orchestrator writes
 to DIR/params.yaml so that a run can be repeated node by node. The world and the vehicle are set
 once here for every node that needs them.
+
+A world with `vehicles` is a swarm: each vehicle flies its own start and goals (the file's, no
+--start or --goal), its events' goals go to it, and the graph is one planner, one trajectory
+server and either one simulator running every vehicle's controller on board (`control`
+'onboard', the swarm's default) or one simulator and one controller node for all ('offboard',
+the one-vehicle graph's only mode).
 """
 from __future__ import annotations
 
@@ -26,10 +32,16 @@ from quad_config.files import read_json, read_yaml
 from quad_config.paths import config_file
 from quad_model.vehicle import DEFAULT_VEHICLE, VehicleParams, load_vehicle
 from quad_world.updates import Scene, WorldEvent, load_scene
+from quad_world.vehicles import VehicleSpec
 from quad_world.world import World, WorldFileError
 
 DEFAULT_WORLD = 'default'
 NODE_NAMES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE, names.SIM_NODE)
+# A swarm's graph: offboard, the simulator of every vehicle and one controller node for all;
+# onboard, the simulator running each vehicle's controller in its step (quad_onboard).
+ONBOARD_NODE = 'quad_onboard'
+SWARM_OFFBOARD_NODES = NODE_NAMES
+SWARM_ONBOARD_NODES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, ONBOARD_NODE)
 CONFIG_FILES = {names.PLANNER_NODE: 'planner.yaml', names.TRAJECTORY_NODE: 'trajectory.yaml',
                 names.CONTROLLER_NODE: 'controller.yaml', names.SIM_NODE: 'sim.yaml'}
 GENERATED_PARAMS = 'params.yaml'
@@ -41,6 +53,10 @@ BAG_DIR = 'bag'
 # Here, without rclpy, for what replays a mission's timeline without the graph (quad_batch's
 # core engine).
 SETTLE_BEFORE_GOAL_S = 0.1
+
+
+OFFBOARD, ONBOARD = 'offboard', 'onboard'
+CONTROL_MODES = (OFFBOARD, ONBOARD)
 
 
 class MissionError(ValueError):
@@ -94,10 +110,44 @@ class Mission:
     quad_bringup.mission.supervision)"""
     hang_timeout_s: float = DEFAULT_HANG_TIMEOUT_S
     """[s] wall time without a node's heartbeat after which it is killed as hung"""
+    vehicles: typing.Tuple[VehicleSpec, ...] = ()
+    """a swarm's vehicles (the world's, each with its start and goals); () for one vehicle,
+    whose start and goals are `start` and `goals`"""
+    control: str = OFFBOARD
+    """'offboard' (a controller node commands the rotor speeds over the graph) or 'onboard'
+    (each vehicle's controller runs inside the simulator's step; a swarm only)"""
 
     @property
     def bag_path(self) -> pathlib.Path:
         return self.out_dir / BAG_DIR
+
+    @property
+    def swarm(self) -> bool:
+        return bool(self.vehicles)
+
+    @property
+    def vehicle_names(self) -> tuple:
+        """The vehicles' namespaces; (None,) for one vehicle (the global topics)."""
+        return tuple(spec.name for spec in self.vehicles) or (None,)
+
+    def events_of(self, vehicle) -> tuple:
+        """The scripted events that the monitor of `vehicle` sends: the goals named for it, and
+        (for the first vehicle, which publishes them for the whole graph) the world updates."""
+        if not self.swarm:
+            return self.events
+        first = vehicle == self.vehicles[0].name
+        return tuple(event for event in self.events
+                     if event.vehicle == vehicle or (first and event.vehicle is None))
+
+    @property
+    def node_names(self) -> tuple:
+        """The graph's nodes: the one-vehicle graph's, a swarm's offboard (the swarm simulator
+        and one controller node for all) or onboard (the simulator with the controllers)."""
+        if not self.swarm:
+            return NODE_NAMES
+        if self.control == ONBOARD:
+            return SWARM_ONBOARD_NODES
+        return SWARM_OFFBOARD_NODES
 
     @property
     def mode(self) -> str:
@@ -105,7 +155,9 @@ class Mission:
         timing = ('lock-step' if self.real_time_factor is None
                   else f'real-time x{self.real_time_factor:g}')
         view = '' if self.foxglove_port is None else f', Foxglove on port {self.foxglove_port}'
-        return f'{layout}, {timing}{view}'
+        swarm = (f', {len(self.vehicles)} vehicles, control {self.control}' if self.swarm
+                 else '')
+        return f'{layout}, {timing}{swarm}{view}'
 
 
 def _point(name: str, value, world: World, source: str, from_file: bool = False) -> np.ndarray:
@@ -185,7 +237,7 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
                   params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
                   turbulence=None, seed=None, odom_noise=None, odom_latency=None,
                   foxglove_port=None, lock_step=False, restart_limit=DEFAULT_RESTART_LIMIT,
-                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S) -> Mission:
+                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S, control=None) -> Mission:
     """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
     (None: the world file's).
 
@@ -223,6 +275,19 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
         params_file = pathlib.Path(params_file)
         _check_params_file(params_file)
     source = str(world_path)
+    if world.vehicles:
+        return _swarm_mission(scene, world_path, vehicle_params, vehicle, start, goals,
+                              wait_for_goal, control, total_time_s, dict(
+                                  out_dir=_out_dir(pathlib.Path(out_dir), record), record=record,
+                                  in_process=in_process, real_time_factor=real_time_factor,
+                                  params_file=params_file, foxglove_port=foxglove_port,
+                                  environment=_environment(wind_speed, turbulence, seed,
+                                                           odom_noise, odom_latency),
+                                  restart_limit=int(restart_limit),
+                                  hang_timeout_s=float(hang_timeout_s)))
+    if control not in (None, OFFBOARD):
+        raise MissionError(f'--control {control}: {source} has one vehicle, flown offboard (its '
+                           'controller node); onboard control is for a world with "vehicles"')
     return Mission(
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE),
@@ -234,6 +299,36 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
         wait_for_goal=wait_for_goal, events=scene.events, foxglove_port=foxglove_port,
         environment=_environment(wind_speed, turbulence, seed, odom_noise, odom_latency),
         restart_limit=int(restart_limit), hang_timeout_s=float(hang_timeout_s))
+
+
+def _swarm_mission(scene: Scene, world_path: pathlib.Path, vehicle_params, vehicle, start,
+                   goals, wait_for_goal, control, total_time_s, options: dict) -> Mission:
+    """The Mission of a world with `vehicles`: each flies the file's start and goals."""
+    source = str(world_path)
+    given = [option for option, value in (('--start', start), ('--goal', goals),
+                                          ('--wait-for-goal', wait_for_goal)) if value]
+    if given:
+        raise MissionError(f'{source} has "vehicles", each with its own start and goals: '
+                           f'{", ".join(given)} do not apply (edit the vehicles of the file)')
+    if control not in (None,) + CONTROL_MODES:
+        raise MissionError(f'--control must be one of {", ".join(CONTROL_MODES)}, got '
+                           f'{control!r}')
+    specs = scene.world.vehicles
+    for index, spec in enumerate(specs):
+        if not spec.goals and not any(event.vehicle == spec.name for event in scene.events):
+            raise MissionError(f'{source}: vehicles[{index}] ({spec.name}) has no goal: give it '
+                               'a "goal" or "goals", or an event naming it with a goal')
+    own = [spec.vehicle for spec in specs if spec.vehicle is not None
+           and spec.vehicle != (vehicle or DEFAULT_VEHICLE)]
+    if own:
+        raise MissionError(f'{source}: a vehicle\'s own "vehicle" ({own[0]}) is not flown yet: '
+                           'every vehicle of a swarm is the graph\'s (--vehicle)')
+    world = scene.world
+    return Mission(
+        world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
+        vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE), start=specs[0].start,
+        goals=(), total_time_s=total_time_s, events=scene.events, vehicles=specs,
+        control=control or ONBOARD, **dict(options, restart_limit=0))
 
 
 ODOM_NOISE_PRESETS = ('mocap',)
@@ -273,20 +368,29 @@ def mission_parameters(mission: Mission) -> dict:
     """The orchestrator's parameter overrides per node, in --params-file layout."""
     world = str(mission.world_file)
     vehicle = mission.vehicle_spec
-    sim = {'world_file': world, 'vehicle': vehicle,
-           'initial_position': [float(v) for v in mission.start]}
+    sim = {'world_file': world, 'vehicle': vehicle}
+    if not mission.swarm:  # a swarm's starts are its world's
+        sim['initial_position'] = [float(v) for v in mission.start]
     if mission.real_time_factor is not None:
         sim.update(mode='real_time', real_time_factor=float(mission.real_time_factor))
     sim.update(mission.environment)
     trajectory = {'vehicle': vehicle}
     if mission.total_time_s is not None:
         trajectory['total_time_s'] = float(mission.total_time_s)
+    controller = {'vehicle': vehicle}
+    if mission.swarm:
+        # The nodes without a world serve the world's vehicles, named here.
+        trajectory['vehicles'] = controller['vehicles'] = [
+            spec.name for spec in mission.vehicles]
     overrides = {
         names.PLANNER_NODE: {'world_file': world},
         names.TRAJECTORY_NODE: trajectory,
-        names.CONTROLLER_NODE: {'vehicle': vehicle},
+        names.CONTROLLER_NODE: controller,
         names.SIM_NODE: sim,
+        ONBOARD_NODE: sim,
     }
+    overrides = {node: values for node, values in overrides.items()
+                 if node in mission.node_names}
     return {node: {'ros__parameters': {'use_sim_time': True, **values}}
             for node, values in overrides.items()}
 

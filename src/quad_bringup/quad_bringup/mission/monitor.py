@@ -22,6 +22,7 @@ from rclpy.node import Node
 
 from quad_bringup.mission.monitor_criteria import SettleCriteria
 from quad_bringup.mission.progress import MissionProgress, Phase
+from quad_bringup.mission.swarm_progress import SwarmProgress
 from quad_bringup.mission.supervision import Heartbeats, Supervisor
 from quad_common import names
 from quad_common.cdr import header_stamp_ns
@@ -36,7 +37,7 @@ MONITOR_NODE = 'quad_fly'
 # [ns] sim time between two judgements of the flight: each decodes the newest ground truth.
 JUDGE_PERIOD_NS = 10_000_000
 
-__all__ = ['FlightMonitor', 'OdometryStream', 'Phase', 'MONITOR_NODE']
+__all__ = ['FlightMonitor', 'OdometryStream', 'Phase', 'MONITOR_NODE', 'VehicleWatch']
 
 
 class OdometryStream:
@@ -76,132 +77,49 @@ class OdometryStream:
                 np.array([m.velocity for m in motions]).reshape(-1, 3))
 
 
-class FlightMonitor(Node):
-    """Publishes goals and events, watches the graph, keeps the data; `progress` says how the
-    mission goes. Spin it with the executor that runs the graph (in-process) or with its own
-    (separate processes), and call update() between spins."""
+class VehicleWatch:
+    """What the monitor follows of one vehicle, on its topics (the global ones for the vehicle
+    None of a one-vehicle world): its progress, ground truth, paths and trajectories."""
 
-    def __init__(self, mission, criteria: SettleCriteria = None, **node_kwargs):
-        super().__init__(MONITOR_NODE, **node_kwargs)
-        self.progress = MissionProgress(
-            mission.goals, mission.events, criteria or mission.criteria, mission.wait_for_goal,
-            mission.timeouts.planning_wall_s)
-        self.status = {}
-        self.status_at = {}  # topic -> time.monotonic() [s] of its last status
-        # topic -> [ns] the newest sim time this monitor had seen when that status came: a
-        # restarted node's status is published before it can act, so no later sim time counts.
-        self.status_sim_ns = {}
-        # Who is alive (heartbeats) and what was restarted (quad_bringup.mission.supervision).
-        self.heartbeats = Heartbeats(mission.hang_timeout_s)
-        self.supervisor = Supervisor(mission.restart_limit)
+    def __init__(self, monitor: 'FlightMonitor', vehicle, goals, events, mission, criteria):
+        self.vehicle = vehicle
+        self.progress = MissionProgress(goals, events, criteria, mission.wait_for_goal,
+                                        mission.timeouts.planning_wall_s)
         self.odom = OdometryStream()
         self.planned_path = self.grid_path = None
-        self.world = LiveWorld(mission.world)
-        self.world_updates: list = []   # (stamp [ns], WorldUpdate) applied, in arrival order
-        self._judged_ns = -JUDGE_PERIOD_NS
-        self.started = False  # goals and events go out once start() is called
-        self._goal_publisher = self.create_publisher(PoseStamped, names.GOAL_POSE, STREAM)
-        self._update_publisher = self.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+        self._monitor = monitor
+
+        def topic(name):
+            return names.vehicle_topic(vehicle, name)
+        self.goal_publisher = monitor.create_publisher(PoseStamped, topic(names.GOAL_POSE),
+                                                       STREAM)
         progress = self.progress
         handlers = ((names.PLANNER_STATUS, PlannerStatus, self._on_planner_status),
                     (names.TRAJECTORY_STATUS, TrajectoryStatus, progress.on_trajectory_status),
                     (names.SIM_STATUS, SimStatus, progress.on_sim_status),
                     (names.CONTROL_STATUS, ControlStatus, self._on_control_status))
-        for topic, msg_type, handler in handlers:
-            self.create_subscription(msg_type, topic, self._guarded(topic, handler, True),
-                                     LATCHED_READER)
-        self.create_subscription(Path, names.PLANNED_PATH,
-                                 self._guarded(names.PLANNED_PATH, self._on_planned_path), LATCHED)
-        self.create_subscription(Path, names.GRID_PATH,
-                                 self._guarded(names.GRID_PATH, self._on_grid_path), LATCHED)
-        self.create_subscription(PolynomialTrajectory, names.TRAJECTORY,
-                                 self._guarded(names.TRAJECTORY, self._on_trajectory),
-                                 LATCHED_READER)
-        self.create_subscription(WorldUpdate, names.WORLD_UPDATES,
-                                 self._guarded(names.WORLD_UPDATES, self._on_world_update),
-                                 STREAM)
-        for node_name in (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE,
-                          names.SIM_NODE):
-            self.create_subscription(Header, heartbeat_topic(node_name),
-                                     self._beat_of(node_name), HEARTBEAT)
+        guarded = monitor.guarded
+        for name, msg_type, handler in handlers:
+            monitor.create_subscription(msg_type, topic(name),
+                                        guarded(topic(name), handler, progress, True),
+                                        LATCHED_READER)
+        monitor.create_subscription(Path, topic(names.PLANNED_PATH), guarded(
+            topic(names.PLANNED_PATH), self._on_planned_path, progress), LATCHED)
+        monitor.create_subscription(Path, topic(names.GRID_PATH), guarded(
+            topic(names.GRID_PATH), self._on_grid_path, progress), LATCHED)
+        monitor.create_subscription(PolynomialTrajectory, topic(names.TRAJECTORY), guarded(
+            topic(names.TRAJECTORY), progress.on_trajectory, progress), LATCHED_READER)
         # Only the ground truth (`odom` holds it: /sim/ground_truth has /odom's layout and
         # stamps, without the odometry noise and latency, so the report measures the true
         # tracking error): every subscriber of a control-rate stream costs the lock-step loop a
         # delivery per step, and /reference is the schedule of trajectories evaluated at these
         # stamps, which the report recomputes (report.reference_samples).
-        self.create_subscription(
-            Odometry, names.GROUND_TRUTH, self.odom.add, STREAM_LOSSLESS, raw=True,
+        monitor.create_subscription(
+            Odometry, topic(names.GROUND_TRUTH), self.odom.add, STREAM_LOSSLESS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
 
-    def _beat_of(self, node_name: str):
-        def beat(msg):
-            self.heartbeats.beat(node_name, time.monotonic())
-        return beat
-
-    def _guarded(self, topic: str, handler, keep_status: bool = False):
-        """`handler(msg)` that survives anything: a message it cannot use is noted, not fatal."""
-        def callback(msg):
-            if keep_status:
-                self.status[topic] = msg
-                self.status_at[topic] = time.monotonic()
-                self.status_sim_ns[topic] = self.latest_time_ns()
-            try:
-                handler(msg)
-            except Exception as error:  # any node may publish anything on these topics
-                what = f'{topic}: {type(error).__name__}: {error}'
-                self.progress.ignore(what)
-                self.get_logger().warning(f'ignored a message on {what}')
-        return callback
-
-    # -- what quad-fly publishes ------------------------------------------------------------
-
-    def start(self) -> None:
-        """The graph is up: send the first goal and time the events from it (from now when the
-        mission has no goal of its own and its events give them; from the first goal another
-        node sends with --wait-for-goal)."""
-        self.started = True
-        if self.send_next_goal():
-            return
-        self.progress.phase = Phase.WAITING_FOR_GOAL
-        if not self.progress.wait_for_goal:
-            self.progress.first_goal_ns = self.latest_time_ns()
-
-    def send_next_goal(self) -> bool:
-        """Publish the mission's next goal, if any is queued (True when one was sent)."""
-        goal = self.progress.next_goal(self.latest_time_ns(), time.monotonic())
-        if goal is None:
-            return False
-        self._publish_goal(goal)
-        return True
-
-    def _publish_goal(self, goal) -> None:
-        msg = PoseStamped()
-        msg.header.frame_id = names.MAP_FRAME
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, goal)
-        self._goal_publisher.publish(msg)
-
-    def resend_unanswered_goals(self) -> list:
-        """Send again the goals a dead planner never answered (quad-fly restarted it)."""
-        goals = self.progress.unanswered_goals(time.monotonic())
-        for record in goals:
-            self._publish_goal(record.position)
-        return goals
-
-    def _publish_due_events(self, now_ns: int) -> None:
-        for event in self.progress.due_events(now_ns, time.monotonic()):
-            update = event.update(now_ns)
-            if update is not None:
-                self._update_publisher.publish(world_update_to_msg(update))
-            if event.goal is not None:
-                self._publish_goal(event.goal)
-            self.get_logger().info(f'event {event.index} at {now_ns * 1e-9:.3f} s: '
-                                   f'{event.describe()}')
-
-    # -- what the graph says ----------------------------------------------------------------
-
     def _on_planner_status(self, msg: PlannerStatus) -> None:
-        self.progress.on_planner_status(msg, self.latest_time_ns(), time.monotonic())
+        self.progress.on_planner_status(msg, self._monitor.latest_time_ns(), time.monotonic())
 
     def _on_control_status(self, msg: ControlStatus) -> None:
         self.progress.on_control_status(msg, time.monotonic())
@@ -212,8 +130,148 @@ class FlightMonitor(Node):
     def _on_grid_path(self, msg: Path) -> None:
         self.grid_path = path_from_msg(msg)
 
-    def _on_trajectory(self, msg: PolynomialTrajectory) -> None:
-        self.progress.on_trajectory(msg)
+    def publish_goal(self, goal) -> None:
+        msg = PoseStamped()
+        msg.header.frame_id = names.MAP_FRAME
+        msg.header.stamp = self._monitor.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, goal)
+        self.goal_publisher.publish(msg)
+
+    def distance_to_goal(self) -> float:
+        motion = self.odom.latest()
+        record = self.progress.current
+        if motion is None or record is None:
+            return math.inf
+        return math.dist(motion.position, record.position)
+
+
+class FlightMonitor(Node):
+    """Publishes goals and events, watches the graph, keeps the data; `progress` says how the
+    mission goes. Spin it with the executor that runs the graph (in-process) or with its own
+    (separate processes), and call update() between spins.
+
+    A swarm's monitor watches each vehicle on its namespace (`watches`, in the world's order),
+    each with its own MissionProgress; `progress` is then their SwarmProgress."""
+
+    def __init__(self, mission, criteria: SettleCriteria = None, **node_kwargs):
+        super().__init__(MONITOR_NODE, **node_kwargs)
+        criteria = criteria or mission.criteria
+        self.status = {}
+        self.status_at = {}  # topic -> time.monotonic() [s] of its last status
+        # topic -> [ns] the newest sim time this monitor had seen when that status came: a
+        # restarted node's status is published before it can act, so no later sim time counts.
+        self.status_sim_ns = {}
+        # Who is alive (heartbeats) and what was restarted (quad_bringup.mission.supervision).
+        self.heartbeats = Heartbeats(mission.hang_timeout_s)
+        self.supervisor = Supervisor(mission.restart_limit)
+        self.world = LiveWorld(mission.world)
+        self.world_updates: list = []   # (stamp [ns], WorldUpdate) applied, in arrival order
+        self._judged_ns = {}            # vehicle -> [ns] the ground truth judged last
+        self.started = False  # goals and events go out once start() is called
+        self._update_publisher = self.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
+        goals = {spec.name: spec.goals for spec in mission.vehicles} or {None: mission.goals}
+        self.progress = None
+        # vehicle name (None: the one vehicle) -> what is watched of it
+        self.watches = {vehicle: VehicleWatch(self, vehicle, goals[vehicle],
+                                              mission.events_of(vehicle), mission, criteria)
+                        for vehicle in mission.vehicle_names}
+        if mission.swarm:
+            self.progress = SwarmProgress({v: w.progress for v, w in self.watches.items()})
+        else:
+            self.progress = self.watches[None].progress
+        self.create_subscription(WorldUpdate, names.WORLD_UPDATES,
+                                 self.guarded(names.WORLD_UPDATES, self._on_world_update),
+                                 STREAM)
+        for node_name in mission.node_names:
+            self.create_subscription(Header, heartbeat_topic(node_name),
+                                     self._beat_of(node_name), HEARTBEAT)
+
+    @property
+    def odom(self) -> OdometryStream:
+        """The one vehicle's ground truth (a swarm's are its watches')."""
+        return self._only.odom
+
+    @property
+    def planned_path(self):
+        return self._only.planned_path
+
+    @property
+    def grid_path(self):
+        return self._only.grid_path
+
+    @property
+    def _only(self) -> VehicleWatch:
+        if len(self.watches) != 1:
+            raise AttributeError('a swarm has no single vehicle: see FlightMonitor.watches')
+        return next(iter(self.watches.values()))
+
+    def _beat_of(self, node_name: str):
+        def beat(msg):
+            self.heartbeats.beat(node_name, time.monotonic())
+        return beat
+
+    def guarded(self, topic: str, handler, progress=None, keep_status: bool = False):
+        """`handler(msg)` that survives anything: a message it cannot use is noted (in
+        `progress`, the vehicle's, else the mission's), not fatal."""
+        def callback(msg):
+            if keep_status:
+                self.status[topic] = msg
+                self.status_at[topic] = time.monotonic()
+                self.status_sim_ns[topic] = self.latest_time_ns()
+            try:
+                handler(msg)
+            except Exception as error:  # any node may publish anything on these topics
+                what = f'{topic}: {type(error).__name__}: {error}'
+                (progress or self.progress).ignore(what)
+                self.get_logger().warning(f'ignored a message on {what}')
+        return callback
+
+    # -- what quad-fly publishes ------------------------------------------------------------
+
+    def start(self) -> None:
+        """The graph is up: send each vehicle's first goal and time its events from it (from
+        now when the mission has no goal of its own and its events give them; from the first
+        goal another node sends with --wait-for-goal)."""
+        self.started = True
+        for watch in self.watches.values():
+            if self._send_next_goal(watch):
+                continue
+            watch.progress.phase = Phase.WAITING_FOR_GOAL
+            if not watch.progress.wait_for_goal:
+                watch.progress.first_goal_ns = self.latest_time_ns()
+
+    def send_next_goal(self) -> bool:
+        """Publish the one vehicle's next mission goal, if any is queued (True when sent)."""
+        return self._send_next_goal(self._only)
+
+    def _send_next_goal(self, watch: VehicleWatch) -> bool:
+        goal = watch.progress.next_goal(self.latest_time_ns(), time.monotonic())
+        if goal is None:
+            return False
+        watch.publish_goal(goal)
+        return True
+
+    def resend_unanswered_goals(self) -> list:
+        """Send again the goals a dead planner never answered (quad-fly restarted it)."""
+        goals = []
+        for watch in self.watches.values():
+            unanswered = watch.progress.unanswered_goals(time.monotonic())
+            for record in unanswered:
+                watch.publish_goal(record.position)
+            goals += unanswered
+        return goals
+
+    def _publish_due_events(self, watch: VehicleWatch, now_ns: int) -> None:
+        for event in watch.progress.due_events(now_ns, time.monotonic()):
+            update = event.update(now_ns)
+            if update is not None:
+                self._update_publisher.publish(world_update_to_msg(update))
+            if event.goal is not None:
+                watch.publish_goal(event.goal)
+            self.get_logger().info(f'event {event.index} at {now_ns * 1e-9:.3f} s: '
+                                   f'{event.describe()}')
+
+    # -- what the graph says ----------------------------------------------------------------
 
     def _on_world_update(self, msg: WorldUpdate) -> None:
         update = world_update_from_msg(msg)
@@ -223,20 +281,26 @@ class FlightMonitor(Node):
     # -- judging ----------------------------------------------------------------------------
 
     def update(self) -> None:
-        """Publish what is due and judge the newest ground truth; call it often (the
+        """Publish what is due and judge each vehicle's newest ground truth; call it often (the
         orchestrator's loop does, a few times per wall second at least)."""
-        latest_ns = self.odom.latest_ns
-        if self.finished or latest_ns is None or latest_ns - self._judged_ns < JUDGE_PERIOD_NS:
+        for watch in self.watches.values():
+            self._update_vehicle(watch)
+
+    def _update_vehicle(self, watch: VehicleWatch) -> None:
+        latest_ns = watch.odom.latest_ns
+        judged_ns = self._judged_ns.get(watch.vehicle, -JUDGE_PERIOD_NS)
+        progress = watch.progress
+        if (self.finished or progress.finished or latest_ns is None
+                or latest_ns - judged_ns < JUDGE_PERIOD_NS):
             return
-        self._judged_ns = latest_ns
+        self._judged_ns[watch.vehicle] = latest_ns
         if self.started:
-            self._publish_due_events(latest_ns)
-        motion = self.odom.latest()
-        progress = self.progress
+            self._publish_due_events(watch, latest_ns)
+        motion = watch.odom.latest()
         progress.judge(motion.stamp_ns, motion.position, motion.velocity)
         if not self.started or progress.finished or not progress.goal_done():
             return
-        if not self.send_next_goal():
+        if not self._send_next_goal(watch):
             progress.conclude()
             if progress.wait_for_goal:
                 progress.phase = Phase.WAITING_FOR_GOAL
@@ -250,12 +314,12 @@ class FlightMonitor(Node):
         return self.progress.phase
 
     def latest_time_ns(self) -> int:
-        """[ns] the newest sim time seen on the ground truth (0 before any)."""
-        return self.odom.latest_ns or 0
+        """[ns] the newest sim time seen on the ground truths (0 before any)."""
+        return max((watch.odom.latest_ns or 0 for watch in self.watches.values()), default=0)
+
+    def streaming(self) -> bool:
+        """Every vehicle's ground truth flows (the sim steps)."""
+        return all(len(watch.odom) for watch in self.watches.values())
 
     def distance_to_goal(self) -> float:
-        motion = self.odom.latest()
-        record = self.progress.current
-        if motion is None or record is None:
-            return math.inf
-        return math.dist(motion.position, record.position)
+        return self._only.distance_to_goal()

@@ -52,3 +52,65 @@ def layout_topics(layout: dict) -> set:
         elif panel.startswith('RawMessages!'):
             topics.add(_split_path(config['topicPath'])[0])
     return topics
+
+
+SWARM_LAYOUT_FILE = 'foxglove_layout.json'
+# One colour per vehicle (Sasha Trubetskoy's distinct colours, as the shipped layout's), cycled.
+VEHICLE_COLORS = ('#e6194b', '#3cb44b', '#4363d8', '#f58231', '#911eb4', '#42d4f4', '#f032e6',
+                  '#bfef45', '#469990', '#9a6324', '#800000', '#000075')
+
+
+def _line(color: str, width: float) -> dict:
+    return {'visible': True, 'lineWidth': width, 'gradient': [f'{color}ff', f'{color}ff']}
+
+
+def swarm_layout(vehicles, base: dict = None) -> dict:
+    """The shipped layout made for a swarm's `vehicles` (names): its 3-D panel shows every
+    vehicle's frame, planned path, trajectory and track in the vehicle's colour, from the map
+    frame; its pose tool sends the first vehicle's goals; its plots show each vehicle's position
+    against its reference; its raw-message panel the first vehicle's control status."""
+    import copy
+    layout = copy.deepcopy(base or load_layout())
+    configs = layout['configById']
+    scene = configs['3D!quadflight']
+    scene['followTf'], scene['followMode'] = names.MAP_FRAME, 'follow-none'
+    topics = {names.WORLD_MARKERS: {'visible': True}}
+    transforms = {f'frame:{names.MAP_FRAME}': {'visible': True}}
+    for index, vehicle in enumerate(vehicles):
+        color = VEHICLE_COLORS[index % len(VEHICLE_COLORS)]
+
+        def topic(name, vehicle=vehicle):
+            return names.vehicle_topic(vehicle, name)
+        topics[topic(names.PLANNED_PATH)] = _line(color, 0.015)
+        topics[topic(names.TRAJECTORY_PATH)] = _line(color, 0.02)
+        topics[topic(names.FLOWN_PATH)] = _line(color, 0.01)
+        topics[topic(names.VEHICLE_MARKER)] = {'visible': True}
+        topics[topic(names.GOAL_POSE)] = {'visible': True}
+        transforms[f'frame:{names.vehicle_frame(vehicle)}'] = {'visible': True}
+    scene['topics'], scene['transforms'] = topics, transforms
+    scene['publish']['poseTopic'] = names.vehicle_topic(vehicles[0], names.GOAL_POSE)
+    position = configs['Plot!position']
+    position['title'] = 'Position of each vehicle [m]'
+    position['paths'] = [
+        {'value': f'{names.vehicle_topic(vehicle, names.ODOM)}.pose.pose.position.{axis}',
+         'enabled': True, 'timestampMethod': 'headerStamp', 'label': f'{vehicle} {axis}',
+         'color': VEHICLE_COLORS[index % len(VEHICLE_COLORS)]}
+        for index, vehicle in enumerate(vehicles) for axis in 'xyz']
+    for panel, config in configs.items():
+        if panel.startswith('Plot!') and panel != 'Plot!position':
+            for series in config['paths']:
+                stream, _, field = series['value'].partition('.')
+                series['value'] = f'{names.vehicle_topic(vehicles[0], stream)}.{field}'
+                series['label'] = f'{vehicles[0]} {series.get("label", field)}'
+        elif panel.startswith('RawMessages!'):
+            config['topicPath'] = names.vehicle_topic(vehicles[0], config['topicPath'])
+    return layout
+
+
+def write_swarm_layout(vehicles, out_dir) -> pathlib.Path:
+    """The swarm's layout into out_dir (Foxglove: Layouts, Import from file)."""
+    import json
+    path = pathlib.Path(out_dir) / SWARM_LAYOUT_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(swarm_layout(vehicles), indent=1) + '\n')
+    return path
