@@ -3,7 +3,6 @@ processes, each its console script with --ros-args --params-file, or all in this
 orchestrator's executor."""
 from __future__ import annotations
 
-import importlib
 import pathlib
 
 from quad_bringup.view.foxglove_bridge import BRIDGE_NODE
@@ -19,12 +18,6 @@ SCRIPTS = {names.PLANNER_NODE: (names.PLANNER_NODE, 'quad-planner-node'),
            names.CONTROLLER_NODE: (names.CONTROLLER_NODE, 'quad-controller-node'),
            names.SIM_NODE: (names.SIM_NODE, 'quad-sim-node'),
            ONBOARD_NODE: (ONBOARD_NODE, 'quad-onboard-node')}
-# Node name -> 'module:class' of the node, for the graph in this process (imported only then).
-NODE_CLASSES = {names.PLANNER_NODE: 'quad_planner.node:PlannerNode',
-                names.TRAJECTORY_NODE: 'quad_trajectory.node:TrajectoryNode',
-                names.CONTROLLER_NODE: 'quad_control.node:ControllerNode',
-                names.SIM_NODE: 'quad_sim.node:SimulatorNode',
-                ONBOARD_NODE: 'quad_onboard.node:OnboardNode'}
 BRINGUP_PACKAGE = 'quad_bringup'
 TOOLS_PACKAGE = 'quad_tools'  # quad-record's package (ros2 run quad_tools quad-record)
 # [nice levels] how far below the other nodes the lock-step loop (sim and controller) runs in
@@ -103,12 +96,6 @@ class ProcessGraph:
         return ended
 
 
-def node_class(node_name: str):
-    """The class of a node of the graph, imported now (NODE_CLASSES)."""
-    module, _, name = NODE_CLASSES[node_name].partition(':')
-    return getattr(importlib.import_module(module), name)
-
-
 class InProcessGraph:
     """The four nodes (and a recorder) in this process, on the given context."""
 
@@ -120,12 +107,18 @@ class InProcessGraph:
         from quad_tools.recorder import BagRecorder
         from quad_common.parameters import ParameterError
         from quad_config.fields import ConfigError
+        from quad_control.node import ControllerNode
+        from quad_planner.node import PlannerNode
+        from quad_sim.node import SimulatorNode
+        from quad_trajectory.node import TrajectoryNode
+        classes = {names.PLANNER_NODE: PlannerNode, names.TRAJECTORY_NODE: TrajectoryNode,
+                   names.CONTROLLER_NODE: ControllerNode, names.SIM_NODE: SimulatorNode}
         self.nodes = []
         self.recorder = None
         self._executor = None
         try:
             for node_name in mission.node_names:
-                self.nodes.append(node_class(node_name)(
+                self.nodes.append(classes[node_name](
                     context=context, cli_args=ros_arguments(mission, node_name, generated)))
             if mission.foxglove_port is not None:
                 node_name = BRIDGE_NODE
