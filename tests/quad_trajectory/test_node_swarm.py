@@ -10,6 +10,7 @@ from nav_msgs.msg import Path
 from quad_msgs.msg import OccupancyMap as OccupancyMapMsg
 from quad_msgs.msg import PolynomialTrajectory, TrajectoryStatus
 from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
 from quad_common import names
 from quad_common.occupancy_maps import occupancy_map_to_msg
@@ -18,6 +19,7 @@ from quad_common.qos import LATCHED
 from quad_common.stamp_messages import nanoseconds_to_stamp
 from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_from_msg
+from quad_model.vehicle import load_vehicle
 from quad_trajectory.node import TrajectoryNode
 from quad_world.occupancy import load_occupancy_map
 from tests.fixtures import BLOCK_FIELD
@@ -104,6 +106,23 @@ def test_each_vehicle_gets_its_trajectory_on_its_namespace(ros_context, ros_exec
     assert stamp_to_nanoseconds(planner.trajectories['cf1'][-1].header.stamp) == cf1_start
     assert node.vehicles['cf1'].flown.schedule.latest.trajectory.duration == pytest.approx(
         cf1.duration)
+
+
+def test_each_vehicle_is_checked_against_its_own_description(ros_context, ros_executor):
+    planner = Planner(ros_context, ros_executor)
+    described = planner.node.create_publisher(
+        String, names.vehicle_topic('cf2', names.VEHICLE_DESCRIPTION), LATCHED)
+    described.publish(String(data=load_vehicle('crazyflie').description))
+    node = TrajectoryNode(context=ros_context, parameter_overrides=[
+        Parameter('vehicles', value=list(VEHICLES))])
+    ros_executor.add_node(node)
+    planner.wait(lambda: node.occupancy_map is not None
+                 and node.vehicles['cf2'].vehicle_check.problem and all(
+                     planner.paths[v].get_subscription_count() for v in VEHICLES))
+    assert not node.vehicles['cf1'].vehicle_check.problem
+    refused = planner.send('cf2', path_msg(SIDE))
+    assert refused.error_code == TrajectoryStatus.ERROR_VEHICLE_MISMATCH
+    assert planner.send('cf1', path_msg(WAYPOINTS)).state == TrajectoryStatus.SUCCEEDED
 
 
 def test_bad_vehicle_names_are_refused_at_start_up(ros_context):

@@ -21,7 +21,8 @@ less those /control/status reports dropped.
 A swarm (the `vehicles` parameter: the world's, which quad-fly sets) is served by one node with
 one map and one vehicle model: each vehicle's paths come on its own namespace (/cf1/planned_path)
 and its trajectories, paths and statuses go out there (/cf1/trajectory, ...), built from its own
-trajectories in force. With no vehicle named, the one vehicle has the global topics.
+trajectories in force, and checked against its own /cf1/vehicle_description. With no vehicle
+named, the one vehicle has the global topics.
 """
 import dataclasses
 import functools
@@ -73,6 +74,11 @@ class VehicleTrajectories:
         self.node, self.vehicle, self.config = node, vehicle, node.config
         self.flown = FlownSchedule()  # what this node published, as the controller flies it
         topic = functools.partial(names.vehicle_topic, vehicle)
+        # The simulator publishes each vehicle's description on its namespace (a one-vehicle
+        # world's on /vehicle_description): each is checked against the node's vehicle.
+        self.vehicle_check = VehicleCheck(node.vehicle)
+        node.create_subscription(String, topic(names.VEHICLE_DESCRIPTION), self._on_vehicle,
+                                 LATCHED)
         self._trajectory_publisher = node.create_publisher(
             PolynomialTrajectory, topic(names.TRAJECTORY), LATCHED)
         self._path_publisher = node.create_publisher(Path, topic(names.TRAJECTORY_PATH),
@@ -99,6 +105,11 @@ class VehicleTrajectories:
     def _who(self) -> str:
         """'cf1: ' before a log line of a swarm's vehicle, nothing for the one vehicle."""
         return '' if self.vehicle is None else f'{self.vehicle}: '
+
+    def _on_vehicle(self, msg: String) -> None:
+        problem = self.vehicle_check.update(msg.data)
+        if problem:
+            self.fail(TrajectoryErrorCode.VEHICLE_MISMATCH, problem, 0)
 
     def _on_control_status(self, msg: ControlStatus) -> None:
         for stamp in (msg.accepted_stamp, msg.trajectory_stamp, msg.last_dropped_stamp):
@@ -141,7 +152,7 @@ class VehicleTrajectories:
         self.status_publisher.publish(conversions.building_status(count, self._now(),
                                                                   switch_ns, kind))
         try:
-            self.node.check_inputs()
+            self.node.check_inputs(self.vehicle_check)
             waypoints = conversions.waypoints_from_path(msg)
             kind = path_kind(waypoints, self.config.merge_distance_m)
             result, note = self._build(kind, waypoints, switch_ns * 1e-9)
@@ -232,13 +243,11 @@ class TrajectoryNode(Node):
         super().__init__(names.TRAJECTORY_NODE, **node_kwargs)
         self.config = declare_parameters(self, TrajectoryConfig)
         self.vehicle = load_vehicle(self.config.vehicle)
-        self.vehicle_check = VehicleCheck(self.vehicle)
         self.occupancy_map = None
         self.live = None            # LiveWorld of the map's blocks, to apply updates to
         self.map_version = 0        # world updates the map holds
         self._map_stamp_ns = 0      # [ns] when the planner made the map: older updates are in it
         warm_up_s = warm_up(self.config, with_collision_check=self.config.collision_check)
-        self.create_subscription(String, names.VEHICLE_DESCRIPTION, self._on_vehicle, LATCHED)
         if self.config.collision_check:
             self.create_subscription(OccupancyMapMsg, names.OCCUPANCY_MAP, self._on_map, LATCHED)
             self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
@@ -272,6 +281,10 @@ class TrajectoryNode(Node):
         return self._only.flown
 
     @property
+    def vehicle_check(self) -> VehicleCheck:
+        return self._only.vehicle_check
+
+    @property
     def _controller_heard(self) -> bool:
         return self._only.controller_heard
 
@@ -282,16 +295,7 @@ class TrajectoryNode(Node):
         for vehicle in self.vehicles.values():
             vehicle.status_publisher.publish(conversions.idle_status(self._now()))
 
-    def _fail_all(self, code, message: str) -> None:
-        for vehicle in self.vehicles.values():
-            vehicle.fail(code, message, 0)
-
     # -- inputs other than paths ----------------------------------------------------------------
-
-    def _on_vehicle(self, msg: String) -> None:
-        problem = self.vehicle_check.update(msg.data)
-        if problem:
-            self._fail_all(TrajectoryErrorCode.VEHICLE_MISMATCH, problem)
 
     def _on_map(self, msg: OccupancyMapMsg) -> None:
         if self.occupancy_map is not None and msg.version <= self.map_version:
@@ -326,11 +330,11 @@ class TrajectoryNode(Node):
 
     # -- what every build needs -----------------------------------------------------------------
 
-    def check_inputs(self) -> None:
-        """TrajectoryError for what stops every build: a vehicle mismatch, no map yet."""
-        if self.vehicle_check.problem:
-            raise TrajectoryError(TrajectoryErrorCode.VEHICLE_MISMATCH,
-                                  self.vehicle_check.problem)
+    def check_inputs(self, vehicle_check: VehicleCheck) -> None:
+        """TrajectoryError for what stops every build of a vehicle: its description differs
+        from the node's vehicle (`vehicle_check`), no map yet."""
+        if vehicle_check.problem:
+            raise TrajectoryError(TrajectoryErrorCode.VEHICLE_MISMATCH, vehicle_check.problem)
         if self.config.collision_check and self.occupancy_map is None:
             raise TrajectoryError(TrajectoryErrorCode.NO_MAP,
                                   f'no {names.OCCUPANCY_MAP} from the planner yet: the '
