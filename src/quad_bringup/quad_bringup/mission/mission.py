@@ -380,14 +380,14 @@ def mission_parameters(mission: Mission) -> dict:
     controller = {'vehicle': vehicle}
     if mission.swarm:
         # The nodes without a world serve the world's vehicles, named here.
-        trajectory['vehicles'] = controller['vehicles'] = [
-            spec.name for spec in mission.vehicles]
+        trajectory['vehicles'] = [spec.name for spec in mission.vehicles]
+        controller['vehicles'] = list(trajectory['vehicles'])  # no YAML alias: rcl refuses one
     overrides = {
         names.PLANNER_NODE: {'world_file': world},
         names.TRAJECTORY_NODE: trajectory,
         names.CONTROLLER_NODE: controller,
         names.SIM_NODE: sim,
-        ONBOARD_NODE: sim,
+        ONBOARD_NODE: dict(sim),
     }
     overrides = {node: values for node, values in overrides.items()
                  if node in mission.node_names}
