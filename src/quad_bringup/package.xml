@@ -14,6 +14,7 @@
   <exec_depend>quad_crazyswarm</exec_depend>
   <exec_depend>quad_model</exec_depend>
   <exec_depend>quad_msgs</exec_depend>
+  <exec_depend>quad_onboard</exec_depend>
   <exec_depend>quad_planner</exec_depend>
   <exec_depend>quad_sim</exec_depend>
   <exec_depend>quad_tools</exec_depend>

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from quad_bringup.mission.flight_log import GoalRecord, Outcome
-from quad_bringup.mission.mission import (ONBOARD, ONBOARD_NODE, MissionError, build_mission,
+from quad_bringup.mission.mission import (ONBOARD, MissionError, build_mission,
                                           mission_parameters)
 from quad_bringup.mission.progress import MissionProgress, Phase
 from quad_bringup.mission.report import FlightRecord, StreamSamples
@@ -29,7 +29,9 @@ def test_a_world_with_vehicles_is_a_swarm_flown_onboard_by_default(tmp_path):
     mission = build_mission(SWARM, out_dir=tmp_path / 'a')
     assert mission.swarm and mission.vehicle_names == VEHICLES
     assert mission.control == ONBOARD
-    assert mission.node_names == (names.PLANNER_NODE, names.TRAJECTORY_NODE, ONBOARD_NODE)
+    assert mission.node_names == (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.SIM_NODE)
+    sim = mission_parameters(mission)[names.SIM_NODE]['ros__parameters']
+    assert sim['position_gain'] == [16.0, 16.0, 30.0]  # the controller's gains, run on board
     assert mission.restart_limit == 0  # a swarm's node that dies ends the flight
     offboard = build_mission(SWARM, out_dir=tmp_path / 'b', control='offboard')
     assert offboard.node_names == (names.PLANNER_NODE, names.TRAJECTORY_NODE,

@@ -17,7 +17,7 @@ from rclpy.signals import SignalHandlerOptions
 from quad_bringup.mission.flight_log import Outcome
 from quad_bringup.mission.launch import GraphStartError, InProcessGraph, ProcessGraph
 from quad_tools.messages import message_to_dict
-from quad_bringup.mission.mission import ONBOARD, ONBOARD_NODE, SETTLE_BEFORE_GOAL_S, Mission
+from quad_bringup.mission.mission import ONBOARD, SETTLE_BEFORE_GOAL_S, Mission
 from quad_bringup.mission.monitor import FlightMonitor, Phase
 from quad_tools.record import RECORDER_NODE
 from quad_tools.recorder import lost_messages
@@ -75,7 +75,7 @@ def _required(mission: Mission) -> tuple:
         subscriptions += [(topic(names.GOAL_POSE), names.PLANNER_NODE),
                           (topic(names.PLANNED_PATH), names.TRAJECTORY_NODE)]
         if onboard:
-            subscriptions.append((topic(names.TRAJECTORY), ONBOARD_NODE))
+            subscriptions.append((topic(names.TRAJECTORY), names.SIM_NODE))
         else:
             subscriptions += [(topic(names.TRAJECTORY), names.CONTROLLER_NODE),
                               (topic(names.ODOM), names.CONTROLLER_NODE),

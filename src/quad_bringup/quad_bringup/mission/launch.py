@@ -7,7 +7,7 @@ import pathlib
 
 from quad_bringup.view.foxglove_bridge import BRIDGE_NODE
 from quad_bringup.view.foxglove_bridge import ros_arguments as bridge_arguments
-from quad_bringup.mission.mission import ONBOARD_NODE, Mission, parameter_files
+from quad_bringup.mission.mission import ONBOARD, Mission, parameter_files
 from quad_bringup.mission.processes import NodeProcess, StopTimeouts, stop_all
 from quad_tools.record import RECORDER_NODE
 from quad_common import names
@@ -16,8 +16,9 @@ from quad_common import names
 SCRIPTS = {names.PLANNER_NODE: (names.PLANNER_NODE, 'quad-planner-node'),
            names.TRAJECTORY_NODE: (names.TRAJECTORY_NODE, 'quad-trajectory-node'),
            names.CONTROLLER_NODE: (names.CONTROLLER_NODE, 'quad-controller-node'),
-           names.SIM_NODE: (names.SIM_NODE, 'quad-sim-node'),
-           ONBOARD_NODE: (ONBOARD_NODE, 'quad-onboard-node')}
+           names.SIM_NODE: (names.SIM_NODE, 'quad-sim-node')}
+# An onboard swarm's simulator node: quad_sim with every vehicle's controller in its step.
+ONBOARD_PACKAGE, ONBOARD_SCRIPT = 'quad_onboard', 'quad-onboard-node'
 BRINGUP_PACKAGE = 'quad_bringup'
 TOOLS_PACKAGE = 'quad_tools'  # quad-record's package (ros2 run quad_tools quad-record)
 # [nice levels] how far below the other nodes the lock-step loop (sim and controller) runs in
@@ -26,7 +27,7 @@ TOOLS_PACKAGE = 'quad_tools'  # quad-record's package (ros2 run quad_tools quad-
 # came in force against 7 of 8 at 10 below (benchmarks/replanning.py, same run, docs/step-loop.md).
 # Real time keeps equal priorities: there the loop's pace is the wall clock's.
 LOOP_NICENESS = 10
-LOOP_NODES = (names.CONTROLLER_NODE, names.SIM_NODE, ONBOARD_NODE)
+LOOP_NODES = (names.CONTROLLER_NODE, names.SIM_NODE)
 
 LOG_DIR = 'logs'
 
@@ -54,6 +55,8 @@ class ProcessGraph:
             for node_name in mission.node_names:
                 niceness = LOOP_NICENESS if lock_step and node_name in LOOP_NODES else 0
                 package, script = SCRIPTS[node_name]
+                if node_name == names.SIM_NODE and mission.control == ONBOARD:
+                    package, script = ONBOARD_PACKAGE, ONBOARD_SCRIPT
                 self.nodes.append(NodeProcess(
                     node_name, package, script,
                     ros_arguments(mission, node_name, generated), log_dir / f'{node_name}.log',
@@ -108,11 +111,14 @@ class InProcessGraph:
         from quad_common.parameters import ParameterError
         from quad_config.fields import ConfigError
         from quad_control.node import ControllerNode
+        from quad_onboard.node import OnboardSimulatorNode
         from quad_planner.node import PlannerNode
         from quad_sim.node import SimulatorNode
         from quad_trajectory.node import TrajectoryNode
         classes = {names.PLANNER_NODE: PlannerNode, names.TRAJECTORY_NODE: TrajectoryNode,
                    names.CONTROLLER_NODE: ControllerNode, names.SIM_NODE: SimulatorNode}
+        if mission.control == ONBOARD:
+            classes[names.SIM_NODE] = OnboardSimulatorNode
         self.nodes = []
         self.recorder = None
         self._executor = None

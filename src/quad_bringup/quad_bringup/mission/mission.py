@@ -38,10 +38,10 @@ from quad_world.world import World, WorldFileError
 DEFAULT_WORLD = 'default'
 NODE_NAMES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.CONTROLLER_NODE, names.SIM_NODE)
 # A swarm's graph: offboard, the simulator of every vehicle and one controller node for all;
-# onboard, the simulator running each vehicle's controller in its step (quad_onboard).
-ONBOARD_NODE = 'quad_onboard'
+# onboard, no controller node: the simulator node (quad_sim, run by quad_onboard's script) runs
+# each vehicle's controller in its step, with the controller's gains.
 SWARM_OFFBOARD_NODES = NODE_NAMES
-SWARM_ONBOARD_NODES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, ONBOARD_NODE)
+SWARM_ONBOARD_NODES = (names.PLANNER_NODE, names.TRAJECTORY_NODE, names.SIM_NODE)
 CONFIG_FILES = {names.PLANNER_NODE: 'planner.yaml', names.TRAJECTORY_NODE: 'trajectory.yaml',
                 names.CONTROLLER_NODE: 'controller.yaml', names.SIM_NODE: 'sim.yaml'}
 GENERATED_PARAMS = 'params.yaml'
@@ -387,8 +387,9 @@ def mission_parameters(mission: Mission) -> dict:
         names.TRAJECTORY_NODE: trajectory,
         names.CONTROLLER_NODE: controller,
         names.SIM_NODE: sim,
-        ONBOARD_NODE: dict(sim),
     }
+    if mission.control == ONBOARD:
+        sim.update(onboard_gains(mission))
     overrides = {node: values for node, values in overrides.items()
                  if node in mission.node_names}
     return {node: {'ros__parameters': {'use_sim_time': True, **values}}
@@ -402,6 +403,28 @@ def write_parameters(mission: Mission) -> pathlib.Path:
                     'config/<node>.yaml and --params.\n'
                     + yaml.safe_dump(mission_parameters(mission), sort_keys=False))
     return path
+
+
+def onboard_gains(mission: Mission) -> dict:
+    """The controller gains of an onboard swarm, for the simulator node that runs the laws: the
+    controller's own parameter files' (config/controller.yaml, the preset's gains, the --params
+    file's quad_control section), in their precedence."""
+    import dataclasses as _dataclasses
+
+    from quad_config.files import read_ros_parameters
+    from quad_control.config import ControllerGains
+    fields = {field.name for field in _dataclasses.fields(ControllerGains)}
+    files = [config_file(CONFIG_FILES[names.CONTROLLER_NODE])]
+    gains_file = vehicle_gains_file(mission.vehicle_spec)
+    if gains_file is not None:
+        files.append(gains_file)
+    if mission.params_file is not None:
+        files.append(mission.params_file)
+    gains = {}
+    for path in files:
+        gains.update({key: value for key, value in read_ros_parameters(
+            path, names.CONTROLLER_NODE).items() if key in fields})
+    return gains
 
 
 def vehicle_gains_file(vehicle_spec: str):
