@@ -8,6 +8,7 @@ from rosbags.rosbag2 import Reader
 
 from quad_bringup.mission.flight import EXIT_OK, run_flight
 from quad_bringup.mission.mission import build_mission, write_parameters
+from quad_bringup.view.foxglove_layout import layout_topics, swarm_layout
 from quad_common import names
 from quad_tools.messages import message_class
 from quad_world.world import load_world
@@ -87,5 +88,9 @@ def test_the_bag_holds_every_vehicles_topics(swarm_flight):
         pose = last_odom[spec.name].pose.pose.position
         assert np.linalg.norm(np.array([pose.x, pose.y, pose.z]) - spec.goals[-1]) <= \
             GOAL_TOLERANCE_M, spec.name
+    # What the swarm's Foxglove layout shows, the graph publishes (the 3-D panel would read
+    # /tf_static too: a swarm has no static frames, its map -> cfN are on /tf).
+    shown = layout_topics(swarm_layout(VEHICLES)) - {names.TF_STATIC}
+    assert not shown - set(counts), f'shown, never published: {shown - set(counts)}'
     frames = {t.child_frame_id for t in last_tf.transforms}
     assert frames == {names.vehicle_frame(v) for v in VEHICLES}

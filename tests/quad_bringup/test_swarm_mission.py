@@ -16,7 +16,7 @@ from quad_bringup.mission.report import FlightRecord, StreamSamples
 from quad_bringup.mission.swarm_progress import SwarmProgress
 from quad_bringup.mission.swarm_report import (SwarmRecord, build_swarm_report,
                                                separation_timeline, write_swarm_plots)
-from quad_bringup.view.foxglove_layout import layout_topics, swarm_layout
+from quad_bringup.view.foxglove_layout import layout_topics, panel_ids, swarm_layout
 from quad_common import names
 from quad_model.separation import SeparationModel
 from quad_world.world import load_world
@@ -84,7 +84,9 @@ def test_events_go_to_their_vehicle_and_world_updates_once(tmp_path):
 
 
 def test_the_swarm_layout_shows_every_vehicle():
-    topics = layout_topics(swarm_layout(VEHICLES))
+    layout = swarm_layout(VEHICLES)
+    assert sorted(panel_ids(layout['layout'])) == sorted(layout['configById'])
+    topics = layout_topics(layout)
     for vehicle in VEHICLES:
         assert {names.vehicle_topic(vehicle, t) for t in (
             names.PLANNED_PATH, names.TRAJECTORY_PATH, names.ODOM)} <= topics

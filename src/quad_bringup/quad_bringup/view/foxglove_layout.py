@@ -65,10 +65,12 @@ def _line(color: str, width: float) -> dict:
 
 
 def swarm_layout(vehicles, base: dict = None) -> dict:
-    """The shipped layout made for a swarm's `vehicles` (names): its 3-D panel shows every
-    vehicle's frame, planned path, trajectory and track in the vehicle's colour, from the map
-    frame; its pose tool sends the first vehicle's goals; its plots show each vehicle's position
-    against its reference; its raw-message panel the first vehicle's control status."""
+    """The shipped layout made for a swarm's `vehicles` (names), showing what a swarm's graph
+    publishes: its 3-D panel every vehicle's frame (map -> cfN on /tf), planned path, trajectory
+    and goal in the vehicle's colour, from the map frame, its pose tool sending the first
+    vehicle's goals; a plot of each vehicle's position (/cfN/odom); the first vehicle's control
+    status. The one-vehicle panels of streams a swarm has not (the rotor speeds, the tracking
+    error) are left out."""
     import copy
     layout = copy.deepcopy(base or load_layout())
     configs = layout['configById']
@@ -83,8 +85,6 @@ def swarm_layout(vehicles, base: dict = None) -> dict:
             return names.vehicle_topic(vehicle, name)
         topics[topic(names.PLANNED_PATH)] = _line(color, 0.015)
         topics[topic(names.TRAJECTORY_PATH)] = _line(color, 0.02)
-        topics[topic(names.FLOWN_PATH)] = _line(color, 0.01)
-        topics[topic(names.VEHICLE_MARKER)] = {'visible': True}
         topics[topic(names.GOAL_POSE)] = {'visible': True}
         transforms[f'frame:{names.vehicle_frame(vehicle)}'] = {'visible': True}
     scene['topics'], scene['transforms'] = topics, transforms
@@ -96,14 +96,14 @@ def swarm_layout(vehicles, base: dict = None) -> dict:
          'enabled': True, 'timestampMethod': 'headerStamp', 'label': f'{vehicle} {axis}',
          'color': VEHICLE_COLORS[index % len(VEHICLE_COLORS)]}
         for index, vehicle in enumerate(vehicles) for axis in 'xyz']
-    for panel, config in configs.items():
-        if panel.startswith('Plot!') and panel != 'Plot!position':
-            for series in config['paths']:
-                stream, _, field = series['value'].partition('.')
-                series['value'] = f'{names.vehicle_topic(vehicles[0], stream)}.{field}'
-                series['label'] = f'{vehicles[0]} {series.get("label", field)}'
-        elif panel.startswith('RawMessages!'):
-            config['topicPath'] = names.vehicle_topic(vehicles[0], config['topicPath'])
+    status = next(panel for panel in configs if panel.startswith('RawMessages!'))
+    configs[status]['topicPath'] = names.vehicle_topic(vehicles[0], configs[status]['topicPath'])
+    layout['configById'] = {panel: configs[panel]
+                            for panel in ('3D!quadflight', 'Plot!position', status)}
+    layout['layout'] = {'direction': 'row', 'splitPercentage': 62,
+                        'first': {'direction': 'column', 'splitPercentage': 80,
+                                  'first': '3D!quadflight', 'second': status},
+                        'second': 'Plot!position'}
     return layout
 
 
