@@ -91,14 +91,17 @@ def test_shipped_worlds_cost_what_astar_and_todays_search_cost(path):
     from tests.quad_planner import reference_search
     world = load_world(path)
     grid = OccupancyMap.from_world(world, *resolve_map_settings(world))
-    jps = plan(grid, world.start, world.goal, 'jps')
-    astar = plan(grid, world.start, world.goal, 'astar')
-    _, _, today, _ = reference_search.search(grid, *(grid.index_of(p)[0]
-                                                     for p in (world.start, world.goal)))
-    assert jps.cost_m == pytest.approx(astar.cost_m, rel=1e-12)
-    assert jps.cost_m == pytest.approx(today, rel=1e-12)
-    check_path(grid, jps, world.start, world.goal)
-    assert jps.expanded_nodes < astar.expanded_nodes and jps.scanned_cells > 0
+    # A swarm's world: each vehicle's start and first goal.
+    for spec in world.vehicle_specs:
+        start, goal = spec.start, spec.goal
+        jps = plan(grid, start, goal, 'jps')
+        astar = plan(grid, start, goal, 'astar')
+        _, _, today, _ = reference_search.search(grid, *(grid.index_of(p)[0]
+                                                         for p in (start, goal)))
+        assert jps.cost_m == pytest.approx(astar.cost_m, rel=1e-12)
+        assert jps.cost_m == pytest.approx(today, rel=1e-12)
+        check_path(grid, jps, start, goal)
+        assert jps.expanded_nodes < astar.expanded_nodes and jps.scanned_cells > 0
 
 
 def test_free_space_is_one_straight_scan():
