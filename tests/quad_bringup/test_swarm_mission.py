@@ -70,6 +70,20 @@ def test_a_vehicle_without_a_goal_is_refused_naming_it(tmp_path):
         build_mission(str(path), out_dir=tmp_path / 'out')
 
 
+def test_a_swarm_flies_one_kind_of_vehicle(tmp_path):
+    world = load_world(SWARM).to_dict()
+    for item in world['vehicles']:
+        item['vehicle'] = 'crazyflie'
+    path = tmp_path / 'world.json'
+    path.write_text(json.dumps(world))
+    same = build_mission(str(path), out_dir=tmp_path / 'a')
+    assert same.vehicle.name == 'crazyflie' and same.vehicle_spec == 'crazyflie'
+    world['vehicles'][1]['vehicle'] = 'meam620'
+    path.write_text(json.dumps(world))
+    with pytest.raises(MissionError, match='a vehicle of its own kind'):
+        build_mission(str(path), out_dir=tmp_path / 'b')
+
+
 def test_events_go_to_their_vehicle_and_world_updates_once(tmp_path):
     world = load_world(SWARM).to_dict()
     world['events'] = [{'time': 1.0, 'vehicle': 'cf2', 'goal': [5.5, 3.0, 1.0]},

@@ -318,17 +318,32 @@ def _swarm_mission(scene: Scene, world_path: pathlib.Path, vehicle_params, vehic
         if not spec.goals and not any(event.vehicle == spec.name for event in scene.events):
             raise MissionError(f'{source}: vehicles[{index}] ({spec.name}) has no goal: give it '
                                'a "goal" or "goals", or an event naming it with a goal')
-    own = [spec.vehicle for spec in specs if spec.vehicle is not None
-           and spec.vehicle != (vehicle or DEFAULT_VEHICLE)]
-    if own:
-        raise MissionError(f'{source}: a vehicle\'s own "vehicle" ({own[0]}) is not flown yet: '
-                           'every vehicle of a swarm is the graph\'s (--vehicle)')
+    vehicle, vehicle_params = _swarm_vehicle(source, specs, vehicle, vehicle_params)
     world = scene.world
     return Mission(
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE), start=specs[0].start,
         goals=(), total_time_s=total_time_s, events=scene.events, vehicles=specs,
         control=control or ONBOARD, **dict(options, restart_limit=0))
+
+
+def _swarm_vehicle(source: str, specs, vehicle, vehicle_params) -> tuple:
+    """(spec, VehicleParams) of a swarm's one vehicle: --vehicle, else the one every vehicle of
+    the world names, else the default. Vehicles of different kinds in one swarm are refused:
+    the trajectory server and the controller's gains are one for the graph."""
+    named = sorted({spec.vehicle for spec in specs if spec.vehicle is not None})
+    if vehicle is None and len(named) == 1 and all(spec.vehicle for spec in specs):
+        try:
+            return named[0], load_vehicle(named[0])
+        except ConfigError as error:
+            raise MissionError(str(error)) from None
+    chosen = vehicle or DEFAULT_VEHICLE
+    other = next((name for name in named if name != chosen), None)
+    if other is not None:
+        raise MissionError(f'{source}: a vehicle of its own kind ({other}) in a swarm of '
+                           f'{chosen}: every vehicle of a swarm flies the graph\'s vehicle '
+                           '(--vehicle, or the same "vehicle" for all)')
+    return vehicle, vehicle_params
 
 
 ODOM_NOISE_PRESETS = ('mocap',)
