@@ -207,8 +207,10 @@ def _swarm_progress_line(monitor: FlightMonitor) -> str:
             f'reached {len(swarm.reached())}/{len(swarm.vehicles)}')
     if slowest is not None:
         name, number, count, distance = slowest
-        where = f'{distance:.2f} m away' if math.isfinite(distance) else 'no goal yet'
-        line += f', slowest {name} (goal {number}/{count}, {where})'
+        if number and math.isfinite(distance):
+            line += f', slowest {name} (goal {number}/{count}, {distance:.2f} m away)'
+        else:
+            line += f', slowest {name} (its goal not planned yet)'
     return line
 
 
