@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import typing
 
-from quad_bringup.mission.flight_log import Outcome
 from quad_bringup.mission.progress import MissionProgress, Phase
 
 # The phases of a vehicle still flying, from the furthest from done to the nearest: the swarm's
@@ -108,8 +107,3 @@ class SwarmProgress:
         number = progress.goals.index(current) + 1 if current in progress.goals else 0
         return name, number, len(progress.goals), distance
 
-
-def vehicle_outcome(progress: MissionProgress) -> bool:
-    """Whether a vehicle reached its last goal accepted."""
-    final = progress.final_goal()
-    return final is not None and final.outcome is Outcome.REACHED
