@@ -106,4 +106,3 @@ class SwarmProgress:
         current = progress.current
         number = progress.goals.index(current) + 1 if current in progress.goals else 0
         return name, number, len(progress.goals), distance
-
