@@ -195,7 +195,7 @@ def test_a_path_before_the_planners_map_waits_for_it_and_is_built_when_it_comes(
     # No IDLE before the map: quad-fly waits for a status before it sends the first goal.
     assert not planner.statuses
     planner.path_pub.publish(path_msg(WAYPOINTS))
-    assert planner.wait(lambda: node._held_path is not None)
+    assert planner.wait(lambda: node.vehicles[None].held_path is not None)
     assert not planner.statuses and not planner.trajectories, 'built without the map'
     planner.map_pub.publish(occupancy_map_to_msg(MAP, 0))
     assert planner.wait(lambda: planner.answers() > 0)

@@ -7,14 +7,18 @@ import pathlib
 
 from quad_bringup.view.foxglove_bridge import BRIDGE_NODE
 from quad_bringup.view.foxglove_bridge import ros_arguments as bridge_arguments
-from quad_bringup.mission.mission import NODE_NAMES, Mission, parameter_files
+from quad_bringup.mission.mission import ONBOARD, Mission, parameter_files
 from quad_bringup.mission.processes import NodeProcess, StopTimeouts, stop_all
 from quad_tools.record import RECORDER_NODE
 from quad_common import names
 
-# Node name (also the name of its package) -> its console script.
-SCRIPTS = {names.PLANNER_NODE: 'quad-planner-node', names.TRAJECTORY_NODE: 'quad-trajectory-node',
-           names.CONTROLLER_NODE: 'quad-controller-node', names.SIM_NODE: 'quad-sim-node'}
+# Node name -> (its package, its console script).
+SCRIPTS = {names.PLANNER_NODE: (names.PLANNER_NODE, 'quad-planner-node'),
+           names.TRAJECTORY_NODE: (names.TRAJECTORY_NODE, 'quad-trajectory-node'),
+           names.CONTROLLER_NODE: (names.CONTROLLER_NODE, 'quad-controller-node'),
+           names.SIM_NODE: (names.SIM_NODE, 'quad-sim-node')}
+# An onboard swarm's simulator node: quad_sim with every vehicle's controller in its step.
+ONBOARD_PACKAGE, ONBOARD_SCRIPT = 'quad_onboard', 'quad-onboard-node'
 BRINGUP_PACKAGE = 'quad_bringup'
 TOOLS_PACKAGE = 'quad_tools'  # quad-record's package (ros2 run quad_tools quad-record)
 # [nice levels] how far below the other nodes the lock-step loop (sim and controller) runs in
@@ -48,10 +52,13 @@ class ProcessGraph:
         self.recorder = None
         try:
             lock_step = mission.real_time_factor is None
-            for node_name in NODE_NAMES:
+            for node_name in mission.node_names:
                 niceness = LOOP_NICENESS if lock_step and node_name in LOOP_NODES else 0
+                package, script = SCRIPTS[node_name]
+                if node_name == names.SIM_NODE and mission.control == ONBOARD:
+                    package, script = ONBOARD_PACKAGE, ONBOARD_SCRIPT
                 self.nodes.append(NodeProcess(
-                    node_name, node_name, SCRIPTS[node_name],
+                    node_name, package, script,
                     ros_arguments(mission, node_name, generated), log_dir / f'{node_name}.log',
                     env, niceness))
             if mission.record:
@@ -104,16 +111,19 @@ class InProcessGraph:
         from quad_common.parameters import ParameterError
         from quad_config.fields import ConfigError
         from quad_control.node import ControllerNode
+        from quad_onboard.node import OnboardSimulatorNode
         from quad_planner.node import PlannerNode
         from quad_sim.node import SimulatorNode
         from quad_trajectory.node import TrajectoryNode
         classes = {names.PLANNER_NODE: PlannerNode, names.TRAJECTORY_NODE: TrajectoryNode,
                    names.CONTROLLER_NODE: ControllerNode, names.SIM_NODE: SimulatorNode}
+        if mission.control == ONBOARD:
+            classes[names.SIM_NODE] = OnboardSimulatorNode
         self.nodes = []
         self.recorder = None
         self._executor = None
         try:
-            for node_name in NODE_NAMES:
+            for node_name in mission.node_names:
                 self.nodes.append(classes[node_name](
                     context=context, cli_args=ros_arguments(mission, node_name, generated)))
             if mission.foxglove_port is not None:
