@@ -65,7 +65,7 @@ def test_tracking_on_board_follows_the_reference_of_the_schedule():
     legs = [min_snap_through(np.array([[0.0, 0, 1], [2.0, 0, 1], [2.0, 1, 1.5]]), [1.5, 1.0]),
             min_snap_through(np.array([[0.0, 1, 1], [0.0, 3, 1]]), [2.0])]
     for index, leg in enumerate(legs):
-        laws.submit(index, leg, 100_000_000)
+        laws.submit(index, leg, 100_000_000, 0)
     scheduled = [laws.schedules[i].trajectories.in_force(0.2) for i in range(2)]
     bodies = np.zeros((2, 13))
     bodies[:, 9] = 1.0
@@ -86,6 +86,20 @@ def test_tracking_on_board_follows_the_reference_of_the_schedule():
                                                  reference, t)
             assert speeds[index] == pytest.approx(expected.rotor_speeds, rel=1e-12), (step, index)
     assert [mode.name for mode in laws.modes] == ['HOLDING', 'HOLDING']
+
+
+def test_a_trajectory_late_to_a_vehicle_at_rest_starts_on_arrival_and_not_while_tracking():
+    laws = OnboardLaws([CRAZYFLIE])
+    leg = min_snap_through(np.array([[0.0, 0, 1], [2.0, 0, 1]]), [2.0])
+    bodies = np.zeros((1, 13))
+    bodies[:, 9], bodies[:, 2] = 1.0, 1.0
+    laws.commands(0, bodies)  # hovering
+    # Switch time 0.1 s, arriving at 0.5 s: from its beginning then, not 0.4 s into it.
+    assert laws.submit(0, leg, 100_000_000, 500_000_000).start_time == pytest.approx(0.5)
+    laws.commands(600_000_000, bodies)
+    assert laws.modes[0].name == 'TRACKING'
+    # While tracking, a late one keeps its switch time (a replan from the reference then).
+    assert laws.submit(0, leg, 700_000_000, 800_000_000).start_time == pytest.approx(0.7)
 
 
 def swarm_world(tmp_path):

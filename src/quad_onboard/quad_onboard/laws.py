@@ -10,7 +10,7 @@ vehicle and the mixer are those of an offboard controller of the same vehicle).
 Offboard, the controller node also drops a trajectory that comes late while moving or that does
 not start at the reference; on board the trajectory server's trajectory is taken as it comes
 (scheduled from its stamp, the switch time), as the firmware's high-level commander takes an
-uploaded one.
+uploaded one, and one that comes late to a vehicle at rest starts on arrival.
 """
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ from quad_control import kernels
 from quad_control.config import ControllerGains
 from quad_control.controller import SE3Controller
 from quad_control.reference import ReferenceSchedule
+from quad_control.status import ControlMode
 from quad_model.vehicle import VehicleParams
 
 _SPEEDS = slice(kernels.ROTOR_SPEEDS, kernels.ROTOR_SPEEDS + 4)
@@ -72,10 +73,16 @@ class OnboardLaws:
     def __len__(self) -> int:
         return len(self.schedules)
 
-    def submit(self, index: int, trajectory, stamp_ns: int):
+    def submit(self, index: int, trajectory, stamp_ns: int, now_ns: int):
         """Schedule `trajectory` (a PiecewisePolynomial) for vehicle `index` from its stamp
-        [ns], the switch time: the ScheduledTrajectory."""
-        return self.schedules[index].submit(trajectory, stamp_ns * 1e-9, stamp_ns)
+        [ns], the switch time, or from `now_ns` when it comes after its switch time to a
+        vehicle at rest (hovering or holding): joining it part-way would make the reference jump
+        to where it is by now, as the controller node rules offboard. The ScheduledTrajectory."""
+        schedule = self.schedules[index]
+        start_ns = stamp_ns
+        if now_ns > stamp_ns and schedule.mode != ControlMode.TRACKING:
+            start_ns = now_ns
+        return schedule.submit(trajectory, start_ns * 1e-9, stamp_ns)
 
     @property
     def modes(self) -> list:

@@ -60,6 +60,7 @@ class OnboardControl:
         self._modes = [ControlMode.WAITING] * len(self.names)
         self._messages = [_MODE_TEXT[ControlMode.WAITING]] * len(self.names)
         self._time_ns = 0
+        self._accepted = [None] * len(self.names)  # the last trajectory scheduled, per vehicle
         self._status_pubs = []
         for index, name in enumerate(self.names):
             node.create_subscription(
@@ -91,15 +92,19 @@ class OnboardControl:
             self._messages[index] = f'rejected a trajectory, keeping the previous one: {error}'
             self.node.get_logger().warning(f'{self.names[index]}: {self._messages[index]}')
         else:
-            scheduled = self.laws.submit(index, trajectory, stamp_to_nanoseconds(msg.header.stamp))
+            stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
+            scheduled = self._accepted[index] = self.laws.submit(index, trajectory, stamp_ns,
+                                                                 self._time_ns)
+            late = '' if scheduled.start_time * 1e9 <= stamp_ns else (
+                f' ({(self._time_ns - stamp_ns) * 1e-9:.3f} s late: started on arrival)')
             self._messages[index] = (
                 f'trajectory received: {trajectory.num_segments} segments, '
-                f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s')
+                f'{trajectory.duration:.3f} s from t = {scheduled.start_time:.3f} s{late}')
         self._publish_status(index)
 
     def _publish_status(self, index: int) -> None:
         schedule = self.laws.schedules[index]
-        active = schedule.active
+        active, accepted = schedule.active, self._accepted[index]
         norm = self.laws.position_error_norm(index)
         report = ControlStatusReport(
             time=self._time_ns * 1e-9, mode=self._modes[index], message=self._messages[index],
@@ -107,7 +112,9 @@ class OnboardControl:
             trajectory_start_s=active.start_time if active else 0.0,
             trajectory_end_s=active.end_time if active else 0.0,
             position_error_norm=norm, position_error_rms=0.0, position_error_max=0.0,
-            commands=self.laws.commands_computed, saturated_commands=0)
+            commands=self.laws.commands_computed, saturated_commands=0,
+            accepted_stamp_ns=accepted.stamp_ns if accepted else 0,
+            accepted_start_s=accepted.start_time if accepted else 0.0)
         self._status_pubs[index].publish(control_status_msg(report))
         self._status_due_ns[index] = self._time_ns + self._status_period_ns
 
