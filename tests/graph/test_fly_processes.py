@@ -226,8 +226,12 @@ def test_a_planner_or_trajectory_server_killed_mid_flight_comes_back_resending_n
         tmp_path, node):
     """The new node takes the graph's latched state and sends nothing already in force (the
     trajectory server does not build the planner's latched path again, the planner does not
-    plan again), and serves the next goal: one plan and one trajectory per goal, both reached."""
-    world = scenes.write_scene(tmp_path, 'room', scenes.field())
+    plan again), and serves the next goal: one plan and one trajectory per goal, both reached.
+    A world update came before the death (a crate in a corner, off the path): a restarted
+    planner, which starts from the world file, gets it again from quad-fly."""
+    crate = {'time': 0.5,
+             'add_blocks': [{'name': 'crate', 'extents': [7.5, 7.9, 3.5, 3.9, 0.0, 0.4]}]}
+    world = scenes.write_scene(tmp_path, 'room', scenes.field([crate]))
     there, back = scenes.FIELD_GOAL, scenes.FIELD_START
     process = start_quad_fly('--out', tmp_path / 'out', '--world', world,
                              '--goal', *there, '--goal', *back)
@@ -246,4 +250,7 @@ def test_a_planner_or_trajectory_server_killed_mid_flight_comes_back_resending_n
     assert len(report['trajectories']) == 2, 'a trajectory was sent again'
     assert [r['trigger'] for r in report['replans']] == ['goal', 'goal'], report['replans']
     assert report['final_distance_to_goal_m'] <= 0.05
+    everything = ''.join(lines) + output
+    resent = '1 world update(s) sent again to the restarted planner' in everything
+    assert resent == (node == 'quad_planner'), everything
     assert_no_survivors(report)

@@ -180,6 +180,10 @@ def _supervise(executor, graph, monitor: FlightMonitor) -> str:
             print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
                   f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)
             if record.node == names.PLANNER_NODE:
+                sent = monitor.resend_world_updates()
+                if sent:
+                    print(f'quad-fly: {sent} world update(s) sent again to the '
+                          'restarted planner', flush=True)
                 for goal in monitor.resend_unanswered_goals():
                     print(f'quad-fly: goal {goal.describe()} was never answered: sent again',
                           flush=True)

@@ -145,6 +145,12 @@ class VehicleWatch:
         return math.dist(motion.position, record.position)
 
 
+def _update_key(update) -> tuple:
+    """What tells one world update from another: its stamp and the blocks it adds and removes."""
+    added = tuple((block.name, tuple(block.extents)) for block in update.add_blocks)
+    return update.stamp_ns, added, tuple(update.remove_blocks)
+
+
 class FlightMonitor(Node):
     """Publishes goals and events, watches the graph, keeps the data; `progress` says how the
     mission goes. Spin it with the executor that runs the graph (in-process) or with its own
@@ -166,6 +172,7 @@ class FlightMonitor(Node):
         self.supervisor = Supervisor(mission.restart_limit)
         self.world = LiveWorld(mission.world)
         self.world_updates: list = []   # (stamp [ns], WorldUpdate) applied, in arrival order
+        self._seen_updates = set()      # their _update_key
         self._judged_ns = {}            # vehicle -> [ns] the ground truth judged last
         self.started = False  # goals and events go out once start() is called
         self._update_publisher = self.create_publisher(WorldUpdate, names.WORLD_UPDATES, STREAM)
@@ -275,8 +282,19 @@ class FlightMonitor(Node):
 
     def _on_world_update(self, msg: WorldUpdate) -> None:
         update = world_update_from_msg(msg)
+        if _update_key(update) in self._seen_updates:
+            return  # sent again (resend_world_updates): applied here already
         self.world.apply(update)
         self.world_updates.append((update.stamp_ns, update))
+        self._seen_updates.add(_update_key(update))
+
+    def resend_world_updates(self) -> int:
+        """Send again every world update seen, in order, for a restarted planner: it starts from
+        the world file, and the updates are a stream (the simulator and the trajectory server
+        refuse again what they hold). How many were sent."""
+        for _, update in self.world_updates:
+            self._update_publisher.publish(world_update_to_msg(update))
+        return len(self.world_updates)
 
     # -- judging ----------------------------------------------------------------------------
 
