@@ -94,10 +94,18 @@ def test_a_replan_switch_is_checked_from_its_switch_time():
     assert check_separation([switched, crossing], MODEL).separated
 
 
-def random_motion(draw_values, segments):
+def continuous(draw_values, segments) -> np.ndarray:
+    """(segments, 3, 8) coefficients of unit-duration pieces, each starting where the one
+    before ends: the check's speed bound covers motions without jumps, which min-snap's are."""
     coefficients = np.asarray(draw_values, float).reshape(segments, 3, 8)
+    for piece in range(1, segments):
+        coefficients[piece, :, 0] = coefficients[piece - 1].sum(axis=1)  # its value at tau = 1
+    return coefficients
+
+
+def random_motion(draw_values, segments):
     durations = np.full(segments, 1.0)
-    return Motion.single(PiecewisePolynomial(durations, coefficients), 0.0)
+    return Motion.single(PiecewisePolynomial(durations, continuous(draw_values, segments)), 0.0)
 
 
 coefficient = st.floats(-1.0, 1.0, allow_nan=False)
@@ -108,10 +116,10 @@ coefficient = st.floats(-1.0, 1.0, allow_nan=False)
        st.lists(coefficient, min_size=48, max_size=48),
        st.floats(-0.3, 0.3), st.floats(-0.6, 0.6))
 def test_the_proven_bound_is_below_every_dense_sample(first, second, shift_x, shift_z):
-    """Random 7th-order curves of two segments, one shifted: the lower bound never exceeds a
-    sample 1000 times denser than the check's grid, and the closest sample is one."""
+    """Random continuous 7th-order curves of two segments, one shifted: the lower bound never
+    exceeds a sample 1000 times denser than the check's grid, and the closest sample is one."""
     a = random_motion(first, 2)
-    coefficients = np.array(second, float).reshape(2, 3, 8)
+    coefficients = continuous(second, 2)
     coefficients[:, 0, 0] += shift_x
     coefficients[:, 2, 0] += shift_z
     b = Motion.single(PiecewisePolynomial(np.full(2, 1.0), coefficients), 0.0)
@@ -125,6 +133,18 @@ def test_the_proven_bound_is_below_every_dense_sample(first, second, shift_x, sh
     assert report.minimum <= dense.min() + TOLERANCE
     if report.lower_bound >= 1.0:
         assert dense.min() >= 1.0
+
+
+def test_a_check_out_of_work_reports_the_pair_unresolved_as_a_conflict():
+    # A pass 0.5 % outside the ellipsoid needs refinement near the closest approach; allowed to
+    # refine only one interval a round, the check stops and counts the pair as conflicting,
+    # never as separated: a bounded check errs on the safe side.
+    passing = Motion.single(line([-2, 0, 1], [2, 0, 1], 4.0))
+    grazing = Motion.hover([0.0, 0.12 * 1.005, 1.0])
+    assert check_separation([passing, grazing], MODEL).separated
+    stopped = check_separation([passing, grazing], MODEL,
+                               check=SeparationCheck(max_open_intervals=1))
+    assert not stopped.separated and stopped.conflicting_pairs == ((0, 1),)
 
 
 def test_every_pair_of_a_swarm_is_checked_and_named():

@@ -41,8 +41,14 @@ class SeparationCheck:
         8, 'refinement rounds (8^8 finer than initial_step_s: far below float resolution of '
         'the polynomials in practice)')
 
+    max_open_intervals: int = documented(
+        200_000, 'intervals a round may refine at most: more (a motion that jumps, which no speed '
+        'bound covers) and the pairs left open are reported unresolved, as conflicts, so that '
+        'the memory of a check stays bounded (about 100 MB)')
+
     def __post_init__(self):
-        require_positive(self, 'initial_step_s', 'tolerance', 'subdivisions', 'max_rounds')
+        require_positive(self, 'initial_step_s', 'tolerance', 'subdivisions', 'max_rounds',
+                         'max_open_intervals')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,7 +175,10 @@ class _Check:
             lowers.append(bound[~open_])
             if not open_.any():
                 return self.report(np.concatenate(lowers), [])
-            intervals = self.subdivide([a[open_] for a in intervals])
+            intervals = [a[open_] for a in intervals]
+            if intervals[0].size > self.check.max_open_intervals:
+                break
+            intervals = self.subdivide(intervals)
         bound = 0.5 * (intervals[3] + intervals[4] - intervals[5] * (intervals[2] - intervals[1]))
         unresolved = np.unique(intervals[0][bound < 1.0])
         return self.report(np.concatenate(lowers + [bound]), unresolved)
