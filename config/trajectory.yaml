@@ -42,3 +42,6 @@ quad_trajectory:
     path_sample_step_s: 0.05     # [s] time step of the /trajectory_path samples
     recovery_wait_s: 1.0         # [s] wall: a path waits for /control/status at start-up (restart)
     vehicles: []                 # a swarm's namespaces (cf1, ...); [] = one vehicle, global topics
+    deconfliction: true          # a swarm: plan the vehicles deconflicted; false: each on its own
+    separation_radius_xy: 0.12   # [m] a swarm: the downwash ellipsoid kept (the world's separation)
+    separation_radius_z: 0.3     # [m] likewise, along z

@@ -30,6 +30,8 @@ pytestmark = pytest.mark.ros
 MAP = load_occupancy_map(BLOCK_FIELD)
 VEHICLES = ('cf1', 'cf2')
 ANSWERS = (TrajectoryStatus.SUCCEEDED, TrajectoryStatus.FAILED)
+# Each vehicle built on its own (issue 17's swarm): test_node_deconfliction.py tests the default.
+INDEPENDENT = Parameter('deconfliction', value=False)
 # cf2's straight flight along the free x = 4.6 side of the fixture world, high up.
 SIDE = [(4.6, 0.4, 4.0), (4.6, 4.6, 4.0)]
 
@@ -73,7 +75,7 @@ class Planner:
 def test_each_vehicle_gets_its_trajectory_on_its_namespace(ros_context, ros_executor):
     planner = Planner(ros_context, ros_executor)
     node = TrajectoryNode(context=ros_context, parameter_overrides=[
-        Parameter('vehicles', value=list(VEHICLES))])
+        Parameter('vehicles', value=list(VEHICLES)), INDEPENDENT])
     ros_executor.add_node(node)
     planner.wait(lambda: node.occupancy_map is not None and all(
         planner.statuses[v] and planner.paths[v].get_subscription_count() for v in VEHICLES))
@@ -114,7 +116,7 @@ def test_each_vehicle_is_checked_against_its_own_description(ros_context, ros_ex
         String, names.vehicle_topic('cf2', names.VEHICLE_DESCRIPTION), LATCHED)
     described.publish(String(data=load_vehicle('crazyflie').description))
     node = TrajectoryNode(context=ros_context, parameter_overrides=[
-        Parameter('vehicles', value=list(VEHICLES))])
+        Parameter('vehicles', value=list(VEHICLES)), INDEPENDENT])
     ros_executor.add_node(node)
     planner.wait(lambda: node.occupancy_map is not None
                  and node.vehicles['cf2'].vehicle_check.problem and all(

@@ -62,6 +62,9 @@ RATE_PERIOD_S = 0.1
 """[s] wall period of the samples of the sim's rate"""
 REQUESTS_KEPT = 8
 """requests whose trajectory may still come, for the latency budget"""
+ANSWER_GOAL_TOLERANCE_M = 1e-6
+"""[m] a trajectory ends at the goal requested: min-snap's end constraint holds it to the banded
+solve's rounding (about 1e-12 m at metre scale), and the path's poses are float64"""
 # A goal that is no longer a request but the vehicle's task: kept while it is replanned.
 GOAL_ERRORS = (PlanningErrorCode.INVALID_GOAL, PlanningErrorCode.GOAL_OUT_OF_BOUNDS,
                PlanningErrorCode.GOAL_OCCUPIED, PlanningErrorCode.UNREACHABLE)
@@ -288,7 +291,8 @@ class VehiclePlanner:
             self._after_stop = None
             stop_end_s = self.flown.schedule.latest.end_time
             self._replan(self.goal, Trigger.RETRY, not_before_ns=round(stop_end_s * 1e9))
-        if self.request is not None and stamp_ns == self.request.switch_time_ns:
+        if self.request is not None and (stamp_ns == self.request.switch_time_ns
+                                         or self._answers_later(stamp_ns)):
             self.flown_goal = self.request.goal
         elif self.request is None and self.goal is None and self.flown.schedule.latest:
             # A planner started while a trajectory is in force (quad-fly restarts one that
@@ -297,6 +301,17 @@ class VehiclePlanner:
             latest = self.flown.schedule.latest
             self.goal = self.flown_goal = np.array(latest.trajectory.evaluate(
                 latest.trajectory.duration, 0)[:3])
+
+    def _answers_later(self, stamp_ns: int) -> bool:
+        """Whether a trajectory that starts after the request's switch time answers it: a
+        deconflicted swarm's first plan starts every vehicle together, once all are planned,
+        and ends at the goal requested."""
+        latest = self.flown.schedule.latest
+        if self.flown_goal is not None or latest is None or \
+                stamp_ns <= self.request.switch_time_ns:
+            return False
+        end = latest.trajectory.evaluate(latest.trajectory.duration, 0)[:3]
+        return bool(np.linalg.norm(end - self.request.goal) <= ANSWER_GOAL_TOLERANCE_M)
 
     def _on_control_status(self, msg: ControlStatus) -> None:
         dropped = self.flown.follow(msg)

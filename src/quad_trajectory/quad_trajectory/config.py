@@ -11,6 +11,7 @@ import numpy as np
 
 from quad_config.fields import (documented, require, require_choice, require_non_negative,
                                 require_positive)
+from quad_model.separation import SeparationModel
 from quad_model.vehicle import vehicle_field
 from quad_world.collision import DEFAULT_SPACING_FRACTION
 from quad_world.vehicles import is_vehicle_name
@@ -150,6 +151,17 @@ class TrajectoryConfig:
         (), "node: the swarm's vehicles (the world's, which quad-fly sets), each served on its "
         "own namespace's topics (/cf1/planned_path in, /cf1/trajectory out, ...) with the one "
         'map; empty: one vehicle on the global topics (/planned_path, /trajectory)')
+    deconfliction: bool = documented(
+        True, "node, a swarm only: plan the vehicles' trajectories deconflicted "
+        '(quad_deconfliction: the first paths together, every later one against the others\' '
+        'trajectories in force); false: each vehicle on its own, blind to the others')
+    separation_radius_xy: float = documented(
+        SeparationModel().radius_xy, "[m] node, a swarm only: the downwash ellipsoid's radius "
+        "along map x and y that the deconfliction keeps (the world's `separation`, which "
+        'quad-fly sets)')
+    separation_radius_z: float = documented(
+        SeparationModel().radius_z, "[m] node, a swarm only: the downwash ellipsoid's radius "
+        'along map z, likewise')
 
     def __post_init__(self):
         for name in self.vehicles:
@@ -162,7 +174,8 @@ class TrajectoryConfig:
         require_positive(self, 'max_speed_mps', 'max_acceleration_mps2', 'min_segment_duration_s',
                          'step_tolerance_s', 'time_budget_s', 'initial_step_fraction',
                          'finite_difference_step', 'scale_tolerance', 'max_time_scale',
-                         'collision_sample_fraction', 'path_sample_step_s')
+                         'collision_sample_fraction', 'path_sample_step_s',
+                         'separation_radius_xy', 'separation_radius_z')
         require_choice(self, 'solver', METHODS)
         require_choice(self, 'gradient', GRADIENTS)
         for name in ('sufficient_decrease', 'backtracking_factor'):
@@ -176,6 +189,9 @@ class TrajectoryConfig:
         require(self.feasibility_samples_per_segment >= 2,
                 'feasibility_samples_per_segment must be >= 2')
         require(self.max_time_scale >= 1.0, 'max_time_scale must be >= 1')
+
+    def separation(self) -> SeparationModel:
+        return SeparationModel(self.separation_radius_xy, self.separation_radius_z)
 
     def time_optimization(self) -> TimeOptimizationSettings:
         return TimeOptimizationSettings(

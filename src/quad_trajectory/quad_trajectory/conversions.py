@@ -137,6 +137,25 @@ def status_from_result(result: TrajectoryResult, stamp: Time, switch_time_ns: in
     return msg
 
 
+def deconflicted_status(trajectory, stamp: Time, switch_time_ns: int, kind: Kind, note: str,
+                        frame_id: str = MAP_FRAME) -> TrajectoryStatus:
+    """SUCCEEDED for a swarm's deconflicted trajectory (PiecewisePolynomial; None for a hold
+    that keeps the reference in force): its segments and duration, the plan's figures in the
+    message (the build stages' times are the deconfliction's, not reported)."""
+    segments = 0 if trajectory is None else trajectory.num_segments
+    msg = _status(TrajectoryStatus.SUCCEEDED, stamp, frame_id,
+                  f'{kind.name.lower()}: {segments + 1} waypoints, '
+                  + ('' if trajectory is None else f'{trajectory.duration:.2f} s, ') + note,
+                  switch_time_ns, kind)
+    msg.error_code = TrajectoryStatus.ERROR_NONE
+    msg.num_waypoints = segments + 1
+    if trajectory is not None:
+        msg.total_time_s = float(trajectory.duration)
+        msg.segment_times_s = as_double_array(trajectory.segment_durations)
+    msg.time_scale = 1.0
+    return msg
+
+
 def status_from_error(code: TrajectoryErrorCode, message: str, num_waypoints: int,
                       stamp: Time, switch_time_ns: int = 0, kind: Kind = Kind.PLAN,
                       frame_id: str = MAP_FRAME) -> TrajectoryStatus:

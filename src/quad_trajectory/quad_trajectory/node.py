@@ -50,6 +50,9 @@ from quad_common.stamps import stamp_to_nanoseconds
 from quad_common.trajectories import trajectory_to_msg
 from quad_common.vehicle_description import VehicleCheck
 from quad_common.world_updates import world_update_from_msg
+from quad_config.fields import ConfigError
+from quad_deconfliction.motion import Motion
+from quad_deconfliction.planning import PLANNED
 from quad_model.flat_outputs import FlatOutputs
 from quad_model.vehicle import load_vehicle
 from quad_trajectory import conversions
@@ -58,6 +61,7 @@ from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.conversions import Kind, path_kind
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.stopping import build_hold, build_stop
+from quad_trajectory.swarm_plans import SwarmPlans, hold_kind_moving, outcomes, swarm_note
 from quad_world.updates import LiveWorld, WorldUpdateError
 
 # Switch times the controller named that are kept to recognise an answered path (a restart finds
@@ -155,6 +159,9 @@ class VehicleTrajectories:
             self.node.check_inputs(self.vehicle_check)
             waypoints = conversions.waypoints_from_path(msg)
             kind = path_kind(waypoints, self.config.merge_distance_m)
+            if self.node.swarm is not None and kind is Kind.PLAN:
+                self.node.deconflict(self, waypoints, switch_ns)
+                return
             result, note = self._build(kind, waypoints, switch_ns * 1e-9)
         except TrajectoryError as error:
             self.fail(error.code, error.message, count, switch_ns, kind)
@@ -171,6 +178,34 @@ class VehicleTrajectories:
                       'force goes on', count, switch_ns, kind)
             return
         self._publish(result, switch_ns, kind, note)
+
+    def moving_at(self, t: float) -> bool:
+        return self._moving_at(t)
+
+    def publish_deconflicted(self, outcome, switch_ns: int, note: str) -> None:
+        """A swarm's deconflicted (or held) motion from the switch on: each of its pieces on
+        /trajectory, and a SUCCEEDED status; a hold's (KIND_HOLD, or KIND_STOP when it brakes)
+        says that it holds and names the vehicles its hold conflicts with."""
+        kind = (Kind.PLAN if not outcome.held else
+                Kind.STOP if hold_kind_moving(outcome.pieces) else Kind.HOLD)
+        for index, (start, trajectory) in enumerate(outcome.pieces):
+            stamp_ns = switch_ns if index == 0 else round(start * 1e9)
+            stamp = nanoseconds_to_stamp(stamp_ns)
+            self._trajectory_publisher.publish(trajectory_to_msg(trajectory, stamp))
+            self.flown.schedule.add(trajectory, stamp_ns * 1e-9, stamp_ns)
+            self._path_publisher.publish(conversions.path_from_trajectory(
+                trajectory, stamp, self.config.path_sample_step_s))
+        self.flown.forget_before(self._now_ns() * 1e-9)
+        if outcome.held:
+            note = (f'held: no deconflicted plan to its goal, it holds where it is (tried again '
+                    f'whenever another vehicle\'s trajectory changes); its hold conflicts with '
+                    f'{", ".join(outcome.conflicts_with) or "no vehicle"}; {note}')
+        latest = outcome.pieces[-1][1] if outcome.pieces else None
+        self.status_publisher.publish(conversions.deconflicted_status(
+            latest, self._now(), switch_ns, kind, note))
+        log = self.node.get_logger().warning if outcome.held else self.node.get_logger().info
+        log(f'{self._who()}{kind.name.lower()} from {switch_ns * 1e-9:.3f} s, arriving at '
+            f'{outcome.arrival_time:.3f} s; {note}')
 
     def _moving_at(self, t: float) -> bool:
         """Whether a trajectory is flown (not yet ended) at time t [s]: a plan late for a switch
@@ -248,6 +283,14 @@ class TrajectoryNode(Node):
         self.map_version = 0        # world updates the map holds
         self._map_stamp_ns = 0      # [ns] when the planner made the map: older updates are in it
         warm_up_s = warm_up(self.config, with_collision_check=self.config.collision_check)
+        # A swarm's trajectories deconflicted (quad_deconfliction), once the map has come.
+        self.swarm = (SwarmPlans(self.config.vehicles, self.config, self.config.separation())
+                      if self.config.vehicles and self.config.deconfliction else None)
+        self._swarm_map_version = 0  # the map version the deconfliction last planned on
+        self._held: dict = {}  # a swarm's held vehicle -> (3,) [m] the goal it could not fly
+        if self.swarm is not None and not self.config.collision_check:
+            raise ConfigError('deconfliction plans on the planner\'s /occupancy_map: it needs '
+                              'collision_check true (or deconfliction false)')
         if self.config.collision_check:
             self.create_subscription(OccupancyMapMsg, names.OCCUPANCY_MAP, self._on_map, LATCHED)
             self.create_subscription(WorldUpdate, names.WORLD_UPDATES, self._on_world_update,
@@ -307,6 +350,8 @@ class TrajectoryNode(Node):
             return
         first = self.occupancy_map is None
         self.occupancy_map, self.live, self.map_version = grid, LiveWorld(world), msg.version
+        if self.swarm is not None:
+            self.swarm.on_map(grid)  # the lattice is built for the first map (before IDLE)
         if first:
             self._publish_idle()
         self._map_stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
@@ -327,6 +372,8 @@ class TrajectoryNode(Node):
             return
         self.occupancy_map = self.occupancy_map.updated(world, changed)
         self.map_version += 1
+        if self.swarm is not None:
+            self.swarm.on_map(self.occupancy_map)
 
     # -- what every build needs -----------------------------------------------------------------
 
@@ -339,6 +386,112 @@ class TrajectoryNode(Node):
             raise TrajectoryError(TrajectoryErrorCode.NO_MAP,
                                   f'no {names.OCCUPANCY_MAP} from the planner yet: the '
                                   'trajectory cannot be checked for collisions')
+
+    # -- a swarm's deconfliction ----------------------------------------------------------------
+
+    def deconflict(self, vehicle: VehicleTrajectories, waypoints: np.ndarray,
+                   switch_ns: int) -> None:
+        """A swarm's path: gathered until every vehicle's first path has come (then all are
+        planned together), or replanned against the others' trajectories in force."""
+        swarm = self.swarm
+        if not swarm.started:
+            if swarm.gather(vehicle.vehicle, waypoints[0], waypoints[-1]):
+                self._plan_swarm()
+            else:
+                self.get_logger().info(f'{vehicle.vehicle}: first path kept until every '
+                                       f'vehicle has one ({len(swarm.first)} of '
+                                       f'{len(swarm.names)})')
+            return
+        self._replan_swarm(vehicle, waypoints[-1], switch_ns)
+
+    def _plan_swarm(self) -> None:
+        """Every vehicle's first plan, together from rest; started start_delay_s after it is
+        ready (the vehicles wait at their starts: a plan late for a switch time would start on
+        arrival at each controller, out of step with the others)."""
+        try:
+            plan = self.swarm.plan_first()
+        except ValueError as error:
+            for name in self.swarm.names:
+                self.vehicles[name].fail(TrajectoryErrorCode.INVALID_PATH,
+                                         f'the swarm cannot be planned: {error}', 0)
+            self.swarm.first.clear()
+            return
+        start_ns = self.get_clock().now().nanoseconds + round(self.config.start_delay_s * 1e9)
+        changed = self.swarm.start_at(plan, start_ns * 1e-9)
+        self._swarm_map_version = self.map_version
+        note = swarm_note(plan, start_ns * 1e-9)
+        goals = {name: goal for name, (_, goal) in self.swarm.gathered.items()}
+        self._publish_swarm(changed, goals, start_ns, note)
+        self.get_logger().info(f'swarm planned from rest: {note}')
+
+    def _publish_swarm(self, changed: dict, goals: dict, switch_ns: int, note: str) -> None:
+        """Publish what a plan changed; remember who holds (and with which goal)."""
+        for name, outcome in changed.items():
+            if outcome.held:
+                self._held[name] = goals[name]
+            else:
+                self._held.pop(name, None)
+            self.vehicles[name].publish_deconflicted(outcome, switch_ns, note)
+
+    def _motions(self) -> dict:
+        """{name: Motion} every vehicle's trajectories in force (its flown schedule)."""
+        return {name: Motion.from_schedule(v.flown.schedule)
+                for name, v in self.vehicles.items() if v.flown.schedule.latest is not None}
+
+    def _retry_held(self) -> None:
+        """Another vehicle's trajectory changed: each held vehicle is tried again to its goal,
+        from start_delay_s ahead (a hold is flown slowly, and its switch is this node's)."""
+        for name, goal in list(self._held.items()):
+            switch_ns = self.get_clock().now().nanoseconds + round(self.config.start_delay_s
+                                                                   * 1e9)
+            motions = self._motions()
+            if name not in motions:
+                continue
+            try:
+                plan = self.swarm.replan(motions, name, goal, switch_ns * 1e-9, False)
+            except ValueError:
+                continue
+            if plan.vehicles[name].status != PLANNED:
+                continue  # its hold in force goes on
+            goals = self._goals(motions, name, goal)
+            self._publish_swarm(outcomes(plan, switch_ns * 1e-9), goals, switch_ns,
+                                'tried again: ' + swarm_note(plan))
+
+    @staticmethod
+    def _goals(motions: dict, name: str, goal) -> dict:
+        """The goals of a replan: `name`'s new one, the others' ends in force."""
+        return {n: m.end_point for n, m in motions.items()} | {name: np.asarray(goal, float)}
+
+    def _replan_swarm(self, vehicle: VehicleTrajectories, goal, switch_ns: int) -> None:
+        """One vehicle's new goal, or a changed map under it, from its switch time against the
+        others in force; nothing changes unless the whole outcome is in time."""
+        motions = self._motions()
+        if vehicle.vehicle not in motions:
+            vehicle.fail(TrajectoryErrorCode.INVALID_PATH, 'no trajectory in force to replan '
+                         'from (the swarm\'s first plan gave it none)', 0, switch_ns)
+            return
+        switch_s = switch_ns * 1e-9
+        changed_map = self._swarm_map_version != self.map_version
+        try:
+            plan = self.swarm.replan(motions, vehicle.vehicle, goal, switch_s, changed_map)
+        except ValueError as error:
+            vehicle.fail(TrajectoryErrorCode.INVALID_PATH, f'cannot be replanned: {error}', 0,
+                         switch_ns)
+            return
+        self._swarm_map_version = self.map_version
+        changed = outcomes(plan, switch_s)
+        late_ns = self.get_clock().now().nanoseconds - switch_ns
+        if late_ns >= 0 and any(self.vehicles[name].moving_at(switch_s) for name in changed):
+            vehicle.fail(TrajectoryErrorCode.LATE, f'deconflicted {late_ns * 1e-9:.3f} s after '
+                         f'its switch time (planned in {1e3 * plan.planning_time_s:.1f} ms): '
+                         'the trajectories in force go on', 0, switch_ns)
+            return
+        goals = self._goals(motions, vehicle.vehicle, goal)
+        goals.update({n: self._held[n] for n in changed if n != vehicle.vehicle
+                      and n in self._held})  # a held one replanned keeps the goal it wants
+        self._publish_swarm(changed, goals, switch_ns, swarm_note(plan))
+        if any(not outcome.held for outcome in changed.values()):
+            self._retry_held()
 
     def end_recovery(self) -> None:
         """Each vehicle's controller status came, or recovery_wait_s passed: answer the paths
