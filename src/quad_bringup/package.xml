@@ -11,6 +11,7 @@
   <exec_depend>quad_common</exec_depend>
   <exec_depend>quad_config</exec_depend>
   <exec_depend>quad_control</exec_depend>
+  <exec_depend>quad_deconfliction</exec_depend>
   <exec_depend>quad_crazyswarm</exec_depend>
   <exec_depend>quad_model</exec_depend>
   <exec_depend>quad_msgs</exec_depend>

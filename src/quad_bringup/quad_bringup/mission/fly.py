@@ -5,7 +5,7 @@
              [--realtime [FACTOR] | --lock-step] [--foxglove [PORT]] [--params FILE.yaml]
              [--wind-speed VX VY VZ] [--turbulence SIGMA] [--seed N] [--odom-noise mocap]
              [--odom-latency PERIODS] [--restarts N] [--hang-timeout S]
-             [--control onboard|offboard]
+             [--control onboard|offboard] [--no-deconfliction]
     quad-fly --crazyswarm2 [crazyflies.yaml] [--record] [--out DIR] [--realtime [FACTOR]]
 
 Goals are flown in order (--goal may be given several times; default: the world file's, unless
@@ -101,6 +101,10 @@ def parse_arguments(argv):
                         "node over /cmd_rotor_speeds (a one-vehicle world's only mode), or "
                         "'onboard', inside the simulator's step as on a Crazyflie (a world with "
                         'vehicles: its default; docs/swarm.md)')
+    parser.add_argument('--no-deconfliction', dest='deconfliction', action='store_false',
+                        help="a world with vehicles: plan each vehicle on its own, blind to the "
+                        'others (by default the trajectory server deconflicts them; '
+                        'docs/deconfliction.md)')
     parser.add_argument('--crazyswarm2', nargs='?', const='', metavar='crazyflies.yaml',
                         help="serve the file's enabled robots as Crazyswarm2's crazyflie_server "
                         'until Ctrl-C, in real time (default: config/crazyflies.yaml; '
@@ -117,7 +121,8 @@ def mission_of(args) -> Mission:
         wait_for_goal=args.wait_for_goal, vehicle=args.vehicle, wind_speed=args.wind_speed,
         turbulence=args.turbulence, seed=args.seed, odom_noise=args.odom_noise,
         odom_latency=args.odom_latency, foxglove_port=args.foxglove, lock_step=args.lock_step,
-        restart_limit=args.restarts, hang_timeout_s=args.hang_timeout, control=args.control)
+        restart_limit=args.restarts, hang_timeout_s=args.hang_timeout, control=args.control,
+        deconfliction=args.deconfliction)
 
 
 # The options of a mission, which a Crazyswarm2 server has none of.

@@ -116,6 +116,9 @@ class Mission:
     control: str = OFFBOARD
     """'offboard' (a controller node commands the rotor speeds over the graph) or 'onboard'
     (each vehicle's controller runs inside the simulator's step; a swarm only)"""
+    deconfliction: bool = True
+    """a swarm's trajectories are deconflicted by the trajectory server (quad_deconfliction);
+    False: each vehicle is planned on its own, blind to the others (a swarm only)"""
 
     @property
     def bag_path(self) -> pathlib.Path:
@@ -237,7 +240,8 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
                   params_file=None, wait_for_goal=False, vehicle=None, wind_speed=None,
                   turbulence=None, seed=None, odom_noise=None, odom_latency=None,
                   foxglove_port=None, lock_step=False, restart_limit=DEFAULT_RESTART_LIMIT,
-                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S, control=None) -> Mission:
+                  hang_timeout_s=DEFAULT_HANG_TIMEOUT_S, control=None,
+                  deconfliction=True) -> Mission:
     """A checked Mission, or MissionError saying what is wrong. `goals`: [m] a list of goals
     (None: the world file's).
 
@@ -277,7 +281,7 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
     source = str(world_path)
     if world.vehicles:
         return _swarm_mission(scene, world_path, vehicle_params, vehicle, start, goals,
-                              wait_for_goal, control, total_time_s, dict(
+                              wait_for_goal, control, total_time_s, deconfliction, dict(
                                   out_dir=_out_dir(pathlib.Path(out_dir), record), record=record,
                                   in_process=in_process, real_time_factor=real_time_factor,
                                   params_file=params_file, foxglove_port=foxglove_port,
@@ -302,7 +306,8 @@ def build_mission(world_file=None, start=None, goals=None, total_time_s=None, ou
 
 
 def _swarm_mission(scene: Scene, world_path: pathlib.Path, vehicle_params, vehicle, start,
-                   goals, wait_for_goal, control, total_time_s, options: dict) -> Mission:
+                   goals, wait_for_goal, control, total_time_s, deconfliction: bool,
+                   options: dict) -> Mission:
     """The Mission of a world with `vehicles`: each flies the file's start and goals."""
     source = str(world_path)
     given = [option for option, value in (('--start', start), ('--goal', goals),
@@ -318,6 +323,11 @@ def _swarm_mission(scene: Scene, world_path: pathlib.Path, vehicle_params, vehic
         if not spec.goals and not any(event.vehicle == spec.name for event in scene.events):
             raise MissionError(f'{source}: vehicles[{index}] ({spec.name}) has no goal: give it '
                                'a "goal" or "goals", or an event naming it with a goal')
+        if deconfliction and not spec.goals:
+            # The deconfliction plans every vehicle's first goal together, from rest.
+            raise MissionError(f'{source}: vehicles[{index}] ({spec.name}) has no goal of its '
+                               'own: a deconflicted swarm plans every first goal together '
+                               '(give it a "goal", or fly with --no-deconfliction)')
     own = [spec.vehicle for spec in specs if spec.vehicle is not None
            and spec.vehicle != (vehicle or DEFAULT_VEHICLE)]
     if own:
@@ -328,7 +338,8 @@ def _swarm_mission(scene: Scene, world_path: pathlib.Path, vehicle_params, vehic
         world=world, world_file=world_path.resolve(), vehicle=vehicle_params,
         vehicle_spec=_vehicle_spec(vehicle or DEFAULT_VEHICLE), start=specs[0].start,
         goals=(), total_time_s=total_time_s, events=scene.events, vehicles=specs,
-        control=control or ONBOARD, **dict(options, restart_limit=0))
+        control=control or ONBOARD, deconfliction=bool(deconfliction),
+        **dict(options, restart_limit=0))
 
 
 ODOM_NOISE_PRESETS = ('mocap',)
@@ -382,6 +393,10 @@ def mission_parameters(mission: Mission) -> dict:
         # The nodes without a world serve the world's vehicles, named here.
         trajectory['vehicles'] = [spec.name for spec in mission.vehicles]
         controller['vehicles'] = list(trajectory['vehicles'])  # no YAML alias: rcl refuses one
+        separation = mission.world.separation
+        trajectory.update(deconfliction=mission.deconfliction,
+                          separation_radius_xy=float(separation.radius_xy),
+                          separation_radius_z=float(separation.radius_z))
     overrides = {
         names.PLANNER_NODE: {'world_file': world},
         names.TRAJECTORY_NODE: trajectory,

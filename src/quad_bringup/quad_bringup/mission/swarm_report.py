@@ -17,6 +17,8 @@ import numpy as np
 
 from quad_bringup.mission.report import (FlightRecord, StreamSamples, build_report,
                                          _flown_samples, _plot_world)
+from quad_deconfliction.motion import Motion
+from quad_deconfliction.separation_check import check_separation
 from quad_model.separation import SeparationModel
 
 # Samples of the separation timeline compared at once: (chunk, N, N, 3) float64 offsets, 28 MB
@@ -122,6 +124,30 @@ def _makespan_s(record: SwarmRecord) -> typing.Optional[float]:
     return max(reached) - record.first_goal_ns * 1e-9
 
 
+def planned_separation(record: SwarmRecord) -> typing.Optional[dict]:
+    """The closest approach of the references the vehicles were given (their trajectories in
+    force, one after another, each waiting at its start before and hovering at its end after),
+    checked on the exact polynomials over the flight (quad_deconfliction.separation_check): the
+    pair, when, the closest sampled normalised distance and the proven lower bound."""
+    names = [name for name, vehicle in record.vehicles.items() if vehicle.flown]
+    if len(names) < 2 or record.first_goal_ns is None:
+        return None
+    motions = [Motion(tuple((span.start_s, span.trajectory)
+                            for span in record.vehicles[name].flown)) for name in names]
+    since = record.first_goal_ns * 1e-9
+    until = max(since, max(m.end_time for m in motions),
+                since if record.end_ns is None else record.end_ns * 1e-9)
+    report = check_separation(motions, record.separation, since=since, until=until)
+    if report.closest is None:
+        return None
+    first, second = report.closest.pair
+    return {'pair': [names[first], names[second]],
+            'normalised_distance': round(float(report.closest.distance), 6),
+            'sim_time_s': float(report.closest.time),
+            'proven_lower_bound': round(float(report.lower_bound), 6),
+            'conflict': not report.separated}
+
+
 def swarm_figures(record: SwarmRecord) -> dict:
     """The swarm's figures of the report: its closest approach and its makespan."""
     names = list(record.vehicles)
@@ -141,6 +167,7 @@ def swarm_figures(record: SwarmRecord) -> dict:
             'separation_model': {'radius_xy_m': record.separation.radius_xy,
                                  'radius_z_m': record.separation.radius_z},
             'min_separation': closest, 'separation_samples': int(len(timeline.stamps_ns)),
+            'planned_min_separation': planned_separation(record),
             'makespan_s': _makespan_s(record)}
 
 
