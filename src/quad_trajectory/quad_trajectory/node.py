@@ -203,9 +203,13 @@ class VehicleTrajectories:
         latest = outcome.pieces[-1][1] if outcome.pieces else None
         self.status_publisher.publish(conversions.deconflicted_status(
             latest, self._now(), switch_ns, kind, note))
-        log = self.node.get_logger().warning if outcome.held else self.node.get_logger().info
-        log(f'{self._who()}{kind.name.lower()} from {switch_ns * 1e-9:.3f} s, arriving at '
-            f'{outcome.arrival_time:.3f} s; {note}')
+        line = (f'{self._who()}{kind.name.lower()} from {switch_ns * 1e-9:.3f} s, arriving at '
+                f'{outcome.arrival_time:.3f} s; {note}')
+        # rclpy fixes a logging call site's severity at its first call: one site per severity.
+        if outcome.held:
+            self.node.get_logger().warning(line)
+        else:
+            self.node.get_logger().info(line)
 
     def _moving_at(self, t: float) -> bool:
         """Whether a trajectory is flown (not yet ended) at time t [s]: a plan late for a switch
