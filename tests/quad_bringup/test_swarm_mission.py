@@ -12,12 +12,14 @@ from quad_bringup.mission.flight_log import GoalRecord, Outcome
 from quad_bringup.mission.mission import (ONBOARD, MissionError, build_mission,
                                           mission_parameters)
 from quad_bringup.mission.progress import MissionProgress, Phase
-from quad_bringup.mission.report import FlightRecord, StreamSamples
+from quad_bringup.mission.report import FlightRecord, FlownSpan, StreamSamples
 from quad_bringup.mission.swarm_progress import SwarmProgress
 from quad_bringup.mission.swarm_report import (SwarmRecord, build_swarm_report,
                                                separation_timeline, write_swarm_plots)
 from quad_bringup.view.foxglove_layout import layout_topics, panel_ids, swarm_layout
 from quad_common import names
+from quad_deconfliction.motion import hover_trajectory
+from quad_model.polynomial import PiecewisePolynomial
 from quad_model.separation import SeparationModel
 from quad_world.world import load_world
 
@@ -181,3 +183,52 @@ def test_the_swarm_report_keeps_the_top_level_figures_and_adds_the_swarm(tmp_pat
     written = write_swarm_plots(record, tmp_path)
     assert [p.name for p in written] == ['flight_3d.png', 'separation.png']
     assert all(p.stat().st_size > 0 for p in written)
+
+
+def test_a_swarm_is_deconflicted_with_its_worlds_separation_unless_told_not(tmp_path):
+    world = load_world(SWARM).to_dict() | {'separation': {'radius_xy': 0.2, 'radius_z': 0.4}}
+    path = tmp_path / 'world.json'
+    path.write_text(json.dumps(world))
+    trajectory = mission_parameters(build_mission(str(path), out_dir=tmp_path / 'a'))[
+        names.TRAJECTORY_NODE]['ros__parameters']
+    assert (trajectory['deconfliction'], trajectory['separation_radius_xy'],
+            trajectory['separation_radius_z']) == (True, 0.2, 0.4)
+    free = build_mission(SWARM, out_dir=tmp_path / 'b', deconfliction=False)
+    assert mission_parameters(free)[names.TRAJECTORY_NODE]['ros__parameters'][
+        'deconfliction'] is False
+    one = mission_parameters(build_mission('default', out_dir=tmp_path / 'c'))
+    assert 'deconfliction' not in one[names.TRAJECTORY_NODE]['ros__parameters']
+
+
+def test_a_deconflicted_swarm_needs_every_vehicles_own_first_goal(tmp_path):
+    world = load_world(SWARM).to_dict()
+    del world['vehicles'][1]['goals']
+    world['events'] = [{'time': 1.0, 'vehicle': 'cf2', 'goal': [5.5, 3.0, 1.0]}]
+    path = tmp_path / 'world.json'
+    path.write_text(json.dumps(world))
+    with pytest.raises(MissionError, match=r'vehicles\[1\] \(cf2\) has no goal of its own.*'
+                       '--no-deconfliction'):
+        build_mission(str(path), out_dir=tmp_path / 'a')
+    assert build_mission(str(path), out_dir=tmp_path / 'b', deconfliction=False).swarm
+
+
+def test_the_planned_closest_approach_is_the_references_in_force():
+    line = np.linspace(0.5, 2.5, 200)
+    records = {'cf1': _record('cf1', np.stack([line, np.full(200, 0.5), np.ones(200)], 1), 3.0),
+               'cf2': _record('cf2', np.stack([line, np.full(200, 1.5), np.ones(200)], 1), 4.5)}
+    # cf1 flies x 0 -> 2 m at y = 0 in 2 s from t = 1 s; cf2 hovers at (1, 0.06, 1): cf1 passes
+    # 0.06 m beside it at t = 2 s, half the 0.12 m radius.
+    straight = np.zeros((1, 3, 8))
+    straight[0, :, 0], straight[0, 0, 1] = (0.0, 0.0, 1.0), 1.0
+    records['cf1'].flown = [FlownSpan(PiecewisePolynomial(np.array([2.0]), straight), 1.0,
+                                      np.inf, 1_000_000_000)]
+    records['cf2'].flown = [FlownSpan(hover_trajectory((1.0, 0.06, 1.0)), 1.0, np.inf,
+                                      1_000_000_000)]
+    record = SwarmRecord(records, 'onboard', first_goal_ns=1_000_000_000, end_ns=4_000_000_000)
+    planned = build_swarm_report(record)['swarm']['planned_min_separation']
+    assert planned['pair'] == ['cf1', 'cf2'] and planned['conflict']
+    # The check samples every breakpoint and refines where the bound allows a lower minimum:
+    # it lands within its 0.01 refinement tolerance of the exact 0.5 at t = 2 s.
+    assert planned['normalised_distance'] == pytest.approx(0.5, abs=0.01)
+    assert planned['sim_time_s'] == pytest.approx(2.0, abs=0.05)
+    assert planned['proven_lower_bound'] <= planned['normalised_distance']
