@@ -232,3 +232,21 @@ def test_the_planned_closest_approach_is_the_references_in_force():
     assert planned['normalised_distance'] == pytest.approx(0.5, abs=0.01)
     assert planned['sim_time_s'] == pytest.approx(2.0, abs=0.05)
     assert planned['proven_lower_bound'] <= planned['normalised_distance']
+
+
+def test_each_vehicles_delay_is_against_its_solo_plan():
+    line = np.linspace(0.5, 2.5, 200)
+    records = {'cf1': _record('cf1', np.stack([line, np.full(200, 0.5), np.ones(200)], 1), 3.0),
+               'cf2': _record('cf2', np.stack([line, np.full(200, 1.5), np.ones(200)], 1), 4.5)}
+    # cf1's first trajectory takes 20 s for its 2 m (it waited); cf2 never got one.
+    slow = np.zeros((1, 3, 8))
+    slow[0, :, 0], slow[0, 0, 1] = (0.5, 0.5, 1.0), 0.1
+    records['cf1'].flown = [FlownSpan(PiecewisePolynomial(np.array([20.0]), slow), 1.0,
+                                      np.inf, 1_000_000_000)]
+    record = SwarmRecord(records, 'onboard', first_goal_ns=1_000_000_000, end_ns=4_000_000_000)
+    delays = build_swarm_report(record)['swarm']['delay_against_solo']
+    assert delays['cf2'] is None
+    cf1 = delays['cf1']
+    # Alone, 2 m at 1.5 m/s and 3 m/s^2 take under 3 s (a trapezoid: 2 m / 1.5 m/s + 0.5 s).
+    assert 1.0 < cf1['solo_s'] < 3.0
+    assert cf1['planned_s'] == 20.0 and cf1['delay_s'] == pytest.approx(20.0 - cf1['solo_s'])

@@ -415,11 +415,20 @@ def _swarm_summary(report: dict, out_dir) -> str:
         lines.append(f'  closest approach {closest["normalised_distance"]:.2f} of the separation '
                      f'({", ".join(closest["pair"])} at {closest["sim_time_s"]:.2f} s)'
                      + (': A CONFLICT' if closest['conflict'] else ''))
+    planned = swarm.get('planned_min_separation')
+    if planned is not None:
+        lines.append(f'  planned closest approach {planned["normalised_distance"]:.2f} '
+                     f'({", ".join(planned["pair"])} at {planned["sim_time_s"]:.2f} s, proven '
+                     f'>= {planned["proven_lower_bound"]:.2f})')
+    delays = swarm.get('delay_against_solo') or {}
     for name, vehicle in report['vehicles'].items():
         rms = vehicle['tracking_error_rms_m']
+        delay = delays.get(name)
         lines.append(f'  {name}: {"reached" if vehicle["reached_goal"] else "not reached"}, '
                      f'tracking error RMS '
                      + ('n/a' if rms is None else f'{1e3 * rms:.1f} mm')
+                     + ('' if delay is None else f', {delay["delay_s"]:+.2f} s against its solo '
+                        'plan')
                      + (f': {vehicle["failure"]}' if vehicle['failure'] else ''))
     rtf = report['real_time_factor']
     lines.append(f'  flight: {report["flight_sim_time_s"] or 0:.2f} s sim in '

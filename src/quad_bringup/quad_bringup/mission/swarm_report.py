@@ -148,6 +148,38 @@ def planned_separation(record: SwarmRecord) -> typing.Optional[dict]:
             'conflict': not report.separated}
 
 
+def solo_delays(record: SwarmRecord) -> typing.Optional[dict]:
+    """{name: {'planned_s', 'solo_s', 'delay_s'}}: each vehicle's first trajectory against its
+    solo plan, the same first goal from its start planned alone by the planner and trajectory
+    cores on the world's map with the shipped settings (what a swarm flown without deconfliction
+    would have flown: a vehicle alone takes the shortest way at the limits, so the delay is what
+    keeping clear of the others cost it). Every vehicle's first trajectory starts at the same
+    time, so the difference of durations is the difference of arrivals. None when no vehicle
+    flew; a vehicle's entry None when it had no trajectory, or alone it cannot be planned."""
+    flown = {name: v for name, v in record.vehicles.items() if v.flown and v.goals
+             and v.goals[0]['position'] is not None}
+    if not flown:
+        return None
+    from quad_planner.errors import PlanningError
+    from quad_planner.planner import Planner
+    from quad_trajectory.builder import build_trajectory
+    from quad_trajectory.config import TrajectoryConfig
+    from quad_trajectory.errors import TrajectoryError
+    planner = Planner(next(iter(flown.values())).world)
+    delays = dict.fromkeys(record.vehicles)
+    for name, vehicle in flown.items():
+        try:
+            path = planner.plan(vehicle.start, np.asarray(vehicle.goals[0]['position']))
+            solo = build_trajectory(path.waypoints, TrajectoryConfig(),
+                                    occupancy_map=planner.map).trajectory.duration
+        except (PlanningError, TrajectoryError):
+            continue
+        planned = vehicle.flown[0].trajectory.duration
+        delays[name] = {'planned_s': round(planned, 4), 'solo_s': round(solo, 4),
+                        'delay_s': round(planned - solo, 4)}
+    return delays
+
+
 def swarm_figures(record: SwarmRecord) -> dict:
     """The swarm's figures of the report: its closest approach and its makespan."""
     names = list(record.vehicles)
@@ -168,6 +200,7 @@ def swarm_figures(record: SwarmRecord) -> dict:
                                  'radius_z_m': record.separation.radius_z},
             'min_separation': closest, 'separation_samples': int(len(timeline.stamps_ns)),
             'planned_min_separation': planned_separation(record),
+            'delay_against_solo': solo_delays(record),
             'makespan_s': _makespan_s(record)}
 
 
