@@ -1,5 +1,5 @@
-"""The shipped scene worlds (config/worlds/swap8, swap8_pillar, door8) are the tests' scenes: the
-same room, blocks, vehicles, starts and goals, and the same map settings."""
+"""The shipped scene worlds (config/worlds/swap8.json, swap8_pillar.json, door8.json) are the
+tests' scenes: the same room, blocks, vehicles, starts and goals, and the same map settings."""
 import numpy as np
 import pytest
 
