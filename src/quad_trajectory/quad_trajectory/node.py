@@ -159,7 +159,9 @@ class VehicleTrajectories:
             self.node.check_inputs(self.vehicle_check)
             waypoints = conversions.waypoints_from_path(msg)
             kind = path_kind(waypoints, self.config.merge_distance_m)
-            if self.node.swarm is not None and kind is Kind.PLAN:
+            # A swarm's goal (a path, or a point to hold) is deconflicted; a stop brakes along
+            # the trajectory in force, as for one vehicle.
+            if self.node.swarm is not None and kind is not Kind.STOP:
                 self.node.deconflict(self, waypoints, switch_ns)
                 return
             result, note = self._build(kind, waypoints, switch_ns * 1e-9)
@@ -457,9 +459,17 @@ class TrajectoryNode(Node):
                 continue
             if plan.vehicles[name].status != PLANNED:
                 continue  # its hold in force goes on
+            changed = outcomes(plan, switch_ns * 1e-9)
+            if self._late(changed, switch_ns):
+                continue  # tried again at the next change
             goals = self._goals(motions, name, goal)
-            self._publish_swarm(outcomes(plan, switch_ns * 1e-9), goals, switch_ns,
-                                'tried again: ' + swarm_note(plan))
+            self._publish_swarm(changed, goals, switch_ns, 'tried again: ' + swarm_note(plan))
+
+    def _late(self, changed: dict, switch_ns: int) -> bool:
+        """Whether a plan is ready too late for its switch: a vehicle it changes is flying
+        then (at rest, a late trajectory would start on arrival, out of step)."""
+        return (self.get_clock().now().nanoseconds >= switch_ns
+                and any(self.vehicles[name].moving_at(switch_ns * 1e-9) for name in changed))
 
     @staticmethod
     def _goals(motions: dict, name: str, goal) -> dict:
@@ -484,8 +494,8 @@ class TrajectoryNode(Node):
             return
         self._swarm_map_version = self.map_version
         changed = outcomes(plan, switch_s)
-        late_ns = self.get_clock().now().nanoseconds - switch_ns
-        if late_ns >= 0 and any(self.vehicles[name].moving_at(switch_s) for name in changed):
+        if self._late(changed, switch_ns):
+            late_ns = self.get_clock().now().nanoseconds - switch_ns
             vehicle.fail(TrajectoryErrorCode.LATE, f'deconflicted {late_ns * 1e-9:.3f} s after '
                          f'its switch time (planned in {1e3 * plan.planning_time_s:.1f} ms): '
                          'the trajectories in force go on', 0, switch_ns)
