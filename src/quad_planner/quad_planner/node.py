@@ -18,6 +18,8 @@ own topics under its namespace (/cf1/goal_pose in; /cf1/planned_path, /cf1/plann
 /cf1/trajectory, /cf1/odom, ... followed) and its own goal, plans and trajectories in force, so a
 goal for one vehicle replans that vehicle alone, and a world update replans every vehicle whose
 trajectories in force it blocks. With no vehicle named, the one vehicle has the global topics.
+A deconflicted swarm's first trajectories start together, later than each vehicle's switch time:
+one that ends at the goal requested answers the request all the same.
 """
 import functools
 import time

@@ -23,6 +23,15 @@ one map and one vehicle model: each vehicle's paths come on its own namespace (/
 and its trajectories, paths and statuses go out there (/cf1/trajectory, ...), built from its own
 trajectories in force, and checked against its own /cf1/vehicle_description. With no vehicle
 named, the one vehicle has the global topics.
+
+A swarm's trajectories are deconflicted (the `deconfliction` parameter, on by default;
+quad_trajectory.swarm_plans over quad_deconfliction): the path's first pose is the start and its
+last the goal. The first paths wait until every vehicle has one, then are planned together from
+rest and all start start_delay_s after the plan is ready; a later path replans its vehicle from
+its switch time against the others' trajectories in force (which may replan those of lower
+priority from the same switch), on the map as the world updates left it. A vehicle left without
+a plan holds (its status says so, naming whom its hold conflicts with) and is tried again after
+every replan that changed another vehicle. A stop (an empty path) brakes as for one vehicle.
 """
 import dataclasses
 import functools
