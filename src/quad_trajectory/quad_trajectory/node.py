@@ -463,7 +463,8 @@ class TrajectoryNode(Node):
             if name not in motions:
                 continue
             try:
-                plan = self.swarm.replan(motions, name, goal, switch_ns * 1e-9, False)
+                plan = self.swarm.replan(motions, name, goal, switch_ns * 1e-9, False,
+                                         self._wanted(name))
             except ValueError:
                 continue
             if plan.vehicles[name].status != PLANNED:
@@ -479,6 +480,10 @@ class TrajectoryNode(Node):
         then (at rest, a late trajectory would start on arrival, out of step)."""
         return (self.get_clock().now().nanoseconds >= switch_ns
                 and any(self.vehicles[name].moving_at(switch_ns * 1e-9) for name in changed))
+
+    def _wanted(self, name: str) -> dict:
+        """The goals the held vehicles other than `name` still want."""
+        return {n: goal for n, goal in self._held.items() if n != name}
 
     @staticmethod
     def _goals(motions: dict, name: str, goal) -> dict:
@@ -496,7 +501,8 @@ class TrajectoryNode(Node):
         switch_s = switch_ns * 1e-9
         changed_map = self._swarm_map_version != self.map_version
         try:
-            plan = self.swarm.replan(motions, vehicle.vehicle, goal, switch_s, changed_map)
+            plan = self.swarm.replan(motions, vehicle.vehicle, goal, switch_s, changed_map,
+                                     self._wanted(vehicle.vehicle))
         except ValueError as error:
             vehicle.fail(TrajectoryErrorCode.INVALID_PATH, f'cannot be replanned: {error}', 0,
                          switch_ns)

@@ -124,12 +124,13 @@ class SwarmPlans:
         return outcomes(self.first_plan, start_time)
 
     def replan(self, motions: dict, name: str, goal, switch_time: float,
-               changed_map: bool) -> SwarmPlan:
+               changed_map: bool, goals: typing.Optional[dict] = None) -> SwarmPlan:
         """Vehicle `name` replanned to `goal` [m] from `switch_time` [s] against `motions`
         ({name: Motion}: every vehicle's trajectories in force), on the latest map when
-        `changed_map`."""
+        `changed_map`; `goals` {name: goal} of others that want another goal than where their
+        motion ends (a held vehicle's), should they be replanned too."""
         return self.planner.replan(
-            motions, self.names, name, goal, switch_time,
+            motions, self.names, name, goal, switch_time, goals=goals,
             occupancy_map=self._map if changed_map else None, time_scale=self.time_scale)
 
 
