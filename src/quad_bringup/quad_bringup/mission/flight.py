@@ -149,6 +149,19 @@ def _drained_sim_time_s(executor, monitor: FlightMonitor) -> float:
     return latest * 1e-9
 
 
+def _lock_step_down(monitor: FlightMonitor, record):
+    """(sim time [s] a lock-step sim halted at while `record`'s node was down, the one it ran on
+    from: the same until the command came), or None (it did not wait: real time). The sim's own
+    account, since the monitor's ground truth may lag the sim by a queue."""
+    for watch in monitor.watches.values():
+        wait, resumed = watch.lock_step_wait, watch.lock_step_resumed
+        if wait is not None and wait[0] > record.died_wall_s:
+            halted = wait[1]
+            back = resumed[1] if resumed is not None and resumed[0] > wait[0] else halted
+            return halted, back
+    return None
+
+
 def _supervise(executor, graph, monitor: FlightMonitor) -> str:
     """Kill a hung node, restart a dead one (quad_bringup.mission.supervision), note the ones back;
     the failure that ends the mission ('' when none): the sim's or the recorder's end, or a
@@ -176,6 +189,9 @@ def _supervise(executor, graph, monitor: FlightMonitor) -> str:
         seen = monitor.status_at.get(STATUS_OF[record.node])
         if seen is not None and seen > record.died_wall_s:
             sim_s = max(monitor.status_sim_ns[STATUS_OF[record.node]] * 1e-9, record.died_sim_s)
+            lock_step = _lock_step_down(monitor, record)
+            if lock_step is not None:
+                record.died_sim_s, sim_s = lock_step
             supervisor.back(record, seen, sim_s)
             print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
                   f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)

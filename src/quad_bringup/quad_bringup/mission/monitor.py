@@ -94,9 +94,13 @@ class VehicleWatch:
         self.goal_publisher = monitor.create_publisher(PoseStamped, topic(names.GOAL_POSE),
                                                        STREAM)
         progress = self.progress
+        # (time.monotonic() [s], sim time [s]) of the newest status of a lock-step sim waiting
+        # for a command: the sim time it halted at (a controller is down).
+        self.lock_step_wait = None
+        self.lock_step_resumed = None  # the same of the status saying the command came
         handlers = ((names.PLANNER_STATUS, PlannerStatus, self._on_planner_status),
                     (names.TRAJECTORY_STATUS, TrajectoryStatus, progress.on_trajectory_status),
-                    (names.SIM_STATUS, SimStatus, progress.on_sim_status),
+                    (names.SIM_STATUS, SimStatus, self._on_sim_status),
                     (names.CONTROL_STATUS, ControlStatus, self._on_control_status))
         guarded = monitor.guarded
         for name, msg_type, handler in handlers:
@@ -117,6 +121,13 @@ class VehicleWatch:
         monitor.create_subscription(
             Odometry, topic(names.GROUND_TRUTH), self.odom.add, STREAM_LOSSLESS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.odom.note_lost))
+
+    def _on_sim_status(self, msg) -> None:
+        if msg.message.startswith(LOCK_STEP_WAIT):
+            self.lock_step_wait = (time.monotonic(), float(msg.sim_time_s))
+        elif msg.message.startswith(LOCK_STEP_RESUMED):
+            self.lock_step_resumed = (time.monotonic(), float(msg.sim_time_s))
+        self.progress.on_sim_status(msg)
 
     def _on_planner_status(self, msg: PlannerStatus) -> None:
         self.progress.on_planner_status(msg, self._monitor.latest_time_ns(), time.monotonic())
@@ -143,6 +154,10 @@ class VehicleWatch:
         if motion is None or record is None:
             return math.inf
         return math.dist(motion.position, record.position)
+
+
+# How /sim/status begins while a lock-step sim waits for a command, and once it came (quad_sim).
+LOCK_STEP_WAIT, LOCK_STEP_RESUMED = 'lock-step: waiting', 'lock-step: the command came'
 
 
 def _update_key(update) -> tuple:
