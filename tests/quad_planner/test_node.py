@@ -417,3 +417,58 @@ def test_a_planner_restarted_mid_flight_takes_the_goal_in_flight_from_the_trajec
     assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
                                               PlannerStatus.TRIGGER_MAP), replan.message
     assert (replan.goal.x, replan.goal.y, replan.goal.z) == pytest.approx(tuple(WORLD.goal))
+
+
+@pytest.mark.parametrize('order', ['update-then-refusal', 'refusal-then-update',
+                                   'update-then-same-goal-refused'])
+def test_a_refused_plan_never_leaves_the_vehicle_flying_into_a_known_block(
+        planner, ros_context, ros_executor, order):
+    """Whatever the order of a refused plan and the world update that blocks the trajectory in
+    force, the planner ends up braking along it (a stop) or replanning around the block: it
+    never lets the trajectory in force fly on into a block in its map."""
+    graph = Graph(ros_context, ros_executor)
+    graph.connect()
+    graph.stream_odometry(WORLD.start)
+    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
+    graph.spin_until(lambda: graph.paths)
+    flown = graph.fly(graph.paths[-1])
+    graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0
+                     and planner.flown.schedule.latest is not None)
+    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
+    rock = [('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])]
+    refused = TrajectoryStatus.ERROR_COLLISION
+    if order == 'update-then-refusal':
+        # A new goal, then the block: the planner replans the new goal around it (its goal is
+        # not flown yet), and the trajectory server refuses that replan.
+        assert graph.request((0.4, 4.6, 1.0)).state == PlannerStatus.SUCCEEDED
+        replan = graph.update(add=rock)
+        assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
+                                                  PlannerStatus.TRIGGER_MAP), replan.message
+        count = graph.report_failed(replan.switch_time, refused, 'touches the inflated map')
+    elif order == 'update-then-same-goal-refused':
+        # The block, then the goal in flight sent again (the soak's goals repeat): the goal's
+        # plan (trigger GOAL) is refused, and the replan around the block is superseded by it.
+        assert graph.update(add=rock).state == PlannerStatus.SUCCEEDED
+        again = graph.request(WORLD.goal)
+        assert (again.state, again.trigger) == (PlannerStatus.SUCCEEDED,
+                                                PlannerStatus.TRIGGER_GOAL), again.message
+        count = graph.report_failed(again.switch_time, refused, 'touches the inflated map')
+    else:
+        # The refusal first (the old goal goes on, clear of everything known), then the block:
+        # the goal in force is replanned around it.
+        new_goal = graph.request((0.4, 4.6, 1.0))
+        graph.report_failed(new_goal.switch_time, refused, 'touches the inflated map')
+        graph.spin_until(lambda: np.array_equal(planner.goal, WORLD.goal))
+        replan = graph.update(add=rock)
+        assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
+                                                  PlannerStatus.TRIGGER_MAP), replan.message
+        assert (replan.goal.x, replan.goal.y, replan.goal.z) == pytest.approx(tuple(WORLD.goal))
+        return
+    status = graph.next_status(count, (PlannerStatus.SUCCEEDED, PlannerStatus.BLOCKED))
+    assert status.state == PlannerStatus.BLOCKED, status.message
+    assert 'braking to a hover, then planning again' in status.message
+    graph.spin_until(lambda: not graph.paths[-1].poses)
+    assert stamp_to_nanoseconds(graph.paths[-1].header.stamp) == stamp_to_nanoseconds(
+        status.switch_time)
+    # The goal planned again from the stop is the one flown (a refused new goal is dropped).
+    np.testing.assert_array_equal(planner.goal, WORLD.goal)

@@ -205,6 +205,10 @@ class VehiclePlanner:
         goal in flight (a map change) no path remains, so the vehicle stops."""
         if not self._in_flight(request.goal) or error.code not in GOAL_ERRORS:
             self.fail(error.code, error.message, start, request.goal, request)
+            if not self._in_flight(request.goal):
+                self.goal = self.flown_goal  # the new goal cannot be flown: the old one goes on
+                self._brake_if_blocked(f'the goal {_format(request.goal)} cannot be planned '
+                                       f'({error.message})')
             return
         self._brake(request.goal, error.code,
                     f'no path remains to the goal: braking to a hover ({error})', start)
@@ -311,9 +315,16 @@ class VehiclePlanner:
             self._retry_if_mine(switch, msg.message)
         elif switch != self.request.switch_time_ns:
             return
-        elif not self._in_flight(self.request.goal):
-            self.goal = self.flown_goal  # the new goal cannot be flown: the old one goes on
-        elif self.request.trigger is Trigger.MAP and not self._stopping:
+        elif self._stopping:
+            return  # the stop failed: nothing is flown but the trajectory in force
+        elif not self._in_flight(self.request.goal) or self.request.trigger is not Trigger.MAP:
+            # The trajectory in force goes on (for a new goal, the old goal with it), unless
+            # the map blocks it ahead: an update may have come before this failure.
+            if not self._in_flight(self.request.goal):
+                self.goal = self.flown_goal
+            self._brake_if_blocked(f'the trajectory server refused the plan to '
+                                   f'{_format(self.request.goal)} ({msg.message})')
+        else:
             # The way around a new obstacle cannot be flown from the moving start (it may need
             # to turn harder than the limits allow): stop short of it, then plan from rest.
             self._brake(self.request.goal, PlanningErrorCode.UNREACHABLE,
@@ -345,6 +356,31 @@ class VehiclePlanner:
             self.fail(PlanningErrorCode.LATE, f'{request.attempt} attempts missed their switch '
                       f'time ({why}): the trajectory in force goes on', None, request.goal,
                       request)
+            if not self._in_flight(request.goal):
+                self.goal = self.flown_goal
+            self._brake_if_blocked(f'{request.attempt} attempts missed their switch time')
+
+    def _brake_if_blocked(self, why: str) -> None:
+        """A plan was refused or failed, so the trajectory in force goes on: when the current
+        map blocks it ahead, brake (a stop), then plan the goal in force again from rest. The
+        other order (the failure first, then the map update that blocks the trajectory in
+        force) is on_world_changed's replan of the goal in force."""
+        if self._stopping:
+            return  # a stop is asked for already
+        now_s = self._now_ns() * 1e-9
+        if self.live.first_collision(self.flown.schedule, now_s) is None:
+            return
+        if self.goal is None:  # in force but never planned here: its end is the goal
+            latest = self.flown.schedule.latest
+            self.goal = np.array(latest.trajectory.evaluate(latest.trajectory.duration, 0)[:3])
+        self._brake(self.goal, PlanningErrorCode.UNREACHABLE,
+                    f'{why}, and the trajectory in force meets the map ahead: braking to a '
+                    'hover, then planning again')
+        self._after_stop = self.request.switch_time_ns
+
+
+def _format(point) -> str:
+    return '(' + ', '.join(f'{v:.3f}' for v in point) + ')'
 
 
 class PlannerNode(Node):
