@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
-from quad_trajectory.waypoints import prepare_waypoints
+from quad_trajectory.waypoints import prepare_waypoints, start_disagreement
 
 MERGE = 0.005
 
@@ -51,3 +51,15 @@ def test_yaw_is_unwrapped_and_positions_alone_decide_duplicates():
     np.testing.assert_allclose(prepared[:, 3], [3.0, 2 * math.pi - 3.0, 3.0])
     with pytest.raises(TrajectoryError, match='same point'):
         prepare_waypoints([[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 1.0]], MERGE)
+
+
+def test_a_path_start_far_from_the_reference_in_force_is_named_as_a_disagreement():
+    # The planner's start is the same float64 reference (~1e-13 m apart): no sentence. One
+    # 2 cm away is another trajectory in force in the planner's schedule, and is named, so that
+    # a collision of the first segment (which then starts elsewhere) is not taken for the
+    # planner's.
+    reference = np.array([3.799, 1.525, 1.867])
+    assert start_disagreement(reference + 1e-13, reference, 0.005) == ''
+    sentence = start_disagreement(reference + [0.02, 0.0, 0.0], reference, 0.005)
+    assert '0.020 m from the reference in force' in sentence
+    assert '(3.819, 1.525, 1.867)' in sentence and '(3.799, 1.525, 1.867)' in sentence

@@ -58,6 +58,7 @@ from quad_trajectory.config import TrajectoryConfig
 from quad_trajectory.conversions import Kind, path_kind
 from quad_trajectory.errors import TrajectoryError, TrajectoryErrorCode
 from quad_trajectory.stopping import build_hold, build_stop
+from quad_trajectory.waypoints import start_disagreement
 from quad_world.updates import LiveWorld, WorldUpdateError
 
 # Switch times the controller named that are kept to recognise an answered path (a restart finds
@@ -218,7 +219,10 @@ class VehicleTrajectories:
             return build_hold(start if start is not None else FlatOutputs.hover(waypoints[-1]),
                               waypoints[-1], self.config, grid, node.vehicle), ''
         config, derivatives = self.config, {}
+        moved = ''
         if start is not None:
+            moved = start_disagreement(waypoints[0], start.position,
+                                       self.config.merge_distance_m)
             waypoints[0] = start.position
             derivatives = dict(start_velocity=start.velocity,
                                start_acceleration=start.acceleration, start_jerk=start.jerk)
@@ -226,8 +230,16 @@ class VehicleTrajectories:
             # duration from the limits.
             config = dataclasses.replace(config, total_time_s=0.0)
         escape = node.escape_radius(waypoints[0], waypoints[1])
-        result = build_trajectory(waypoints, config, grid, node.vehicle, escape_radius=escape,
-                                  **derivatives)
+        if moved:
+            node.get_logger().warning(f'{self._who()}{moved}')
+        try:
+            result = build_trajectory(waypoints, config, grid, node.vehicle,
+                                      escape_radius=escape, **derivatives)
+        except TrajectoryError as error:
+            # A start moved far is the planner's and this node's schedules disagreeing: a
+            # segment the planner found free may then cross anything; say so in the failure.
+            raise TrajectoryError(error.code, f'{moved}: {error.message}' if moved
+                                  else error.message) from None
         return result, ('leaving the margin from a start inside it' if escape else '')
 
     def _publish(self, result, switch_ns: int, kind: Kind, note: str) -> None:

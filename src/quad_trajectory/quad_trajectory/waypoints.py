@@ -57,3 +57,18 @@ def _merge_close(points: np.ndarray, merge_distance: float) -> np.ndarray:
         elif index == points.shape[0] - 1 and len(kept) > 1:
             kept[-1] = point  # keep the goal exactly
     return np.array(kept)
+
+
+def start_disagreement(path_start, reference, merge_distance_m: float) -> str:
+    """'' when a path's first waypoint [m] is the reference in force at its switch time (within
+    merge_distance_m [m]: the planner evaluates the same float64 coefficients), else a sentence
+    saying how far the planner's start is from it (the trajectory starts at the reference)."""
+    path_start, reference = np.asarray(path_start), np.asarray(reference)
+    distance = float(np.linalg.norm(path_start - reference))
+    if distance <= merge_distance_m:
+        return ''
+    point = ', '.join(f'{v:.3f}' for v in path_start)
+    at = ', '.join(f'{v:.3f}' for v in reference)
+    return (f'the path starts at ({point}), {distance:.3f} m from the reference in force at '
+            f'its switch time ({at}), where the trajectory starts: the planner and this node '
+            'disagree on the trajectory in force')
