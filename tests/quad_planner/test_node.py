@@ -441,10 +441,13 @@ def test_a_refused_plan_never_leaves_the_vehicle_flying_into_a_known_block(
         # A new goal, then the block: the planner replans the new goal around it (its goal is
         # not flown yet), and the trajectory server refuses that replan.
         assert graph.request((0.4, 4.6, 1.0)).state == PlannerStatus.SUCCEEDED
+        # A slow graph (budget 2 s): the refusal comes well before the replan's switch time.
+        planner.budget.observe(1.0)
         replan = graph.update(add=rock)
         assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
                                                   PlannerStatus.TRIGGER_MAP), replan.message
         count = graph.report_failed(replan.switch_time, refused, 'touches the inflated map')
+        failed_switch = replan.switch_time
     elif order == 'update-then-same-goal-refused':
         # The block, then the goal in flight sent again (the soak's goals repeat): the goal's
         # plan (trigger GOAL) is refused, and the replan around the block is superseded by it.
@@ -470,5 +473,8 @@ def test_a_refused_plan_never_leaves_the_vehicle_flying_into_a_known_block(
     graph.spin_until(lambda: not graph.paths[-1].poses)
     assert stamp_to_nanoseconds(graph.paths[-1].header.stamp) == stamp_to_nanoseconds(
         status.switch_time)
+    if order == 'update-then-refusal':
+        # The stop takes the refused plan's switch time, still ahead: not a budget later.
+        assert stamp_to_nanoseconds(status.switch_time) == stamp_to_nanoseconds(failed_switch)
     # The goal planned again from the stop is the one flown (a refused new goal is dropped).
     np.testing.assert_array_equal(planner.goal, WORLD.goal)

@@ -19,6 +19,7 @@ own topics under its namespace (/cf1/goal_pose in; /cf1/planned_path, /cf1/plann
 goal for one vehicle replans that vehicle alone, and a world update replans every vehicle whose
 trajectories in force it blocks. With no vehicle named, the one vehicle has the global topics.
 """
+import dataclasses
 import functools
 import time
 import traceback
@@ -213,10 +214,18 @@ class VehiclePlanner:
         self._brake(request.goal, error.code,
                     f'no path remains to the goal: braking to a hover ({error})', start)
 
-    def _brake(self, goal, code, message: str, start=None, attempt: int = 1) -> None:
+    def _brake(self, goal, code, message: str, start=None, attempt: int = 1,
+               failed_switch_ns: int = 0) -> None:
         """Ask the trajectory server to brake along the trajectory in force, from a switch time
-        ahead of now (an empty path), and report BLOCKED; a late stop is asked again."""
+        ahead of now (an empty path), and report BLOCKED; a late stop is asked again. After a
+        failed plan the stop takes its switch time when that is still a least budget ahead
+        (a stop builds in milliseconds): every moment flown on nears the block."""
         stop = self._request(goal, Trigger.MAP, attempt)
+        earliest_ns = switch_time_ns(self._now_ns(), self.config.latency_budget_s,
+                                     self.node.rate.rate)
+        if attempt == 1 and earliest_ns <= failed_switch_ns < stop.switch_time_ns:
+            stop = dataclasses.replace(stop, switch_time_ns=failed_switch_ns)
+            self._requested[failed_switch_ns] = time.monotonic()
         self.request, self.blocked, self._stopping = stop, True, True
         self._path_publisher.publish(conversions.path_to_msg(
             np.empty((0, 3)), nanoseconds_to_stamp(stop.switch_time_ns), self.config.frame_id))
@@ -323,13 +332,13 @@ class VehiclePlanner:
             if not self._in_flight(self.request.goal):
                 self.goal = self.flown_goal
             self._brake_if_blocked(f'the trajectory server refused the plan to '
-                                   f'{_format(self.request.goal)} ({msg.message})')
+                                   f'{_format(self.request.goal)} ({msg.message})', switch)
         else:
             # The way around a new obstacle cannot be flown from the moving start (it may need
             # to turn harder than the limits allow): stop short of it, then plan from rest.
             self._brake(self.request.goal, PlanningErrorCode.UNREACHABLE,
                         f'the replan around the changed map failed ({msg.message}): braking '
-                        'to a hover, then planning again')
+                        'to a hover, then planning again', failed_switch_ns=switch)
             self._after_stop = self.request.switch_time_ns
 
     def _retry_if_mine(self, switch_time_ns: int, why: str) -> None:
@@ -360,7 +369,7 @@ class VehiclePlanner:
                 self.goal = self.flown_goal
             self._brake_if_blocked(f'{request.attempt} attempts missed their switch time')
 
-    def _brake_if_blocked(self, why: str) -> None:
+    def _brake_if_blocked(self, why: str, failed_switch_ns: int = 0) -> None:
         """A plan was refused or failed, so the trajectory in force goes on: when the current
         map blocks it ahead, brake (a stop), then plan the goal in force again from rest. The
         other order (the failure first, then the map update that blocks the trajectory in
@@ -375,7 +384,7 @@ class VehiclePlanner:
             self.goal = np.array(latest.trajectory.evaluate(latest.trajectory.duration, 0)[:3])
         self._brake(self.goal, PlanningErrorCode.UNREACHABLE,
                     f'{why}, and the trajectory in force meets the map ahead: braking to a '
-                    'hover, then planning again')
+                    'hover, then planning again', failed_switch_ns=failed_switch_ns)
         self._after_stop = self.request.switch_time_ns
 
 
