@@ -17,6 +17,8 @@ import numpy as np
 
 from quad_bringup.mission.report import (FlightRecord, StreamSamples, build_report,
                                          _flown_samples, _plot_world)
+from quad_deconfliction.motion import Motion
+from quad_deconfliction.separation_check import check_separation
 from quad_model.separation import SeparationModel
 
 # Samples of the separation timeline compared at once: (chunk, N, N, 3) float64 offsets, 28 MB
@@ -122,6 +124,62 @@ def _makespan_s(record: SwarmRecord) -> typing.Optional[float]:
     return max(reached) - record.first_goal_ns * 1e-9
 
 
+def planned_separation(record: SwarmRecord) -> typing.Optional[dict]:
+    """The closest approach of the references the vehicles were given (their trajectories in
+    force, one after another, each waiting at its start before and hovering at its end after),
+    checked on the exact polynomials over the flight (quad_deconfliction.separation_check): the
+    pair, when, the closest sampled normalised distance and the proven lower bound."""
+    names = [name for name, vehicle in record.vehicles.items() if vehicle.flown]
+    if len(names) < 2 or record.first_goal_ns is None:
+        return None
+    motions = [Motion(tuple((span.start_s, span.trajectory)
+                            for span in record.vehicles[name].flown)) for name in names]
+    since = record.first_goal_ns * 1e-9
+    until = max(since, max(m.end_time for m in motions),
+                since if record.end_ns is None else record.end_ns * 1e-9)
+    report = check_separation(motions, record.separation, since=since, until=until)
+    if report.closest is None:
+        return None
+    first, second = report.closest.pair
+    return {'pair': [names[first], names[second]],
+            'normalised_distance': round(float(report.closest.distance), 6),
+            'sim_time_s': float(report.closest.time),
+            'proven_lower_bound': round(float(report.lower_bound), 6),
+            'conflict': not report.separated}
+
+
+def solo_delays(record: SwarmRecord) -> typing.Optional[dict]:
+    """{name: {'planned_s', 'solo_s', 'delay_s'}}: each vehicle's first trajectory against its
+    solo plan, the same first goal from its start planned alone by the planner and trajectory
+    cores on the world's map with the shipped settings (what a swarm flown without deconfliction
+    would have flown: a vehicle alone takes the shortest way at the limits, so the delay is what
+    keeping clear of the others cost it). Every vehicle's first trajectory starts at the same
+    time, so the difference of durations is the difference of arrivals. None when no vehicle
+    flew; a vehicle's entry None when it had no trajectory, or alone it cannot be planned."""
+    flown = {name: v for name, v in record.vehicles.items() if v.flown and v.goals
+             and v.goals[0]['position'] is not None}
+    if not flown:
+        return None
+    from quad_planner.errors import PlanningError
+    from quad_planner.planner import Planner
+    from quad_trajectory.builder import build_trajectory
+    from quad_trajectory.config import TrajectoryConfig
+    from quad_trajectory.errors import TrajectoryError
+    planner = Planner(next(iter(flown.values())).world)
+    delays = dict.fromkeys(record.vehicles)
+    for name, vehicle in flown.items():
+        try:
+            path = planner.plan(vehicle.start, np.asarray(vehicle.goals[0]['position']))
+            solo = build_trajectory(path.waypoints, TrajectoryConfig(),
+                                    occupancy_map=planner.map).trajectory.duration
+        except (PlanningError, TrajectoryError):
+            continue
+        planned = vehicle.flown[0].trajectory.duration
+        delays[name] = {'planned_s': round(planned, 4), 'solo_s': round(solo, 4),
+                        'delay_s': round(planned - solo, 4)}
+    return delays
+
+
 def swarm_figures(record: SwarmRecord) -> dict:
     """The swarm's figures of the report: its closest approach and its makespan."""
     names = list(record.vehicles)
@@ -141,6 +199,8 @@ def swarm_figures(record: SwarmRecord) -> dict:
             'separation_model': {'radius_xy_m': record.separation.radius_xy,
                                  'radius_z_m': record.separation.radius_z},
             'min_separation': closest, 'separation_samples': int(len(timeline.stamps_ns)),
+            'planned_min_separation': planned_separation(record),
+            'delay_against_solo': solo_delays(record),
             'makespan_s': _makespan_s(record)}
 
 
