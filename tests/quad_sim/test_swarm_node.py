@@ -88,6 +88,14 @@ def stamp_ns(msg) -> int:
     return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
+def periods(messages) -> list:
+    """The stamps of `messages` with repeats dropped: a state the sim waited on for
+    command_timeout_s of wall time is published again (a loaded machine's fake controller may
+    take that long), the same period and not a step."""
+    stamps = [stamp_ns(m) for m in messages]
+    return [s for i, s in enumerate(stamps) if i == 0 or s != stamps[i - 1]]
+
+
 def test_every_vehicle_flies_under_its_namespace_in_lock_step(ros_context, ros_executor,
                                                               tmp_path):
     hover = {'cf1': CRAZYFLIE.hover_rotor_speed, 'cf2': MEAM620.hover_rotor_speed,
@@ -100,9 +108,9 @@ def test_every_vehicle_flies_under_its_namespace_in_lock_step(ros_context, ros_e
     make_sim(ros_context, ros_executor, world_file(tmp_path, vehicle='meam620'),
              vehicle='crazyflie')
     assert spin_until(ros_executor, lambda: all(
-        len(m) >= 100 for m in controllers.odometry.values()), timeout_s=30)
+        len(periods(m)) >= 100 for m in controllers.odometry.values()), timeout_s=30)
     for name, messages in controllers.odometry.items():
-        stamps = [stamp_ns(m) for m in messages[:100]]
+        stamps = periods(messages)[:100]
         assert stamps == [2_000_000 * k for k in range(100)], name  # every period, in step
         assert messages[-1].child_frame_id == name
         position = messages[-1].pose.pose.position
