@@ -51,12 +51,14 @@ demo: setup
 	$(VENV)/bin/quad-fly $(DEMO_ARGS)
 
 # The fast tiers (cores, nodes on private contexts, pages without flights) on TEST_WORKERS
-# processes, then the whole-graph tier alone: its flights need the cores for their own processes
-# and some are timed by the wall clock (real time, restarts). Both tiers always run; exit code 5
+# processes; then the whole-graph flights that only sim time paces (lock-step), two at a time
+# (a lock-step flight keeps about one core busy); then those the wall clock times (real time,
+# Ctrl-C, a hang timeout, Ray: marked wall_clock) alone. Every tier always runs; exit code 5
 # (PYTEST_ARGS selected nothing in a tier) is no failure.
 test: setup
 	@status=0; \
-	for tier in '-m "not graph" -n $(TEST_WORKERS)' '-m graph'; do \
+	for tier in '-m "not graph" -n $(TEST_WORKERS)' '-m "graph and not wall_clock" -n 2' \
+			'-m "graph and wall_clock"'; do \
 		echo "== pytest $$tier $(PYTEST_ARGS)"; \
 		eval $(PY) -m pytest $$tier --durations=15 $(PYTEST_ARGS); code=$$?; \
 		[ $$code -eq 0 ] || [ $$code -eq 5 ] || status=$$code; \

@@ -14,7 +14,9 @@ RUNNABLE = [page for page in PAGES if runs_something(page)]
 
 
 def page_param(page: pathlib.Path):
-    marks = [pytest.mark.ros] + ([pytest.mark.graph] if needs_a_flight(page) else [])
+    # A page that flies runs servers until Ctrl-C, in real time: alone (wall_clock).
+    marks = [pytest.mark.ros] + ([pytest.mark.graph, pytest.mark.wall_clock]
+                                 if needs_a_flight(page) else [])
     return pytest.param(page, marks=marks, id=str(page.relative_to(REPOSITORY)))
 
 

@@ -24,7 +24,7 @@ from quad_config.paths import config_file
 from quad_crazyflie.commander import SetpointSource
 from quad_crazyswarm.config import load_swarm
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.wall_clock]  # the server flies in real time
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 # [s] the longest an example may take (its sleeps, rclpy's start-up and discovery, on a loaded

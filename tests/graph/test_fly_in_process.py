@@ -33,7 +33,8 @@ from tests.foxglove_client import FoxgloveClient, WatchInBackground, free_port
 from tests.graph.flights import GRAPH_TOPICS, bag_messages, odometry_arrays, report_of
 from tf2_msgs.msg import TFMessage
 
-pytestmark = [pytest.mark.ros, pytest.mark.graph]
+# The watched flight bounds the Foxglove view's lags by the wall clock: alone (wall_clock).
+pytestmark = [pytest.mark.ros, pytest.mark.graph, pytest.mark.wall_clock]
 
 
 # What the live client waits for: every topic advertised, and this many of the streams.

@@ -58,7 +58,8 @@ def quad_topic_pub(values: str) -> subprocess.CompletedProcess:
          'geometry_msgs/msg/PoseStamped', values], capture_output=True, text=True, timeout=60)
 
 
-@pytest.mark.parametrize('mode', [['--in-process', '--lock-step'], ['--record']],
+@pytest.mark.parametrize('mode', [['--in-process', '--lock-step'],
+                                  pytest.param(['--record'], marks=pytest.mark.wall_clock)],
                          ids=['in-process', 'separate-processes-recorded'])
 def test_goals_from_quad_topic_are_flown_until_ctrl_c(tmp_path, mode):
     # Separate processes with a recorder: /goal_pose has two subscribers besides the planner's
@@ -128,7 +129,8 @@ def test_the_simulator_killed_mid_flight_ends_the_mission_and_closes_the_bag(tmp
     assert messages['/odom'] and messages['/trajectory'], 'the bag was closed with the flight'
 
 
-@pytest.mark.parametrize('mode', [[], ['--realtime']], ids=['lock-step', 'real-time'])
+@pytest.mark.parametrize('mode', [[], pytest.param(['--realtime'], marks=pytest.mark.wall_clock)],
+                         ids=['lock-step', 'real-time'])
 def test_a_controller_killed_mid_flight_is_restarted_and_the_mission_reaches_its_goal(
         tmp_path, mode):
     """kill -9 of the controller mid-flight: quad-fly restarts it, the new one takes the
@@ -171,6 +173,7 @@ def test_a_controller_killed_mid_flight_is_restarted_and_the_mission_reaches_its
     assert_no_survivors(report)
 
 
+@pytest.mark.wall_clock
 def test_ctrl_c_ends_everything_and_keeps_what_was_recorded(tmp_path):
     process = start_quad_fly('--record', '--out', tmp_path)
     lines = []
@@ -199,6 +202,7 @@ def test_bad_missions_exit_2_before_starting_anything(tmp_path, args, words):
     assert not (tmp_path / 'out').exists(), 'nothing is started or written'
 
 
+@pytest.mark.wall_clock
 def test_a_hung_controller_is_found_by_its_heartbeat_killed_and_restarted(tmp_path):
     """SIGSTOP freezes the controller as a hang would (its process lives, its DDS lease too):
     its heartbeat stops, quad-fly kills it after --hang-timeout and starts it again."""

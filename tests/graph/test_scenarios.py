@@ -218,6 +218,7 @@ class Heckler(threading.Thread):
         rclpy.shutdown(context=self.context)
 
 
+@pytest.mark.wall_clock
 def test_bad_input_from_another_node_mid_flight_is_refused_and_the_flight_goes_on(tmp_path):
     heckler = Heckler()
     heckler.start()

@@ -20,7 +20,7 @@ import yaml
 
 from quad_batch.table import TIMING_COLUMNS
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.wall_clock]
 
 HOP = '--goal 0.4 1.0 1.0 --total-time 2'  # [m], [s]: half a metre from the default start
 INSIDE_A_BLOCK = '--goal 1.6 1.5 1.0'       # block 0 of the default world spans it

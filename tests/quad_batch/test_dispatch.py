@@ -10,7 +10,7 @@ from quad_batch.dispatch import run_batch
 from quad_batch.runner import MissionTask
 from tests.quad_batch import crashing
 
-pytestmark = pytest.mark.graph  # starts a local Ray
+pytestmark = [pytest.mark.graph, pytest.mark.wall_clock]  # starts a local Ray
 
 
 def test_a_dead_worker_is_retried_and_a_raising_mission_is_not(tmp_path):

@@ -70,6 +70,7 @@ def test_what_the_core_engine_cannot_fly_is_refused(tmp_path, options, refused):
 
 
 @pytest.mark.graph
+@pytest.mark.wall_clock
 def test_the_same_static_mission_flies_the_same_in_both_engines(tmp_path):
     params = tmp_path / 'no_wall_budget.yaml'
     params.write_text(yaml.safe_dump(NO_WALL_BUDGET))

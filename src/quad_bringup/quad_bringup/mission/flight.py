@@ -149,16 +149,15 @@ def _drained_sim_time_s(executor, monitor: FlightMonitor) -> float:
     return latest * 1e-9
 
 
-def _lock_step_down(monitor: FlightMonitor, record):
-    """(sim time [s] a lock-step sim halted at while `record`'s node was down, the one it ran on
-    from: the same until the command came), or None (it did not wait: real time). The sim's own
+def _lock_step_halt(monitor: FlightMonitor, record):
+    """[s] the sim time a lock-step sim halted at while `record`'s node was down (its status
+    names it while it waits), or None (it did not wait: real time). It runs on from there when
+    the command stamped then comes: the sim time of the death and of the return. The sim's own
     account, since the monitor's ground truth may lag the sim by a queue."""
     for watch in monitor.watches.values():
-        wait, resumed = watch.lock_step_wait, watch.lock_step_resumed
+        wait = watch.lock_step_wait
         if wait is not None and wait[0] > record.died_wall_s:
-            halted = wait[1]
-            back = resumed[1] if resumed is not None and resumed[0] > wait[0] else halted
-            return halted, back
+            return wait[1]
     return None
 
 
@@ -189,9 +188,9 @@ def _supervise(executor, graph, monitor: FlightMonitor) -> str:
         seen = monitor.status_at.get(STATUS_OF[record.node])
         if seen is not None and seen > record.died_wall_s:
             sim_s = max(monitor.status_sim_ns[STATUS_OF[record.node]] * 1e-9, record.died_sim_s)
-            lock_step = _lock_step_down(monitor, record)
-            if lock_step is not None:
-                record.died_sim_s, sim_s = lock_step
+            halted = _lock_step_halt(monitor, record)
+            if halted is not None:
+                record.died_sim_s = sim_s = halted
             supervisor.back(record, seen, sim_s)
             print(f'quad-fly: {record.node} back after {seen - record.died_wall_s:.2f} s '
                   f'({sim_s - record.died_sim_s:.3f} s of sim time)', flush=True)

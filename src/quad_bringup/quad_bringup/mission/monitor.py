@@ -97,7 +97,6 @@ class VehicleWatch:
         # (time.monotonic() [s], sim time [s]) of the newest status of a lock-step sim waiting
         # for a command: the sim time it halted at (a controller is down).
         self.lock_step_wait = None
-        self.lock_step_resumed = None  # the same of the status saying the command came
         handlers = ((names.PLANNER_STATUS, PlannerStatus, self._on_planner_status),
                     (names.TRAJECTORY_STATUS, TrajectoryStatus, progress.on_trajectory_status),
                     (names.SIM_STATUS, SimStatus, self._on_sim_status),
@@ -125,8 +124,6 @@ class VehicleWatch:
     def _on_sim_status(self, msg) -> None:
         if msg.message.startswith(LOCK_STEP_WAIT):
             self.lock_step_wait = (time.monotonic(), float(msg.sim_time_s))
-        elif msg.message.startswith(LOCK_STEP_RESUMED):
-            self.lock_step_resumed = (time.monotonic(), float(msg.sim_time_s))
         self.progress.on_sim_status(msg)
 
     def _on_planner_status(self, msg: PlannerStatus) -> None:
@@ -156,8 +153,7 @@ class VehicleWatch:
         return math.dist(motion.position, record.position)
 
 
-# How /sim/status begins while a lock-step sim waits for a command, and once it came (quad_sim).
-LOCK_STEP_WAIT, LOCK_STEP_RESUMED = 'lock-step: waiting', 'lock-step: the command came'
+LOCK_STEP_WAIT = 'lock-step: waiting'  # how /sim/status begins while the sim waits (quad_sim)
 
 
 def _update_key(update) -> tuple:
