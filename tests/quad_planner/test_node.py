@@ -265,14 +265,26 @@ class Graph(Probe):
         return count
 
 
-def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
-        planner, ros_context, ros_executor):
+def flying_to_the_goal(ros_context, ros_executor):
+    """(the Graph, the trajectory in force): the world's goal planned from its start and put in
+    force as the trajectory server would."""
     graph = Graph(ros_context, ros_executor)
     graph.connect()
     graph.stream_odometry(WORLD.start)
     assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
     graph.spin_until(lambda: graph.paths)
-    flown = graph.fly(graph.paths[-1])
+    return graph, graph.fly(graph.paths[-1])
+
+
+def box_ahead(flown) -> list:
+    """[m] the extents of a 0.2 m cube on the trajectory in force, 70 % of the way along."""
+    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
+    return [v for c in ahead for v in (c - 0.1, c + 0.1)]
+
+
+def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
+        planner, ros_context, ros_executor):
+    graph, flown = flying_to_the_goal(ros_context, ros_executor)
     graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0
                      and planner.flown.schedule.latest is not None)
 
@@ -280,8 +292,7 @@ def test_the_world_changing_under_the_trajectory_replans_stops_and_frees(
     assert (far.state, far.world_version) == (PlannerStatus.UPDATED, 1), far.message
     # A block on the rest of the trajectory: planned again from the reference at a switch time
     # ahead, around the block.
-    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
-    box = [v for c in ahead for v in (c - 0.1, c + 0.1)]
+    box = box_ahead(flown)
     count = len(graph.paths)
     replan = graph.update(add=[('rock', box)])
     assert replan.state == PlannerStatus.SUCCEEDED, replan.message
@@ -332,12 +343,7 @@ def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
     # Whichever says first that the late trajectory, published already, is not flown
     # (/trajectory/status LATE or /control/status's drop), it is out of the planner's schedule
     # at once, so the retry starts where the trajectory server and the controller are.
-    graph = Graph(ros_context, ros_executor)
-    graph.connect()
-    graph.stream_odometry(WORLD.start)
-    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
-    graph.spin_until(lambda: graph.paths)
-    flown = graph.fly(graph.paths[-1])
+    graph, flown = flying_to_the_goal(ros_context, ros_executor)
     graph.spin_until(lambda: planner.flown.schedule.latest is not None)
     late = graph.request((0.4, 4.6, 1.0))
     assert late.state == PlannerStatus.SUCCEEDED, late.message
@@ -365,15 +371,9 @@ def test_a_retry_after_a_late_plan_starts_from_the_trajectory_still_in_force(
 ], ids=['late', 'not-flyable-from-the-moving-start'])
 def test_a_replan_around_a_new_obstacle_that_fails_brakes_then_plans_again(
         planner, ros_context, ros_executor, error_code, planner_code):
-    graph = Graph(ros_context, ros_executor)
-    graph.connect()
-    graph.stream_odometry(WORLD.start)
-    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
-    graph.spin_until(lambda: graph.paths)
-    flown = graph.fly(graph.paths[-1])
+    graph, flown = flying_to_the_goal(ros_context, ros_executor)
     graph.spin_until(lambda: planner.flown.schedule.latest is not None)
-    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
-    status = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
+    status = graph.update(add=[('rock', box_ahead(flown))])
     # Failed once (late, or not flyable from where the vehicle is): a later switch would fly
     # on towards the rock, so it brakes at once.
     assert status.state == PlannerStatus.SUCCEEDED, status.message
@@ -399,12 +399,7 @@ def test_a_planner_restarted_mid_flight_takes_the_goal_in_flight_from_the_trajec
     """quad-fly restarts a planner that died: the new one has no goal of its own, so it takes
     the end of the latched trajectory in force as the goal in flight, and a block appearing on
     the rest of the trajectory is planned around, to that goal."""
-    graph = Graph(ros_context, ros_executor)
-    graph.connect()
-    graph.stream_odometry(WORLD.start)
-    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
-    graph.spin_until(lambda: graph.paths)
-    flown = graph.fly(graph.paths[-1])
+    graph, flown = flying_to_the_goal(ros_context, ros_executor)
     ros_executor.remove_node(planner)
     planner.destroy_node()  # it died; a new one starts, with the trajectory still in force
     restarted = PlannerNode(context=ros_context, parameter_overrides=[
@@ -412,8 +407,7 @@ def test_a_planner_restarted_mid_flight_takes_the_goal_in_flight_from_the_trajec
     ros_executor.add_node(restarted)
     graph.spin_until(lambda: restarted.goal is not None)
     np.testing.assert_allclose(restarted.goal, WORLD.goal, atol=1e-9)
-    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
-    replan = graph.update(add=[('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])])
+    replan = graph.update(add=[('rock', box_ahead(flown))])
     assert (replan.state, replan.trigger) == (PlannerStatus.SUCCEEDED,
                                               PlannerStatus.TRIGGER_MAP), replan.message
     assert (replan.goal.x, replan.goal.y, replan.goal.z) == pytest.approx(tuple(WORLD.goal))
@@ -426,16 +420,10 @@ def test_a_refused_plan_never_leaves_the_vehicle_flying_into_a_known_block(
     """Whatever the order of a refused plan and the world update that blocks the trajectory in
     force, the planner ends up braking along it (a stop) or replanning around the block: it
     never lets the trajectory in force fly on into a block in its map."""
-    graph = Graph(ros_context, ros_executor)
-    graph.connect()
-    graph.stream_odometry(WORLD.start)
-    assert graph.request(WORLD.goal).state == PlannerStatus.SUCCEEDED
-    graph.spin_until(lambda: graph.paths)
-    flown = graph.fly(graph.paths[-1])
+    graph, flown = flying_to_the_goal(ros_context, ros_executor)
     graph.spin_until(lambda: graph.odometry.get_subscription_count() == 0
                      and planner.flown.schedule.latest is not None)
-    ahead = flown.reference_at(flown.start_time + 0.7 * flown.trajectory.duration).position
-    rock = [('rock', [v for c in ahead for v in (c - 0.1, c + 0.1)])]
+    rock = [('rock', box_ahead(flown))]
     refused = TrajectoryStatus.ERROR_COLLISION
     if order == 'update-then-refusal':
         # A new goal, then the block: the planner replans the new goal around it (its goal is
