@@ -51,13 +51,14 @@ demo: setup
 	$(VENV)/bin/quad-fly $(DEMO_ARGS)
 
 # The fast tiers (cores, nodes on private contexts, pages without flights) on TEST_WORKERS
-# processes; then the whole-graph flights that only sim time paces (lock-step), two at a time
-# (a lock-step flight keeps about one core busy); then those the wall clock times (real time,
-# Ctrl-C, a hang timeout, Ray: marked wall_clock) alone. Every tier always runs; exit code 5
-# (PYTEST_ARGS selected nothing in a tier) is no failure.
+# processes; then the whole-graph tests, one at a time: those that only sim time paces
+# (lock-step), then those the wall clock times (real time, Ctrl-C, a hang timeout, Ray: marked
+# wall_clock). Two flights at a time gained nothing (each keeps about a core busy) and starved
+# the recorder and the swarm's first plans. Every tier always runs; exit code 5 (PYTEST_ARGS
+# selected nothing in a tier) is no failure.
 test: setup
 	@status=0; \
-	for tier in '-m "not graph" -n $(TEST_WORKERS)' '-m "graph and not wall_clock" -n 2' \
+	for tier in '-m "not graph" -n $(TEST_WORKERS)' '-m "graph and not wall_clock"' \
 			'-m "graph and wall_clock"'; do \
 		echo "== pytest $$tier $(PYTEST_ARGS)"; \
 		eval $(PY) -m pytest $$tier --durations=15 $(PYTEST_ARGS); code=$$?; \
